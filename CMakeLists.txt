@@ -45,6 +45,14 @@ target_link_libraries(hotbox_lib PUBLIC PkgConfig::ASSIMP PkgConfig::INIH PkgCon
                       ${SUITESPARSECONFIG_LIB} ${OPENBLAS_LIB} ${SUNDIALS_IDA_LIB}
                       ${SUNDIALS_NVECSERIAL_LIB} ${GSL_LIB} ${OPENBLAS_LIB} ${CSV_LIB} m)
 
+# hotbox study under mpirun (README "Studies"): optional, OpenMPI from Debian
+option(HOTBOX_MPI "build hotbox study with MPI (OpenMPI)" OFF)
+if(HOTBOX_MPI)
+  find_package(MPI REQUIRED COMPONENTS C)
+  target_link_libraries(hotbox_lib PUBLIC MPI::MPI_C)
+  target_compile_definitions(hotbox_lib PUBLIC HOTBOX_MPI=1)
+endif()
+
 add_executable(hotbox src/hotbox.c)
 target_link_libraries(hotbox PRIVATE hotbox_lib)
 

@@ -8,7 +8,7 @@ SUDO=""
 export DEBIAN_FRONTEND=noninteractive
 $SUDO apt-get update -q
 grep -v '^\s*#' deps.txt | grep -v '^\s*$' | xargs $SUDO apt-get install -y -q --no-install-recommends
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DHOTBOX_MPI=ON
 cmake --build build -j"$(nproc)"
 ./build/hotbox --version
 ./build/hotbox run cases/default.ini

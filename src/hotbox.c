@@ -19,6 +19,7 @@
 #include "mesh/mesh.h"
 #include "report/report.h"
 #include "run/run.h"
+#include "study/study.h"
 
 /* OpenBLAS' own introspection (declared here: Debian ships no header for it). */
 char *openblas_get_config(void);
@@ -43,6 +44,9 @@ typedef struct cli {
   const char *profile;
   int resume;
   int band;
+  const char *vary[STUDY_MAX_KEYS + 1];
+  int nvary;
+  int jobs, force;
 } cli;
 
 static const char USAGE[] =
@@ -58,6 +62,9 @@ static const char USAGE[] =
     "                    *RADIATE) for cross-checks\n"
     "  dynamics CASE     3-D vehicle-track-bearing dynamics of a case (trailer car on\n"
     "                    slab track); writes loads.csv, summary.json\n"
+    "  run CASE          steady coupled run (dynamics -> SKF friction -> FE), --band\n"
+    "  transient CASE    coupled run over an operating profile (--profile CSV)\n"
+    "  study CASE        a sweep of runs over --vary KEY=SPEC grids, in parallel, resumable\n"
     "  mesh              generate the axle-box bearing mesh (or a block), or import a mesh;\n"
     "                    report its parts and quality, write it as OBJ (import convention),\n"
     "                    its observation nodes as CSV, and/or VTU\n"
@@ -172,6 +179,33 @@ static const char USAGE_DYNAMICS[] =
     "\"interrupted\": true).\n"
     "exit status: 0 done, 1 error, 2 usage, 130 interrupted (results written)\n";
 
+static const char USAGE_STUDY[] =
+    "usage: hotbox study CASE --vary KEY=SPEC [--vary ...] [--set section.key=value ...]\n"
+    "                    [--band] [--profile CSV] [--jobs N] [--force] --out DIR [--quiet]\n"
+    "\n"
+    "Runs CASE at every point of the grid of the varied keys (several --vary: every\n"
+    "combination): steady runs (as hotbox run; --band with the friction band), or with\n"
+    "--profile a transient per case. KEY is any key --set accepts (shorthands speed_kmh,\n"
+    "ambient_c); SPEC a list a,b,c or a range start:step:end (end included). The cases share\n"
+    "one loaded case (mesh, FE pattern and symbolic analysis; a key of the mesh or the\n"
+    "thermal sections loads it anew per value) and the dynamics cache; a steady case starts\n"
+    "from the field of the finished case nearest in the varied keys. Writes:\n"
+    "  DIR/study.csv      a row per case: the varied values, status, every named node in °C,\n"
+    "                     per-part mean and max, friction and damping power per row,\n"
+    "                     coupling iterations (transient: each node's maximum and end)\n"
+    "  DIR/study.json     the spec, the hotbox version, each case's status and time\n"
+    "  DIR/cases/<id>/    each case's outputs (as hotbox run or transient)\n"
+    "  DIR/plots/KEY_GROUP.png  seed 003 Figs 12-13's node groups against each key\n"
+    "Finished cases are never recomputed: after Ctrl-C, a kill or a crash the same command\n"
+    "continues. A failed case is recorded with its error and the study goes on.\n"
+    "options:\n"
+    "  --vary KEY=SPEC  a varied key (up to 8)\n"
+    "  --jobs N         N worker processes on this machine (default 1); under mpirun the\n"
+    "                   ranks share the cases instead (built with -DHOTBOX_MPI=ON)\n"
+    "  --force          allow more than 10000 cases\n"
+    "  --set, --band, --profile, --out, --quiet as for run and transient\n"
+    "exit status: 0 all cases done, 3 some cases failed, 1 error, 2 usage, 130 interrupted\n";
+
 static int usage_error(const char *msg, const char *usage) {
   fprintf(stderr, "hotbox: %s\n\n%s", msg, usage);
   return 2;
@@ -185,6 +219,7 @@ static const char *usage_of(const char *cmd) {
   if (!strcmp(cmd, "dynamics")) return USAGE_DYNAMICS;
   if (!strcmp(cmd, "run")) return USAGE_RUN;
   if (!strcmp(cmd, "transient")) return USAGE_TRANSIENT;
+  if (!strcmp(cmd, "study")) return USAGE_STUDY;
   return NULL;
 }
 
@@ -192,7 +227,7 @@ static const char *usage_of(const char *cmd) {
 /* --set shorthands of the operating point: speed_kmh=V is run.speed_kmh, ambient_c=T is
  * heat.ambient_c (a key without a section would otherwise mean [case]). */
 static const char *set_shorthand(const char *s, int k) {
-  static char buf[MAX_SETS][128];
+  static char buf[MAX_SETS + STUDY_MAX_KEYS + 1][128];
   static const char *const keys[][2] = {{"speed_kmh=", "run."}, {"ambient_c=", "heat."}};
   for (size_t i = 0; i < sizeof keys / sizeof *keys; i++)
     if (!strncmp(s, keys[i][0], strlen(keys[i][0]))) {
@@ -216,8 +251,25 @@ static int parse_args(int argc, char **argv, cli *a) {
     } else if (!strcmp(s, "--resume")) {
       a->resume = 1;
       continue;
-    } else if (!strcmp(s, "--band") && !strcmp(a->command, "run")) {
+    } else if (!strcmp(s, "--band") && (!strcmp(a->command, "run") || !strcmp(a->command, "study"))) {
       a->band = 1;
+      continue;
+    } else if (!strcmp(s, "--force") && !strcmp(a->command, "study")) {
+      a->force = 1;
+      continue;
+    } else if (!strcmp(s, "--vary") && !strcmp(a->command, "study")) {
+      if (a->nvary > STUDY_MAX_KEYS) return usage_error("too many --vary options", usage);
+      if (i + 1 >= argc) return usage_error("option --vary needs KEY=SPEC", usage);
+      a->vary[a->nvary] = set_shorthand(argv[++i], MAX_SETS + a->nvary);
+      a->nvary++;
+      continue;
+    } else if (!strcmp(s, "--jobs") && !strcmp(a->command, "study")) {
+      char *end;
+      long j = i + 1 < argc ? strtol(argv[i + 1], &end, 10) : 0;
+      if (i + 1 >= argc || *end || end == argv[i + 1] || j < 1 || j > 64)
+        return usage_error("--jobs needs a number of worker processes, 1..64", usage);
+      a->jobs = (int)j;
+      i++;
       continue;
     } else if (!strcmp(s, "--set")) {
       if (a->nset == MAX_SETS) return usage_error("too many --set options", usage);
@@ -275,6 +327,8 @@ static void print_version(void) {
   printf("  assimp:    %u.%u.%u\n", aiGetVersionMajor(), aiGetVersionMinor(),
          aiGetVersionPatch());
   printf("  GSL:       %s\n", GSL_VERSION);
+  printf("  MPI:       %s\n", study_mpi_available() ? "built in (hotbox study under mpirun)"
+                                                    : "not built in (-DHOTBOX_MPI=ON)");
 }
 
 static int fail(const hb_error *err) {
@@ -1039,6 +1093,43 @@ done:
   return status;
 }
 
+/* ---- study ---------------------------------------------------------------------------- */
+
+static int cmd_study(const cli *a) {
+  if (!a->positional) return usage_error("study needs a CASE file", USAGE_STUDY);
+  if (!a->out) return usage_error("study needs --out DIR", USAGE_STUDY);
+  hb_error err = {0};
+  study_spec *s = NULL;
+  if (study_spec_parse(a->nvary, a->vary, a->force, &s, &err) < 0) return fail(&err);
+  struct sigaction old;
+  catch_sigint(0, &old);
+  study_opts o = {.case_path = a->positional,
+                  .nset = a->nset,
+                  .sets = a->sets,
+                  .profile = a->profile,
+                  .band = a->band,
+                  .jobs = a->jobs ? a->jobs : 1,
+                  .quiet = a->quiet,
+                  .out = a->out,
+                  .interrupted = &dyn_interrupted};
+  int failed = 0, root = 1;
+  int r = study_run(s, &o, &failed, &root, &err);
+  sigaction(SIGINT, &old, NULL);
+  int n = study_spec_num_cases(s);
+  study_spec_destroy(&s);
+  if (r == HB_ERR_INTERRUPT) {
+    if (root) fail(&err);
+    return 130;
+  }
+  if (r < 0) return fail(&err);
+  if (!root) return failed ? 3 : 0;
+  if (!a->quiet)
+    printf("study: %d cases, %d done, %d failed\n  wrote %s/{study.csv,study.json,cases/,plots/}\n",
+           n, n - failed, failed, a->out);
+  if (failed) fprintf(stderr, "hotbox: %d of %d cases failed (study.csv: status, error)\n", failed, n);
+  return failed ? 3 : 0;
+}
+
 int main(int argc, char **argv) {
   if (argc < 2) return usage_error("no command given", USAGE);
   if (!strcmp(argv[1], "--version")) {
@@ -1062,5 +1153,6 @@ int main(int argc, char **argv) {
   if (!strcmp(a.command, "dynamics")) return cmd_dynamics(&a);
   if (!strcmp(a.command, "run")) return cmd_run(&a);
   if (!strcmp(a.command, "transient")) return cmd_transient(&a);
+  if (!strcmp(a.command, "study")) return cmd_study(&a);
   return cmd_mesh(&a);
 }

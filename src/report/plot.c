@@ -741,8 +741,29 @@ typedef struct history {
   int n, nseries;
   const double *const *temp_k;
   const double *speed_kmh;
-  double *tx, *y; /* time in the plot's unit; scratch */
+  double *tx, *y; /* time (or the varied quantity) in the plot's unit; scratch */
+  const int *dashed; /* NULL: styles by series index; else 1 = dashed line for series k */
+  int markers;       /* points drawn at the samples */
 } history;
+
+static int series_style(const history *hs, int k) {
+  return hs->dashed ? 1 + (hs->dashed[k] != 0) : 1 + (k / NUM_SERIES_COLOURS) % 8;
+}
+
+/* Series k in °C as lines through its finite samples (a NaN breaks the line). */
+static void draw_series(const history *hs, int k) {
+  int start = 0;
+  for (int i = 0; i <= hs->n; i++) {
+    int finite = i < hs->n && isfinite(hs->temp_k[k][i]);
+    if (finite) hs->y[i] = hs->temp_k[k][i] - HB_KELVIN_OFFSET;
+    if (!finite) {
+      if (i - start > 1) plline(i - start, hs->tx + start, hs->y + start);
+      if (hs->markers)
+        for (int j = start; j < i; j++) plpoin(1, hs->tx + j, hs->y + j, 17);
+      start = i + 1;
+    }
+  }
+}
 
 static void draw_speed(const history *hs, double t0, double t1) {
   double vmax = 0;
@@ -773,21 +794,21 @@ static void draw_speed(const history *hs, double t0, double t1) {
 static void draw_temps(const history *hs, double t0, double t1) {
   double a = INFINITY, b = -INFINITY, lo, hi;
   for (int k = 0; k < hs->nseries; k++)
-    for (int i = 0; i < hs->n; i++) {
-      a = fmin(a, hs->temp_k[k][i] - HB_KELVIN_OFFSET);
-      b = fmax(b, hs->temp_k[k][i] - HB_KELVIN_OFFSET);
-    }
-  if (hs->nseries == 0) a = 0, b = 1;
+    for (int i = 0; i < hs->n; i++)
+      if (isfinite(hs->temp_k[k][i])) {
+        a = fmin(a, hs->temp_k[k][i] - HB_KELVIN_OFFSET);
+        b = fmax(b, hs->temp_k[k][i] - HB_KELVIN_OFFSET);
+      }
+  if (!(a <= b)) a = 0, b = 1;
   nice_range(a, b, &lo, &hi);
   plwind(t0, t1, lo, hi);
   plcol0(COL_GRID);
   plbox("g", 0, 0, "g", 0, 0);
   for (int k = 0; k < hs->nseries; k++) {
-    for (int i = 0; i < hs->n; i++) hs->y[i] = hs->temp_k[k][i] - HB_KELVIN_OFFSET;
     plcol0(COL_SERIES + k % NUM_SERIES_COLOURS);
-    pllsty(1 + (k / NUM_SERIES_COLOURS) % 8);
+    pllsty(series_style(hs, k));
     plwidth(2.0);
-    plline(hs->n, hs->tx, hs->y);
+    draw_series(hs, k);
   }
   pllsty(1);
   plwidth(1.0);
@@ -806,7 +827,7 @@ static void draw_legend(const history *hs, const char *const *names, int ncol) {
     opt[k] = PL_LEGEND_LINE;
     tcol[k] = COL_FG;
     lcol[k] = is_speed ? COL_SPEED : COL_SERIES + k % NUM_SERIES_COLOURS;
-    lsty[k] = is_speed ? 1 : 1 + (k / NUM_SERIES_COLOURS) % 8;
+    lsty[k] = is_speed ? 1 : series_style(hs, k);
     lwid[k] = is_speed ? 4.0 : 2.0;
     text[k] = is_speed ? "speed" : names[k];
   }
@@ -823,7 +844,7 @@ int rep_plot_history(const char *path, int n, const double *t_s, int nseries,
   int w, h, rc;
   HB_CALL(check_history(n, t_s, nseries, names, temp_k, speed_kmh, err));
   HB_CALL(page_size(opts, 1000, 625, &w, &h, err));
-  history hs = {n, nseries, temp_k, speed_kmh, NULL, NULL};
+  history hs = {n, nseries, temp_k, speed_kmh, NULL, NULL, NULL, 0};
   hs.tx = hb_calloc(3 * (size_t)n + 4, sizeof *hs.tx, err);
   if (!hs.tx) return HB_ERR_MEM;
   hs.y = hs.tx + n;
@@ -839,6 +860,40 @@ int rep_plot_history(const char *path, int n, const double *t_s, int nseries,
   plmtex("b", 3.0, 0.5, 0.5, tname);
   draw_legend(&hs, names, ncol);
   title_text(opts && opts->title ? opts->title : "Temperature history", nrow * 1.9 + 2.2);
+  rc = page_commit(&pg, err);
+done:
+  free(hs.tx);
+  return rc;
+}
+
+/* Temperatures against a varied quantity (a study): the history's axes and legend without
+ * the speed, markers at the points, NaN samples left out. */
+int rep_plot_lines(const char *path, int n, const double *x, const char *xlabel, int nseries,
+                   const char *const *names, const double *const *temp_k, const int *dashed,
+                   const rep_plot_opts *opts, hb_error *err) {
+  int w, h, rc;
+  if (n < 2) return hb_fail(err, HB_ERR_VALUE, "plot lines: n = %d must be >= 2", n);
+  if (nseries < 1 || nseries > 100)
+    return hb_fail(err, HB_ERR_VALUE, "plot lines: nseries = %d must be 1..100", nseries);
+  HB_CALL(check_finite(x, n, "plot lines: x", err));
+  for (int i = 1; i < n; i++)
+    if (!(x[i] > x[i - 1])) return hb_fail(err, HB_ERR_VALUE, "plot lines: x must increase");
+  HB_CALL(check_strings(names, nseries, "plot lines: names", err));
+  HB_CALL(page_size(opts, 1000, 625, &w, &h, err));
+  history hs = {n, nseries, temp_k, NULL, NULL, NULL, dashed, 1};
+  hs.tx = hb_calloc(2 * (size_t)n + 2, sizeof *hs.tx, err);
+  if (!hs.tx) return HB_ERR_MEM;
+  hs.y = hs.tx + n;
+  memcpy(hs.tx, x, (size_t)n * sizeof *x);
+  int ncol = nseries < 4 ? nseries : 4, nrow = (nseries + ncol - 1) / ncol;
+  double pad = 0.02 * (x[n - 1] - x[0]);
+  plot_page pg;
+  HB_TRY(page_open(&pg, path, w, h, err));
+  viewport_chars(6, 2, 4.5, 3.8 + 1.9 * nrow, 0);
+  draw_temps(&hs, x[0] - pad, x[n - 1] + pad);
+  plmtex("b", 3.0, 0.5, 0.5, xlabel ? xlabel : "");
+  draw_legend(&hs, names, ncol);
+  title_text(opts && opts->title ? opts->title : "Temperatures", nrow * 1.9 + 2.2);
   rc = page_commit(&pg, err);
 done:
   free(hs.tx);

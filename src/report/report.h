@@ -118,4 +118,11 @@ int rep_plot_history(const char *path, int n, const double *t_s, int nseries,
                      const char *const *names, const double *const *temp_k,
                      const double *speed_kmh, const rep_plot_opts *opts, hb_error *err);
 
+/* Temperatures against a varied quantity x (increasing; a study's key): nseries lines
+ * temp_k[k][0..n-1] (K, NaN where a case has no value) named names[k], dashed[k] != 0 for
+ * a dashed line (NULL: all solid), a marker at every point, the legend above. */
+int rep_plot_lines(const char *path, int n, const double *x, const char *xlabel, int nseries,
+                   const char *const *names, const double *const *temp_k, const int *dashed,
+                   const rep_plot_opts *opts, hb_error *err);
+
 #endif

@@ -39,6 +39,21 @@ typedef enum run_band { RUN_BAND_NOMINAL = 0, RUN_BAND_LOW = 1, RUN_BAND_HIGH = 
 int run_case_load(const char *path, int nset, const char *const *sets, run_case **rc,
                   hb_error *err);
 void run_case_destroy(run_case **rc);
+/* Reads the case's parameters anew with nset overrides, keeping its mesh, FE problem (with
+ * its pattern, symbolic analysis and factor) and loads: the dynamics sections, [heat],
+ * [transient] and the heat module's parameter files may change; what the FE problem fixed
+ * at load time (run_case_key_fixes_model) may not (an error). A study's cases share one
+ * loaded case this way. */
+int run_case_reload(run_case *rc, const char *path, int nset, const char *const *sets,
+                    hb_error *err);
+/* Checks what run_case_reload would read (every key of the dynamics, [heat], [transient]
+ * and parameter-file sections, their ranges, the dynamics model's rules) without building
+ * the mesh. */
+int run_case_check_params(const char *path, int nset, const char *const *sets, hb_error *err);
+/* 1 when the "section.key=value" assignment changes what run_case_load builds once (the
+ * mesh, the thermal sections, [case], the lumped capacities, ...): a case with a different
+ * value needs its own run_case_load. */
+int run_case_key_fixes_model(const char *assignment);
 const char *run_case_output_dir(const run_case *rc);
 const case_def *run_case_thermal(const run_case *rc);
 double run_case_speed_m_s(const run_case *rc);
@@ -109,6 +124,9 @@ typedef struct run_opts {
   void *user;
   FILE *log;      /* iterations; NULL: quiet */
   int warm_start; /* run_steady: start from temp_k as given (else the case's initial T) */
+  int fresh_factor; /* run_steady: factor anew at the first solve instead of letting the
+                     * problem's last factor precondition it (the result then does not depend
+                     * on what the problem solved before: a study's cases are reproducible) */
 } run_opts;
 
 /* Steady run at the case's speed and ambient: temp_k (fem_num_dofs of the case's problem)

@@ -168,14 +168,12 @@ static int read_transient_section(run_case *rc, hb_cfg *c, hb_error *err) {
   return read_speeds(c, t, err);
 }
 
-int run_case_load(const char *path, int nset, const char *const *sets, run_case **out,
-                  hb_error *err) {
-  *out = NULL;
-  run_case *rc = hb_calloc(1, sizeof *rc, err);
-  if (!rc) return HB_ERR_MEM;
+/* What is read beside the thermal model (the dynamics, [heat], [transient] and the heat
+ * module's parameter files): all run_case_reload may change. */
+static int load_params(run_case *rc, const char *path, int nset, const char *const *sets,
+                       hb_error *err) {
   hb_cfg *c = NULL;
-  int r = case_load(path, nset, sets, &rc->thermal, err);
-  if (r == HB_OK) r = case_dyn_load(path, nset, sets, &rc->dyn, err);
+  int r = case_dyn_load(path, nset, sets, &rc->dyn, err);
   if (r == HB_OK) r = hb_cfg_load(path, &c, err);
   for (int i = 0; r == HB_OK && i < nset; i++) r = hb_cfg_set(c, sets[i], err);
   if (r == HB_OK) r = read_heat_section(rc, c, err);
@@ -184,12 +182,85 @@ int run_case_load(const char *path, int nset, const char *const *sets, run_case 
   if (r == HB_OK) r = heat_walther_fit(rc->lube.nu40_m2_s, rc->lube.nu100_m2_s, &rc->walther, err);
   if (r == HB_OK) r = heat_contact_model_create(&rc->contact, &rc->contact_model, err);
   hb_cfg_destroy(&c);
+  return r;
+}
+
+int run_case_load(const char *path, int nset, const char *const *sets, run_case **out,
+                  hb_error *err) {
+  *out = NULL;
+  run_case *rc = hb_calloc(1, sizeof *rc, err);
+  if (!rc) return HB_ERR_MEM;
+  int r = case_load(path, nset, sets, &rc->thermal, err);
+  if (r == HB_OK) r = load_params(rc, path, nset, sets, err);
   if (r == HB_OK) r = run_model_build(rc, err);
   if (r < 0) {
     run_case_destroy(&rc);
     return r;
   }
   *out = rc;
+  return HB_OK;
+}
+
+int run_case_check_params(const char *path, int nset, const char *const *sets, hb_error *err) {
+  run_case *t = hb_calloc(1, sizeof *t, err);
+  if (!t) return HB_ERR_MEM;
+  int r = load_params(t, path, nset, sets, err);
+  dyn_model *m = NULL;
+  if (r == HB_OK) r = dyn_model_create(&t->dyn.model, &m, err);
+  dyn_model_destroy(&m);
+  heat_contact_model_destroy(&t->contact_model);
+  free(t);
+  return r;
+}
+
+/* [heat] keys that run_model_build fixes into the FE problem (the lumped capacities, whether
+ * the exterior radiates, the box whose loads apply) and the file-level keys of the thermal
+ * model: a study must load the case anew when one of these changes. */
+int run_case_key_fixes_model(const char *assignment) {
+  static const char *const fixed[] = {"heat.box", "heat.cavity_capacity_j_k",
+                                      "heat.interior_capacity_j_k", "heat.emissivity_exterior"};
+  char section[128];
+  size_t n = strcspn(assignment, ".=");
+  if (assignment[n] != '.' || n >= sizeof section) return 1;
+  memcpy(section, assignment, n);
+  section[n] = 0;
+  int kind = case_section_kind(section);
+  if (kind == CASE_SEC_COMMON || kind == CASE_SEC_THERMAL) return 1;
+  size_t k = strcspn(assignment, "=");
+  for (size_t i = 0; i < sizeof fixed / sizeof *fixed; i++)
+    if (strlen(fixed[i]) == k && !strncmp(assignment, fixed[i], k)) return 1;
+  return 0;
+}
+
+int run_case_reload(run_case *rc, const char *path, int nset, const char *const *sets,
+                    hb_error *err) {
+  run_case *t = hb_calloc(1, sizeof *t, err);
+  if (!t) return HB_ERR_MEM;
+  int r = load_params(t, path, nset, sets, err);
+  const run_heat_opts *a = &rc->heat, *b = &t->heat;
+  if (r == HB_OK && (a->box != b->box || a->cavity_capacity_j_k != b->cavity_capacity_j_k ||
+                     a->interior_capacity_j_k != b->interior_capacity_j_k ||
+                     (a->emissivity_exterior > 0) != (b->emissivity_exterior > 0)))
+    r = hb_fail(err, HB_ERR_VALUE,
+                "%s: [heat] box, cavity_capacity_j_k, interior_capacity_j_k or whether "
+                "emissivity_exterior is 0 changed: the case must be loaded anew",
+                path);
+  if (r < 0) {
+    heat_contact_model_destroy(&t->contact_model);
+    free(t);
+    return r;
+  }
+  heat_contact_model_destroy(&rc->contact_model);
+  rc->dyn = t->dyn, rc->heat = t->heat, rc->tr = t->tr;
+  rc->friction = t->friction, rc->geometry = t->geometry, rc->films = t->films;
+  rc->wheelset = t->wheelset, rc->contact = t->contact, rc->contact_model = t->contact_model;
+  rc->air = t->air, rc->lube = t->lube, rc->walther = t->walther;
+  free(t);
+  free(rc->loads);
+  rc->loads = NULL;
+  rc->have_bins = 0;
+  rc->band = RUN_BAND_NOMINAL;
+  run_model_contact_geometry(rc);
   return HB_OK;
 }
 

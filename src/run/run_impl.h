@@ -104,6 +104,8 @@ struct run_case {
 /* run_model.c */
 int run_model_build(run_case *rc, hb_error *err);
 void run_model_free(run_model *m);
+/* The contact geometry of the rows from the case's bearing and [contact] parameters. */
+void run_model_contact_geometry(run_case *rc);
 /* Sets every load the run owns for speed, ambient and the temperature field temp_k (which
  * gives the contact, cavity and surface temperatures); fills res rows, films, power. */
 int run_model_update(run_case *rc, double speed_m_s, double ambient_k, const double *temp_k,

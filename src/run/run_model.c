@@ -169,11 +169,15 @@ static int build_contacts(run_case *rc, hb_error *err) {
       md->contact_pair[r][c] = pair;
       if (pair >= 0) HB_CALL(heat_map_add_contact(md->map, pair, &md->contact[r][c], err));
     }
+  run_model_contact_geometry(rc);
+  return HB_OK;
+}
+
+void run_model_contact_geometry(run_case *rc) {
   const dyn_bearing_params *bp = &rc->dyn.model.bearing;
   heat_row_contact_geometry(&rc->contact, bp->roller_diameter_m, bp->roller_length_m,
                             bp->pitch_diameter_m, bp->alpha_inner_rad, bp->alpha_outer_rad,
-                            &md->contact_geo);
-  return HB_OK;
+                            &rc->model.contact_geo);
 }
 
 static int build_bearing_means(run_case *rc, hb_error *err) {

@@ -111,7 +111,6 @@ int run_steady(run_case *rc, const run_opts *o, double *temp_k, run_steady_resul
   /* each coupling iteration changes films and contacts a little: the last factor
    * preconditions the next solve (fem refactors when that is slow) */
   fem_steady_opts so = *case_steady_opts(rc->thermal);
-  so.reuse_factor = 1;
   int rc_ = HB_OK;
   for (int it = 0; it < rc->heat.max_iter && !res->converged && rc_ == HB_OK; it++) {
     if (o && o->progress && o->progress("thermal", (double)it / rc->heat.max_iter, o->user)) {
@@ -120,6 +119,7 @@ int run_steady(run_case *rc, const run_opts *o, double *temp_k, run_steady_resul
     }
     rc_ = run_model_update(rc, speed, ta, t_loads, res, err);
     double ts = hb_time_s();
+    so.reuse_factor = !(it == 0 && o && o->fresh_factor);
     if (rc_ == HB_OK) rc_ = fem_solve_steady(p, &so, temp_k, &res->fem, err);
     res->t_solve_s += hb_time_s() - ts;
     if (rc_ == HB_OK && !res->fem.converged)
