@@ -242,6 +242,11 @@ typedef struct fem_stats {
 int fem_solve_steady(fem_problem *p, const fem_steady_opts *opts, double *temp_k,
                      fem_stats *st, hb_error *err);
 
+/* Builds the sparsity pattern and CHOLMOD's symbolic analysis for opts (NULL: defaults)
+ * ahead of the first solve, which then only factors (a study's worker prepares its problem
+ * while it waits for its first case). */
+int fem_steady_prepare(fem_problem *p, const fem_steady_opts *opts, hb_error *err);
+
 /* Energy balance of a temperature field (fills the balance fields of st only). */
 void fem_energy_balance(const fem_problem *p, const double *temp_k, fem_stats *st);
 

@@ -318,3 +318,14 @@ int fem_solve_steady(fem_problem *p, const fem_steady_opts *opts, double *temp_k
             st->t_solve_s);
   return HB_OK;
 }
+
+int fem_steady_prepare(fem_problem *p, const fem_steady_opts *opts, hb_error *err) {
+  fem_steady_opts o = opts_defaults(opts);
+  if (o.ordering < 0 || o.ordering > FEM_ORDER_CHOLMOD)
+    return hb_fail(err, HB_ERR_VALUE, "fem: unknown ordering %d", o.ordering);
+  fem_stats st;
+  memset(&st, 0, sizeof st);
+  HB_CALL(fem_pattern_ensure(p, err));
+  HB_CALL(fem_chol_matrix(p, err));
+  return fem_chol_analyze(p, o.ordering, o.factor, &st, err);
+}

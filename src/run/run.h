@@ -46,6 +46,8 @@ void run_case_destroy(run_case **rc);
  * loaded case this way. */
 int run_case_reload(run_case *rc, const char *path, int nset, const char *const *sets,
                     hb_error *err);
+/* The FE problem's pattern and symbolic analysis now, ahead of the first run. */
+int run_case_prepare(run_case *rc, hb_error *err);
 /* Checks what run_case_reload would read (every key of the dynamics, [heat], [transient]
  * and parameter-file sections, their ranges, the dynamics model's rules) without building
  * the mesh. */

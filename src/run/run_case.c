@@ -201,6 +201,10 @@ int run_case_load(const char *path, int nset, const char *const *sets, run_case 
   return HB_OK;
 }
 
+int run_case_prepare(run_case *rc, hb_error *err) {
+  return fem_steady_prepare(case_problem(rc->thermal), case_steady_opts(rc->thermal), err);
+}
+
 int run_case_check_params(const char *path, int nset, const char *const *sets, hb_error *err) {
   run_case *t = hb_calloc(1, sizeof *t, err);
   if (!t) return HB_ERR_MEM;

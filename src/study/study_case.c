@@ -262,6 +262,11 @@ static int ensure_case(study_ctx *x, int c, hb_error *err) {
   return HB_OK;
 }
 
+int study_case_prepare(study_ctx *x, int c, hb_error *err) {
+  HB_CALL(ensure_case(x, c, err));
+  return run_case_prepare(x->rc, err);
+}
+
 static int steady_case(study_ctx *x, int c, const char *part, hb_error *err) {
   run_case *rc = x->rc;
   hb_int n = run_num_dofs(rc);

@@ -44,6 +44,8 @@ int study_case_sets(const study_ctx *x, int c, const char **sets, char (*buf)[51
 /* Runs case c into DIR/cases/<id>/: STUDY_DONE, STUDY_FAILED (DIR/cases/<id>.failed holds
  * the message) or STUDY_INTERRUPTED. */
 int study_case_run(study_ctx *x, int c);
+/* Loads the case of c (mesh, problem, pattern, symbolic analysis) without running it. */
+int study_case_prepare(study_ctx *x, int c, hb_error *err);
 int study_rm_rf(const char *path);
 
 #endif

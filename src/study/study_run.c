@@ -544,9 +544,16 @@ static int spawn(study_ctx *x, worker *w, hb_error *err) {
   if (pid == 0) {
     close(a[1]), close(b[0]);
     prctl(PR_SET_PDEATHSIG, SIGKILL);
-    int job[2]; /* case, OpenBLAS threads */
-    while (read(a[0], job, sizeof job) == (ssize_t)sizeof job && job[0] >= 0) {
+    int job[2]; /* case (-2 - c: prepare for c), OpenBLAS threads */
+    while (read(a[0], job, sizeof job) == (ssize_t)sizeof job && job[0] != -1) {
       int c = job[0];
+      if (c < -1) {
+        /* a failure here shows again, with its message, when a case runs */
+        hb_error e2 = {0};
+        openblas_set_num_threads(job[1]);
+        if (study_case_prepare(x, -2 - c, &e2) < 0) run_case_destroy(&x->rc);
+        continue;
+      }
       openblas_set_num_threads(job[1]);
       int msg[2] = {c, study_case_run(x, c)};
       if (write(b[1], msg, sizeof msg) != (ssize_t)sizeof msg) break;
@@ -578,6 +585,16 @@ static int run_forked(coord *cd, int jobs, hb_error *err) {
   sigemptyset(&ign.sa_mask);
   sigaction(SIGPIPE, &ign, &old_pipe);
   for (int i = 0; i < jobs && r == HB_OK; i++) r = spawn(x, &w[i], err);
+  /* workers that get no case at once load the case and analyse its matrix meanwhile, on one
+   * thread (the first case, which the others wait for, keeps the rest) */
+  int first = -1;
+  for (int i = 0; i < cd->n && first < 0; i++)
+    if (cd->state[study_spec_order(x->s, i)] == STUDY_TODO) first = study_spec_order(x->s, i);
+  for (int i = 1; first >= 0 && i < jobs && r == HB_OK; i++) {
+    int job[2] = {-2 - first, 1};
+    if (write(w[i].to, job, sizeof job) != (ssize_t)sizeof job)
+      r = hb_fail(err, HB_ERR_IO, "study: cannot reach worker %d", (int)w[i].pid);
+  }
   while (r == HB_OK) {
     if (interrupted(cd) && !forwarded) {
       for (int i = 0; i < jobs; i++)
