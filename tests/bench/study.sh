@@ -62,7 +62,7 @@ mkdir -p results/bench
   echo
   echo "- command: \`tests/bench/study.sh\` (RUNS=$RUNS): cases/default.ini (medium mesh, 150 108 cells, 300 km/h, 25 °C), \`--vary flat.length_mm=0:10:60\`"
   echo "- machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //'), $(free -g | awk '/Mem/{print $2}') GiB; load average at the end: $(cut -d' ' -f1-3 /proc/loadavg)"
-  echo "- $("$HB" --version | sed -n 2p | sed 's/^ *//'); separate runs and the serial study use OpenBLAS's threads (2); \`--jobs 2\` gives each worker 1 thread; \`mpirun\` runs with OPENBLAS_NUM_THREADS=1"
+  echo "- $("$HB" --version | sed -n 2p | sed 's/^ *//'); separate runs and the serial study use OpenBLAS's threads (2); \`--jobs 2\` gives the first case (which the others wait for) 2 threads and the later ones 1 each, and the idle worker loads the case meanwhile; \`mpirun\` runs with OPENBLAS_NUM_THREADS=1"
   echo "- the dynamics cache is warm for all four ways; it was filled by a first serial study, which took $t_fill s with the 7 dynamics runs"
   echo
   echo "| way | median wall s | s per case | runs s |"
@@ -78,7 +78,8 @@ mkdir -p results/bench
   echo
   echo "Coupling iterations: $iters_sep in the separate runs (each from 40 °C), $iters_study in the study (each case from its predecessor's field)."
   echo "The study's temperatures against the separate runs: at most $maxdiff K apart (the coupling tolerance is 0.01 K)."
-  echo "study.csv of \`--jobs 2\`: $(same "$W/jobs1/study.csv")$( [ $mpi -eq 1 ] && echo "; of \`mpirun -np 2\`: $(same "$W/mpi1/study.csv")") (against the serial study)."
+  echo "Why --jobs 2 gains little on 2 cores: the first case (the root of the warm-start tree, a cold start, about 40 % of the serial time) runs alone, and a later case's cost is one numeric factorisation (BLAS-bound: 2 threads in series do about as well as 1 thread each in parallel). mpirun pays MPI's start-up and runs every rank on one thread without the preload. Larger studies parallelise better: the root's share falls as 1/cases."
+echo "study.csv of \`--jobs 2\`: $(same "$W/jobs1/study.csv")$( [ $mpi -eq 1 ] && echo "; of \`mpirun -np 2\`: $(same "$W/mpi1/study.csv")") (against the serial study)."
 } > "$out.tmp"
 mv "$out.tmp" "$out"
 cat "$out"
