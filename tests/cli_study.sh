@@ -49,7 +49,16 @@ A=("$CASE" "${B[@]}" --vary ambient_c=0:10:40)
 "$HOTBOX" study "${A[@]}" --jobs 2 --out "$T/jobs2" && cmp -s "$T/serial/study.csv" "$T/jobs2/study.csv" &&
   ok "--jobs 2: study.csv identical to serial" || bad "--jobs 2 differs"
 
-timeout --preserve-status -s INT 9 "$HOTBOX" study "${A[@]}" --out "$T/int"
+# signal a study once its first case (c002, the middle value: every other waits for it) is kept
+signal_after_first() { # signal, dir, then study arguments
+  local sig=$1 dir=$2; shift 2
+  "$HOTBOX" study "$@" --out "$dir" &
+  local pid=$!
+  for _ in $(seq 1500); do [ -s "$dir/cases/c002/row.csv" ] && break; sleep 0.2; done
+  kill -s "$sig" $pid
+  wait $pid
+}
+signal_after_first INT "$T/int" "${A[@]}"
 rc=$?
 n=$(ls -d "$T/int/cases/"c*[0-9] 2>/dev/null | wc -l)
 [ $rc -eq 130 ] && [ "$n" -ge 1 ] && [ "$n" -lt 5 ] && ok "SIGINT: exit 130 with $n of 5 cases kept" || bad "SIGINT: rc $rc, $n cases"
@@ -58,14 +67,9 @@ before=$(mtimes "$T/int")
 [ "$(mtimes "$T/int" | grep -F -f <(echo "$before"))" = "$before" ] && ok "finished cases not recomputed" || bad "finished cases rewritten"
 cmp -s "$T/serial/study.csv" "$T/int/study.csv" && ok "after SIGINT + rerun: study.csv identical" || bad "SIGINT rerun differs"
 
-"$HOTBOX" study "${A[@]}" --jobs 2 --out "$T/kill" &
-pid=$!
-for _ in $(seq 100); do [ -d "$T/kill/cases/c002" ] && break; sleep 0.2; done
-sleep 1
-kill -9 $pid
-wait $pid 2>/dev/null
+signal_after_first KILL "$T/kill" "${A[@]}" --jobs 2 2>/dev/null
 n=$(ls -d "$T/kill/cases/"c*[0-9] 2>/dev/null | wc -l)
-[ "$n" -lt 5 ] && ok "SIGKILL with $n of 5 cases finished" || bad "SIGKILL came too late ($n cases)"
+[ "$n" -ge 1 ] && [ "$n" -lt 5 ] && ok "SIGKILL with $n of 5 cases finished" || bad "SIGKILL: $n cases finished"
 before=$(mtimes "$T/kill")
 "$HOTBOX" study "${A[@]}" --jobs 2 --out "$T/kill" && ok "rerun after SIGKILL" || bad "rerun after SIGKILL"
 [ "$(mtimes "$T/kill" | grep -F -f <(echo "$before"))" = "$before" ] && ok "finished cases not recomputed" || bad "finished cases rewritten"
@@ -98,7 +102,15 @@ fi
 expect_fail "ambient with --profile" "the profile gives the speed and the ambient" "cases study.csv" \
   "$HOTBOX" study "$CASE" "${B[@]}" --vary ambient_c=0,10 --profile "$T/prof.csv" --out "$T/o"
 
-# 4. bad specs fail before any case runs
+# 4. a case that fails is recorded and the study goes on (max_iter 1: the coupling cannot settle)
+"$HOTBOX" study "$CASE" "${B[@]}" --vary heat.max_iter=1,30 --out "$T/fail"
+rc=$?
+st=$(awk -F, 'NR>1{print $3}' "$T/fail/study.csv" | tr '\n' ' ')
+[ $rc -eq 3 ] && [ "$st" = "failed done " ] && grep -q "did not settle" "$T/fail/study.csv" &&
+  [ "$(jq -r '.cases[0].status' "$T/fail/study.json")" = failed ] &&
+  ok "a failing case: exit 3, recorded with its error, the other case done" || bad "failing case: rc $rc, status '$st'"
+
+# 5. bad specs fail before any case runs
 for spec in "heat.no_such_key=1,2|heat.no_such_key" "speed_kmh=|no values" "speed_kmh=300:50:100|reversed" \
     "speed_kmh=100:0:300|step must be > 0" "speed_kmh=100:a:300|'a' is not a number" \
     "speed_kmh=fast,300|speed_kmh" "speed_kmh=1,,2|empty value" "speed_kmh 300|expected KEY=SPEC"; do

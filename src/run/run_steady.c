@@ -64,7 +64,10 @@ static double field_change(const run_case *rc, const run_steady_result *res, con
   return d;
 }
 
-/* Aitken's relaxation factor from the residuals r = t_solved - t_loads and r_prev. */
+/* Aitken's relaxation factor from the residuals r = t_solved - t_loads and r_prev, kept in
+ * [0.05, AITKEN_MAX]: above 1 it extrapolates a creeping iteration (near thermal runaway the
+ * map's contraction factor q approaches 1 and the ideal factor is 1 / (1 - q)). */
+#define AITKEN_MAX 4.0
 static double aitken(hb_int n, const double *t_solved, const double *t_loads, const double *r_prev,
                      double w_prev) {
   double num = 0, den = 0;
@@ -77,7 +80,7 @@ static double aitken(hb_int n, const double *t_solved, const double *t_loads, co
    * the conductance removes it there, e.g. mixed lubrication): the steady state lies further
    * on, so follow the map */
   if (w < 0) return 1;
-  return w < 0.05 ? 0.05 : (w > 1 ? 1 : w);
+  return w < 0.05 ? 0.05 : (w > AITKEN_MAX ? AITKEN_MAX : w);
 }
 
 int run_steady(run_case *rc, const run_opts *o, double *temp_k, run_steady_result *res,
@@ -99,7 +102,7 @@ int run_steady(run_case *rc, const run_opts *o, double *temp_k, run_steady_resul
   /* Fixed point T -> loads(T) -> solve, the loads set from a relaxed field T_loads += w r,
    * r = T_solved - T_loads, with Aitken's dynamic relaxation (Irons & Tuck 1969; Kuettler &
    * Wall 2008): w_k = -w_(k-1) r_(k-1).(r_k - r_(k-1)) / |r_k - r_(k-1)|^2, kept in
-   * [0.05, 1] (1 when negative: aitken()); the first step w = 1/2 (a cold start overshoots: the
+   * [0.05, AITKEN_MAX] (1 when negative: aitken()); the first step w = 1/2 (a cold start overshoots: the
    * friction at the initial viscosity is high). */
   double *t_loads = hb_calloc((size_t)n, sizeof *t_loads, err), w = 0.5;
   double *r_prev = hb_calloc((size_t)n, sizeof *r_prev, err);

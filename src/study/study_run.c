@@ -158,9 +158,13 @@ static void finish(coord *cd, int c, int status, const char *why) {
     cd->state[c] = STUDY_FAILED, cd->nfailed++;
     if (why) {
       char path[4400];
+      hb_out o;
+      hb_error e2 = {0};
       study_case_path(cd->x, c, ".failed", path, sizeof path);
-      FILE *f = fopen(path, "w");
-      if (f) fprintf(f, "%s\n", why), fclose(f);
+      if (hb_out_open(&o, path, &e2) == HB_OK) {
+        fprintf(o.f, "%s\n", why);
+        hb_out_commit(&o, &e2);
+      }
     }
     load_error(cd, c, why ? why : "failed (no row written)");
   }
@@ -610,8 +614,12 @@ static int run_forked(coord *cd, int jobs, hb_error *err) {
       int busy = cd->nrunning + count_ready(cd);
       int job[2] = {c, threads_for(busy < jobs ? busy : jobs)};
       if (write(w[i].to, job, sizeof job) != (ssize_t)sizeof job) {
+        /* the idle worker died (e.g. while preparing): the case waits for a new one */
         finish(cd, c, STUDY_INTERRUPTED, NULL);
-        r = hb_fail(err, HB_ERR_IO, "study: cannot reach worker %d", (int)w[i].pid);
+        close(w[i].to), close(w[i].from);
+        waitpid(w[i].pid, NULL, 0);
+        w[i].pid = 0;
+        r = spawn(x, &w[i], err);
         break;
       }
       w[i].c = c;

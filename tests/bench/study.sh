@@ -60,7 +60,7 @@ mkdir -p results/bench
 {
   echo "# hotbox study: the 7-case flat-length study four ways (issue 10)"
   echo
-  echo "- command: \`tests/bench/study.sh\` (RUNS=$RUNS): cases/default.ini (medium mesh, 150 108 cells, 300 km/h, 25 °C), \`--vary flat.length_mm=0:10:60\`"
+  echo "- command: \`tests/bench/study.sh\` (RUNS=$RUNS): cases/default.ini (medium mesh, 150 108 cells, 300 km/h, 20 °C), \`--vary flat.length_mm=0:10:60\`"
   echo "- machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //'), $(free -g | awk '/Mem/{print $2}') GiB; load average at the end: $(cut -d' ' -f1-3 /proc/loadavg)"
   echo "- $("$HB" --version | sed -n 2p | sed 's/^ *//'); separate runs and the serial study use OpenBLAS's threads (2); \`--jobs 2\` gives the first case (which the others wait for) 2 threads and the later ones 1 each, and the idle worker loads the case meanwhile; \`mpirun\` runs with OPENBLAS_NUM_THREADS=1"
   echo "- the dynamics cache is warm for all four ways; it was filled by a first serial study, which took $t_fill s with the 7 dynamics runs"
