@@ -34,6 +34,7 @@ typedef struct coord {
   char **error;  /* message of a failed case */
   char *header;  /* of the first done case's row.csv */
   int ndone, nfailed, nrunning, nprior; /* nprior: done before this run */
+  int workers;                          /* processes or ranks running cases */
   double t0, t_last_write;
   int tty;
 } coord;
@@ -317,11 +318,21 @@ static void fmt_time(double s, char *buf, size_t n) {
 
 static void show_progress(coord *cd, int c_done) {
   if (cd->x->o->quiet) return;
-  int fresh = cd->ndone + cd->nfailed - cd->nprior;
   int left = cd->n - cd->ndone - cd->nfailed;
-  double el = hb_time_s() - cd->t0;
+  /* the time left: the mean case so far for each case to come, less what the running ones
+   * have done, shared by the workers */
+  double sum = 0, now = hb_time_s(), work = 0;
+  int fresh = 0;
+  for (int c = 0; c < cd->n; c++)
+    if (cd->state[c] >= STUDY_DONE && cd->secs[c] > 0) sum += cd->secs[c], fresh++;
   char eta[64] = "?";
-  if (fresh > 0) fmt_time(el / fresh * left, eta, sizeof eta); /* the rate so far, all workers */
+  if (fresh > 0) {
+    double mean = sum / fresh;
+    for (int c = 0; c < cd->n; c++)
+      if (cd->state[c] == STUDY_TODO) work += mean;
+      else if (cd->state[c] == STUDY_RUNNING) work += fmax(mean - (now - cd->t_start[c]), 0);
+    fmt_time(work / (cd->workers > 0 ? cd->workers : 1), eta, sizeof eta);
+  }
   if (cd->tty) {
     fprintf(stderr, "\r  study: %d/%d done, %d running, %d failed; about %s left   ", cd->ndone,
             cd->n, cd->nrunning, cd->nfailed, left ? eta : "0 s");
@@ -878,6 +889,7 @@ int study_run(const study_spec *s, const study_opts *o, int *n_failed, int *is_r
       run_mpi_worker(&x);
     }
     if (ok && rank == 0) {
+      cd.workers = size;
       r = run_mpi_root(&cd, size, err);
       if (r == HB_OK) r = finish_study(&cd, n_failed, err);
     }
@@ -898,6 +910,7 @@ int study_run(const study_spec *s, const study_opts *o, int *n_failed, int *is_r
   r = prepare(&x, err);
   if (r == HB_OK) r = coord_init(&cd, &x, err);
   if (r == HB_OK) {
+    cd.workers = o->jobs;
     if (o->jobs == 1) run_here(&cd);
     else r = run_forked(&cd, o->jobs, err);
   }
