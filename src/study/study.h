@@ -45,6 +45,9 @@ int study_spec_index(const study_spec *s, int c, int k);
  * (normalised index distance) among those before it in that order with the same values of
  * the keys that fix the model; -1 for none (a cold start). */
 int study_spec_order(const study_spec *s, int rank);
+/* The values of the model-fixing keys of case c as one number: cases of equal group share a
+ * loaded case and may warm-start one another. */
+long study_spec_group(const study_spec *s, int c);
 int study_spec_predecessor(const study_spec *s, int c);
 
 typedef struct study_opts {

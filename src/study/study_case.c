@@ -14,6 +14,13 @@
 #include "report/report.h"
 #include "study/study_impl.h"
 
+void study_ctx_init(study_ctx *x) {
+  snprintf(x->dir, sizeof x->dir, "%s", x->o->out);
+  x->width = 1;
+  for (int v = study_spec_num_cases(x->s) - 1; v >= 10; v /= 10) x->width++;
+  x->width = x->width < 3 ? 3 : x->width;
+}
+
 void study_case_id(const study_ctx *x, int c, char *buf, size_t n) {
   snprintf(buf, n, "c%0*d", x->width, c);
 }
@@ -34,16 +41,6 @@ int study_case_sets(const study_ctx *x, int c, const char **sets, char (*buf)[51
     sets[n++] = buf[k];
   }
   return n;
-}
-
-/* Cases with equal values of every model-fixing key share a loaded case. */
-static long group_of(const study_ctx *x, int c) {
-  long g = 0;
-  for (int k = 0; k < study_spec_num_keys(x->s); k++) {
-    const study_key *key = study_spec_key(x->s, k);
-    if (key->fixes_model) g = g * key->n + study_spec_index(x->s, c, k);
-  }
-  return g;
 }
 
 int study_rm_rf(const char *path) {
@@ -254,7 +251,7 @@ static int ensure_case(study_ctx *x, int c, hb_error *err) {
   const char *sets[STUDY_SETS_MAX];
   char buf[STUDY_MAX_KEYS][512];
   int n = study_case_sets(x, c, sets, buf);
-  long g = group_of(x, c);
+  long g = study_spec_group(x->s, c);
   if (x->rc && x->group == g) return run_case_reload(x->rc, x->o->case_path, n, sets, err);
   run_case_destroy(&x->rc);
   HB_CALL(run_case_load(x->o->case_path, n, sets, &x->rc, err));
@@ -310,9 +307,11 @@ static int transient_case(study_ctx *x, int c, const char *part, hb_error *err) 
   return r;
 }
 
-static int write_failed(const char *path, const char *msg) {
+int study_case_write_failed(const study_ctx *x, int c, const char *msg) {
+  char path[4400];
   hb_out o;
   hb_error e2 = {0};
+  study_case_path(x, c, ".failed", path, sizeof path);
   if (hb_out_open(&o, path, &e2) < 0) return -1;
   fprintf(o.f, "%s\n", msg);
   return hb_out_commit(&o, &e2);
@@ -341,6 +340,6 @@ int study_case_run(study_ctx *x, int c) {
   if (r == HB_ERR_INTERRUPT) return STUDY_INTERRUPTED;
   /* the run_case may be half-updated: load it anew for the next case */
   run_case_destroy(&x->rc);
-  write_failed(failed, err.msg[0] ? err.msg : "failed");
+  study_case_write_failed(x, c, err.msg[0] ? err.msg : "failed");
   return STUDY_FAILED;
 }

@@ -47,5 +47,9 @@ int study_case_run(study_ctx *x, int c);
 /* Loads the case of c (mesh, problem, pattern, symbolic analysis) without running it. */
 int study_case_prepare(study_ctx *x, int c, hb_error *err);
 int study_rm_rf(const char *path);
+/* DIR/cases/<id>.failed holding msg (atomically). */
+int study_case_write_failed(const study_ctx *x, int c, const char *msg);
+/* The study directory and the width of case ids (at least 3 digits) from the options. */
+void study_ctx_init(study_ctx *x);
 
 #endif

@@ -157,16 +157,7 @@ static void finish(coord *cd, int c, int status, const char *why) {
     cd->state[c] = STUDY_TODO;
   } else {
     cd->state[c] = STUDY_FAILED, cd->nfailed++;
-    if (why) {
-      char path[4400];
-      hb_out o;
-      hb_error e2 = {0};
-      study_case_path(cd->x, c, ".failed", path, sizeof path);
-      if (hb_out_open(&o, path, &e2) == HB_OK) {
-        fprintf(o.f, "%s\n", why);
-        hb_out_commit(&o, &e2);
-      }
-    }
+    if (why) study_case_write_failed(cd->x, c, why);
     load_error(cd, c, why ? why : "failed (no row written)");
   }
 }
@@ -818,11 +809,7 @@ static int coord_init(coord *cd, study_ctx *x, hb_error *err) {
 
 static int prepare(study_ctx *x, hb_error *err) {
   const study_opts *o = x->o;
-  snprintf(x->dir, sizeof x->dir, "%s", o->out);
-  int n = study_spec_num_cases(x->s);
-  x->width = 1;
-  for (int v = n - 1; v >= 10; v /= 10) x->width++;
-  x->width = x->width < 3 ? 3 : x->width;
+  study_ctx_init(x);
   for (int k = 0; o->profile && k < study_spec_num_keys(x->s); k++) {
     const char *key = study_spec_key(x->s, k)->key;
     if (!strcmp(key, "heat.ambient_c") || !strcmp(key, "run.speed_kmh"))
@@ -880,11 +867,7 @@ int study_run(const study_spec *s, const study_opts *o, int *n_failed, int *is_r
     }
     MPI_Bcast(&ok, 1, MPI_INT, 0, MPI_COMM_WORLD);
     if (ok && rank != 0) {
-      snprintf(x.dir, sizeof x.dir, "%s", o->out);
-      int n = study_spec_num_cases(s);
-      x.width = 1;
-      for (int v = n - 1; v >= 10; v /= 10) x.width++;
-      x.width = x.width < 3 ? 3 : x.width;
+      study_ctx_init(&x);
       if (o->profile) r = case_profile_read(o->profile, &x.prof, err);
       run_mpi_worker(&x);
     }

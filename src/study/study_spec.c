@@ -110,10 +110,11 @@ static int cmp_order(const void *a, const void *b) {
   return x->c - y->c;
 }
 
-static int same_model(const study_spec *s, int a, int b) {
+long study_spec_group(const study_spec *s, int c) {
+  long g = 0;
   for (int k = 0; k < s->nkeys; k++)
-    if (s->keys[k].fixes_model && study_spec_index(s, a, k) != study_spec_index(s, b, k)) return 0;
-  return 1;
+    if (s->keys[k].fixes_model) g = g * s->keys[k].n + study_spec_index(s, c, k);
+  return g;
 }
 
 static double distance(const study_spec *s, int a, int b) {
@@ -154,7 +155,7 @@ static int build_order(study_spec *s, hb_error *err) {
       double dbest = INFINITY;
       for (int j = 0; j < i; j++) {
         int b = s->order[j];
-        if (!same_model(s, b, c)) continue;
+        if (study_spec_group(s, b) != study_spec_group(s, c)) continue;
         double d = distance(s, b, c);
         if (d < dbest - 1e-12) dbest = d, best = b;
       }
