@@ -58,6 +58,32 @@ typedef struct run_node_mean {
   double *w;
 } run_node_mean;
 
+/* The temperatures the heat model reads of a field (K): each a linear functional of it
+ * (surface and volume means, lumped nodes), so that a reduced model can give them. */
+typedef struct run_model_temps {
+  double contact_k[RUN_ROWS];      /* raceways + roller lateral faces (area mean) */
+  double race_outer_k[RUN_ROWS];   /* raceway_outer_<row> (viscosity_at = outer_ring) */
+  double bearing_mean_k[RUN_ROWS]; /* rings, rollers, cage (volume mean) */
+  double inner_cavity_k[RUN_ROWS]; /* cavity_inner_ring_<row> */
+  double outer_cavity_k;           /* cavity_outer_ring */
+  double cavity_k, interior_k;     /* lumped nodes */
+  double ext_k, axle_k, cut_k;     /* axlebox_exterior, axle_exposed, axle_cut */
+  double int_surf_k[RUN_MAX_FILMS]; /* interior_* surfaces */
+} run_model_temps;
+
+/* Every coefficient the run sets on the FE problem (run_model_apply). */
+typedef struct run_coeffs {
+  double flux_w[RUN_ROWS][NSINK];
+  int flux_by_load[RUN_ROWS][NSINK];
+  double weights[RUN_ROWS][HEAT_AZIMUTH_BINS];
+  double g_w_k[RUN_ROWS][NCONTACT];
+  int g_by_load[RUN_ROWS][NCONTACT];
+  double g_bins[RUN_ROWS][NCONTACT][HEAT_AZIMUTH_BINS];
+  double h_role[NROLE];            /* cavity films by role */
+  double h_cav[RUN_MAX_FILMS], h_int[RUN_MAX_FILMS];
+  double h_ext, h_axle, h_cut, h_bore; /* W/m2K; radiation is separate */
+} run_coeffs;
+
 /* The FE loads the run owns, by fem load index (fem_num_bcs order) or heat_map handle. */
 typedef struct run_model {
   heat_map *map;
@@ -77,6 +103,7 @@ typedef struct run_model {
   int contact[RUN_ROWS][NCONTACT];      /* heat_map contact handles of the field pairs, -1 */
   int contact_pair[RUN_ROWS][NCONTACT]; /* their fem pair indices, -1 */
   heat_row_contact_geometry_t contact_geo;
+  run_coeffs coeffs; /* the last update's */
 } run_model;
 
 struct run_case {
@@ -110,6 +137,12 @@ void run_model_contact_geometry(run_case *rc);
  * gives the contact, cavity and surface temperatures); fills res rows, films, power. */
 int run_model_update(run_case *rc, double speed_m_s, double ambient_k, const double *temp_k,
                      run_steady_result *res, hb_error *err);
+/* run_model_update = measure (the temperatures of a field), coeffs (every coefficient from
+ * them: no FE call), apply (onto the FE problem). */
+void run_model_measure(const run_case *rc, const double *temp_k, run_model_temps *mt);
+int run_model_coeffs(run_case *rc, double speed_m_s, double ambient_k, const run_model_temps *mt,
+                     run_steady_result *res, run_coeffs *co, hb_error *err);
+int run_model_apply(run_case *rc, double ambient_k, const run_coeffs *co, hb_error *err);
 double run_model_surface_mean(const run_case *rc, int surface, const double *temp_k);
 void run_model_heat_paths(const run_case *rc, const double *temp_k, run_heat_paths *hp);
 /* Area-weighted mean temperature of row r's contact faces (raceways, roller lateral). */

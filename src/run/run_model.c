@@ -257,7 +257,7 @@ double run_model_contact_temp(const run_case *rc, int r, const double *t) {
  * azimuth), spread over the pair by azimuth where the face stands still (the cup) and
  * uniformly on the rotating cone and rib, as the friction power ([heat] distribution). */
 static int update_contacts(run_case *rc, int r, double omega, double t_contact_k,
-                           run_row_result *out, hb_error *err) {
+                           run_row_result *out, run_coeffs *co, hb_error *err) {
   run_model *md = &rc->model;
   const heat_row_contact_geometry_t *g = &md->contact_geo;
   const dyn_bearing_params *bp = &rc->dyn.model.bearing;
@@ -268,48 +268,44 @@ static int update_contacts(run_case *rc, int r, double omega, double t_contact_k
   double v_rib = (omega - dyn_bearing_cage_speed(bp, omega)) * g->rib_radius_m,
          v_end = heat_roller_spin(omega, bp->pitch_diameter_m, bp->roller_diameter_m, a_m) *
                  g->rib_offset_m;
-  double gb[NCONTACT][HEAT_AZIMUTH_BINS], sum[NCONTACT] = {0, 0, 0}, qmax = 0;
+  double (*gb)[HEAT_AZIMUTH_BINS] = co->g_bins[r];
+  double sum[NCONTACT] = {0, 0, 0}, qmax = 0;
   const double *q = rc->rows[r].bins;
   for (int b = 0; b < HEAT_AZIMUTH_BINS; b++) {
-    heat_contact_result ci, co, cf;
+    heat_contact_result ci, co_, cf;
     heat_line_contact(rc->contact_model, out->power.c_i * q[b], g->length_m, g->radius_inner_m, u,
                       &oil, &ci);
-    heat_line_contact(rc->contact_model, q[b], g->length_m, g->radius_outer_m, u, &oil, &co);
+    heat_line_contact(rc->contact_model, q[b], g->length_m, g->radius_outer_m, u, &oil, &co_);
     heat_point_contact(rc->contact_model, out->power.c_f * q[b], g->rib_rx_m, g->rib_ry_m, v_rib,
                        v_end, &oil, &cf);
-    gb[CONTACT_INNER][b] = ci.g_w_k, gb[CONTACT_OUTER][b] = co.g_w_k, gb[CONTACT_RIB][b] = cf.g_w_k;
+    gb[CONTACT_INNER][b] = ci.g_w_k, gb[CONTACT_OUTER][b] = co_.g_w_k, gb[CONTACT_RIB][b] = cf.g_w_k;
     for (int c = 0; c < NCONTACT; c++) sum[c] += gb[c][b];
     if (q[b] > qmax) qmax = q[b], out->film_peak_m = ci.film_m, out->g_peak_w_k = ci.g_w_k;
   }
   for (int c = 0; c < NCONTACT; c++) {
     out->g_contact_w_k[c] = md->contact[r][c] >= 0
                                 ? bp->rollers_per_row * sum[c] / HEAT_AZIMUTH_BINS : 0;
-    if (md->contact[r][c] < 0) continue;
-    int by_load = c == CONTACT_OUTER ? rc->heat.distribution != RUN_DIST_UNIFORM
-                                     : rc->heat.distribution == RUN_DIST_AZIMUTH_ALL;
-    HB_CALL(heat_map_set_contact(md->map, md->contact[r][c], out->g_contact_w_k[c],
-                                 by_load && rc->have_bins ? gb[c] : NULL, err));
+    co->g_w_k[r][c] = out->g_contact_w_k[c];
+    co->g_by_load[r][c] = (c == CONTACT_OUTER ? rc->heat.distribution != RUN_DIST_UNIFORM
+                                              : rc->heat.distribution == RUN_DIST_AZIMUTH_ALL) &&
+                          rc->have_bins;
   }
   return HB_OK;
 }
 
 /* Temperature of row r where the SKF viscosity is taken at reference `at`. */
-static double viscosity_temp(const run_case *rc, heat_viscosity_ref at, int r, const double *t,
-                             double t_contact) {
+static double viscosity_temp(heat_viscosity_ref at, int r, const run_model_temps *t) {
   switch (at) {
-  case HEAT_NU_OUTER_RING: {
-    int s = rc->model.contact_surf[r][1]; /* raceway_outer_<row> */
-    return s >= 0 ? run_model_surface_mean(rc, s, t) : t_contact;
-  }
-  case HEAT_NU_BEARING_MEAN: return node_mean(&rc->model.bearing_mean[r], t);
-  default: return t_contact;
+  case HEAT_NU_OUTER_RING: return t->race_outer_k[r];
+  case HEAT_NU_BEARING_MEAN: return t->bearing_mean_k[r];
+  default: return t->contact_k[r];
   }
 }
 
 /* The band's moment of row r (run.h): the smallest (LOW) or largest (HIGH) over the axial
  * rules induced / seed003 and the three viscosity references, with the band's constants. */
-static int band_moment(run_case *rc, int r, double omega, const double *t, run_row_result *out,
-                       hb_error *err) {
+static int band_moment(run_case *rc, int r, double omega, const run_model_temps *t,
+                       run_row_result *out, hb_error *err) {
   static const heat_axial_rule rules[2] = {HEAT_AXIAL_INDUCED, HEAT_AXIAL_SEED003};
   static const heat_viscosity_ref refs[3] = {HEAT_NU_OUTER_RING, HEAT_NU_BEARING_MEAN,
                                              HEAT_NU_CONTACT};
@@ -318,7 +314,7 @@ static int band_moment(run_case *rc, int r, double omega, const double *t, run_r
     for (int v = 0; v < 3; v++) {
       heat_friction_params q;
       heat_friction_band_params(&rc->friction, high, rules[k], &q);
-      double tv = viscosity_temp(rc, refs[v], r, t, out->contact_temp_k);
+      double tv = viscosity_temp(refs[v], r, t);
       double nu = heat_walther_nu(&rc->walther, tv);
       heat_moment_terms m;
       HB_CALL(heat_row_moment_from_loads(&q, &rc->geometry, &rc->rows[r].band[high][k], omega,
@@ -331,14 +327,14 @@ static int band_moment(run_case *rc, int r, double omega, const double *t, run_r
 
 /* One row: viscosity, SKF moment, split (with the bearing damping's power), azimuth weights;
  * sets its fluxes. */
-static int update_row(run_case *rc, int r, double omega, const double *t, run_row_result *out,
-                      hb_error *err) {
+static int update_row(run_case *rc, int r, double omega, const run_model_temps *t,
+                      run_row_result *out, run_coeffs *co, hb_error *err) {
   run_model *md = &rc->model;
-  out->contact_temp_k = run_model_contact_temp(rc, r, t);
+  out->contact_temp_k = t->contact_k[r];
   const heat_row_loads *ld = &rc->rows[r].loads;
   out->fr_mean_n = ld->fr_mean_n, out->fa_mean_n = ld->fa_mean_n, out->fr_rms_n = ld->fr_rms_n;
   if (rc->band == RUN_BAND_NOMINAL) {
-    out->viscosity_temp_k = viscosity_temp(rc, rc->friction.viscosity_at, r, t, out->contact_temp_k);
+    out->viscosity_temp_k = viscosity_temp(rc->friction.viscosity_at, r, t);
     out->viscosity_m2_s = heat_walther_nu(&rc->walther, out->viscosity_temp_k);
     HB_CALL(heat_row_moment_from_loads(&rc->friction, &rc->geometry, ld, omega,
                                        out->viscosity_m2_s, &out->moment, err));
@@ -363,33 +359,26 @@ static int update_row(run_case *rc, int r, double omega, const double *t, run_ro
                          pw->roller_end_w, pw->rib_w,        pw->seal_lip_w,
                          pw->seal_counterface_w};
   for (int k = 0; k < NSINK; k++) {
-    if (md->flux[r][k] < 0) continue;
-    int by_load = k == SINK_RACE_OUT ? rc->heat.distribution != RUN_DIST_UNIFORM
-                                     : rc->heat.distribution == RUN_DIST_AZIMUTH_ALL &&
-                                           k <= SINK_RIB;
-    HB_CALL(heat_map_set_flux(md->map, md->flux[r][k], watts[k], by_load ? w : NULL, err));
+    co->flux_w[r][k] = md->flux[r][k] < 0 ? 0 : watts[k];
+    co->flux_by_load[r][k] = w && (k == SINK_RACE_OUT ? rc->heat.distribution != RUN_DIST_UNIFORM
+                                                      : rc->heat.distribution == RUN_DIST_AZIMUTH_ALL &&
+                                                            k <= SINK_RIB);
   }
-  return update_contacts(rc, r, omega, out->contact_temp_k, out, err);
-}
-
-static double mean_or(const run_case *rc, int s, const double *t, double def) {
-  return s >= 0 ? run_model_surface_mean(rc, s, t) : def;
+  memcpy(co->weights[r], out->weights, sizeof co->weights[r]);
+  return update_contacts(rc, r, omega, out->contact_temp_k, out, co, err);
 }
 
 /* Cavity films (seed 003 eqs. (20), (23), (24)) in the base oil at the cavity node's T. */
-static int update_cavity_films(run_case *rc, double omega, const double *t, run_films *f,
-                               hb_error *err) {
+static int cavity_films(run_case *rc, double omega, const run_model_temps *t, run_films *f,
+                        run_coeffs *co, hb_error *err) {
   run_model *md = &rc->model;
-  fem_problem *p = case_problem(rc->thermal);
   const dyn_bearing_params *b = &rc->dyn.model.bearing;
-  double t_cav = fem_lumped_temp(p, t, md->cav_node);
+  double t_cav = t->cavity_k;
   heat_fluid oil;
   HB_CALL(heat_lubricant_props(&rc->lube, t_cav, &oil, err));
   double r_in = 0.5 * (b->pitch_diameter_m - b->roller_diameter_m),
          r_out = 0.5 * (b->pitch_diameter_m + b->roller_diameter_m);
-  double t_in = 0.5 * (mean_or(rc, md->surf_inner[0], t, t_cav) +
-                       mean_or(rc, md->surf_inner[1], t, t_cav)),
-         t_out = mean_or(rc, md->surf_outer, t, t_cav);
+  double t_in = 0.5 * (t->inner_cavity_k[0] + t->inner_cavity_k[1]), t_out = t->outer_cavity_k;
   double w_cage = dyn_bearing_cage_speed(b, omega),
          w_roll = heat_roller_spin(omega, b->pitch_diameter_m, b->roller_diameter_m,
                                    b->alpha0_rad);
@@ -402,81 +391,126 @@ static int update_cavity_films(run_case *rc, double omega, const double *t, run_
                                          t_out - t_cav);
   double h_role[NROLE] = {f->inner_ring_h_w_m2k, f->roller_h_w_m2k, f->cage_h_w_m2k,
                           f->outer_ring_h_w_m2k, f->seal_h_w_m2k};
-  for (int i = 0; i < md->n_cav; i++) {
-    double h = h_role[md->cav_role[i]];
-    if (!isfinite(h) || h < 0)
-      return hb_fail(err, HB_ERR_NUMERIC, "run: film coefficient %g W/m2K on %s", h,
-                     mesh_surface_name(case_mesh(rc->thermal), md->cav_surface[i]));
-    HB_CALL(fem_problem_set_film_to_node(p, md->cav_load[i], h, err));
+  for (int k = 0; k < NROLE; k++) {
+    if (!isfinite(h_role[k]) || h_role[k] < 0)
+      return hb_fail(err, HB_ERR_NUMERIC, "run: cavity film coefficient %g W/m2K", h_role[k]);
+    co->h_role[k] = h_role[k];
   }
+  for (int i = 0; i < md->n_cav; i++) co->h_cav[i] = h_role[md->cav_role[i]];
   return HB_OK;
 }
 
 /* Outside, in air at the film temperature (heat.h): the box exterior as a bluff body in
  * cross-flow with natural convection as its floor, radiation to the ambient; the exposed axle
  * as a rotating shaft; the cut as the wheelset beyond it; the fixed bore film. */
-static int update_outside(run_case *rc, double speed, double ta, const double *t, run_films *f,
-                          hb_error *err) {
+static int outside_films(run_case *rc, double speed, double ta, const run_model_temps *t,
+                         run_films *f, run_coeffs *co, hb_error *err) {
   run_model *md = &rc->model;
-  const run_heat_opts *h = &rc->heat;
-  fem_problem *p = case_problem(rc->thermal);
   double omega = speed / rc->dyn.model.vehicle.wheel_radius_m;
   heat_fluid air;
-  double t_ext = run_model_surface_mean(rc, md->surf_ext, t);
-  HB_CALL(heat_air_props(&rc->air, 0.5 * (t_ext + ta), &air, err));
-  f->exterior_h_w_m2k = heat_film_exterior(&rc->films, &air, speed, md->box_radius_m, t_ext - ta);
-  HB_CALL(fem_problem_set_film(p, md->ext_film, f->exterior_h_w_m2k, ta, err));
-  if (md->ext_rad >= 0)
-    HB_CALL(fem_problem_set_radiation(p, md->ext_rad, h->emissivity_exterior, ta, err));
+  HB_CALL(heat_air_props(&rc->air, 0.5 * (t->ext_k + ta), &air, err));
+  f->exterior_h_w_m2k = heat_film_exterior(&rc->films, &air, speed, md->box_radius_m, t->ext_k - ta);
+  co->h_ext = f->exterior_h_w_m2k;
+  co->h_axle = co->h_cut = 0;
   if (md->axle_film >= 0) {
-    double tx = run_model_surface_mean(rc, md->axle_surf, t);
-    HB_CALL(heat_air_props(&rc->air, 0.5 * (tx + ta), &air, err));
+    HB_CALL(heat_air_props(&rc->air, 0.5 * (t->axle_k + ta), &air, err));
     f->axle_exposed_h_w_m2k =
-        heat_film_shaft(&rc->films, &air, speed, omega, md->axle_radius_m, tx - ta);
-    HB_CALL(fem_problem_set_film(p, md->axle_film, f->axle_exposed_h_w_m2k, ta, err));
+        heat_film_shaft(&rc->films, &air, speed, omega, md->axle_radius_m, t->axle_k - ta);
+    co->h_axle = f->axle_exposed_h_w_m2k;
   }
   if (md->cut_film >= 0) {
-    double tc = run_model_surface_mean(rc, md->surf_cut, t);
-    HB_CALL(heat_air_props(&rc->air, 0.5 * (tc + ta), &air, err));
-    heat_axle_continuation_eval(&rc->films, &rc->wheelset, &air, speed, omega, tc - ta,
+    HB_CALL(heat_air_props(&rc->air, 0.5 * (t->cut_k + ta), &air, err));
+    heat_axle_continuation_eval(&rc->films, &rc->wheelset, &air, speed, omega, t->cut_k - ta,
                                 &f->continuation);
     f->axle_cut_h_w_m2k = f->continuation.g_cut_w_k / md->cut_area_m2;
-    HB_CALL(fem_problem_set_film(p, md->cut_film, f->axle_cut_h_w_m2k, ta, err));
+    co->h_cut = f->axle_cut_h_w_m2k;
   }
-  if (md->bore_film >= 0)
-    HB_CALL(fem_problem_set_film(p, md->bore_film, h->h_axle_bore_w_m2k, ta, err));
+  co->h_bore = rc->heat.h_axle_bore_w_m2k;
   return HB_OK;
 }
 
 /* Box interior: natural convection plus radiation across the enclosure, each surface to the
  * interior node's temperature, linearised symmetrically: h_r = eps sigma (T_s^2 + T_n^2)
  * (T_s + T_n) at the surface's mean and the node's temperature (seed 003 eq. (26)). */
-static int update_interior_films(run_case *rc, const double *t, hb_error *err) {
+static void interior_films(run_case *rc, const run_model_temps *t, run_coeffs *co) {
+  run_model *md = &rc->model;
+  for (int i = 0; i < md->n_int; i++)
+    co->h_int[i] = rc->heat.h_interior_w_m2k +
+                   (rc->heat.emissivity_interior > 0
+                        ? heat_radiation_h(rc->heat.emissivity_interior, t->int_surf_k[i],
+                                           t->interior_k)
+                        : 0);
+}
+
+static double mean_or(const run_case *rc, int s, const double *t, double def) {
+  return s >= 0 ? run_model_surface_mean(rc, s, t) : def;
+}
+
+void run_model_measure(const run_case *rc, const double *t, run_model_temps *mt) {
+  const run_model *md = &rc->model;
+  const fem_problem *p = case_problem(rc->thermal);
+  mt->cavity_k = fem_lumped_temp(p, t, md->cav_node);
+  mt->interior_k = fem_lumped_temp(p, t, md->int_node);
+  for (int r = 0; r < RUN_ROWS; r++) {
+    mt->contact_k[r] = run_model_contact_temp(rc, r, t);
+    mt->race_outer_k[r] = mean_or(rc, md->contact_surf[r][1], t, mt->contact_k[r]);
+    mt->bearing_mean_k[r] = node_mean(&md->bearing_mean[r], t);
+    mt->inner_cavity_k[r] = mean_or(rc, md->surf_inner[r], t, mt->cavity_k);
+  }
+  mt->outer_cavity_k = mean_or(rc, md->surf_outer, t, mt->cavity_k);
+  mt->ext_k = run_model_surface_mean(rc, md->surf_ext, t);
+  mt->axle_k = mean_or(rc, md->axle_surf, t, mt->ext_k);
+  mt->cut_k = mean_or(rc, md->surf_cut, t, mt->ext_k);
+  for (int i = 0; i < md->n_int; i++) mt->int_surf_k[i] = run_model_surface_mean(rc, md->int_surface[i], t);
+}
+
+int run_model_coeffs(run_case *rc, double speed, double ta, const run_model_temps *t,
+                     run_steady_result *res, run_coeffs *co, hb_error *err) {
+  double omega = speed / rc->dyn.model.vehicle.wheel_radius_m;
+  res->power_w = 0;
+  for (int r = 0; r < RUN_ROWS; r++) {
+    HB_CALL(update_row(rc, r, omega, t, &res->row[r], co, err));
+    res->power_w += res->row[r].power.total_w;
+  }
+  HB_CALL(cavity_films(rc, omega, t, &res->films, co, err));
+  HB_CALL(outside_films(rc, speed, ta, t, &res->films, co, err));
+  interior_films(rc, t, co);
+  res->cavity_temp_k = t->cavity_k;
+  return HB_OK;
+}
+
+int run_model_apply(run_case *rc, double ta, const run_coeffs *co, hb_error *err) {
   run_model *md = &rc->model;
   fem_problem *p = case_problem(rc->thermal);
-  double tn = fem_lumped_temp(p, t, md->int_node);
-  for (int i = 0; i < md->n_int; i++) {
-    double ts = run_model_surface_mean(rc, md->int_surface[i], t);
-    double h = rc->heat.h_interior_w_m2k +
-               (rc->heat.emissivity_interior > 0 ? heat_radiation_h(rc->heat.emissivity_interior, ts, tn) : 0);
-    HB_CALL(fem_problem_set_film_to_node(p, md->int_load[i], h, err));
+  for (int r = 0; r < RUN_ROWS; r++) {
+    for (int k = 0; k < NSINK; k++)
+      if (md->flux[r][k] >= 0)
+        HB_CALL(heat_map_set_flux(md->map, md->flux[r][k], co->flux_w[r][k],
+                                  co->flux_by_load[r][k] ? co->weights[r] : NULL, err));
+    for (int c = 0; c < NCONTACT; c++)
+      if (md->contact[r][c] >= 0)
+        HB_CALL(heat_map_set_contact(md->map, md->contact[r][c], co->g_w_k[r][c],
+                                     co->g_by_load[r][c] ? co->g_bins[r][c] : NULL, err));
   }
+  for (int i = 0; i < md->n_cav; i++)
+    HB_CALL(fem_problem_set_film_to_node(p, md->cav_load[i], co->h_cav[i], err));
+  HB_CALL(fem_problem_set_film(p, md->ext_film, co->h_ext, ta, err));
+  if (md->ext_rad >= 0)
+    HB_CALL(fem_problem_set_radiation(p, md->ext_rad, rc->heat.emissivity_exterior, ta, err));
+  if (md->axle_film >= 0) HB_CALL(fem_problem_set_film(p, md->axle_film, co->h_axle, ta, err));
+  if (md->cut_film >= 0) HB_CALL(fem_problem_set_film(p, md->cut_film, co->h_cut, ta, err));
+  if (md->bore_film >= 0) HB_CALL(fem_problem_set_film(p, md->bore_film, co->h_bore, ta, err));
+  for (int i = 0; i < md->n_int; i++)
+    HB_CALL(fem_problem_set_film_to_node(p, md->int_load[i], co->h_int[i], err));
   return HB_OK;
 }
 
 int run_model_update(run_case *rc, double speed, double ta, const double *t,
                      run_steady_result *res, hb_error *err) {
-  double omega = speed / rc->dyn.model.vehicle.wheel_radius_m;
-  res->power_w = 0;
-  for (int r = 0; r < RUN_ROWS; r++) {
-    HB_CALL(update_row(rc, r, omega, t, &res->row[r], err));
-    res->power_w += res->row[r].power.total_w;
-  }
-  HB_CALL(update_cavity_films(rc, omega, t, &res->films, err));
-  HB_CALL(update_outside(rc, speed, ta, t, &res->films, err));
-  HB_CALL(update_interior_films(rc, t, err));
-  res->cavity_temp_k = fem_lumped_temp(case_problem(rc->thermal), t, rc->model.cav_node);
-  return HB_OK;
+  run_model_temps mt;
+  run_model_measure(rc, t, &mt);
+  HB_CALL(run_model_coeffs(rc, speed, ta, &mt, res, &rc->model.coeffs, err));
+  return run_model_apply(rc, ta, &rc->model.coeffs, err);
 }
 
 /* Where the heat goes (run.h): the outside loads' powers, the cavity's film into the outer
