@@ -30,6 +30,10 @@ find_library(OPENBLAS_LIB NAMES openblas PATHS /usr/lib/x86_64-linux-gnu/openbla
 find_path(SUNDIALS_INCLUDE_DIR ida/ida.h REQUIRED)
 find_library(SUNDIALS_IDA_LIB sundials_ida REQUIRED)
 find_library(SUNDIALS_NVECSERIAL_LIB sundials_nvecserial REQUIRED)
+# the reduced-order model (fem_rom.c): CVODE with SUNDIALS' dense matrix and solver
+find_library(SUNDIALS_CVODE_LIB sundials_cvode REQUIRED)
+find_library(SUNDIALS_DENSE_LIB sundials_sunlinsoldense REQUIRED)
+find_library(SUNDIALS_DENSEMAT_LIB sundials_sunmatrixdense REQUIRED)
 find_library(GSL_LIB gsl REQUIRED)
 find_library(GSLCBLAS_LIB gslcblas REQUIRED)
 find_library(CSV_LIB csv REQUIRED)
@@ -43,6 +47,7 @@ target_compile_definitions(hotbox_lib PUBLIC _POSIX_C_SOURCE=200809L
                            HOTBOX_VERSION="${PROJECT_VERSION}")
 target_link_libraries(hotbox_lib PUBLIC PkgConfig::ASSIMP PkgConfig::INIH PkgConfig::PLPLOT PkgConfig::FFTW ${CHOLMOD_LIB}
                       ${SUITESPARSECONFIG_LIB} ${OPENBLAS_LIB} ${SUNDIALS_IDA_LIB}
+                      ${SUNDIALS_CVODE_LIB} ${SUNDIALS_DENSE_LIB} ${SUNDIALS_DENSEMAT_LIB}
                       ${SUNDIALS_NVECSERIAL_LIB} ${GSL_LIB} ${OPENBLAS_LIB} ${CSV_LIB} m)
 
 # hotbox study under mpirun (README "Studies"): optional, OpenMPI from Debian

@@ -47,6 +47,9 @@ typedef struct cli {
   const char *vary[STUDY_MAX_KEYS + 1];
   int nvary;
   int jobs, force;
+  const char *compare, *recordings, *train, *effect;
+  int rebuild;
+  long days, seed;
 } cli;
 
 static const char USAGE[] =
@@ -65,6 +68,8 @@ static const char USAGE[] =
     "  run CASE          steady coupled run (dynamics -> SKF friction -> FE), --band\n"
     "  transient CASE    coupled run over an operating profile (--profile CSV)\n"
     "  study CASE        a sweep of runs over --vary KEY=SPEC grids, in parallel, resumable\n"
+    "  rom CASE          the case's reduced-order model (built once, stored) over a profile,\n"
+    "                    against a full transient's history with --compare\n"
     "  mesh              generate the axle-box bearing mesh (or a block), or import a mesh;\n"
     "                    report its parts and quality, write it as OBJ (import convention),\n"
     "                    its observation nodes as CSV, and/or VTU\n"
@@ -124,6 +129,22 @@ static const char USAGE_TRANSIENT[] =
     "  --resume       continue from DIR/checkpoint.bin (same case and profile)\n"
     "  --set, --out, --quiet as for run\n"
     "Ctrl-C stops at the next history row and keeps everything written up to it (exit 130).\n";
+
+static const char USAGE_ROM[] =
+    "usage: hotbox rom CASE --profile CSV [--compare HISTORY.csv] [--rebuild]\n"
+    "                  [--set section.key=value ...] [--out DIR] [--quiet]\n"
+    "\n"
+    "The case's reduced-order model of its coupled transient (README \"Reduced-order model\"):\n"
+    "built from the FE matrices at the case's steady field (moment matching, POD, size by an\n"
+    "error estimate) and stored in [heat] cache_dir, or loaded from there; then run over the\n"
+    "profile at 1-minute steps from a cold start. Writes DIR/history.csv (as transient's\n"
+    "without cavity_c) and DIR/summary.json (basis size, error estimate against size,\n"
+    "timings). Default DIR: results/<case>/rom.\n"
+    "options:\n"
+    "  --profile CSV        the operating profile (required)\n"
+    "  --compare HISTORY    a transient's history.csv of the same case and profile: the\n"
+    "                       largest |ROM - full| per observation node goes to summary.json\n"
+    "  --rebuild            build the model anew even when a stored one matches\n";
 
 static const char USAGE_CCX[] =
     "usage: hotbox export-ccx CASE [--set section.key=value ...] --out DIR\n"
@@ -219,6 +240,7 @@ static const char *usage_of(const char *cmd) {
   if (!strcmp(cmd, "dynamics")) return USAGE_DYNAMICS;
   if (!strcmp(cmd, "run")) return USAGE_RUN;
   if (!strcmp(cmd, "transient")) return USAGE_TRANSIENT;
+  if (!strcmp(cmd, "rom")) return USAGE_ROM;
   if (!strcmp(cmd, "study")) return USAGE_STUDY;
   return NULL;
 }
@@ -253,6 +275,9 @@ static int parse_args(int argc, char **argv, cli *a) {
       continue;
     } else if (!strcmp(s, "--band") && (!strcmp(a->command, "run") || !strcmp(a->command, "study"))) {
       a->band = 1;
+      continue;
+    } else if (!strcmp(s, "--rebuild")) {
+      a->rebuild = 1;
       continue;
     } else if (!strcmp(s, "--force") && !strcmp(a->command, "study")) {
       a->force = 1;
@@ -296,6 +321,7 @@ static int parse_args(int argc, char **argv, cli *a) {
     else if (!strcmp(s, "--params")) value = &a->params;
     else if (!strcmp(s, "--level")) value = &a->level;
     else if (!strcmp(s, "--profile")) value = &a->profile;
+    else if (!strcmp(s, "--compare")) value = &a->compare;
     else if (s[0] == '-') {
       char msg[256];
       snprintf(msg, sizeof msg, "unknown option '%s'", s);
@@ -1095,6 +1121,47 @@ done:
 
 /* ---- study ---------------------------------------------------------------------------- */
 
+/* ---- rom ------------------------------------------------------------------------------ */
+
+static int cmd_rom(const cli *a) {
+  if (!a->positional) return usage_error("rom needs a CASE file", USAGE_ROM);
+  if (!a->profile) return usage_error("rom needs --profile CSV", USAGE_ROM);
+  hb_error err = {0};
+  run_case *rc = NULL;
+  case_profile *prof = NULL;
+  run_rom *rom = NULL;
+  int status = 1;
+  if (case_profile_read(a->profile, &prof, &err) < 0) goto done;
+  if (run_case_load(a->positional, a->nset, a->sets, &rc, &err) < 0) goto done;
+  run_opts o = {.log = a->quiet ? NULL : stderr};
+  run_rom_opts ro = {.rebuild = a->rebuild};
+  if (run_rom_get(rc, &o, &ro, &rom, &err) < 0) goto done;
+  char dir[4200];
+  snprintf(dir, sizeof dir, "%s/rom", run_case_output_dir(rc));
+  const char *out = a->out ? a->out : dir;
+  double worst = 0;
+  double t0 = hb_time_s();
+    if (run_rom_profile(rc, rom, prof, 60, out, a->compare, &worst, &err) < 0) goto done;
+  fem_rom_info in;
+  fem_rom_get_info(run_rom_model(rom), &in);
+  if (!a->quiet) {
+    printf("rom %s: %d basis vectors of %d candidates (estimate %.3g K, steady check %.3g K), "
+           "%s in %.1f s; profile of %.0f s simulated in %.3f s\n",
+           case_name(run_case_thermal(rc)), in.dim, in.candidates, in.est_err, in.steady_err,
+           run_rom_from_cache(rom) ? "loaded" : "built", run_rom_time_s(rom),
+           case_profile_duration_s(prof), hb_time_s() - t0);
+    if (a->compare) printf("  against %s: max |ROM - full| = %.4f K\n", a->compare, worst);
+    printf("  wrote %s/{history.csv,summary.json}\n", out);
+  }
+  status = 0;
+done:
+  if (status == 1) fail(&err);
+  run_rom_destroy(&rom);
+  run_case_destroy(&rc);
+  case_profile_destroy(&prof);
+  return status;
+}
+
 static int cmd_study(const cli *a) {
   if (!a->positional) return usage_error("study needs a CASE file", USAGE_STUDY);
   if (!a->out) return usage_error("study needs --out DIR", USAGE_STUDY);
@@ -1154,5 +1221,6 @@ int main(int argc, char **argv) {
   if (!strcmp(a.command, "run")) return cmd_run(&a);
   if (!strcmp(a.command, "transient")) return cmd_transient(&a);
   if (!strcmp(a.command, "study")) return cmd_study(&a);
+  if (!strcmp(a.command, "rom")) return cmd_rom(&a);
   return cmd_mesh(&a);
 }

@@ -121,6 +121,23 @@ int hb_mkdir_p(const char *dir, hb_error *err) {
   return HB_OK;
 }
 
+uint64_t hb_fnv1a(uint64_t h, const void *data, size_t n) {
+  const unsigned char *b = data;
+  for (size_t i = 0; i < n; i++) h = (h ^ b[i]) * 0x100000001b3ULL;
+  return h;
+}
+
+int hb_fnv1a_file(uint64_t *h, const char *path, hb_error *err) {
+  FILE *f = fopen(path, "rb");
+  if (!f) return hb_fail(err, HB_ERR_IO, "%s: cannot read", path);
+  unsigned char buf[65536];
+  size_t n;
+  while ((n = fread(buf, 1, sizeof buf, f)) > 0) *h = hb_fnv1a(*h, buf, n);
+  int bad = ferror(f);
+  fclose(f);
+  return bad ? hb_fail(err, HB_ERR_IO, "%s: read failed", path) : HB_OK;
+}
+
 double hb_time_s(void) {
   struct timespec ts;
   clock_gettime(CLOCK_MONOTONIC, &ts);

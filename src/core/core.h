@@ -72,6 +72,12 @@ void hb_out_abort(hb_out *o);
 /* mkdir -p; ok if it exists. */
 int hb_mkdir_p(const char *dir, hb_error *err);
 
+/* 64-bit FNV-1a of n bytes continuing from h (start: HB_FNV_OFFSET), for cache keys. */
+#define HB_FNV_OFFSET 0xcbf29ce484222325ULL
+uint64_t hb_fnv1a(uint64_t h, const void *data, size_t n);
+/* The same over the bytes of a file (HB_ERR_IO when it cannot be read). */
+int hb_fnv1a_file(uint64_t *h, const char *path, hb_error *err);
+
 /* Wall-clock seconds (monotonic). */
 double hb_time_s(void);
 
@@ -93,6 +99,16 @@ long hb_peak_rss_bytes(void);
 typedef int (*hb_csv_row_fn)(int line, int ncols, const char *const *fields, void *user,
                              hb_error *err);
 int hb_csv_read(const char *path, int max_cols, hb_csv_row_fn row, void *user, hb_error *err);
+/* hb_csv_read for files with a commented preamble, fed to libcsv line by line: lines
+ * starting with '#' before the first row go unparsed (commas and quotes in them are text) to
+ * comment() with their line number and text without the line end (NULL comment: skipped);
+ * blank lines there are skipped; a UTF-8 byte-order mark is dropped. The line numbers given
+ * to row() are physical lines of the file (blank and comment lines counted; a row continued
+ * by a quoted newline gets the line it ends on). comment() returns HB_OK or an error it has
+ * set (which stops the read). */
+typedef int (*hb_csv_comment_fn)(int line, const char *text, void *user, hb_error *err);
+int hb_csv_read_commented(const char *path, int max_cols, hb_csv_comment_fn comment,
+                          hb_csv_row_fn row, void *user, hb_error *err);
 /* The whole of s as a finite double: HB_OK, else HB_ERR_PARSE (no message set). */
 int hb_parse_double(const char *s, double *out);
 

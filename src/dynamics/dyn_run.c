@@ -12,16 +12,11 @@
 
 #include "dynamics/dynamics.h"
 
-#define FNV_OFFSET 0xcbf29ce484222325ULL
-#define FNV_PRIME 0x100000001b3ULL
+#define FNV_OFFSET HB_FNV_OFFSET
 #define KEY_MAX 8192
 static const char MAGIC[8] = {'H', 'B', 'D', 'Y', 'N', 'R', 'U', 'N'};
 
-static uint64_t fnv1a(const void *data, size_t n, uint64_t h) {
-  const unsigned char *b = data;
-  for (size_t i = 0; i < n; i++) h = (h ^ b[i]) * FNV_PRIME;
-  return h;
-}
+static uint64_t fnv1a(const void *data, size_t n, uint64_t h) { return hb_fnv1a(h, data, n); }
 
 /* ---- canonical key ------------------------------------------------------------------ */
 

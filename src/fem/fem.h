@@ -450,4 +450,102 @@ int fem_get_material(const fem_problem *p, int part, fem_material *mat, hb_error
  * o->name pointing into p; fem_add_pair with them builds the same pair. */
 int fem_get_pair_opts(const fem_problem *p, int i, fem_pair_opts *o, hb_error *err);
 
+/* ---- reduced-order model (fem_rom.c) ---------------------------------------------------
+ * A linear parametric model of n unknowns with affine coefficients:
+ *   M T' + (K_0 + sum_i theta_i(t) K_i) T = sum_j u_j(t) b_j,   outputs z_k = c_k . T,
+ * M, K_0, K_i symmetric (CSC lower triangles in one sparsity pattern: what fem_capacity and
+ * fem_tangent give, so that a film's unit matrix is the difference of two tangents),
+ * theta_i >= 0 (film coefficients, contact conductances by their reference, ...), u_j the
+ * inputs (powers, theta_i T_sink of a film's sink). Nonlinear dependences (friction on the
+ * oil temperature, films on surface temperatures) are the caller's: it evaluates theta and
+ * u from the outputs at each step (fem_rom_sim).
+ * Basis V (n x r, V' M V = I): the uniform field first (exact when every film to a fixed
+ * sink has its sink vector among the inputs: K(theta) 1 = sum theta_i f_i), then multi-point
+ * rational moment matching: at each training point theta^s and real shift sigma in
+ * {0, 1/1 h, 1/10 min, 1/2 min, 1/30 s} (the first `moments`) the block (K(theta^s) +
+ * sigma M)^-1 B, factored by CHOLMOD, each input's
+ * column scaled by its typical magnitude u_ref_j, M-orthonormalised (modified Gram-Schmidt,
+ * twice, dependent vectors deflated) and compressed by an SVD of the snapshots' coordinates
+ * (POD in the M inner product). Size: the smallest r whose error estimate is below tol_k,
+ * the estimate being max over the training and check points and the frequencies
+ * 0, 2 pi / 4 h, 2 pi / 30 min, 2 pi / 5 min of |H_r(i w) - H_full(i w)| u_ref_j over every
+ * output and input, H_r the transfer function of the first r basis vectors and H_full that
+ * of all candidates. The exact steady error at the check points (full CHOLMOD solves) is
+ * measured too (fem_rom_info.steady_err_k). */
+typedef struct fem_rom fem_rom;
+
+typedef struct fem_rom_spec {
+  hb_int n;                      /* unknowns (fem_num_dofs) */
+  const hb_int *colptr, *rowidx; /* the shared pattern (lower triangle) */
+  const double *m_val, *k0_val;  /* capacity and K_0 values in it */
+  int nk;
+  const double *const *k_val;    /* nk unit matrices K_i */
+  int nb;
+  const double *const *b;        /* nb input vectors (n each) */
+  const double *u_ref;           /* nb typical magnitudes (> 0) */
+  int nc;
+  const double *const *c;        /* nc output functionals (n each) */
+  int ns;
+  const double *theta_train;     /* ns x nk training points (Krylov expansion) */
+  int nv;
+  const double *theta_check;     /* nv x nk check points of the estimate (may be 0) */
+  int moments;                   /* shifts per training point, 1..5; default (0) 4 */
+  double tol_k;                  /* default (0) 0.01 (output units per u_ref) */
+  int max_dim;                   /* candidates kept at most; default (0) 400 */
+} fem_rom_spec;
+
+#define FEM_ROM_MAX_CURVE 64
+typedef struct fem_rom_info {
+  int dim;            /* r chosen */
+  int candidates;     /* M-orthonormal candidates before the truncation */
+  double est_err;     /* estimate at r (output units) */
+  double steady_err;  /* exact steady error at the check points with r: max |z_r - z| */
+  int n_curve;        /* the estimate against the size */
+  int curve_dim[FEM_ROM_MAX_CURVE];
+  double curve_err[FEM_ROM_MAX_CURVE];
+  double t_build_s, t_krylov_s, t_project_s;
+} fem_rom_info;
+
+int fem_rom_build(const fem_rom_spec *s, fem_rom **rom, hb_error *err);
+void fem_rom_destroy(fem_rom **rom);
+/* The same model with only the first r basis vectors (1 <= r <= dim): the error curve. */
+int fem_rom_truncated(const fem_rom *rom, int r, fem_rom **out, hb_error *err);
+void fem_rom_get_info(const fem_rom *rom, fem_rom_info *info);
+int fem_rom_dim(const fem_rom *rom);
+int fem_rom_num_terms(const fem_rom *rom);   /* nk */
+int fem_rom_num_inputs(const fem_rom *rom);  /* nb */
+int fem_rom_num_outputs(const fem_rom *rom); /* nc */
+/* Binary file (atomic); key: a caller's 64-bit hash stored with it, read back checks it
+ * (HB_ERR_VALUE on a different key: a stale file). */
+int fem_rom_write(const fem_rom *rom, const char *path, uint64_t key, hb_error *err);
+int fem_rom_read(const char *path, uint64_t key, fem_rom **rom, hb_error *err);
+/* Steady outputs z (nc) at theta (nk) and u (nb): K_r(theta) y = B_r u. */
+int fem_rom_steady(const fem_rom *rom, const double *theta, const double *u, double *z,
+                   hb_error *err);
+
+/* Integration of the reduced system by SUNDIALS CVODE (BDF, dense linear solver on
+ * SUNDIALS' dense matrix, Jacobian -K_r(theta) with the coefficients' own dependence on the
+ * state dropped): at every right-hand side the caller's coef(t, z) gives theta (nk) and u
+ * (nb) from the outputs z (nc) there, so that nonlinear coefficients (friction on the oil
+ * temperature, films on surface temperatures) follow the reduced state continuously. coef
+ * returns HB_OK or an error it has set in err (the integration stops with it). */
+typedef int (*fem_rom_coef_fn)(double t_s, const double *z, double *theta, double *u,
+                               void *user, hb_error *err);
+typedef struct fem_rom_sim fem_rom_sim;
+typedef struct fem_rom_sim_stats {
+  long steps, rhs, jacobians, coef_calls;
+} fem_rom_sim_stats;
+int fem_rom_sim_create(const fem_rom *rom, double rtol, fem_rom_coef_fn coef, void *user,
+                       fem_rom_sim **sim, hb_error *err);
+void fem_rom_sim_destroy(fem_rom_sim **sim);
+/* Starts at t0_s from the uniform field temp0_k. */
+int fem_rom_sim_start(fem_rom_sim *sim, double t0_s, double temp0_k, hb_error *err);
+/* Advances to t1_s > the current time. */
+int fem_rom_sim_advance(fem_rom_sim *sim, double t1_s, hb_error *err);
+/* Outputs z (nc) at the current time. */
+void fem_rom_sim_outputs(const fem_rom_sim *sim, double *z);
+void fem_rom_sim_get_stats(const fem_rom_sim *sim, fem_rom_sim_stats *st);
+/* Outputs of the uniform field T (nc): the c_k . 1 T (for a cold start's coefficients). */
+void fem_rom_uniform_outputs(const fem_rom *rom, double temp_k, double *z);
+
 #endif

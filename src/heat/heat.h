@@ -491,6 +491,10 @@ double heat_map_surface_mean(const heat_map *hm, int surface, const double *fiel
 double heat_map_surface_mean_half(const heat_map *hm, int surface, const double *field,
                                   int upper);
 /* Area-weighted mean distance from the axle axis (x) of a surface, m. */
+/* Adds to w (one entry per mesh node) scale times the weights of heat_map_surface_mean
+ * (half as heat_map_surface_mean_half, -1: all): sum_i w_i T_i is the mean. -1 when the
+ * (half) surface has no area. */
+int heat_map_surface_weights(const heat_map *hm, int surface, int half, double scale, double *w);
 double heat_map_surface_mean_radius(const heat_map *hm, int surface);
 /* Flux of every mapped load at each cell's face centres, averaged per cell over its mapped
  * faces (W/m^2; 0 for cells without one): for the VTU. flux_w_m2: num_cells values. */

@@ -278,6 +278,25 @@ double heat_map_surface_mean_half(const heat_map *hm, int surface, const double 
   return surface_average(hm, surface, field, upper != 0, NULL);
 }
 
+int heat_map_surface_weights(const heat_map *hm, int surface, int half, double scale, double *w) {
+  hb_int n, node[4];
+  const hb_int *cells;
+  const int *faces;
+  double area = 0, p[4][3], xc[3];
+  mesh_surface_faces(hm->m, surface, &n, &cells, &faces);
+  for (int pass = 0; pass < 2; pass++)
+    for (hb_int i = 0; i < n; i++) {
+      double a = face_geom(hm->m, cells, faces, i, p, node);
+      face_centre(p, xc);
+      if (half >= 0 && (xc[2] > 0) != (half != 0)) continue;
+      if (pass == 0) area += a;
+      else
+        for (int k = 0; k < 4; k++) w[node[k]] += scale * 0.25 * a / area;
+      if (pass == 0 && i == n - 1 && !(area > 0)) return -1;
+    }
+  return area > 0 ? 0 : -1;
+}
+
 double heat_map_surface_mean_radius(const heat_map *hm, int surface) {
   return surface_average(hm, surface, NULL, -1, NULL);
 }

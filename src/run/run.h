@@ -185,4 +185,62 @@ int run_transient(run_case *rc, const case_profile *prof, const run_transient_op
 int run_freeze_problem(run_case *rc, const double *temp_k, int bond_gaps, fem_problem **out,
                        hb_error *err);
 
+/* ---- reduced-order model of the case (run_rom.c) ---------------------------------------
+ * The case's coupled transient as fem_rom (fem.h) over the FE matrices of the case at its
+ * reference steady field (the case's speed and ambient): terms (coefficients) the exterior
+ * film plus linearised radiation, the exposed axle, the cut, the bore, the cavity films by
+ * role, the interior films by surface, each contact pair per W/K in its reference pattern;
+ * inputs the friction power by row and face (reference azimuth pattern), the four films'
+ * sinks, and RUN_ROM_NEXTRA extra heat inputs; outputs the case's observation nodes and the
+ * temperatures the heat model reads (run_model_temps). At every step the coefficients come
+ * from run_model_coeffs at the step's speed and ambient and the outputs of the step before
+ * (a minute's lag of the friction's temperature dependence; speed and ambient are not
+ * lagged). Stored as <[heat] cache_dir>/rom_<key>.bin, key = FNV-1a of the case file, the
+ * overrides, the vehicle and heat parameter files, the mesh and the options. */
+enum { RUN_ROM_EXTRA_EXTERIOR = 0, /* W spread uniformly on axlebox_exterior */
+       RUN_ROM_EXTRA_UPPER = 1,    /* W on its upper half (z > 0: sunshine) */
+       RUN_ROM_EXTRA_AXLE = 2,     /* W into the axle at the wheel side (axle_cut) */
+       RUN_ROM_NEXTRA = 3 };
+
+typedef struct run_rom_opts {
+  double tol_k; /* error estimate target (K per typical input); default 0.01 */
+  int moments;  /* shifts per training point (fem_rom_spec); default 4 */
+  int rebuild;  /* ignore a stored model */
+} run_rom_opts;
+
+typedef struct run_rom run_rom;
+int run_rom_get(run_case *rc, const run_opts *o, const run_rom_opts *ro, run_rom **rom,
+                hb_error *err);
+void run_rom_destroy(run_rom **rom);
+const fem_rom *run_rom_model(const run_rom *rom);
+int run_rom_from_cache(const run_rom *rom);
+double run_rom_time_s(const run_rom *rom); /* build or load */
+const char *run_rom_path(const run_rom *rom);
+int run_rom_num_probes(const run_rom *rom); /* = case_num_probes, in its order */
+
+/* A series to simulate: n samples at increasing t_s with speed and ambient (no gaps: the
+ * caller bridges them), optional extra heat inputs per sample (NULL: none) and a multiplier
+ * of the friction power (0: 1; a bearing's own scale). */
+typedef struct run_rom_series {
+  long n;
+  const double *t_s, *speed_m_s, *ambient_k;
+  const double *extra_w[RUN_ROM_NEXTRA];
+  double friction_mult;
+  double rtol; /* CVODE; 0: 1e-6 */
+} run_rom_series;
+/* From the uniform field at the first ambient: probe_k (n x nprobe, may be NULL) and the
+ * friction power (n, may be NULL) at every sample. Uses rc's loads over speed (built at the
+ * first call: dynamics runs or the cache) and its friction and film parameters as they are
+ * (run_case_set_calibration). */
+int run_rom_simulate(run_case *rc, const run_rom *rom, const run_rom_series *s, double *probe_k,
+                     double *power_w, fem_rom_sim_stats *st, hb_error *err);
+
+/* The reduced model over a profile at step_s (hotbox rom): dir/history.csv (time_s,
+ * speed_kmh, ambient_c, every observation node in °C, power_w) and dir/summary.json (the
+ * basis, its error estimate against its size, the timings); with full_history (a transient's
+ * history.csv, may be NULL) the largest |ROM - full| per node over their common times, in
+ * summary.json and *max_err_k (may be NULL). */
+int run_rom_profile(run_case *rc, const run_rom *rom, const case_profile *prof, double step_s,
+                    const char *dir, const char *full_history, double *max_err_k, hb_error *err);
+
 #endif

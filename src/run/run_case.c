@@ -56,7 +56,8 @@ static int with_param_file(run_case *rc, hb_cfg *c, const char *key, const char 
   char path[4200];
   hb_cfg *f = NULL;
   HB_CALL(read_param_file(c, key, def, path, sizeof path, &f, err));
-  int r = fn(f, rc, err);
+  int r = hb_fnv1a_file(&rc->input_hash, path, err);
+  if (r == HB_OK) r = fn(f, rc, err);
   if (r == HB_OK) r = hb_cfg_check_unused_if(f, param_section, err);
   hb_cfg_destroy(&f);
   HB_CALL(r);
@@ -173,7 +174,13 @@ static int read_transient_section(run_case *rc, hb_cfg *c, hb_error *err) {
 static int load_params(run_case *rc, const char *path, int nset, const char *const *sets,
                        hb_error *err) {
   hb_cfg *c = NULL;
-  int r = case_dyn_load(path, nset, sets, &rc->dyn, err);
+  rc->input_hash = HB_FNV_OFFSET;
+  int r = hb_fnv1a_file(&rc->input_hash, path, err);
+  for (int i = 0; r == HB_OK && i < nset; i++)
+    rc->input_hash = hb_fnv1a(rc->input_hash, sets[i], strlen(sets[i]) + 1);
+  if (r == HB_OK) r = case_dyn_load(path, nset, sets, &rc->dyn, err);
+  if (r == HB_OK && rc->dyn.vehicle_path[0])
+    r = hb_fnv1a_file(&rc->input_hash, rc->dyn.vehicle_path, err);
   if (r == HB_OK) r = hb_cfg_load(path, &c, err);
   for (int i = 0; r == HB_OK && i < nset; i++) r = hb_cfg_set(c, sets[i], err);
   if (r == HB_OK) r = read_heat_section(rc, c, err);
@@ -259,9 +266,13 @@ int run_case_reload(run_case *rc, const char *path, int nset, const char *const 
   rc->friction = t->friction, rc->geometry = t->geometry, rc->films = t->films;
   rc->wheelset = t->wheelset, rc->contact = t->contact, rc->contact_model = t->contact_model;
   rc->air = t->air, rc->lube = t->lube, rc->walther = t->walther;
+  rc->input_hash = t->input_hash;
   free(t);
   free(rc->loads);
   rc->loads = NULL;
+  run_speed_table_free(&rc->table);
+  free(rc->ctab_own);
+  rc->ctab_own = NULL;
   rc->have_bins = 0;
   rc->band = RUN_BAND_NOMINAL;
   run_model_contact_geometry(rc);
@@ -271,6 +282,8 @@ int run_case_reload(run_case *rc, const char *path, int nset, const char *const 
 void run_case_destroy(run_case **rc) {
   if (!rc || !*rc) return;
   run_model_free(&(*rc)->model);
+  run_speed_table_free(&(*rc)->table);
+  free((*rc)->ctab_own);
   heat_contact_model_destroy(&(*rc)->contact_model);
   case_destroy(&(*rc)->thermal);
   free((*rc)->loads);

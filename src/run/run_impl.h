@@ -51,6 +51,23 @@ typedef struct run_row_state {
   double damping_w;
 } run_row_state;
 
+/* The loads at the [transient] speeds_kmh (run_table.c): one dynamics run each (cached). */
+typedef struct run_speed_entry {
+  double speed_m_s;
+  run_row_state rows[RUN_ROWS];
+} run_speed_entry;
+typedef struct run_speed_table {
+  int n;
+  run_speed_entry *e;
+} run_speed_table;
+int run_speed_table_build(run_case *rc, const run_opts *o, run_speed_table *t, hb_error *err);
+/* Sets rc's row states (loads, bins, damping) at speed v, linear between table speeds. */
+void run_speed_table_apply(run_case *rc, const run_speed_table *t, double v);
+void run_speed_table_free(run_speed_table *t);
+
+/* rc's speed table, built at the first call (freed with rc, dropped by a reload). */
+int run_case_table(run_case *rc, const run_opts *o, const run_speed_table **t, hb_error *err);
+
 /* A weighted nodal mean: T = sum w_i T[node_i], sum w = 1 (volume means of parts). */
 typedef struct run_node_mean {
   hb_int n;
@@ -76,6 +93,9 @@ typedef struct run_coeffs {
   double flux_w[RUN_ROWS][NSINK];
   int flux_by_load[RUN_ROWS][NSINK];
   double weights[RUN_ROWS][HEAT_AZIMUTH_BINS];
+  /* the outer raceway's weights = mix[0] uniform + mix[1] q^e / sum q^e + mix[2] q / sum q
+   * (heat_azimuth_weights) */
+  double az_mix[RUN_ROWS][3];
   double g_w_k[RUN_ROWS][NCONTACT];
   int g_by_load[RUN_ROWS][NCONTACT];
   double g_bins[RUN_ROWS][NCONTACT][HEAT_AZIMUTH_BINS];
@@ -126,7 +146,22 @@ struct run_case {
   run_row_state rows[RUN_ROWS]; /* what the next update uses */
   int have_bins;
   run_band band;                /* which friction the updates use */
+  uint64_t input_hash; /* FNV-1a of the case file, the --set overrides, the vehicle and the
+                        * heat parameter files (the reduced model's key, with the mesh) */
+  run_speed_table table; /* the loads over speed, built at first use (run_case_table) */
+  struct run_contact_table *ctab_own;   /* built at the first reduced-model run */
+  const struct run_contact_table *ctab; /* non-NULL: contact conductances from this table
+                                          * (the reduced model's fast path) */
 };
+
+/* Contact conductance totals (W/K) of each row's contacts on a grid of speed x contact
+ * temperature, bilinear in between (run_rom.c). */
+#define RUN_CT_NV 41
+#define RUN_CT_NT 61
+typedef struct run_contact_table {
+  double v0_m_s, dv_m_s, t0_k, dt_k;
+  double g[RUN_CT_NV][RUN_CT_NT][RUN_ROWS][NCONTACT];
+} run_contact_table;
 
 /* run_model.c */
 int run_model_build(run_case *rc, hb_error *err);

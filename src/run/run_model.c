@@ -256,9 +256,30 @@ double run_model_contact_temp(const run_case *rc, int r, const double *t) {
  * (Q_f = c_f Q_e); the roller set's total is Z times the bin mean (every roller passes every
  * azimuth), spread over the pair by azimuth where the face stands still (the cup) and
  * uniformly on the rotating cone and rib, as the friction power ([heat] distribution). */
+/* Bilinear in the table, clamped at its edges. */
+static double table_g(const run_contact_table *t, double v, double tk, int r, int c) {
+  double x = (v - t->v0_m_s) / t->dv_m_s, y = (tk - t->t0_k) / t->dt_k;
+  x = x < 0 ? 0 : (x > RUN_CT_NV - 1 ? RUN_CT_NV - 1 : x);
+  y = y < 0 ? 0 : (y > RUN_CT_NT - 1 ? RUN_CT_NT - 1 : y);
+  int i = x >= RUN_CT_NV - 1 ? RUN_CT_NV - 2 : (int)x, j = y >= RUN_CT_NT - 1 ? RUN_CT_NT - 2 : (int)y;
+  double a = x - i, b = y - j;
+  return (1 - a) * (1 - b) * t->g[i][j][r][c] + a * (1 - b) * t->g[i + 1][j][r][c] +
+         (1 - a) * b * t->g[i][j + 1][r][c] + a * b * t->g[i + 1][j + 1][r][c];
+}
+
 static int update_contacts(run_case *rc, int r, double omega, double t_contact_k,
                            run_row_result *out, run_coeffs *co, hb_error *err) {
   run_model *md = &rc->model;
+  if (rc->ctab) {
+    double v = omega * rc->dyn.model.vehicle.wheel_radius_m;
+    for (int c = 0; c < NCONTACT; c++) {
+      co->g_w_k[r][c] = out->g_contact_w_k[c] =
+          md->contact[r][c] >= 0 ? table_g(rc->ctab, v, t_contact_k, r, c) : 0;
+      co->g_by_load[r][c] = 0;
+    }
+    out->film_peak_m = out->g_peak_w_k = 0;
+    return HB_OK;
+  }
   const heat_row_contact_geometry_t *g = &md->contact_geo;
   const dyn_bearing_params *bp = &rc->dyn.model.bearing;
   heat_fluid oil;
@@ -351,8 +372,10 @@ static int update_row(run_case *rc, int r, double omega, const run_model_temps *
                                 ld->fa_mean_n, omega, out->viscosity_m2_s, &s, &f, err));
     HB_CALL(heat_azimuth_weights(&rc->friction, rc->rows[r].bins, s, f, out->weights, err));
     w = out->weights;
+    co->az_mix[r][0] = (1 - s) * f, co->az_mix[r][1] = (1 - s) * (1 - f), co->az_mix[r][2] = s;
   } else {
     for (int b = 0; b < HEAT_AZIMUTH_BINS; b++) out->weights[b] = 1.0 / HEAT_AZIMUTH_BINS;
+    co->az_mix[r][0] = 1, co->az_mix[r][1] = co->az_mix[r][2] = 0;
   }
   const heat_row_power *pw = &out->power;
   double watts[NSINK] = {pw->roller_w,   pw->inner_raceway_w, pw->outer_raceway_w,

@@ -14,94 +14,21 @@
 
 #define CK_MAGIC "HBTRANS1"
 
-typedef struct speed_entry {
-  double speed_m_s;
-  run_row_state rows[RUN_ROWS];
-} speed_entry;
-
 typedef struct tr_ctx {
   run_case *rc;
   const case_profile *prof;
-  speed_entry *table;
-  int n;
+  run_speed_table table;
   run_steady_result scratch; /* last update's powers and films */
   hb_error *err;
 } tr_ctx;
-
-static double lerp(double a, double b, double w) { return a + w * (b - a); }
-
-/* Load moments between two table speeds: the sums linear, mode, sample count and axial factor
- * of the nearer entry. */
-static void lerp_loads(const heat_row_loads *la, const heat_row_loads *lb, double w,
-                       heat_row_loads *o) {
-  *o = w < 0.5 ? *la : *lb;
-  o->fr_mean_n = lerp(la->fr_mean_n, lb->fr_mean_n, w);
-  o->fa_mean_n = lerp(la->fa_mean_n, lb->fa_mean_n, w);
-  o->fr_rms_n = lerp(la->fr_rms_n, lb->fr_rms_n, w);
-  o->fa_rms_n = lerp(la->fa_rms_n, lb->fa_rms_n, w);
-  o->fr_peak_n = lerp(la->fr_peak_n, lb->fr_peak_n, w);
-  o->fa_peak_n = lerp(la->fa_peak_n, lb->fa_peak_n, w);
-  o->g_rr_mean = lerp(la->g_rr_mean, lb->g_rr_mean, w);
-  o->g_sl_mean = lerp(la->g_sl_mean, lb->g_sl_mean, w);
-}
-
-/* Row loads and bins at speed v, linear between table speeds, clamped at the ends. */
-static void loads_at_speed(tr_ctx *c, double v) {
-  int i = 0;
-  while (i + 2 < c->n && v > c->table[i + 1].speed_m_s) i++;
-  const speed_entry *a = &c->table[i], *b = &c->table[i + 1];
-  double w = (v - a->speed_m_s) / (b->speed_m_s - a->speed_m_s);
-  w = w < 0 ? 0 : (w > 1 ? 1 : w);
-  for (int r = 0; r < RUN_ROWS; r++) {
-    run_row_state *st = &c->rc->rows[r];
-    const run_row_state *sa = &a->rows[r], *sb = &b->rows[r];
-    lerp_loads(&sa->loads, &sb->loads, w, &st->loads);
-    for (int e = 0; e < 2; e++)
-      for (int k = 0; k < 2; k++) lerp_loads(&sa->band[e][k], &sb->band[e][k], w, &st->band[e][k]);
-    for (int k = 0; k < HEAT_AZIMUTH_BINS; k++)
-      st->bins[k] = lerp(a->rows[r].bins[k], b->rows[r].bins[k], w);
-    st->damping_w = lerp(a->rows[r].damping_w, b->rows[r].damping_w, w);
-  }
-  c->rc->have_bins = 1;
-}
 
 static int tdep(double t, const double *temp_k, fem_problem *p, void *user) {
   (void)p;
   tr_ctx *c = user;
   double v, ta;
   case_profile_at(c->prof, t, &v, &ta);
-  loads_at_speed(c, v);
+  run_speed_table_apply(c->rc, &c->table, v);
   return run_model_update(c->rc, v, ta, temp_k, &c->scratch, c->err);
-}
-
-/* The dynamics table: one (cached) run per positive table speed; speed 0 takes the lowest
- * positive speed's loads (no friction at rest anyway: omega = 0). */
-static int build_table(run_case *rc, const run_opts *o, tr_ctx *c, hb_error *err) {
-  const run_transient_cfg *t = &rc->tr;
-  c->table = hb_calloc((size_t)t->n_speeds, sizeof *c->table, err);
-  dyn_load_summary *s = hb_calloc(1, sizeof *s, err);
-  if (!c->table || !s) {
-    free(s);
-    return HB_ERR_MEM;
-  }
-  int rc_ = HB_OK, first_pos = -1;
-  for (int i = 0; i < t->n_speeds && rc_ == HB_OK; i++) {
-    c->table[i].speed_m_s = t->speeds_m_s[i];
-    if (t->speeds_m_s[i] <= 0) continue;
-    if (o && o->log)
-      fprintf(o->log, "  dynamics table: %.0f km/h\n", t->speeds_m_s[i] * 3.6);
-    rc_ = run_loads_at(rc, t->speeds_m_s[i], s, c->table[i].rows, o, NULL, err);
-    if (first_pos < 0) first_pos = i;
-  }
-  free(s);
-  HB_CALL(rc_);
-  if (first_pos < 0) return hb_fail(err, HB_ERR_VALUE, "[transient] speeds_kmh: no speed > 0");
-  for (int i = 0; i < first_pos; i++) { /* at rest: no friction (omega = 0), no damping */
-    memcpy(c->table[i].rows, c->table[first_pos].rows, sizeof c->table[i].rows);
-    for (int r = 0; r < RUN_ROWS; r++) c->table[i].rows[r].damping_w = 0;
-  }
-  c->n = t->n_speeds;
-  return HB_OK;
 }
 
 /* ---- history, snapshots, checkpoints ---------------------------------------------------- */
@@ -309,7 +236,8 @@ static int write_summary(out_ctx *x, const fem_transient_stats *st, int interrup
   rep_json_int(j, "history_rows", x->h.n);
   rep_json_int(j, "snapshots", x->snapshots);
   rep_json_array(j, "dynamics_table_kmh");
-  for (int i = 0; i < x->c->n; i++) rep_json_number(j, NULL, x->c->table[i].speed_m_s * 3.6);
+  for (int i = 0; i < x->c->table.n; i++)
+    rep_json_number(j, NULL, x->c->table.e[i].speed_m_s * 3.6);
   rep_json_end(j);
   rep_json_object(j, "ida");
   rep_json_int(j, "steps", st->steps);
@@ -406,7 +334,7 @@ int run_transient(run_case *rc, const case_profile *prof, const run_transient_op
   if (r == HB_OK) r = hb_mkdir_p(to->dir, err);
   snprintf(path, sizeof path, "%s/plots", to->dir);
   if (r == HB_OK) r = hb_mkdir_p(path, err);
-  if (r == HB_OK) r = build_table(rc, o, &c, err);
+  if (r == HB_OK) r = run_speed_table_build(rc, o, &c.table, err);
   double v0, ta0;
   case_profile_at(prof, 0, &v0, &ta0);
   for (hb_int i = 0; i < n; i++) t_init[i] = ta0; /* cold start at the first ambient */
@@ -443,6 +371,7 @@ int run_transient(run_case *rc, const case_profile *prof, const run_transient_op
   if (x.f) fclose(x.f);
   fem_transient_destroy(&tr);
   hist_free(&x.h);
-  free(c.table), free(t_init), free(probe), free(tout);
+  run_speed_table_free(&c.table);
+  free(t_init), free(probe), free(tout);
   return r;
 }

@@ -1,0 +1,250 @@
+/* diagnose / residual statistics — tests on residual series r_t = recorded minus simulated
+ * bearing temperature, sampled once a minute over days: strongly autocorrelated (lag-1
+ * correlation 0.95..0.999), with missing samples as NaN. Nothing here fills a gap, except the
+ * cumulated periodogram, which puts the mean in the gaps for that whiteness test only.
+ * Every p-value is meant to stay valid for such data: the bias and the regression tests
+ * prewhiten with an autoregressive filter before any Newey-West step, the change-point
+ * search works on block means with the block series' long-run variance.
+ *
+ *   diag_summary_compute   bias, RMSE, autocorrelation-corrected SE of the bias, p-value
+ *   diag_ljung_box         portmanteau test on the autocorrelations (Ljung & Box 1978)
+ *   diag_cumper_test       cumulated periodogram test of whiteness (Durbin 1969)
+ *   diag_ar_fit            AR(p) by conditional least squares, order by BIC
+ *   diag_regress           y on k regressors by feasible GLS (AR prewhitening) + HAC SEs
+ *   diag_slope_test        y on one x, diag_regime_test  mean in a mask vs the rest
+ *   diag_cp_pelt           mean-shift change points on block means (PELT, Killick 2012)
+ *   diag_cp_cusum          the single most likely mean shift (CUSUM, Kolmogorov p-value)
+ *
+ * Arrays are indexed by sample (one per minute for the intended data, but nothing assumes
+ * the spacing); a non-finite value is a missing sample. Lags are in samples of the original
+ * index, so a gap never joins the samples on its two sides into a pair. Every function
+ * returns HB_OK or a negative HB_ERR_* with a message in err: HB_ERR_VALUE for bad
+ * arguments or too few valid samples, HB_ERR_NUMERIC for collinear regressors, HB_ERR_MEM.
+ * Results are written only on success. */
+#ifndef HOTBOX_DIAG_STATS_H
+#define HOTBOX_DIAG_STATS_H
+
+#include "core/core.h"
+
+/* ---- summary and bias test (diag_stats.c) ---------------------------------------------
+ * bias = mean of the valid r_t, rmse = sqrt(mean r_t^2), sd = sample standard deviation.
+ * The SE of the bias is sqrt(lrv / n_valid) with lrv the long-run variance (the spectral
+ * density at frequency 0 times 2 pi) by AR(1) prewhitening (Andrews & Monahan 1992): fit
+ * d_t = phi d_{t-1} + e_t to the demeaned series over pairs of valid neighbours, a
+ * Newey-West (1987) Bartlett estimate of the long-run variance of e_t with Andrews' (1991)
+ * AR(1) plug-in bandwidth, recoloured by 1 / (1 - phi)^2. phi is not capped at 0.97 as
+ * Andrews & Monahan suggest (minute data have phi ~ 0.98..0.995; a cap would halve the
+ * variance), only at 0.9999.
+ * p_bias is two-sided from a t distribution with df = 2 / Var(log lrv) (Satterthwaite), the
+ * delta-method variance Var(log lrv) = 4 Var(phi) / (1 - phi)^2 + max(2, 4 S / 3) / n_e
+ * with Var(phi) = (1 - phi^2) / n_e, S the bandwidth and n_e the prewhitened pairs: about
+ * half the effective sample size n (1 - phi) / (1 + phi), so a series of 4000 minutes with
+ * phi = 0.98 is tested with ~20 degrees of freedom instead of a normal quantile. */
+typedef struct diag_summary {
+  hb_int n;         /* samples given */
+  hb_int n_valid;   /* finite samples */
+  double bias;      /* mean */
+  double rmse;      /* root mean square */
+  double sd;        /* standard deviation (n_valid - 1) */
+  double phi;       /* AR(1) coefficient of the demeaned series (prewhitening filter) */
+  double lrv;       /* long-run variance (units of r squared) */
+  double bandwidth; /* Bartlett bandwidth on the prewhitened series (lags < bandwidth) */
+  double n_eff;     /* n_valid sd^2 / lrv: samples worth of independent information */
+  double se_bias;   /* sqrt(lrv / n_valid) */
+  double t, df;     /* bias / se_bias and its degrees of freedom */
+  double p_bias;    /* two-sided p-value of bias != 0 */
+} diag_summary;
+
+/* Needs >= 3 valid samples and at least one pair of valid neighbours. */
+int diag_summary_compute(const double *r, hb_int n, diag_summary *s, hb_error *err);
+
+/* ---- whiteness tests (diag_stats.c) -------------------------------------------------- */
+typedef struct diag_whiteness {
+  double stat;   /* Q (Ljung-Box) or D (cumulated periodogram) */
+  double df;     /* chi-square dof (Ljung-Box) / number of periodogram ordinates - 1 */
+  double p;      /* p-value of the null "white noise" */
+  hb_int n_used; /* valid samples (Ljung-Box) / samples in the transform (periodogram) */
+  int lags_used; /* lags with at least one pair (Ljung-Box) */
+} diag_whiteness;
+
+/* Ljung & Box (1978) Q = n_v (n_v + 2) sum_{k=1..h} r_k^2 / n_k, r_k = sum over the n_k
+ * pairs (t, t+k) with both samples valid of d_t d_{t+k}, divided by sum d_t^2 over all n_v
+ * valid samples (d = x - mean). Without gaps n_k = n - k and this is the textbook Q; with
+ * gaps each r_k^2 is weighted by its own number of pairs. p = P(chi2_{h' - n_fitted} > Q),
+ * h' = lags with n_k > 0; n_fitted = ARMA parameters fitted to produce x (0 for raw
+ * residuals). Needs lags >= 1, h' - n_fitted >= 1. */
+int diag_ljung_box(const double *x, hb_int n, int lags, int n_fitted, diag_whiteness *w,
+                   hb_error *err);
+
+/* Cumulated periodogram test (Bartlett 1955, Durbin 1969): on x from its first to its last
+ * valid sample, demeaned, with the MEAN PUT IN THE GAPS (zero deviation: the filled series
+ * stays uncorrelated when x is white, so the null distribution holds; the longest gap-free
+ * run would throw away almost everything when single minutes are missing). Periodogram
+ * I_j = |FFT_j|^2 (FFTW) at the Fourier frequencies j = 1..m, m = floor((N - 1) / 2),
+ * S_j = sum_{i<=j} I_i / sum I; under white Gaussian noise S_1..S_{m-1} are distributed as
+ * uniform order statistics, so stat = the Kolmogorov-Smirnov distance D of S_j from j/(m-1)
+ * and p = diag_kolmogorov_q((sqrt(M) + 0.12 + 0.11 / sqrt(M)) D), M = m - 1 (Stephens 1970).
+ * Needs >= 16 samples in the span and >= 4 valid ones. Plans an FFT (FFTW_ESTIMATE): not
+ * to be called from several threads at once (the FFTW planner is not thread-safe). */
+int diag_cumper_test(const double *x, hb_int n, diag_whiteness *w, hb_error *err);
+
+/* Kolmogorov distribution tail Q(lambda) = P(sup |B(t)| > lambda), B a Brownian bridge:
+ * 2 sum_k (-1)^(k-1) exp(-2 k^2 lambda^2), or 1 - sqrt(2 pi)/lambda sum_k
+ * exp(-(2k-1)^2 pi^2 / (8 lambda^2)) for lambda < 1.18 (both series to double precision). */
+double diag_kolmogorov_q(double lambda);
+
+/* ---- autoregressive fit (diag_stats.c) -------------------------------------------------
+ * x_t - mean = sum_{i=1..p} phi_i (x_{t-i} - mean) + a_t, by conditional least squares
+ * (OLS of x_t on 1, x_{t-1}, ..., x_{t-p}) over the t where x_t and its p lags are valid.
+ * The order minimises BIC = N log(RSS / N) + (p + 1) log N for p = 0..p_max, every order
+ * fitted on the same rows (those valid for p_max); the chosen order is then refitted on all
+ * rows valid for it. */
+#define DIAG_AR_MAX 8
+typedef struct diag_ar {
+  int p;                   /* chosen order */
+  double phi[DIAG_AR_MAX]; /* phi_1..phi_p */
+  double phi_sum_var;      /* variance of sum phi_i (OLS covariance of the refit) */
+  double mean;             /* c / (1 - sum phi); NaN when sum phi == 1 */
+  double sigma2;           /* innovation variance RSS / (N - p - 1) */
+  hb_int n_used;           /* rows of the refit */
+} diag_ar;
+
+/* p_max in 0..DIAG_AR_MAX; needs >= p_max + 10 rows valid for p_max. */
+int diag_ar_fit(const double *x, hb_int n, int p_max, diag_ar *ar, hb_error *err);
+
+/* ---- regression with autocorrelation-robust p-values (diag_stats.c) --------------------
+ * y_t = b_0 + sum_j b_j x_tj + u_t. THE INTERCEPT IS ADDED HERE: x holds only the k
+ * regressors (row-major, n rows by k columns, k may be 0 and x NULL), coef[0] is b_0 and
+ * coef[j] (j = 1..k) the coefficient of column j - 1. Rows where y or any x is not finite
+ * are left out. Method (feasible GLS, Cochrane & Orcutt 1949, then HAC):
+ *  1. OLS on the valid rows, residuals u_t;
+ *  2. diag_ar_fit on u_t (order by BIC up to ar_max);
+ *  3. prewhitening y~_t = y_t - sum phi_i y_{t-i}, the same for every x column, the intercept
+ *     column becoming 1 - sum phi_i, on the rows whose p lags are valid rows too (the first
+ *     rows of every gap-free run are dropped, not filled);
+ *  4. OLS of y~ on X~: coef, residuals e_t;
+ *  5. Newey-West (1987) covariance (X~'X~)^-1 S (X~'X~)^-1 N / (N - k - 1) of the scores
+ *     X~_t e_t with the Bartlett kernel, bandwidth by Andrews' (1991) AR(1) plug-in on the
+ *     scores (the intercept's score left out of the plug-in when k > 0) unless given: what
+ *     the AR filter left of the autocorrelation;
+ *  6. t = coef / se, two-sided p from a t distribution with, per coefficient, df = the
+ *     smaller of N - k - 1 - p and the Satterthwaite dof of its HAC variance (a quadratic
+ *     form in e: (sum a_t^2)^2 / sum_{t,s} w_|t-s|^2 a_t^2 a_s^2, a_t the row's influence
+ *     on the coefficient). A regressor that moves at a few instants only (a regime
+ *     indicator switching a dozen times) gets about that many degrees of freedom instead
+ *     of N: without this its p-values are too small. The intercept's dof also carries the
+ *     uncertainty of 1 - sum phi (as in diag_summary_compute).
+ * A perfect fit (step-1 RSS <= 1e-24 of the total sum of squares) skips the AR filter.
+ * Least squares by QR (gsl_linalg) with unit-norm columns; a column dependent on the
+ * others to 1e-9 relative is HB_ERR_NUMERIC. */
+#define DIAG_REG_MAX 16 /* coefficients, intercept included */
+typedef struct diag_regress_opts {
+  int ar_max;       /* maximum AR order of the prewhitening filter (default 5; 0: OLS + HAC) */
+  double bandwidth; /* Bartlett bandwidth in samples; <= 0: Andrews' plug-in (default) */
+} diag_regress_opts;
+void diag_regress_opts_default(diag_regress_opts *o);
+
+typedef struct diag_regression {
+  int n_coef;                /* k + 1 */
+  double coef[DIAG_REG_MAX]; /* FGLS estimates, [0] intercept */
+  double se[DIAG_REG_MAX];   /* HAC standard errors */
+  double t[DIAG_REG_MAX];
+  double p[DIAG_REG_MAX];        /* two-sided p-values */
+  double df[DIAG_REG_MAX];       /* their t-distribution degrees of freedom */
+  double coef_ols[DIAG_REG_MAX]; /* step 1 (for reference: consistent, not efficient) */
+  hb_int n_valid;                /* rows with y and every x finite */
+  hb_int n_used;                 /* prewhitened rows N */
+  diag_ar ar;                    /* the prewhitening filter */
+  double bandwidth;              /* Bartlett bandwidth used (lags < bandwidth) */
+} diag_regression;
+
+/* o may be NULL (defaults). Needs n_used > k + 1 + 2 and k + 1 <= DIAG_REG_MAX. */
+int diag_regress(const double *y, const double *x, hb_int n, int k, const diag_regress_opts *o,
+                 diag_regression *r, hb_error *err);
+
+/* One coefficient of a regression with intercept, default options. */
+typedef struct diag_test {
+  double estimate;     /* FGLS estimate */
+  double estimate_ols; /* OLS estimate (slope; for a regime the raw difference of means) */
+  double se, t, df, p; /* as in diag_regression */
+  hb_int n_used;
+} diag_test;
+
+/* y on x with intercept: the slope. */
+int diag_slope_test(const double *y, const double *x, hb_int n, diag_test *t, hb_error *err);
+
+/* Mean of y where mask[t] != 0 against the rest: y on the indicator of the mask (with
+ * intercept), so the estimate is the FGLS shift and estimate_ols the raw difference of the
+ * two means. Needs valid samples on both sides. */
+int diag_regime_test(const double *y, const unsigned char *mask, hb_int n, diag_test *t,
+                     hb_error *err);
+
+/* ---- change points of the mean (diag_changepoint.c) ------------------------------------
+ * The series is cut into blocks of `block` samples (60 = hourly for minute data), a block
+ * with fewer than min_valid_frac * block valid samples is skipped, the others become their
+ * mean b_j. On the kept b_j (m of them), PELT (Killick, Fearnhead & Eckley 2012) minimises
+ *   sum over segments of sum (b_j - segment mean)^2 + (number of changes) * penalty,
+ *   penalty = beta log(m) sigma2,
+ * with segments of at least min_seg_blocks blocks (the pruning is delayed by that length so
+ * it stays exact). sigma2 is the long-run variance of the block series, in two passes: pass
+ * 1 a robust one, from the Gaussian-consistent MAD of the second differences
+ * b_j - 2 b_{j-h} + b_{j-2h} at h = 1, 2 (variance gamma_0 (6 - 8 rho_h + 2 rho_2h), solved
+ * for gamma_0 and an AR(1) rho, lrv = gamma_0 (1 + rho) / (1 - rho); neither a few shifts
+ * nor a ramp move it); pass 2 the Andrews-Monahan long-run variance (diag_summary_compute)
+ * of the block residuals about the segment means of pass 1; the segmentation under the
+ * pass-2 sigma2 is the result. Each change is then refined to the sample: the split within
+ * the kept block before the change and the block of the change that maximises
+ * n1 n2 / (n1 + n2) (mean1 - mean2)^2 over the valid samples of the two segments.
+ * Default beta = 3, measured on 10 days of minute AR(1) noise with hourly blocks, 1000
+ * replicates per phi: a change reported in <= 0.3 % of null series for every phi in
+ * {0, 0.5, 0.9, 0.95, 0.98, 0.99, 0.995, 0.998} (beta = 2.5: <= 1 %, beta = 2: <= 4.4 %,
+ * beta = 1 (BIC): ~50 %); with phi = 0.95 (innovations 0.1, marginal sd 0.32, hourly means
+ * sd 0.21) a +0.2 step is found in 93 %, a +0.5 step within 3 h of the truth in 96 %.
+ * A ramp becomes a staircase whose first change lags the ramp's start by about half a step
+ * width, (6 penalty / s^2)^(1/3) / 2 blocks for a slope s per block (2.4 h for 6 K/day in
+ * that noise: 95 % of first changes within 6 h of the ramp's start; 1 K/day: ~8 h).
+ * For the largest change in mean (|difference of adjacent segment means|): a regime test
+ * (diag_regime_test: FGLS + HAC) on the samples of its two segments, after vs before. This
+ * p-value is conditional on the location, which was chosen to make the shift large: it is
+ * optimistic for a marginal change; diag_cp_cusum's p accounts for the search. */
+typedef struct diag_cp_opts {
+  hb_int block;          /* samples per block (default 60) */
+  double min_valid_frac; /* keep a block with >= this fraction of valid samples (0.5) */
+  double beta;           /* penalty factor (default 3) */
+  hb_int min_seg_blocks; /* shortest segment in blocks (default 3) */
+} diag_cp_opts;
+void diag_cp_opts_default(diag_cp_opts *o);
+
+typedef struct diag_changepoints {
+  hb_int n_cp;         /* number of changes */
+  hb_int *pos;         /* [n_cp] sample index of the first sample of each new segment */
+  double *seg_mean;    /* [n_cp + 1] mean of the valid samples of each segment */
+  hb_int n_blocks;     /* blocks kept (m) */
+  double sigma2_block; /* long-run variance of the block series (pass 2) */
+  double penalty;      /* beta log(m) sigma2_block */
+  hb_int largest;      /* index into pos of the largest shift, -1 when n_cp == 0 */
+  diag_test shift;     /* regime test of the largest shift (estimate: after - before) */
+} diag_changepoints;
+
+/* o may be NULL (defaults). Needs >= 2 min_seg_blocks kept blocks for a change to be
+ * possible (fewer: no change, not an error) and >= 1 kept block. *cp is allocated here and
+ * freed with diag_cp_destroy. */
+int diag_cp_pelt(const double *y, hb_int n, const diag_cp_opts *o, diag_changepoints **cp,
+                 hb_error *err);
+void diag_cp_destroy(diag_changepoints **cp);
+
+/* One change at most: the CUSUM of the kept block means (same blocks as PELT),
+ * stat = max_k |sum_{j<k} (b_j - mean b)| / sqrt(m sigma2), sigma2 the Andrews-Monahan
+ * long-run variance of the block residuals about the two means split at the argmax, and
+ * p = diag_kolmogorov_q(stat) (sup of a Brownian bridge; Csorgo & Horvath 1997). pos = first
+ * sample of the block after the argmax, shift = mean after - mean before (blocks). Measured
+ * null rates at p < 0.05 (p < 0.01): 5.4 (1.5), 4.4 (1.0), 2.3 (0.4), 3.8 (1.8) % for
+ * phi = 0, 0.95, 0.99, 0.998 (10 days of minutes, hourly blocks, 1000 replicates). */
+typedef struct diag_cusum {
+  hb_int pos;
+  double shift, stat, p, sigma2_block;
+  hb_int n_blocks;
+} diag_cusum;
+int diag_cp_cusum(const double *y, hb_int n, const diag_cp_opts *o, diag_cusum *c, hb_error *err);
+
+#endif

@@ -1,0 +1,737 @@
+/* fem_rom — the reduced-order model of fem.h: multi-point block moment matching on CHOLMOD,
+ * M-orthonormal basis compressed by POD, size by an error estimate, CVODE integration. */
+#include <gsl/gsl_cblas.h> /* the cblas_* of OpenBLAS, linked first */
+#include <cholmod.h>
+#include <cvode/cvode.h>
+#include <gsl/gsl_eigen.h>
+#include <gsl/gsl_linalg.h>
+#include <math.h>
+#include <nvector/nvector_serial.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sunlinsol/sunlinsol_dense.h>
+#include <sunmatrix/sunmatrix_dense.h>
+
+#include "fem/fem.h"
+
+#define ROM_MAGIC "HBROM001"
+
+struct fem_rom {
+  int r, nk, nb, nc;
+  double *k0;  /* r x r, row-major */
+  double *k;   /* nk blocks of r x r */
+  double *b;   /* r x nb */
+  double *c;   /* nc x r */
+  double *e;   /* r: coordinates of the uniform field 1 */
+  double *ce;  /* nc: c_k . 1 */
+  fem_rom_info info;
+};
+
+/* ---- small helpers ---------------------------------------------------------------------- */
+
+/* y = A x, A symmetric stored as its lower triangle (CSC). */
+static void sym_matvec(hb_int n, const hb_int *cp, const hb_int *ri, const double *v,
+                       const double *x, double *y) {
+  memset(y, 0, (size_t)n * sizeof *y);
+  for (hb_int j = 0; j < n; j++)
+    for (hb_int p = cp[j]; p < cp[j + 1]; p++) {
+      hb_int i = ri[p];
+      y[i] += v[p] * x[j];
+      if (i != j) y[j] += v[p] * x[i];
+    }
+}
+
+static double dot(hb_int n, const double *a, const double *b) {
+  double s = 0;
+  for (hb_int i = 0; i < n; i++) s += a[i] * b[i];
+  return s;
+}
+
+static fem_rom *rom_alloc(int r, int nk, int nb, int nc, hb_error *err) {
+  fem_rom *m = hb_calloc(1, sizeof *m, err);
+  if (!m) return NULL;
+  m->r = r, m->nk = nk, m->nb = nb, m->nc = nc;
+  size_t rr = (size_t)r * r;
+  m->k0 = hb_calloc(rr, sizeof(double), err);
+  m->k = hb_calloc(rr * (nk ? nk : 1), sizeof(double), err);
+  m->b = hb_calloc((size_t)r * (nb ? nb : 1), sizeof(double), err);
+  m->c = hb_calloc((size_t)r * (nc ? nc : 1), sizeof(double), err);
+  m->e = hb_calloc((size_t)r, sizeof(double), err);
+  m->ce = hb_calloc((size_t)(nc ? nc : 1), sizeof(double), err);
+  if (!m->k0 || !m->k || !m->b || !m->c || !m->e || !m->ce) {
+    fem_rom_destroy(&m);
+    return NULL;
+  }
+  return m;
+}
+
+void fem_rom_destroy(fem_rom **rom) {
+  if (!rom || !*rom) return;
+  fem_rom *m = *rom;
+  free(m->k0), free(m->k), free(m->b), free(m->c), free(m->e), free(m->ce);
+  free(m);
+  *rom = NULL;
+}
+
+/* K_r(theta) = K0 + sum theta_i K_i (r x r) of a ROM whose leading block size is r. */
+static void reduced_k(const fem_rom *m, int r, const double *theta, double *out) {
+  int R = m->r;
+  for (int i = 0; i < r; i++) memcpy(out + (size_t)i * r, m->k0 + (size_t)i * R, r * sizeof *out);
+  for (int t = 0; t < m->nk; t++) {
+    if (theta[t] == 0) continue;
+    const double *kt = m->k + (size_t)t * R * R;
+    for (int i = 0; i < r; i++)
+      for (int j = 0; j < r; j++) out[(size_t)i * r + j] += theta[t] * kt[(size_t)i * R + j];
+  }
+}
+
+/* ---- building --------------------------------------------------------------------------- */
+
+typedef struct builder {
+  const fem_rom_spec *s;
+  cholmod_common cc;
+  cholmod_sparse *A;
+  cholmod_factor *L;
+  double *V;     /* n x cap columns (column-major), M-orthonormal */
+  double *MV;    /* M V */
+  int nv, cap;
+  double *coef;  /* cap x nsnap: coordinates of each snapshot in V */
+  int nsnap, snap_cap;
+} builder;
+
+static int check_spec(const fem_rom_spec *s, hb_error *err) {
+  if (s->n <= 0 || !s->colptr || !s->rowidx || !s->m_val || !s->k0_val || s->nk < 0 ||
+      s->nb <= 0 || s->nc <= 0 || s->ns <= 0 || !s->theta_train || !s->u_ref)
+    return hb_fail(err, HB_ERR_VALUE, "fem_rom_build: incomplete specification");
+  for (int j = 0; j < s->nb; j++)
+    if (!(s->u_ref[j] > 0)) return hb_fail(err, HB_ERR_VALUE, "fem_rom_build: u_ref[%d] <= 0", j);
+  for (int i = 0; i < (s->ns + s->nv) * s->nk; i++) {
+    double t = i < s->ns * s->nk ? s->theta_train[i] : s->theta_check[i - s->ns * s->nk];
+    if (!isfinite(t) || t < 0)
+      return hb_fail(err, HB_ERR_VALUE, "fem_rom_build: coefficient %g of a training or check "
+                     "point is not finite and >= 0", t);
+  }
+  return HB_OK;
+}
+
+/* Factors K(theta) + sigma M. */
+static int factor_at(builder *bd, const double *theta, double sigma, hb_error *err) {
+  const fem_rom_spec *s = bd->s;
+  hb_int nnz = s->colptr[s->n];
+  double *a = bd->A->x;
+  for (hb_int p = 0; p < nnz; p++) a[p] = s->k0_val[p] + sigma * s->m_val[p];
+  for (int t = 0; t < s->nk; t++)
+    if (theta[t] != 0)
+      for (hb_int p = 0; p < nnz; p++) a[p] += theta[t] * s->k_val[t][p];
+  if (!bd->L) {
+    bd->L = cholmod_l_analyze(bd->A, &bd->cc);
+    if (!bd->L) return hb_fail(err, HB_ERR_LIB, "fem_rom: CHOLMOD analysis failed");
+  }
+  if (!cholmod_l_factorize(bd->A, bd->L, &bd->cc) || bd->cc.status != CHOLMOD_OK)
+    return hb_fail(err, HB_ERR_NUMERIC, "fem_rom: K(theta) is not positive definite at a "
+                   "training or check point (a region without a film?)");
+  return HB_OK;
+}
+
+/* x <- A^-1 x (n x ncol, column-major) with the current factor. */
+static int solve_cols(builder *bd, double *x, int ncol, hb_error *err) {
+  hb_int n = bd->s->n;
+  cholmod_dense *B = cholmod_l_allocate_dense((size_t)n, (size_t)ncol, (size_t)n, CHOLMOD_REAL,
+                                              &bd->cc);
+  if (!B) return hb_fail(err, HB_ERR_MEM, "fem_rom: cannot allocate %d right-hand sides", ncol);
+  memcpy(B->x, x, (size_t)n * ncol * sizeof *x);
+  cholmod_dense *X = cholmod_l_solve(CHOLMOD_A, bd->L, B, &bd->cc);
+  cholmod_l_free_dense(&B, &bd->cc);
+  if (!X) return hb_fail(err, HB_ERR_LIB, "fem_rom: CHOLMOD solve failed");
+  memcpy(x, X->x, (size_t)n * ncol * sizeof *x);
+  cholmod_l_free_dense(&X, &bd->cc);
+  return HB_OK;
+}
+
+static int grow_basis(builder *bd, hb_error *err) {
+  if (bd->nv < bd->cap) return HB_OK;
+  hb_int n = bd->s->n;
+  int cap = bd->cap ? 2 * bd->cap : 64;
+  double *v = hb_realloc(bd->V, (size_t)n * cap, sizeof *v, err);
+  if (!v) return HB_ERR_MEM;
+  bd->V = v;
+  double *mv = hb_realloc(bd->MV, (size_t)n * cap, sizeof *mv, err);
+  if (!mv) return HB_ERR_MEM;
+  bd->MV = mv;
+  double *c = hb_calloc((size_t)cap * (bd->snap_cap ? bd->snap_cap : 1), sizeof *c, err);
+  if (!c) return HB_ERR_MEM;
+  for (int i = 0; i < bd->nv; i++)
+    memcpy(c + (size_t)i * bd->snap_cap, bd->coef + (size_t)i * bd->snap_cap,
+           (size_t)bd->snap_cap * sizeof *c);
+  free(bd->coef);
+  bd->coef = c;
+  bd->cap = cap;
+  return HB_OK;
+}
+
+/* Adds snapshot x (destroyed): its coordinates on V by modified Gram-Schmidt in the M inner
+ * product (twice), and its remainder as a new basis vector unless it is dependent. */
+static int add_snapshot(builder *bd, double *x, double *mx, hb_error *err) {
+  const fem_rom_spec *s = bd->s;
+  hb_int n = s->n;
+  int k = bd->nsnap++;
+  sym_matvec(n, s->colptr, s->rowidx, s->m_val, x, mx);
+  double norm0 = sqrt(fmax(dot(n, x, mx), 0));
+  for (int pass = 0; pass < 2; pass++)
+    for (int j = 0; j < bd->nv; j++) {
+      double a = dot(n, bd->MV + (size_t)j * n, x);
+      bd->coef[(size_t)j * bd->snap_cap + k] += a;
+      double *vj = bd->V + (size_t)j * n, *mvj = bd->MV + (size_t)j * n;
+      for (hb_int i = 0; i < n; i++) x[i] -= a * vj[i], mx[i] -= a * mvj[i];
+    }
+  double norm = sqrt(fmax(dot(n, x, mx), 0));
+  if (!(norm > 1e-10 * norm0) || bd->nv >= s->max_dim) return HB_OK;
+  HB_CALL(grow_basis(bd, err));
+  int j = bd->nv++;
+  for (hb_int i = 0; i < n; i++)
+    bd->V[(size_t)j * n + i] = x[i] / norm, bd->MV[(size_t)j * n + i] = mx[i] / norm;
+  bd->coef[(size_t)j * bd->snap_cap + k] = norm;
+  return HB_OK;
+}
+
+/* Real shifts (1/s) of the rational Krylov space: the steady response and time scales of an
+ * hour, ten minutes, two minutes and half a minute. */
+static const double SHIFTS[] = {0, 1.0 / 1800, 1.0 / 300, 1.0 / 60, 1.0 / 15};
+#define MAX_SHIFTS ((int)(sizeof SHIFTS / sizeof *SHIFTS))
+
+/* The uniform field, then (K(theta^s) + sigma M)^-1 B at every training point and shift. */
+static int krylov(builder *bd, hb_error *err) {
+  const fem_rom_spec *s = bd->s;
+  hb_int n = s->n;
+  int nb = s->nb;
+  bd->snap_cap = 1 + s->ns * s->moments * nb;
+  double *X = hb_calloc((size_t)n * nb, sizeof *X, err), *x = hb_calloc((size_t)n, sizeof *x, err),
+         *mx = hb_calloc((size_t)n, sizeof *mx, err);
+  int rc = X && x && mx ? HB_OK : HB_ERR_MEM;
+  if (rc == HB_OK) rc = grow_basis(bd, err);
+  for (hb_int i = 0; i < n && rc == HB_OK; i++) x[i] = 1;
+  if (rc == HB_OK) rc = add_snapshot(bd, x, mx, err);
+  for (int t = 0; t < s->ns && rc == HB_OK; t++)
+    for (int m = 0; m < s->moments && rc == HB_OK; m++) {
+      rc = factor_at(bd, s->theta_train + (size_t)t * s->nk, SHIFTS[m], err);
+      for (int j = 0; j < nb && rc == HB_OK; j++)
+        for (hb_int i = 0; i < n; i++) X[(size_t)j * n + i] = s->b[j][i] * s->u_ref[j];
+      if (rc == HB_OK) rc = solve_cols(bd, X, nb, err);
+      for (int j = 0; j < nb && rc == HB_OK; j++) {
+        memcpy(x, X + (size_t)j * n, (size_t)n * sizeof *x);
+        rc = add_snapshot(bd, x, mx, err);
+      }
+    }
+  free(X), free(x), free(mx);
+  return rc;
+}
+
+/* POD: the left singular vectors of the snapshot coordinates (the uniform field kept first)
+ * rotate V into directions ordered by how much of the snapshots they carry. */
+static int pod(builder *bd, hb_error *err) {
+  int q = bd->nv - 1, ns = bd->nsnap - 1;
+  if (q <= 1) return HB_OK;
+  int rows = ns > q ? ns : q;
+  gsl_matrix *A = gsl_matrix_calloc((size_t)rows, (size_t)q), *W = gsl_matrix_alloc((size_t)q, (size_t)q);
+  gsl_vector *S = gsl_vector_alloc((size_t)q), *work = gsl_vector_alloc((size_t)q);
+  hb_int n = bd->s->n;
+  double *Vn = hb_calloc((size_t)n * q, sizeof *Vn, err);
+  int rc = A && W && S && work && Vn ? HB_OK : HB_ERR_MEM;
+  if (rc == HB_OK) {
+    for (int i = 0; i < q; i++) /* A = coef' without the uniform row and snapshot */
+      for (int k = 0; k < ns; k++)
+        gsl_matrix_set(A, (size_t)k, (size_t)i, bd->coef[(size_t)(i + 1) * bd->snap_cap + k + 1]);
+    if (gsl_linalg_SV_decomp(A, W, S, work))
+      rc = hb_fail(err, HB_ERR_NUMERIC, "fem_rom: SVD of the snapshots failed");
+  }
+  if (rc == HB_OK) { /* V_new = V W, and M V likewise */
+    for (int pass = 0; pass < 2; pass++) {
+      double *src = pass ? bd->MV : bd->V;
+      cblas_dgemm(CblasColMajor, CblasNoTrans, CblasTrans, (int)n, q, q, 1, src + n, (int)n,
+                  W->data, (int)W->tda, 0, Vn, (int)n);
+      memcpy(src + n, Vn, (size_t)n * q * sizeof *Vn);
+    }
+  }
+  gsl_matrix_free(A), gsl_matrix_free(W), gsl_vector_free(S), gsl_vector_free(work);
+  free(Vn);
+  return rc;
+}
+
+/* Reduced matrices of the whole candidate basis. */
+static int project(builder *bd, fem_rom *m, hb_error *err) {
+  const fem_rom_spec *s = bd->s;
+  hb_int n = s->n;
+  int r = m->r;
+  double *AV = hb_calloc((size_t)n * r, sizeof *AV, err);
+  if (!AV) return HB_ERR_MEM;
+  for (int t = -1; t < s->nk; t++) {
+    const double *val = t < 0 ? s->k0_val : s->k_val[t];
+    for (int j = 0; j < r; j++)
+      sym_matvec(n, s->colptr, s->rowidx, val, bd->V + (size_t)j * n, AV + (size_t)j * n);
+    double *out = t < 0 ? m->k0 : m->k + (size_t)t * r * r; /* symmetric: row = column major */
+    cblas_dgemm(CblasColMajor, CblasTrans, CblasNoTrans, r, r, (int)n, 1, bd->V, (int)n, AV,
+                (int)n, 0, out, r);
+    for (int i = 0; i < r; i++) /* symmetrise the rounding */
+      for (int j = 0; j < i; j++) {
+        double a = 0.5 * (out[(size_t)i * r + j] + out[(size_t)j * r + i]);
+        out[(size_t)i * r + j] = out[(size_t)j * r + i] = a;
+      }
+  }
+  free(AV);
+  for (int i = 0; i < r; i++) {
+    const double *v = bd->V + (size_t)i * n, *mv = bd->MV + (size_t)i * n;
+    for (int j = 0; j < s->nb; j++) m->b[(size_t)i * s->nb + j] = dot(n, v, s->b[j]);
+    for (int k = 0; k < s->nc; k++) m->c[(size_t)k * r + i] = dot(n, s->c[k], v);
+    double e = 0;
+    for (hb_int a = 0; a < n; a++) e += mv[a];
+    m->e[i] = e;
+  }
+  for (int k = 0; k < s->nc; k++) {
+    double ce = 0;
+    for (hb_int a = 0; a < n; a++) ce += s->c[k][a];
+    m->ce[k] = ce;
+  }
+  return HB_OK;
+}
+
+/* Transfer function of the leading r vectors at theta, for frequencies w (rad/s): H (nw x nc
+ * x nb complex, as re/im pairs), inputs scaled by u_ref. K_r symmetric: H = C Q diag(1 /
+ * (lambda + i w)) Q' B. */
+static int transfer(const fem_rom *m, int r, const double *theta, const double *u_ref, int nw,
+                    const double *w, double *H, hb_error *err) {
+  gsl_matrix *K = gsl_matrix_alloc((size_t)r, (size_t)r), *Q = gsl_matrix_alloc((size_t)r, (size_t)r);
+  gsl_vector *lam = gsl_vector_alloc((size_t)r);
+  gsl_eigen_symmv_workspace *ws = gsl_eigen_symmv_alloc((size_t)r);
+  double *cq = hb_calloc((size_t)m->nc * r, sizeof *cq, err), *qb = hb_calloc((size_t)r * m->nb, sizeof *qb, err);
+  int rc = K && Q && lam && ws && cq && qb ? HB_OK : HB_ERR_MEM;
+  if (rc == HB_OK) {
+    reduced_k(m, r, theta, K->data);
+    if (gsl_eigen_symmv(K, lam, Q, ws)) rc = hb_fail(err, HB_ERR_NUMERIC, "fem_rom: eigen failed");
+  }
+  if (rc == HB_OK) {
+    for (int k = 0; k < m->nc; k++)
+      for (int a = 0; a < r; a++) {
+        double sum = 0;
+        for (int i = 0; i < r; i++) sum += m->c[(size_t)k * m->r + i] * gsl_matrix_get(Q, i, a);
+        cq[(size_t)k * r + a] = sum;
+      }
+    for (int a = 0; a < r; a++)
+      for (int j = 0; j < m->nb; j++) {
+        double sum = 0;
+        for (int i = 0; i < r; i++) sum += gsl_matrix_get(Q, i, a) * m->b[(size_t)i * m->nb + j];
+        qb[(size_t)a * m->nb + j] = sum * u_ref[j];
+      }
+    for (int f = 0; f < nw; f++)
+      for (int k = 0; k < m->nc; k++)
+        for (int j = 0; j < m->nb; j++) {
+          double re = 0, im = 0;
+          for (int a = 0; a < r; a++) {
+            double l = gsl_vector_get(lam, a), d = l * l + w[f] * w[f],
+                   g = cq[(size_t)k * r + a] * qb[(size_t)a * m->nb + j];
+            re += g * l / d, im -= g * w[f] / d;
+          }
+          double *h = H + 2 * (((size_t)f * m->nc + k) * m->nb + j);
+          h[0] = re, h[1] = im;
+        }
+  }
+  gsl_matrix_free(K), gsl_matrix_free(Q), gsl_vector_free(lam);
+  if (ws) gsl_eigen_symmv_free(ws);
+  free(cq), free(qb);
+  return rc;
+}
+
+/* The estimate at size r: max |H_r - H_full| over the points, frequencies, outputs, inputs. */
+static int estimate(const fem_rom *m, const fem_rom_spec *s, int r, double *est, hb_error *err) {
+  static const double w[4] = {0, 2 * HB_PI / 14400, 2 * HB_PI / 1800, 2 * HB_PI / 300};
+  size_t sz = (size_t)4 * m->nc * m->nb * 2;
+  double *Hr = hb_calloc(sz, sizeof *Hr, err), *Hf = hb_calloc(sz, sizeof *Hf, err);
+  int rc = Hr && Hf ? HB_OK : HB_ERR_MEM;
+  *est = 0;
+  for (int p = 0; p < s->ns + s->nv && rc == HB_OK; p++) {
+    const double *th = p < s->ns ? s->theta_train + (size_t)p * s->nk
+                                 : s->theta_check + (size_t)(p - s->ns) * s->nk;
+    rc = transfer(m, r, th, s->u_ref, 4, w, Hr, err);
+    if (rc == HB_OK) rc = transfer(m, m->r, th, s->u_ref, 4, w, Hf, err);
+    for (size_t i = 0; rc == HB_OK && i < sz; i += 2)
+      *est = fmax(*est, hypot(Hr[i] - Hf[i], Hr[i + 1] - Hf[i + 1]));
+  }
+  free(Hr), free(Hf);
+  return rc;
+}
+
+/* Smallest r with estimate <= tol: the curve at sizes growing by ~1.3x, then bisection. */
+static int choose_dim(fem_rom *m, const fem_rom_spec *s, hb_error *err) {
+  fem_rom_info *in = &m->info;
+  int lo = 1, hi = m->r;
+  double e;
+  in->n_curve = 0;
+  for (int r = 2; r < m->r && in->n_curve < FEM_ROM_MAX_CURVE - 8; r = r + 1 + r / 3) {
+    HB_CALL(estimate(m, s, r, &e, err));
+    in->curve_dim[in->n_curve] = r, in->curve_err[in->n_curve++] = e;
+    if (e <= s->tol_k) {
+      hi = r;
+      break;
+    }
+    lo = r;
+  }
+  while (hi - lo > 1) {
+    int mid = (lo + hi) / 2;
+    HB_CALL(estimate(m, s, mid, &e, err));
+    if (e <= s->tol_k) hi = mid; else lo = mid;
+  }
+  HB_CALL(estimate(m, s, hi, &e, err));
+  in->dim = hi, in->est_err = e;
+  return HB_OK;
+}
+
+static void sub_copy(const fem_rom *src, int r, fem_rom *dst) {
+  int R = src->r;
+  for (int t = -1; t < src->nk; t++) {
+    const double *a = t < 0 ? src->k0 : src->k + (size_t)t * R * R;
+    double *b = t < 0 ? dst->k0 : dst->k + (size_t)t * r * r;
+    for (int i = 0; i < r; i++) memcpy(b + (size_t)i * r, a + (size_t)i * R, r * sizeof *b);
+  }
+  memcpy(dst->b, src->b, (size_t)r * src->nb * sizeof *dst->b);
+  for (int k = 0; k < src->nc; k++)
+    memcpy(dst->c + (size_t)k * r, src->c + (size_t)k * R, r * sizeof *dst->c);
+  memcpy(dst->e, src->e, r * sizeof *dst->e);
+  memcpy(dst->ce, src->ce, src->nc * sizeof *dst->ce);
+  dst->info = src->info;
+}
+
+int fem_rom_truncated(const fem_rom *rom, int r, fem_rom **out, hb_error *err) {
+  *out = NULL;
+  if (r < 1 || r > rom->r)
+    return hb_fail(err, HB_ERR_VALUE, "fem_rom_truncated: size %d not in [1, %d]", r, rom->r);
+  fem_rom *m = rom_alloc(r, rom->nk, rom->nb, rom->nc, err);
+  if (!m) return HB_ERR_MEM;
+  sub_copy(rom, r, m);
+  m->info.dim = r;
+  *out = m;
+  return HB_OK;
+}
+
+/* Exact steady outputs at the check points (full solves) against the ROM's. */
+static int steady_check(builder *bd, const fem_rom *m, double *worst, hb_error *err) {
+  const fem_rom_spec *s = bd->s;
+  hb_int n = s->n;
+  double *X = hb_calloc((size_t)n * s->nb, sizeof *X, err), *z = hb_calloc((size_t)s->nc, sizeof *z, err),
+         *u = hb_calloc((size_t)s->nb, sizeof *u, err);
+  int rc = X && z && u ? HB_OK : HB_ERR_MEM;
+  *worst = 0;
+  for (int p = 0; p < s->nv && rc == HB_OK; p++) {
+    const double *th = s->theta_check + (size_t)p * s->nk;
+    rc = factor_at(bd, th, 0, err);
+    for (int j = 0; j < s->nb && rc == HB_OK; j++)
+      for (hb_int i = 0; i < n; i++) X[(size_t)j * n + i] = s->b[j][i] * s->u_ref[j];
+    if (rc == HB_OK) rc = solve_cols(bd, X, s->nb, err);
+    for (int j = 0; j < s->nb && rc == HB_OK; j++) {
+      memset(u, 0, (size_t)s->nb * sizeof *u);
+      u[j] = s->u_ref[j];
+      rc = fem_rom_steady(m, th, u, z, err);
+      for (int k = 0; k < s->nc && rc == HB_OK; k++)
+        *worst = fmax(*worst, fabs(z[k] - dot(n, s->c[k], X + (size_t)j * n)));
+    }
+  }
+  free(X), free(z), free(u);
+  return rc;
+}
+
+int fem_rom_build(const fem_rom_spec *spec, fem_rom **rom, hb_error *err) {
+  double t0 = hb_time_s();
+  *rom = NULL;
+  HB_CALL(check_spec(spec, err));
+  fem_rom_spec s = *spec;
+  if (s.moments <= 0) s.moments = 4;
+  if (s.moments > MAX_SHIFTS) s.moments = MAX_SHIFTS;
+  if (!(s.tol_k > 0)) s.tol_k = 0.01;
+  if (s.max_dim <= 0) s.max_dim = 400;
+  builder bd = {.s = &s};
+  cholmod_l_start(&bd.cc);
+  bd.cc.print = 0;
+  bd.A = cholmod_l_allocate_sparse((size_t)s.n, (size_t)s.n, (size_t)s.colptr[s.n], 1, 1, -1,
+                                   CHOLMOD_REAL, &bd.cc);
+  int rc = bd.A ? HB_OK : hb_fail(err, HB_ERR_MEM, "fem_rom: cannot allocate the matrix");
+  fem_rom *full = NULL, *m = NULL;
+  if (rc == HB_OK) {
+    memcpy(bd.A->p, s.colptr, ((size_t)s.n + 1) * sizeof(hb_int));
+    memcpy(bd.A->i, s.rowidx, (size_t)s.colptr[s.n] * sizeof(hb_int));
+    rc = krylov(&bd, err);
+  }
+  double t1 = hb_time_s();
+  if (rc == HB_OK) rc = pod(&bd, err);
+  if (rc == HB_OK && !(full = rom_alloc(bd.nv, s.nk, s.nb, s.nc, err))) rc = HB_ERR_MEM;
+  if (rc == HB_OK) rc = project(&bd, full, err);
+  double t2 = hb_time_s();
+  if (rc == HB_OK) rc = choose_dim(full, &s, err);
+  if (rc == HB_OK) rc = fem_rom_truncated(full, full->info.dim, &m, err);
+  if (rc == HB_OK) {
+    m->info.candidates = bd.nv;
+    rc = steady_check(&bd, m, &m->info.steady_err, err);
+  }
+  if (rc == HB_OK) {
+    m->info.t_krylov_s = t1 - t0, m->info.t_project_s = t2 - t1;
+    m->info.t_build_s = hb_time_s() - t0;
+    *rom = m;
+    m = NULL;
+  }
+  fem_rom_destroy(&full), fem_rom_destroy(&m);
+  if (bd.L) cholmod_l_free_factor(&bd.L, &bd.cc);
+  if (bd.A) cholmod_l_free_sparse(&bd.A, &bd.cc);
+  cholmod_l_finish(&bd.cc);
+  free(bd.V), free(bd.MV), free(bd.coef);
+  return rc;
+}
+
+void fem_rom_get_info(const fem_rom *rom, fem_rom_info *info) { *info = rom->info; }
+int fem_rom_dim(const fem_rom *rom) { return rom->r; }
+int fem_rom_num_terms(const fem_rom *rom) { return rom->nk; }
+int fem_rom_num_inputs(const fem_rom *rom) { return rom->nb; }
+int fem_rom_num_outputs(const fem_rom *rom) { return rom->nc; }
+
+void fem_rom_uniform_outputs(const fem_rom *rom, double temp_k, double *z) {
+  for (int k = 0; k < rom->nc; k++) z[k] = rom->ce[k] * temp_k;
+}
+
+int fem_rom_steady(const fem_rom *m, const double *theta, const double *u, double *z,
+                   hb_error *err) {
+  int r = m->r;
+  gsl_matrix *K = gsl_matrix_alloc((size_t)r, (size_t)r);
+  gsl_vector *y = gsl_vector_alloc((size_t)r);
+  if (!K || !y) {
+    gsl_matrix_free(K), gsl_vector_free(y);
+    return hb_fail(err, HB_ERR_MEM, "fem_rom_steady: out of memory");
+  }
+  reduced_k(m, r, theta, K->data);
+  for (int i = 0; i < r; i++) {
+    double s = 0;
+    for (int j = 0; j < m->nb; j++) s += m->b[(size_t)i * m->nb + j] * u[j];
+    gsl_vector_set(y, i, s);
+  }
+  int rc = gsl_linalg_cholesky_decomp1(K) || gsl_linalg_cholesky_svx(K, y)
+               ? hb_fail(err, HB_ERR_NUMERIC, "fem_rom_steady: K_r(theta) not positive definite")
+               : HB_OK;
+  for (int k = 0; rc == HB_OK && k < m->nc; k++) {
+    double s = 0;
+    for (int i = 0; i < r; i++) s += m->c[(size_t)k * r + i] * gsl_vector_get(y, i);
+    z[k] = s;
+  }
+  gsl_matrix_free(K), gsl_vector_free(y);
+  return rc;
+}
+
+/* ---- file ------------------------------------------------------------------------------- */
+
+int fem_rom_write(const fem_rom *m, const char *path, uint64_t key, hb_error *err) {
+  hb_out o;
+  HB_CALL(hb_out_open(&o, path, err));
+  int32_t hdr[4] = {m->r, m->nk, m->nb, m->nc};
+  size_t rr = (size_t)m->r * m->r;
+  int ok = fwrite(ROM_MAGIC, 8, 1, o.f) == 1 && fwrite(&key, sizeof key, 1, o.f) == 1 &&
+           fwrite(hdr, sizeof hdr, 1, o.f) == 1 && fwrite(&m->info, sizeof m->info, 1, o.f) == 1 &&
+           fwrite(m->k0, sizeof(double), rr, o.f) == rr &&
+           fwrite(m->k, sizeof(double), rr * m->nk, o.f) == rr * m->nk &&
+           fwrite(m->b, sizeof(double), (size_t)m->r * m->nb, o.f) == (size_t)m->r * m->nb &&
+           fwrite(m->c, sizeof(double), (size_t)m->r * m->nc, o.f) == (size_t)m->r * m->nc &&
+           fwrite(m->e, sizeof(double), (size_t)m->r, o.f) == (size_t)m->r &&
+           fwrite(m->ce, sizeof(double), (size_t)m->nc, o.f) == (size_t)m->nc;
+  if (!ok) {
+    hb_out_abort(&o);
+    return hb_fail(err, HB_ERR_IO, "%s: write failed", path);
+  }
+  return hb_out_commit(&o, err);
+}
+
+int fem_rom_read(const char *path, uint64_t key, fem_rom **rom, hb_error *err) {
+  *rom = NULL;
+  FILE *f = fopen(path, "rb");
+  if (!f) return hb_fail(err, HB_ERR_IO, "%s: cannot open", path);
+  char magic[8];
+  uint64_t k = 0;
+  int32_t h[4] = {0, 0, 0, 0};
+  int ok = fread(magic, 8, 1, f) == 1 && !memcmp(magic, ROM_MAGIC, 8) &&
+           fread(&k, sizeof k, 1, f) == 1 && fread(h, sizeof h, 1, f) == 1 && h[0] > 0 &&
+           h[0] <= 100000 && h[1] >= 0 && h[1] < 10000 && h[2] > 0 && h[2] < 10000 && h[3] > 0 &&
+           h[3] < 100000;
+  if (!ok) {
+    fclose(f);
+    return hb_fail(err, HB_ERR_PARSE, "%s: not a hotbox reduced-order model", path);
+  }
+  if (k != key) {
+    fclose(f);
+    return hb_fail(err, HB_ERR_VALUE, "%s: built for another model (key %016llx, expected "
+                   "%016llx)", path, (unsigned long long)k, (unsigned long long)key);
+  }
+  fem_rom *m = rom_alloc(h[0], h[1], h[2], h[3], err);
+  if (!m) {
+    fclose(f);
+    return HB_ERR_MEM;
+  }
+  size_t rr = (size_t)m->r * m->r;
+  ok = fread(&m->info, sizeof m->info, 1, f) == 1 && fread(m->k0, sizeof(double), rr, f) == rr &&
+       fread(m->k, sizeof(double), rr * m->nk, f) == rr * m->nk &&
+       fread(m->b, sizeof(double), (size_t)m->r * m->nb, f) == (size_t)m->r * m->nb &&
+       fread(m->c, sizeof(double), (size_t)m->r * m->nc, f) == (size_t)m->r * m->nc &&
+       fread(m->e, sizeof(double), (size_t)m->r, f) == (size_t)m->r &&
+       fread(m->ce, sizeof(double), (size_t)m->nc, f) == (size_t)m->nc;
+  fclose(f);
+  if (!ok) {
+    fem_rom_destroy(&m);
+    return hb_fail(err, HB_ERR_PARSE, "%s: truncated reduced-order model", path);
+  }
+  *rom = m;
+  return HB_OK;
+}
+
+/* ---- simulation (CVODE) ------------------------------------------------------------------ */
+
+struct fem_rom_sim {
+  const fem_rom *m;
+  void *cv;
+  SUNContext ctx;
+  N_Vector y;
+  SUNMatrix J;
+  SUNLinearSolver ls;
+  double rtol;
+  fem_rom_coef_fn coef;
+  void *user;
+  double *k;      /* K_r(theta) at the last right-hand side */
+  double *theta, *u, *z, *f;
+  long coef_calls;
+  int started, failed;
+  hb_error cb_err;
+};
+
+/* Outputs, coefficients and K_r(theta) at (t, y). */
+static int eval_at(fem_rom_sim *s, double t, const double *y) {
+  const fem_rom *m = s->m;
+  cblas_dgemv(CblasRowMajor, CblasNoTrans, m->nc, m->r, 1, m->c, m->r, y, 1, 0, s->z, 1);
+  s->coef_calls++;
+  if (s->coef(t, s->z, s->theta, s->u, s->user, &s->cb_err) < 0) return -1;
+  for (int i = 0; i < m->nk; i++)
+    if (!isfinite(s->theta[i]) || s->theta[i] < 0) {
+      hb_fail(&s->cb_err, HB_ERR_NUMERIC, "fem_rom_sim: coefficient %d = %g at t = %.0f s", i,
+              s->theta[i], t);
+      return -1;
+    }
+  for (int j = 0; j < m->nb; j++)
+    if (!isfinite(s->u[j])) {
+      hb_fail(&s->cb_err, HB_ERR_NUMERIC, "fem_rom_sim: input %d = %g at t = %.0f s", j, s->u[j], t);
+      return -1;
+    }
+  reduced_k(m, m->r, s->theta, s->k);
+  cblas_dgemv(CblasRowMajor, CblasNoTrans, m->r, m->nb, 1, m->b, m->nb, s->u, 1, 0, s->f, 1);
+  return 0;
+}
+
+/* y' = -K_r(theta(t, z)) y + B_r u(t, z), z = C_r y. */
+static int rom_rhs(sunrealtype t, N_Vector yv, N_Vector ydot, void *user) {
+  fem_rom_sim *s = user;
+  int r = s->m->r;
+  const double *y = N_VGetArrayPointer(yv);
+  double *d = N_VGetArrayPointer(ydot);
+  if (eval_at(s, t, y) < 0) {
+    s->failed = 1;
+    return -1; /* unrecoverable: CVODE stops, the message is in cb_err */
+  }
+  memcpy(d, s->f, (size_t)r * sizeof *d);
+  cblas_dgemv(CblasRowMajor, CblasNoTrans, r, r, -1, s->k, r, y, 1, 1, d, 1);
+  return 0;
+}
+
+/* -K_r(theta) at the last right-hand side (the coefficients' own dependence on y dropped:
+ * a modified Newton iteration). */
+static int rom_jac(sunrealtype t, N_Vector y, N_Vector fy, SUNMatrix J, void *user,
+                   N_Vector t1, N_Vector t2, N_Vector t3) {
+  (void)t, (void)y, (void)fy, (void)t1, (void)t2, (void)t3;
+  const fem_rom_sim *s = user;
+  int r = s->m->r;
+  double *jd = SUNDenseMatrix_Data(J); /* column-major; K symmetric */
+  for (size_t i = 0; i < (size_t)r * r; i++) jd[i] = -s->k[i];
+  return 0;
+}
+
+void fem_rom_sim_destroy(fem_rom_sim **sim) {
+  if (!sim || !*sim) return;
+  fem_rom_sim *s = *sim;
+  if (s->cv) CVodeFree(&s->cv);
+  if (s->ls) SUNLinSolFree(s->ls);
+  if (s->J) SUNMatDestroy(s->J);
+  if (s->y) N_VDestroy(s->y);
+  if (s->ctx) SUNContext_Free(&s->ctx);
+  free(s->k), free(s->theta), free(s->u), free(s->z), free(s->f);
+  free(s);
+  *sim = NULL;
+}
+
+int fem_rom_sim_create(const fem_rom *m, double rtol, fem_rom_coef_fn coef, void *user,
+                       fem_rom_sim **sim, hb_error *err) {
+  *sim = NULL;
+  fem_rom_sim *s = hb_calloc(1, sizeof *s, err);
+  if (!s) return HB_ERR_MEM;
+  s->m = m, s->rtol = rtol > 0 ? rtol : 1e-6, s->coef = coef, s->user = user;
+  s->k = hb_calloc((size_t)m->r * m->r, sizeof(double), err);
+  s->theta = hb_calloc((size_t)(m->nk ? m->nk : 1), sizeof(double), err);
+  s->u = hb_calloc((size_t)m->nb, sizeof(double), err);
+  s->z = hb_calloc((size_t)m->nc, sizeof(double), err);
+  s->f = hb_calloc((size_t)m->r, sizeof(double), err);
+  int ok = s->k && s->theta && s->u && s->z && s->f && SUNContext_Create(NULL, &s->ctx) == 0 &&
+           (s->y = N_VNew_Serial(m->r, s->ctx)) && (s->J = SUNDenseMatrix(m->r, m->r, s->ctx)) &&
+           (s->ls = SUNLinSol_Dense(s->y, s->J, s->ctx)) && (s->cv = CVodeCreate(CV_BDF, s->ctx));
+  if (!ok) {
+    fem_rom_sim_destroy(&s);
+    return hb_fail(err, HB_ERR_MEM, "fem_rom_sim: cannot create the CVODE solver");
+  }
+  *sim = s;
+  return HB_OK;
+}
+
+static int callback_error(fem_rom_sim *s, hb_error *err) {
+  if (err) *err = s->cb_err;
+  return s->cb_err.code < 0 ? s->cb_err.code : HB_ERR_NUMERIC;
+}
+
+int fem_rom_sim_start(fem_rom_sim *s, double t0, double temp0_k, hb_error *err) {
+  const fem_rom *m = s->m;
+  double *y = N_VGetArrayPointer(s->y), ymax = 0;
+  for (int i = 0; i < m->r; i++) y[i] = m->e[i] * temp0_k, ymax = fmax(ymax, fabs(y[i]));
+  s->failed = 0;
+  memset(&s->cb_err, 0, sizeof s->cb_err);
+  if (eval_at(s, t0, y) < 0) return callback_error(s, err);
+  /* y in M-orthonormal coordinates: |y| ~ sqrt(total capacity) x T */
+  double atol = s->rtol * (ymax > 1 ? ymax : 1) * 1e-2;
+  int bad = s->started ? CVodeReInit(s->cv, t0, s->y)
+                       : (CVodeInit(s->cv, rom_rhs, t0, s->y) || CVodeSetUserData(s->cv, s) ||
+                          CVodeSetLinearSolver(s->cv, s->ls, s->J) ||
+                          CVodeSetJacFn(s->cv, rom_jac) || CVodeSetMaxNumSteps(s->cv, 200000));
+  if (!bad) bad = CVodeSStolerances(s->cv, s->rtol, atol);
+  if (bad) return hb_fail(err, HB_ERR_LIB, "fem_rom_sim: CVODE initialisation failed");
+  s->started = 1;
+  s->coef_calls = 0;
+  return HB_OK;
+}
+
+int fem_rom_sim_advance(fem_rom_sim *s, double t1, hb_error *err) {
+  double tret = 0;
+  int flag = CVode(s->cv, t1, s->y, &tret, CV_NORMAL);
+  if (s->failed) return callback_error(s, err);
+  if (flag < 0)
+    return hb_fail(err, HB_ERR_NUMERIC, "fem_rom_sim: CVODE failed at t = %.0f s (flag %d)", tret,
+                   flag);
+  return HB_OK;
+}
+
+void fem_rom_sim_outputs(const fem_rom_sim *s, double *z) {
+  const fem_rom *m = s->m;
+  cblas_dgemv(CblasRowMajor, CblasNoTrans, m->nc, m->r, 1, m->c, m->r, N_VGetArrayPointer(s->y),
+              1, 0, z, 1);
+}
+
+void fem_rom_sim_get_stats(const fem_rom_sim *s, fem_rom_sim_stats *st) {
+  long v = 0;
+  memset(st, 0, sizeof *st);
+  if (CVodeGetNumSteps(s->cv, &v) == 0) st->steps = v;
+  if (CVodeGetNumRhsEvals(s->cv, &v) == 0) st->rhs = v;
+  if (CVodeGetNumJacEvals(s->cv, &v) == 0) st->jacobians = v;
+  st->coef_calls = s->coef_calls;
+}
