@@ -12,11 +12,9 @@
 
 #include "dynamics/dynamics.h"
 
-#define FNV_OFFSET HB_FNV_OFFSET
 #define KEY_MAX 8192
 static const char MAGIC[8] = {'H', 'B', 'D', 'Y', 'N', 'R', 'U', 'N'};
 
-static uint64_t fnv1a(const void *data, size_t n, uint64_t h) { return hb_fnv1a(h, data, n); }
 
 /* ---- canonical key ------------------------------------------------------------------ */
 
@@ -110,7 +108,7 @@ uint64_t dyn_run_hash(const dyn_model_params *p, const dyn_run_opts *o) {
   key_buf *kb = malloc(sizeof *kb); /* 8 KB: not on the stack */
   if (!kb) return 0;
   key_build(kb, p, o);
-  uint64_t h = fnv1a(kb->b, kb->n, FNV_OFFSET);
+  uint64_t h = hb_fnv1a(HB_FNV_OFFSET, kb->b, kb->n);
   free(kb);
   return h;
 }
@@ -141,7 +139,7 @@ static int cache_read(const char *path, const key_buf *k, uint64_t hash, dyn_loa
   if (!key || fread(key, 1, k->n, f) != k->n || memcmp(key, k->b, k->n)) goto done;
   /* read in place (the summary is 0.5 MB): the caller clears out again on a miss */
   if (fread(out, sizeof *out, 1, f) != 1 || fread(&sum, sizeof sum, 1, f) != 1) goto done;
-  if (sum != fnv1a(out, sizeof *out, FNV_OFFSET) || fgetc(f) != EOF) goto done;
+  if (sum != hb_fnv1a(HB_FNV_OFFSET, out, sizeof *out) || fgetc(f) != EOF) goto done;
   ok = 1;
 done:
   free(key);
@@ -158,7 +156,7 @@ static int cache_write(const char *path, const key_buf *k, uint64_t hash, const 
   h.summary_size = sizeof *s;
   h.hash = hash;
   h.key_len = k->n;
-  uint64_t sum = fnv1a(s, sizeof *s, FNV_OFFSET);
+  uint64_t sum = hb_fnv1a(HB_FNV_OFFSET, s, sizeof *s);
   hb_out o;
   HB_CALL(hb_out_open(&o, path, err));
   fwrite(&h, sizeof h, 1, o.f);
@@ -291,7 +289,7 @@ int dyn_run(const dyn_model_params *p, const dyn_run_opts *o, dyn_load_summary *
   if (!k) return HB_ERR_MEM;
   key_build(k, p, o);
   if (k->overflow) HB_TRY(hb_fail(err, HB_ERR_VALUE, "dyn_run: cache key too long"));
-  uint64_t hash = fnv1a(k->b, k->n, FNV_OFFSET);
+  uint64_t hash = hb_fnv1a(HB_FNV_OFFSET, k->b, k->n);
   if (hb_mkdir_p(o->cache_dir, err) < 0) {
     rc = hb_error_prefix(err, "dyn_run cache_dir");
     goto done;

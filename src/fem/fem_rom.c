@@ -340,48 +340,63 @@ static int transfer(const fem_rom *m, int r, const double *theta, const double *
   return rc;
 }
 
-/* The estimate at size r: max |H_r - H_full| over the points, frequencies, outputs, inputs. */
-static int estimate(const fem_rom *m, const fem_rom_spec *s, int r, double *est, hb_error *err) {
-  static const double w[4] = {0, 2 * HB_PI / 14400, 2 * HB_PI / 1800, 2 * HB_PI / 300};
-  size_t sz = (size_t)4 * m->nc * m->nb * 2;
-  double *Hr = hb_calloc(sz, sizeof *Hr, err), *Hf = hb_calloc(sz, sizeof *Hf, err);
-  int rc = Hr && Hf ? HB_OK : HB_ERR_MEM;
+#define N_FREQ 4
+static const double FREQ_RAD_S[N_FREQ] = {0, 2 * HB_PI / 14400, 2 * HB_PI / 1800, 2 * HB_PI / 300};
+
+static const double *point_theta(const fem_rom_spec *s, int p) {
+  return p < s->ns ? s->theta_train + (size_t)p * s->nk : s->theta_check + (size_t)(p - s->ns) * s->nk;
+}
+
+/* The estimate at size r: max |H_r - H_full| over the points, frequencies, outputs, inputs;
+ * Hf holds H_full at every point (sz values each). */
+static int estimate(const fem_rom *m, const fem_rom_spec *s, int r, const double *Hf, size_t sz,
+                    double *est, hb_error *err) {
+  double *Hr = hb_calloc(sz, sizeof *Hr, err);
+  int rc = Hr ? HB_OK : HB_ERR_MEM;
   *est = 0;
   for (int p = 0; p < s->ns + s->nv && rc == HB_OK; p++) {
-    const double *th = p < s->ns ? s->theta_train + (size_t)p * s->nk
-                                 : s->theta_check + (size_t)(p - s->ns) * s->nk;
-    rc = transfer(m, r, th, s->u_ref, 4, w, Hr, err);
-    if (rc == HB_OK) rc = transfer(m, m->r, th, s->u_ref, 4, w, Hf, err);
+    rc = transfer(m, r, point_theta(s, p), s->u_ref, N_FREQ, FREQ_RAD_S, Hr, err);
+    const double *hf = Hf + (size_t)p * sz;
     for (size_t i = 0; rc == HB_OK && i < sz; i += 2)
-      *est = fmax(*est, hypot(Hr[i] - Hf[i], Hr[i + 1] - Hf[i + 1]));
+      *est = fmax(*est, hypot(Hr[i] - hf[i], Hr[i + 1] - hf[i + 1]));
   }
-  free(Hr), free(Hf);
+  free(Hr);
   return rc;
 }
 
-/* Smallest r with estimate <= tol: the curve at sizes growing by ~1.3x, then bisection. */
+/* Smallest r with estimate <= tol: the curve at sizes growing by ~1.3x, then bisection. The
+ * full candidate set's transfer functions are computed once. */
 static int choose_dim(fem_rom *m, const fem_rom_spec *s, hb_error *err) {
   fem_rom_info *in = &m->info;
+  size_t sz = (size_t)N_FREQ * m->nc * m->nb * 2;
+  int np = s->ns + s->nv;
+  double *Hf = hb_calloc(sz * np, sizeof *Hf, err);
+  if (!Hf) return HB_ERR_MEM;
+  int rc = HB_OK;
+  for (int p = 0; p < np && rc == HB_OK; p++)
+    rc = transfer(m, m->r, point_theta(s, p), s->u_ref, N_FREQ, FREQ_RAD_S, Hf + (size_t)p * sz, err);
   int lo = 1, hi = m->r;
-  double e;
+  double e, e_hi = 0; /* the full set against itself */
   in->n_curve = 0;
-  for (int r = 2; r < m->r && in->n_curve < FEM_ROM_MAX_CURVE - 8; r = r + 1 + r / 3) {
-    HB_CALL(estimate(m, s, r, &e, err));
+  for (int r = 2; rc == HB_OK && r < m->r && in->n_curve < FEM_ROM_MAX_CURVE - 8; r = r + 1 + r / 3) {
+    rc = estimate(m, s, r, Hf, sz, &e, err);
+    if (rc < 0) break;
     in->curve_dim[in->n_curve] = r, in->curve_err[in->n_curve++] = e;
     if (e <= s->tol_k) {
-      hi = r;
+      hi = r, e_hi = e;
       break;
     }
     lo = r;
   }
-  while (hi - lo > 1) {
+  while (rc == HB_OK && hi - lo > 1) {
     int mid = (lo + hi) / 2;
-    HB_CALL(estimate(m, s, mid, &e, err));
-    if (e <= s->tol_k) hi = mid; else lo = mid;
+    rc = estimate(m, s, mid, Hf, sz, &e, err);
+    if (rc == HB_OK && e <= s->tol_k) hi = mid, e_hi = e;
+    else lo = mid;
   }
-  HB_CALL(estimate(m, s, hi, &e, err));
-  in->dim = hi, in->est_err = e;
-  return HB_OK;
+  free(Hf);
+  in->dim = hi, in->est_err = e_hi;
+  return rc;
 }
 
 static void sub_copy(const fem_rom *src, int r, fem_rom *dst) {

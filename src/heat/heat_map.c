@@ -282,19 +282,17 @@ int heat_map_surface_weights(const heat_map *hm, int surface, int half, double s
   hb_int n, node[4];
   const hb_int *cells;
   const int *faces;
-  double area = 0, p[4][3], xc[3];
+  double area, p[4][3], xc[3];
+  surface_average(hm, surface, NULL, half, &area);
+  if (!(area > 0)) return -1;
   mesh_surface_faces(hm->m, surface, &n, &cells, &faces);
-  for (int pass = 0; pass < 2; pass++)
-    for (hb_int i = 0; i < n; i++) {
-      double a = face_geom(hm->m, cells, faces, i, p, node);
-      face_centre(p, xc);
-      if (half >= 0 && (xc[2] > 0) != (half != 0)) continue;
-      if (pass == 0) area += a;
-      else
-        for (int k = 0; k < 4; k++) w[node[k]] += scale * 0.25 * a / area;
-      if (pass == 0 && i == n - 1 && !(area > 0)) return -1;
-    }
-  return area > 0 ? 0 : -1;
+  for (hb_int i = 0; i < n; i++) {
+    double a = face_geom(hm->m, cells, faces, i, p, node);
+    face_centre(p, xc);
+    if (half >= 0 && (xc[2] > 0) != (half != 0)) continue;
+    for (int k = 0; k < 4; k++) w[node[k]] += scale * 0.25 * a / area;
+  }
+  return 0;
 }
 
 double heat_map_surface_mean_radius(const heat_map *hm, int surface) {

@@ -255,7 +255,7 @@ static int output_vectors(run_case *rc, ops *o, hb_error *err) {
   const case_def *cd = rc->thermal;
   const mesh *m = case_mesh(cd);
   hb_int nn = mesh_num_nodes(m);
-  double *unit = hb_calloc((size_t)o->n, sizeof *unit, err), zero_area;
+  double *unit = hb_calloc((size_t)o->n, sizeof *unit, err);
   if (!unit) return HB_ERR_MEM;
   int np = case_num_probes(cd);
   for (int i = 0; i < np; i++) {
@@ -302,7 +302,6 @@ static int output_vectors(run_case *rc, ops *o, hb_error *err) {
   }
   for (int i = 0; i < md->n_int; i++)
     heat_map_surface_weights(md->map, md->int_surface[i], -1, 1, q[Z_INTSURF0 + i]);
-  (void)zero_area;
   free(unit);
   return HB_OK;
 }
