@@ -16,6 +16,7 @@
 #include "core/core.h"
 #include "dynamics/dynamics.h"
 #include "fem/fem.h"
+#include "fleet/fleet.h"
 #include "mesh/mesh.h"
 #include "report/report.h"
 #include "run/run.h"
@@ -68,6 +69,7 @@ static const char USAGE[] =
     "  run CASE          steady coupled run (dynamics -> SKF friction -> FE), --band\n"
     "  transient CASE    coupled run over an operating profile (--profile CSV)\n"
     "  study CASE        a sweep of runs over --vary KEY=SPEC grids, in parallel, resumable\n"
+    "  synth CASE        a synthetic train recording from the case's reduced-order model\n"
     "  rom CASE          the case's reduced-order model (built once, stored) over a profile,\n"
     "                    against a full transient's history with --compare\n"
     "  mesh              generate the axle-box bearing mesh (or a block), or import a mesh;\n"
@@ -145,6 +147,27 @@ static const char USAGE_ROM[] =
     "  --compare HISTORY    a transient's history.csv of the same case and profile: the\n"
     "                       largest |ROM - full| per observation node goes to summary.json\n"
     "  --rebuild            build the model anew even when a stored one matches\n";
+
+static const char USAGE_SYNTH[] =
+    "usage: hotbox synth CASE --days N [--seed S] [--train M01:motor,T02:trailer[:W],...]\n"
+    "                    [--profile CSV] [--set section.key=value ...] --out REC.csv [--quiet]\n"
+    "\n"
+    "A synthetic recording (the format hotbox reads, README \"Train and recordings\") of a\n"
+    "train in service, every sensor simulated through the case's reduced-order model (built\n"
+    "once and stored in [heat] cache_dir): N days of service varied from the service-day\n"
+    "profile ([train] service_day, or --profile) by seed S, an ambient with a diurnal cycle and\n"
+    "a weather drift about [heat] ambient_c, each bearing's own friction factor and mounting\n"
+    "offset, sensor noise, 0.1 K quantisation and dropouts; the truth in the header's meta\n"
+    "lines (truth_friction_mult, truth_offset_k, truth_calibration). One sample a minute.\n"
+    "options:\n"
+    "  --days N      whole days, 1..3650 (required)\n"
+    "  --seed S      random seed, a whole number >= 0 (default 0)\n"
+    "  --train LIST  cars as <car>:motor or <car>:trailer, optionally :<wheelsets 1..8>\n"
+    "                (default M01:motor,T01:trailer, 4 wheelsets: 16 sensors <car>:<ws>:<b>)\n"
+    "  --profile CSV the service day to vary (default: the case's [train] service_day)\n"
+    "  --out REC.csv the recording, written atomically (required)\n"
+    "  --effect SPEC reserved: injected effects are not implemented yet\n"
+    "  --set, --quiet as for run\n";
 
 static const char USAGE_CCX[] =
     "usage: hotbox export-ccx CASE [--set section.key=value ...] --out DIR\n"
@@ -242,6 +265,7 @@ static const char *usage_of(const char *cmd) {
   if (!strcmp(cmd, "transient")) return USAGE_TRANSIENT;
   if (!strcmp(cmd, "rom")) return USAGE_ROM;
   if (!strcmp(cmd, "study")) return USAGE_STUDY;
+  if (!strcmp(cmd, "synth")) return USAGE_SYNTH;
   return NULL;
 }
 
@@ -296,6 +320,23 @@ static int parse_args(int argc, char **argv, cli *a) {
       a->jobs = (int)j;
       i++;
       continue;
+    } else if ((!strcmp(s, "--days") || !strcmp(s, "--seed")) && !strcmp(a->command, "synth")) {
+      /* synth: --days 1..FLEET_SYNTH_MAX_DAYS, --seed >= 0 */
+      int days = !strcmp(s, "--days");
+      char *end = NULL, msg[256];
+      const char *v = i + 1 < argc ? argv[i + 1] : "";
+      long n = strtol(v, &end, 10);
+      if (*end || end == v || n < days || (days && n > FLEET_SYNTH_MAX_DAYS)) {
+        if (days)
+          snprintf(msg, sizeof msg, "--days: expected a whole number of days, 1..%d, got '%.64s'",
+                   FLEET_SYNTH_MAX_DAYS, v);
+        else
+          snprintf(msg, sizeof msg, "--seed: expected a whole number >= 0, got '%.64s'", v);
+        return usage_error(msg, usage);
+      }
+      *(days ? &a->days : &a->seed) = n;
+      i++;
+      continue;
     } else if (!strcmp(s, "--set")) {
       if (a->nset == MAX_SETS) return usage_error("too many --set options", usage);
       if (i + 1 < argc) {
@@ -322,6 +363,8 @@ static int parse_args(int argc, char **argv, cli *a) {
     else if (!strcmp(s, "--level")) value = &a->level;
     else if (!strcmp(s, "--profile")) value = &a->profile;
     else if (!strcmp(s, "--compare")) value = &a->compare;
+    else if (!strcmp(s, "--train") && !strcmp(a->command, "synth")) value = &a->train;
+    else if (!strcmp(s, "--effect") && !strcmp(a->command, "synth")) value = &a->effect;
     else if (s[0] == '-') {
       char msg[256];
       snprintf(msg, sizeof msg, "unknown option '%s'", s);
@@ -1197,6 +1240,34 @@ static int cmd_study(const cli *a) {
   return failed ? 3 : 0;
 }
 
+/* ---- synth --------------------------------------------------------------------------- */
+
+static int cmd_synth(const cli *a) {
+  if (!a->positional) return usage_error("synth needs a CASE file", USAGE_SYNTH);
+  if (a->effect)
+    return usage_error("--effect: injected effects are reserved for a later version of synth; "
+                       "not implemented yet (leave --effect out)", USAGE_SYNTH);
+  if (!a->days) return usage_error("synth needs --days N (whole days, 1..3650)", USAGE_SYNTH);
+  if (!a->out) return usage_error("synth needs --out REC.csv", USAGE_SYNTH);
+  hb_error err = {0};
+  fleet_synth_car cars[FLEET_SYNTH_MAX_CARS];
+  int ncar = 0;
+  if (a->train && fleet_synth_parse_train(a->train, cars, FLEET_SYNTH_MAX_CARS, &ncar, &err) < 0)
+    return usage_error(err.msg, USAGE_SYNTH);
+  fleet_synth_opts o = {.days = a->days, .seed = (unsigned long)a->seed, .n_cars = ncar,
+                        .cars = cars, .service_day = a->profile, .log = a->quiet ? NULL : stderr};
+  fleet_synth_stats st;
+  if (fleet_synth_write(a->positional, a->nset, a->sets, &o, a->out, &st, &err) < 0)
+    return fail(&err);
+  if (!a->quiet)
+    printf("synth: %ld samples x %d sensors (%ld days, %d trips), %.2f %% missing; model %s, "
+           "train %.1f s, simulations %.1f s\n  wrote %s\n",
+           st.samples, st.sensors, a->days, st.trips,
+           100.0 * st.missing / ((double)st.samples * st.sensors),
+           st.rom_from_cache ? "loaded" : "built", st.t_train_s, st.t_simulate_s, a->out);
+  return 0;
+}
+
 int main(int argc, char **argv) {
   if (argc < 2) return usage_error("no command given", USAGE);
   if (!strcmp(argv[1], "--version")) {
@@ -1222,5 +1293,6 @@ int main(int argc, char **argv) {
   if (!strcmp(a.command, "transient")) return cmd_transient(&a);
   if (!strcmp(a.command, "study")) return cmd_study(&a);
   if (!strcmp(a.command, "rom")) return cmd_rom(&a);
+  if (!strcmp(a.command, "synth")) return cmd_synth(&a);
   return cmd_mesh(&a);
 }

@@ -22,20 +22,6 @@
 #include "fleet/fleet.h"
 #include "testutil.h"
 
-/* A new temporary file holding text; path into buf. */
-static const char *write_tmp(char *buf, size_t n, const char *text) {
-  snprintf(buf, n, "/tmp/hb_fleet_rec_XXXXXX");
-  int fd = mkstemp(buf);
-  if (fd < 0) {
-    perror("mkstemp");
-    exit(1);
-  }
-  FILE *f = fdopen(fd, "w");
-  fputs(text, f);
-  fclose(f);
-  return buf;
-}
-
 static char *slurp(const char *path) {
   FILE *f = fopen(path, "rb");
   if (!f) return NULL;
@@ -84,7 +70,7 @@ static void check_bad_opts(const char *text, const fleet_rec_opts *o, int code, 
   char path[64];
   hb_error err = {0};
   fleet_rec *r = (fleet_rec *)&err; /* must be nulled */
-  write_tmp(path, sizeof path, text);
+  test_write_tmp(path, sizeof path, "fleet_rec", text);
   int rc = fleet_rec_read(path, o, &r, &err);
   int named = strstr(err.msg, path) && strstr(err.msg, e1) && (!e2 || strstr(err.msg, e2));
   int pass = rc < 0 && (!code || rc == code) && named && !r;
@@ -164,8 +150,9 @@ static void check_car_types(void) {
   const fleet_car_type types[] = {FLEET_TRAILER, FLEET_TRAILER};
   fleet_rec_opts o = fleet_rec_opts_default();
   o.n_car_types = 2, o.car_ids = ids, o.car_types = types;
-  write_tmp(path, sizeof path,
-            "time_s,speed_kmh,ambient_c,A03:1:1,M01:1:1,A03:1:2,T02:4:2\n0,0,10,20,20,20,20\n");
+  test_write_tmp(
+      path, sizeof path, "fleet_rec",
+      "time_s,speed_kmh,ambient_c,A03:1:1,M01:1:1,A03:1:2,T02:4:2\n0,0,10,20,20,20,20\n");
   CHECK_OK(fleet_rec_read(path, &o, &r, &err), &err);
   fleet_car_type t = FLEET_MOTOR;
   CHECK(fleet_rec_num_cars(r) == 3, "3 cars, got %d", fleet_rec_num_cars(r));
@@ -231,18 +218,18 @@ static void check_round_trip(void) {
   char in[64], out[64], out2[64];
   hb_error err = {0};
   fleet_rec *a = NULL, *b = NULL;
-  write_tmp(in, sizeof in,
-            "# train: ICE-x 12\n"
-            "# sampling_s: 60\n"
-            "# sensor_location: axle box top: outer\n"
-            "# cars: M01=motor,X05=motor, T02 = trailer\n"
-            "\n"
-            "time_s,speed_kmh,ambient_c,M01:1:1,M01:1:2,T02:3:1,X05:8:2\n"
-            "0,0,12.5,15.2,15.1,,14.0\n"
-            "60,36,,15.9,,14.8,14.1\n"
-            "120,123.456,12.75,16.004,16.5,,\n"
-            "180.5,,12.8,,17.25,15.333,14.3\n"
-            "240,299.99,13,17.5,17.6,15.9,-12.346\n");
+  test_write_tmp(in, sizeof in, "fleet_rec",
+                 "# train: ICE-x 12\n"
+                 "# sampling_s: 60\n"
+                 "# sensor_location: axle box top: outer\n"
+                 "# cars: M01=motor,X05=motor, T02 = trailer\n"
+                 "\n"
+                 "time_s,speed_kmh,ambient_c,M01:1:1,M01:1:2,T02:3:1,X05:8:2\n"
+                 "0,0,12.5,15.2,15.1,,14.0\n"
+                 "60,36,,15.9,,14.8,14.1\n"
+                 "120,123.456,12.75,16.004,16.5,,\n"
+                 "180.5,,12.8,,17.25,15.333,14.3\n"
+                 "240,299.99,13,17.5,17.6,15.9,-12.346\n");
   CHECK_OK(fleet_rec_read(in, NULL, &a, &err), &err);
   CHECK(fleet_rec_num_samples(a) == 5 && fleet_rec_num_sensors(a) == 4, "5 samples, 4 sensors");
   /* SI inside */
@@ -263,7 +250,7 @@ static void check_round_trip(void) {
   fleet_car_type t;
   CHECK(!strcmp(fleet_rec_car(a, 2, &t), "X05") && t == FLEET_MOTOR, "X05 motor from the file");
 
-  write_tmp(out, sizeof out, "");
+  test_write_tmp(out, sizeof out, "fleet_rec", "");
   CHECK_OK(fleet_rec_write(out, a, &err), &err);
   CHECK_OK(fleet_rec_read(out, NULL, &b, &err), &err);
   compare(a, b, 0.005, "round trip");
@@ -288,7 +275,7 @@ static void check_round_trip(void) {
                    "60,36.00,,15.90,,14.80,14.10\n") &&
             strstr(text, "\n180.500,,12.80,,17.25,15.33,14.30\n"),
         "written text:\n%s", text ? text : "(none)");
-  write_tmp(out2, sizeof out2, "");
+  test_write_tmp(out2, sizeof out2, "fleet_rec", "");
   CHECK_OK(fleet_rec_write(out2, b, &err), &err);
   char *text2 = slurp(out2);
   CHECK(text && text2 && !strcmp(text, text2), "a second write is byte-identical");
@@ -306,8 +293,8 @@ static void check_warnings(void) {
   FILE *f = open_memstream(&log, &nlog);
   fleet_rec_opts o = fleet_rec_opts_default();
   o.log = f;
-  write_tmp(path, sizeof path,
-            "# sampling_s: 30\n" H "0,0,10,20,\n60,0,10,20,\n120,0,10,,\n180,0,10,20,\n");
+  test_write_tmp(path, sizeof path, "fleet_rec",
+                 "# sampling_s: 30\n" H "0,0,10,20,\n60,0,10,20,\n120,0,10,,\n180,0,10,20,\n");
   CHECK_OK(fleet_rec_read(path, &o, &r, &err), &err);
   fclose(f);
   printf("log:\n%s", log);
@@ -323,14 +310,15 @@ static void check_warnings(void) {
   free(log);
   o.log = NULL; /* counted, not printed; 60.5 s is within 1 % of 60 s */
   remove(path);
-  write_tmp(path, sizeof path, "# sampling_s: 60\n" H "0,0,10,20,1\n60.5,0,10,20,1\n");
+  test_write_tmp(path, sizeof path, "fleet_rec",
+                 "# sampling_s: 60\n" H "0,0,10,20,1\n60.5,0,10,20,1\n");
   CHECK_OK(fleet_rec_read(path, &o, &r, &err), &err);
   CHECK(fleet_rec_num_warnings(r) == 0, "no warning within 1 %%");
   fleet_rec_destroy(&r);
   remove(path);
   /* max_gap_s = 0: no limit */
   o.max_gap_s = 0;
-  write_tmp(path, sizeof path, H "0,0,10,20,1\n1e6,0,10,20,1\n");
+  test_write_tmp(path, sizeof path, "fleet_rec", H "0,0,10,20,1\n1e6,0,10,20,1\n");
   CHECK_OK(fleet_rec_read(path, &o, &r, &err), &err);
   CHECK(fleet_rec_num_samples(r) == 2, "a day-long gap read with max_gap_s = 0");
   fleet_rec_destroy(&r);
@@ -406,7 +394,7 @@ static void check_create_write(void) {
 static void check_performance(void) {
   enum { N = 43200, NS = 16 };
   char path[64];
-  write_tmp(path, sizeof path, "");
+  test_write_tmp(path, sizeof path, "fleet_rec", "");
   FILE *f = fopen(path, "w");
   fprintf(f, "# train: perf\n# sampling_s: 60\ntime_s,speed_kmh,ambient_c");
   for (int j = 0; j < NS; j++)
@@ -441,7 +429,7 @@ static void check_performance(void) {
          RUNNING_ON_VALGRIND ? ", not checked under valgrind" : "");
   CHECK(dt < 1 || RUNNING_ON_VALGRIND, "read in %.3f s", dt);
   char out[64];
-  write_tmp(out, sizeof out, "");
+  test_write_tmp(out, sizeof out, "fleet_rec", "");
   t0 = hb_time_s();
   CHECK_OK(fleet_rec_write(out, r, &err), &err);
   printf("     wrote it in %.3f s\n", hb_time_s() - t0);

@@ -212,6 +212,7 @@ int case_section_kind(const char *s) {
   if (has_prefix(s, "wheel:") || !strcmp(s, "flat")) return CASE_SEC_DYNAMICS;
   for (size_t i = 0; i < sizeof heat / sizeof *heat; i++)
     if (!strcmp(s, heat[i])) return CASE_SEC_HEAT;
+  if (!strcmp(s, "train")) return CASE_SEC_FLEET;
   return CASE_SEC_UNKNOWN;
 }
 
@@ -231,7 +232,7 @@ static int check_sections(case_def *cd, hb_error *err) {
                      "patch:NAME, pair:NAME, material:NAME, probe:NAME, or the dynamics "
                      "and heat sections run, vehicle, track, bearing, irregularity, "
                      "wheel:N, heat, flat, transient, friction, bearing_row, films, contact, "
-                     "wheelset, air, lubricant)",
+                     "wheelset, air, lubricant, and the fleet section train)",
                      hb_cfg_name(c), s);
     if (has_prefix(s, "part:") && mesh_find_part(cd->mesh, s + 5) < 0)
       return hb_fail(err, HB_ERR_VALUE, "%s: [%s]: the mesh %s has no part '%s'", hb_cfg_name(c),

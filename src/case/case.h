@@ -22,7 +22,8 @@ enum {
   CASE_SEC_THERMAL = 2,  /* [solver], [part:*], [patch:*], [pair:*], [material:*], [probe:*] */
   CASE_SEC_DYNAMICS = 4, /* [run], [vehicle], [track], [bearing], [irregularity], [wheel:N],
                           * [flat] */
-  CASE_SEC_HEAT = 8      /* [heat], [transient] */
+  CASE_SEC_HEAT = 8,     /* [heat], [transient] */
+  CASE_SEC_FLEET = 16    /* [train] (the fleet module: recordings, hotbox synth) */
 };
 int case_section_kind(const char *section);
 

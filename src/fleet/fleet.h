@@ -8,6 +8,7 @@
 #include <stdio.h>
 
 #include "core/core.h"
+#include "run/run.h"
 
 /* ---- recordings (fleet_rec.c) -------------------------------------------------------------
  * Train recordings: the axle-box temperatures an on-board system logs on a train in service,
@@ -134,5 +135,221 @@ int fleet_rec_set_meta(fleet_rec *r, const char *key, const char *value, hb_erro
 int fleet_rec_num_meta(const fleet_rec *r);
 /* The i-th key in order of appearance; its value into *value (may be NULL). */
 const char *fleet_rec_meta_key(const fleet_rec *r, int i, const char **value);
+
+/* ---- the train's case: the [train] section (fleet_train.c) --------------------------------
+ * A case's [train] section says how a recording's sensors map onto the case (README "Train
+ * and recordings"; every key optional):
+ *   sensor = r3, r13        the observation nodes whose mean is the recorded temperature
+ *                           (seed 000 Fig. 3: the sensor sits on top of the axle box)
+ *   trailer_sets =          ';'-separated section.key=value overrides that make the case a
+ *   motor_sets = ...        trailer / a motor car (default: none / FLEET_MOTOR_SETS_DEFAULT);
+ *                           they may not change the thermal model (one ROM serves both)
+ *   cars = A03=trailer, B07=motor   types of car ids that start with neither M nor T
+ *   max_bridge_s = 600      speed/ambient gaps up to this long are bridged linearly; inside
+ *                           longer ones the simulated sensors are NaN (unusable)
+ *   service_day = ../loads/profiles/service_day.csv   the day `hotbox synth` varies
+ * Only [train] is read here, and its keys are checked (an unknown one is an error). */
+
+/* Until the motor car's own dynamics land, a motor car is the trailer model with a heavier
+ * car body. Neither seed 000 nor REFERENCE.md gives a motor car's mass or axle load; seed 000
+ * §5.2 (Fig. 8, 300 km/h, traction only) gives its boxes' RMS resultant bearing forces, 65.5
+ * (gearbox side) and 61.7 kN: their mean, 63.6 kN, is taken as the static box load. The
+ * trailer model's box carries m_car g / 8 + m_bogie g / 4 + m_box g (dyn_model.c), 51.5 kN
+ * with Huo & Dai's 34 500 kg body; 63.6 kN needs m_car = 44 300 kg (axle load 148.7 kN,
+ * 15.2 t, against the trailer's 124.7 kN). */
+#define FLEET_MOTOR_SETS_DEFAULT "vehicle.car_mass_kg=44300"
+#define FLEET_MAX_SENSOR_PROBES 16 /* names in [train] sensor */
+#define FLEET_MAX_TYPE_SETS 32     /* overrides in one of trailer_sets / motor_sets */
+#define FLEET_MAX_CAR_TYPES 128    /* entries in [train] cars */
+
+typedef struct fleet_train_cfg fleet_train_cfg;
+
+/* Reads the [train] section of the case at case_path with nset "section.key=value" overrides
+ * (only train.* ones matter here). Errors name the file, line and key. */
+int fleet_train_cfg_load(const char *case_path, int nset, const char *const *sets,
+                         fleet_train_cfg **out, hb_error *err);
+void fleet_train_cfg_destroy(fleet_train_cfg **c);
+/* Reader options: fleet_rec_opts_default() with the [train] cars map (pointers into c, valid
+ * while c lives) and log. */
+fleet_rec_opts fleet_train_cfg_rec_opts(const fleet_train_cfg *c, FILE *log);
+int fleet_train_cfg_num_probes(const fleet_train_cfg *c);
+const char *fleet_train_cfg_probe(const fleet_train_cfg *c, int i);
+/* The overrides of a car type (trailer_sets / motor_sets), in order. */
+int fleet_train_cfg_num_sets(const fleet_train_cfg *c, fleet_car_type type);
+const char *const *fleet_train_cfg_sets(const fleet_train_cfg *c, fleet_car_type type);
+double fleet_train_cfg_max_bridge_s(const fleet_train_cfg *c);
+/* [train] service_day resolved against the case file's directory. */
+const char *fleet_train_cfg_service_day(const fleet_train_cfg *c);
+/* The [train] sensor probes joined by ", " into buf ("r3, r13"). */
+void fleet_train_cfg_probe_list(const fleet_train_cfg *c, char *buf, size_t n);
+
+/* Reads a recording with the case's [train] cars map (fleet_train_cfg_load + fleet_rec_read). */
+int fleet_rec_read_for_case(const char *rec_path, const char *case_path, int nset,
+                            const char *const *sets, FILE *log, fleet_rec **out, hb_error *err);
+
+/* ---- gaps in speed and ambient (fleet_train.c) ----------------------------------------------
+ * The model needs speed and ambient at every sample. A gap (a run of missing samples) whose
+ * span — the time from the sample before it to the sample after it, or from the record's
+ * first / to its last time at an edge — is at most max_bridge_s is filled linearly (held at an
+ * edge); a longer one is filled the same way but its samples are marked unusable. */
+enum { FLEET_CH_SPEED = 0, FLEET_CH_AMBIENT = 1, FLEET_NCH = 2 };
+
+typedef struct fleet_gap {
+  int channel;      /* FLEET_CH_SPEED or FLEET_CH_AMBIENT */
+  long first, last; /* the missing samples, first..last */
+  double span_s;
+  int bridged; /* 1: span <= max_bridge_s */
+} fleet_gap;
+
+/* Fills the NaN runs of x (n samples at increasing times t_s) in place and appends one
+ * fleet_gap per run to *gaps (grown with hb_grow; *ngaps, *cap as hb_grow's; the caller frees
+ * *gaps). A channel without any sample is an error (HB_ERR_VALUE). */
+int fleet_bridge(long n, const double *t_s, double *x, double max_bridge_s, int channel,
+                 fleet_gap **gaps, int *ngaps, hb_int *cap, hb_error *err);
+
+/* ---- the train (fleet_train.c) -------------------------------------------------------------
+ * Every sensor of a recording simulated through the case's reduced-order model (run.h,
+ * run_rom_*): one run_case per car type present (the case with the user's overrides, then the
+ * type's [train] *_sets), one ROM for both (built or loaded with run_rom_get for the trailer
+ * type if present, else the motor type: the same thermal model; its cache key is then the
+ * one `hotbox rom CASE` with the same overrides uses), and per type a calibration (the
+ * installation factor of the outside films and the friction scale, run_case_set_calibration).
+ * A sensor's temperature is the mean of the [train] sensor probes, plus the bearing's mounting
+ * offset; its own friction factor multiplies the friction power. No global state; one call at
+ * a time per train (its run_cases and buffers are reused from call to call). */
+typedef struct fleet_train fleet_train;
+
+typedef struct fleet_bearing_params {
+  double friction_mult; /* the bearing's own friction factor (1 nominal; 0 means 1) */
+  double offset_k;      /* the sensor's mounting offset, added to the simulated K */
+} fleet_bearing_params;
+
+/* Loads the case once per car type of rec, gets the ROM, bridges rec's speed and ambient
+ * ([train] max_bridge_s) and prepares each type's loads over speed (dynamics table, cached).
+ * rec is borrowed: it must outlive the train. log (may be NULL): progress and the bridging
+ * report. train.* overrides are read for [train] and not passed to the run_cases. */
+int fleet_train_create(const char *case_path, int nset, const char *const *sets,
+                       const fleet_rec *rec, FILE *log, fleet_train **out, hb_error *err);
+void fleet_train_destroy(fleet_train **t);
+
+/* Simulates sensor `sensor` of the recording from a cold start (uniform field at the first
+ * ambient) over every sample: sim_k[i] (n = fleet_rec_num_samples) is the mean of the [train]
+ * sensor probes plus bp->offset_k, NaN at unusable samples (inside a gap too long to bridge).
+ * bp NULL: nominal (friction 1, offset 0). */
+int fleet_train_simulate(fleet_train *t, int sensor, const fleet_bearing_params *bp, double *sim_k,
+                         hb_error *err);
+
+/* A car type's calibration (bounds as run_case_set_calibration's; HB_ERR_VALUE for a type the
+ * recording does not have). The initial one is the type's case's own ([films]
+ * installation_factor, [friction] friction_scale with the overrides). */
+int fleet_train_set_type_calibration(fleet_train *t, fleet_car_type type,
+                                     double installation_factor, double friction_scale,
+                                     hb_error *err);
+int fleet_train_get_type_calibration(const fleet_train *t, fleet_car_type type,
+                                     double *installation_factor, double *friction_scale);
+int fleet_train_has_type(const fleet_train *t, fleet_car_type type);
+
+const fleet_rec *fleet_train_rec(const fleet_train *t);
+const fleet_train_cfg *fleet_train_config(const fleet_train *t);
+const run_rom *fleet_train_rom(const fleet_train *t);
+/* The run_case of a car type (NULL if absent): for reading its parameters; its calibration is
+ * set from the train's at every simulation. */
+run_case *fleet_train_case(fleet_train *t, fleet_car_type type);
+/* Speed (m/s) and ambient (K) as simulated (bridged), n samples each; usable[i] 0 inside a
+ * gap too long to bridge. */
+const double *fleet_train_speed_m_s(const fleet_train *t);
+const double *fleet_train_ambient_k(const fleet_train *t);
+const unsigned char *fleet_train_usable(const fleet_train *t);
+/* Simulations so far and their total wall time. */
+void fleet_train_sim_stats(const fleet_train *t, long *calls, double *seconds);
+
+/* The bridging report: samples filled per channel (in bridged gaps), samples unusable, and
+ * every gap (fleet_train_gap, in channel then time order). */
+typedef struct fleet_bridge_report {
+  long bridged[FLEET_NCH];
+  long unusable;
+  int n_gaps, n_long; /* gaps in all, of them too long to bridge */
+} fleet_bridge_report;
+void fleet_train_bridge_report(const fleet_train *t, fleet_bridge_report *r);
+const fleet_gap *fleet_train_gap(const fleet_train *t, int i);
+/* The report as text: a line per channel with gaps, one per gap too long (at most max_lines
+ * of them; 0: all). */
+void fleet_train_bridge_print(const fleet_train *t, FILE *f, int max_lines);
+
+/* ---- synthetic recordings (fleet_synth.c, `hotbox synth`) -----------------------------------
+ * A recording made by hotbox's own model: days of service shaped after the case's [train]
+ * service_day profile (its trips, with a start-time jitter, the number of trips, a cruise
+ * speed and a cruise length per trip and the stop lengths drawn per day; depot nights at
+ * standstill, still sampled), an ambient with a diurnal cycle (minimum at 05:00, maximum at
+ * 15:00) around the case's [heat] ambient_c plus a day-to-day weather drift (AR(1)), every
+ * sensor simulated through fleet_train with its bearing's own friction factor and mounting
+ * offset, then sensor noise, quantisation and dropouts (empty cells). Every draw comes from
+ * GSL's MT19937 seeded from (seed, what is drawn): a bearing's truth depends only on the seed
+ * and its id, the service only on the seed. The truth is written as meta lines
+ * (truth_friction_mult, truth_offset_k, truth_calibration). The model's choices are the
+ * fields of fleet_synth_params (README "Train and recordings"). */
+#define FLEET_SYNTH_MAX_CARS 64
+
+typedef struct fleet_synth_car {
+  char id[FLEET_CAR_MAX];
+  fleet_car_type type;
+  int wheelsets; /* 1..8, two bearings each */
+} fleet_synth_car;
+
+/* "M01:motor,T02:trailer[:W]" (W wheelsets, default 4) into cars (at most max): HB_OK, else
+ * HB_ERR_PARSE naming the entry and what was expected (ids as in a sensor id, distinct). */
+int fleet_synth_parse_train(const char *spec, fleet_synth_car *cars, int max, int *n,
+                            hb_error *err);
+
+typedef struct fleet_synth_params {
+  /* service */
+  double profile_start_h;    /* clock time of the profile's t = 0 (service_day.csv: 6) */
+  double departure_jitter_s; /* sd of the first departure's time, clipped to 3 sd */
+  int trips_dropped_max;     /* a day runs the profile's first N - U{0..this} trips */
+  double cruise_factor_lo, cruise_factor_hi; /* a trip's speeds x U(lo, hi) (300 -> 250..310) */
+  double cruise_time_sd;                     /* a trip's cruise lengths x exp(N(0, sd)) */
+  double stop_time_sd; /* a stop's length x exp(N(0, sd)), at least one sample */
+  double min_depot_s;  /* the night in the depot lasts at least this */
+  /* ambient (°C about the case's [heat] ambient_c) */
+  double diurnal_amp_k, diurnal_amp_sd; /* half the daily range, its day-to-day relative sd */
+  double t_min_h, t_max_h;              /* clock times of the daily minimum and maximum */
+  double drift_phi, drift_sd_k;         /* AR(1) of the daily mean: a_d = phi a_{d-1} + sd z */
+  /* bearings and sensors */
+  double friction_sd;                   /* friction_mult = 1 + sd z */
+  double offset_sd_k, offset_clip_k;    /* mounting offset N(0, sd) clipped to +-clip */
+  double noise_sd_k, quantum_k;         /* sensor noise, then rounding to the quantum */
+  double dropout_p;                     /* isolated missing samples: probability per sample */
+  double dropout_runs_per_day;          /* runs of missing samples per sensor and day (Poisson) */
+  int dropout_run_min, dropout_run_max; /* their length in samples, uniform */
+  double sampling_s;
+} fleet_synth_params;
+fleet_synth_params fleet_synth_params_default(void);
+
+typedef struct fleet_synth_opts {
+  long days; /* 1..FLEET_SYNTH_MAX_DAYS */
+  unsigned long seed;
+  int n_cars; /* 0: M01 motor and T01 trailer, 4 wheelsets each */
+  const fleet_synth_car *cars;
+  const char *service_day;          /* NULL: the case's [train] service_day */
+  const fleet_synth_params *params; /* NULL: fleet_synth_params_default() */
+  FILE *log;                        /* progress, NULL: quiet */
+} fleet_synth_opts;
+#define FLEET_SYNTH_MAX_DAYS 3650
+
+typedef struct fleet_synth_stats {
+  long samples;
+  int sensors;
+  long missing; /* empty sensor cells written */
+  int trips;    /* over all days */
+  int rom_from_cache;
+  double t_train_s;    /* cases, ROM and loads */
+  double t_simulate_s; /* the sensors' simulations */
+} fleet_synth_stats;
+
+/* Writes a synthetic recording of the case to out_path (atomically, fleet_rec_write). st may
+ * be NULL. */
+int fleet_synth_write(const char *case_path, int nset, const char *const *sets,
+                      const fleet_synth_opts *o, const char *out_path, fleet_synth_stats *st,
+                      hb_error *err);
 
 #endif

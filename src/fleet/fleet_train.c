@@ -1,0 +1,545 @@
+/* fleet/train — a recording's train on the case's reduced-order model (fleet.h).
+ *
+ * A sensor s of car type c, bearing parameters (f_s, o_s), is simulated as
+ *
+ *   T_s(t_i) = (1/|P|) sum_{p in P} z_p(t_i; u, v, T_a, c) + o_s,
+ *
+ * z the ROM's observation nodes (run_rom_simulate) from a uniform field at T_a(t_0), P the
+ * [train] sensor nodes (seed 000 Fig. 3: the sensor on top of the axle box; r3, r13), u the
+ * friction power of c's case at the sample's speed v and ambient T_a, scaled by f_s and by c's
+ * friction scale, the outside films by c's installation factor. v and T_a come from the
+ * recording with their gaps bridged (fleet_bridge); where a gap was too long to bridge T_s is
+ * NaN. Symbols: f_s = bp->friction_mult, o_s = bp->offset_k, P = cfg->probe, z = t->probe_k. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fleet/fleet.h"
+
+#define NTYPE 2
+#define PROBE_NAME_MAX 64
+#define SET_MAX 256
+
+/* ---- [train] ----------------------------------------------------------------------------- */
+
+struct fleet_train_cfg {
+  int n_probe;
+  char probe[FLEET_MAX_SENSOR_PROBES][PROBE_NAME_MAX];
+  char probe_where[1200];
+  int n_set[NTYPE];
+  char set_buf[NTYPE][FLEET_MAX_TYPE_SETS][SET_MAX];
+  const char *set[NTYPE][FLEET_MAX_TYPE_SETS];
+  int n_car;
+  char car_id[FLEET_MAX_CAR_TYPES][FLEET_CAR_MAX];
+  const char *car_ptr[FLEET_MAX_CAR_TYPES];
+  fleet_car_type car_type[FLEET_MAX_CAR_TYPES];
+  double max_bridge_s;
+  char service_day[4200];
+};
+
+static int train_section(const char *s) { return !strcmp(s, "train"); }
+
+/* s[0..n) without leading and trailing blanks into out (size m): 0 if it does not fit. */
+static int trimmed(const char *s, size_t n, char *out, size_t m) {
+  while (n > 0 && (*s == ' ' || *s == '\t')) s++, n--;
+  while (n > 0 && (s[n - 1] == ' ' || s[n - 1] == '\t')) n--;
+  if (n >= m) return 0;
+  memcpy(out, s, n);
+  out[n] = 0;
+  return 1;
+}
+
+/* sensor = r3, r13 */
+static int read_probes(hb_cfg *c, fleet_train_cfg *t, hb_error *err) {
+  const char *v;
+  if (hb_cfg_get(c, "train", "sensor"))
+    hb_cfg_origin(c, "train", "sensor", t->probe_where, sizeof t->probe_where);
+  else
+    snprintf(t->probe_where, sizeof t->probe_where, "%s: [train] sensor (default r3, r13)",
+             hb_cfg_name(c));
+  HB_CALL(hb_cfg_string(c, "train", "sensor", 0, "r3, r13", &v, err));
+  for (const char *p = v;;) {
+    size_t n = strcspn(p, ",");
+    char name[PROBE_NAME_MAX];
+    if (!trimmed(p, n, name, sizeof name) || !name[0] || t->n_probe == FLEET_MAX_SENSOR_PROBES)
+      return hb_fail(err, HB_ERR_VALUE,
+                     "%s: expected 1..%d observation node names separated by commas (e.g. "
+                     "r3, r13), got '%s'",
+                     t->probe_where, FLEET_MAX_SENSOR_PROBES, v);
+    snprintf(t->probe[t->n_probe++], PROBE_NAME_MAX, "%s", name);
+    if (!p[n]) break;
+    p += n + 1;
+  }
+  return HB_OK;
+}
+
+/* trailer_sets / motor_sets = "section.key=value; ...": each an override of the dynamics,
+ * [heat] or parameter-file keys (not of the thermal model, which the car types share); an
+ * empty value: none. */
+static int read_type_sets(hb_cfg *c, fleet_car_type type, hb_error *err, fleet_train_cfg *t) {
+  const char *key = type == FLEET_MOTOR ? "motor_sets" : "trailer_sets";
+  const char *def = type == FLEET_MOTOR ? FLEET_MOTOR_SETS_DEFAULT : "";
+  const char *v = hb_cfg_get(c, "train", key); /* raw: empty means no overrides */
+  char where[1200];
+  if (!v) v = def;
+  hb_cfg_origin(c, "train", key, where, sizeof where);
+  for (const char *p = v; *p;) {
+    size_t n = strcspn(p, ";");
+    char *a = t->set_buf[type][t->n_set[type]];
+    if (t->n_set[type] == FLEET_MAX_TYPE_SETS || !trimmed(p, n, a, SET_MAX))
+      return hb_fail(err, HB_ERR_VALUE, "%s: at most %d overrides of at most %d characters", where,
+                     FLEET_MAX_TYPE_SETS, SET_MAX - 1);
+    p += n + (p[n] == ';');
+    if (!a[0]) continue;
+    const char *eq = strchr(a, '='), *dot = strchr(a, '.');
+    if (!eq || !dot || dot > eq || dot == a || dot + 1 == eq)
+      return hb_fail(err, HB_ERR_VALUE,
+                     "%s: '%s': expected section.key=value overrides separated by ';'", where, a);
+    if (!strncmp(a, "train.", 6))
+      return hb_fail(err, HB_ERR_VALUE, "%s: '%s': [train] keys cannot be set per car type", where,
+                     a);
+    if (run_case_key_fixes_model(a))
+      return hb_fail(err, HB_ERR_VALUE,
+                     "%s: '%s' changes the thermal model, which motor and trailer cars share "
+                     "(one reduced-order model): only dynamics, [heat] and parameter-file keys "
+                     "may differ by car type",
+                     where, a);
+    t->set[type][t->n_set[type]++] = a;
+  }
+  return HB_OK;
+}
+
+/* cars = A03=trailer, B07=motor */
+static int read_cars(hb_cfg *c, fleet_train_cfg *t, hb_error *err) {
+  const char *v = hb_cfg_get(c, "train", "cars");
+  if (!v) return HB_OK;
+  char where[1200];
+  hb_cfg_origin(c, "train", "cars", where, sizeof where);
+  for (const char *p = v; *p;) {
+    size_t n = strcspn(p, ",");
+    char item[128], id[FLEET_CAR_MAX], type[32], probe[64];
+    const char *eq = memchr(p, '=', n);
+    fleet_car_type ty;
+    int ok = trimmed(p, n, item, sizeof item) && eq && t->n_car < FLEET_MAX_CAR_TYPES &&
+             trimmed(p, (size_t)(eq - p), id, sizeof id) &&
+             trimmed(eq + 1, n - (size_t)(eq - p) - 1, type, sizeof type);
+    if (ok) snprintf(probe, sizeof probe, "%s:1:1", id);
+    if (!ok || fleet_parse_sensor_id(probe, NULL) < 0 || fleet_car_type_parse(type, &ty) < 0)
+      return hb_fail(err, HB_ERR_VALUE,
+                     "%s: expected <car>=motor or <car>=trailer separated by commas (car ids as "
+                     "in sensor ids, at most %d), got '%.*s'",
+                     where, FLEET_MAX_CAR_TYPES, (int)n, p);
+    for (int k = 0; k < t->n_car; k++)
+      if (!strcmp(t->car_id[k], id))
+        return hb_fail(err, HB_ERR_VALUE, "%s: car %s named twice", where, id);
+    snprintf(t->car_id[t->n_car], FLEET_CAR_MAX, "%s", id);
+    t->car_ptr[t->n_car] = t->car_id[t->n_car];
+    t->car_type[t->n_car++] = ty;
+    p += n + (p[n] == ',');
+  }
+  return HB_OK;
+}
+
+static int read_train(hb_cfg *c, fleet_train_cfg *t, hb_error *err) {
+  HB_CALL(read_probes(c, t, err));
+  HB_CALL(read_type_sets(c, FLEET_TRAILER, err, t));
+  HB_CALL(read_type_sets(c, FLEET_MOTOR, err, t));
+  HB_CALL(read_cars(c, t, err));
+  HB_CALL(hb_cfg_double(c, "train", "max_bridge_s", 0, 600, 0, 1e7, &t->max_bridge_s, err));
+  const char *sd;
+  HB_CALL(
+      hb_cfg_string(c, "train", "service_day", 0, "../loads/profiles/service_day.csv", &sd, err));
+  HB_CALL(hb_path_join(hb_cfg_dir(c), sd, t->service_day, sizeof t->service_day, err));
+  return hb_cfg_check_unused_if(c, train_section, err);
+}
+
+int fleet_train_cfg_load(const char *case_path, int nset, const char *const *sets,
+                         fleet_train_cfg **out, hb_error *err) {
+  *out = NULL;
+  fleet_train_cfg *t = hb_calloc(1, sizeof *t, err);
+  if (!t) return HB_ERR_MEM;
+  hb_cfg *c = NULL;
+  int rc = hb_cfg_load(case_path, &c, err);
+  for (int i = 0; rc == HB_OK && i < nset; i++) rc = hb_cfg_set(c, sets[i], err);
+  if (rc == HB_OK) rc = read_train(c, t, err);
+  hb_cfg_destroy(&c);
+  if (rc < 0) {
+    free(t);
+    return rc;
+  }
+  *out = t;
+  return HB_OK;
+}
+
+void fleet_train_cfg_destroy(fleet_train_cfg **c) {
+  if (!c) return;
+  free(*c);
+  *c = NULL;
+}
+
+fleet_rec_opts fleet_train_cfg_rec_opts(const fleet_train_cfg *c, FILE *log) {
+  fleet_rec_opts o = fleet_rec_opts_default();
+  o.n_car_types = c->n_car;
+  o.car_ids = c->car_ptr;
+  o.car_types = c->car_type;
+  o.log = log;
+  return o;
+}
+
+int fleet_train_cfg_num_probes(const fleet_train_cfg *c) { return c->n_probe; }
+const char *fleet_train_cfg_probe(const fleet_train_cfg *c, int i) { return c->probe[i]; }
+int fleet_train_cfg_num_sets(const fleet_train_cfg *c, fleet_car_type type) {
+  return c->n_set[type];
+}
+const char *const *fleet_train_cfg_sets(const fleet_train_cfg *c, fleet_car_type type) {
+  return c->set[type];
+}
+double fleet_train_cfg_max_bridge_s(const fleet_train_cfg *c) { return c->max_bridge_s; }
+const char *fleet_train_cfg_service_day(const fleet_train_cfg *c) { return c->service_day; }
+
+void fleet_train_cfg_probe_list(const fleet_train_cfg *c, char *buf, size_t n) {
+  if (n) buf[0] = 0;
+  for (int i = 0; i < c->n_probe; i++) {
+    size_t k = strlen(buf);
+    snprintf(buf + k, n - k, "%s%s", i ? ", " : "", c->probe[i]);
+  }
+}
+
+int fleet_rec_read_for_case(const char *rec_path, const char *case_path, int nset,
+                            const char *const *sets, FILE *log, fleet_rec **out, hb_error *err) {
+  fleet_train_cfg *c = NULL;
+  *out = NULL;
+  HB_CALL(fleet_train_cfg_load(case_path, nset, sets, &c, err));
+  fleet_rec_opts o = fleet_train_cfg_rec_opts(c, log);
+  int rc = fleet_rec_read(rec_path, &o, out, err);
+  fleet_train_cfg_destroy(&c);
+  return rc;
+}
+
+/* ---- bridging ---------------------------------------------------------------------------- */
+
+int fleet_bridge(long n, const double *t_s, double *x, double max_bridge_s, int channel,
+                 fleet_gap **gaps, int *ngaps, hb_int *cap, hb_error *err) {
+  static const char *const names[FLEET_NCH] = {"speed_kmh", "ambient_c"};
+  long first = 0;
+  while (first < n && isnan(x[first])) first++;
+  if (first == n)
+    return hb_fail(err, HB_ERR_VALUE, "%s has no sample in %ld: the model needs it",
+                   channel >= 0 && channel < FLEET_NCH ? names[channel] : "a channel", n);
+  for (long i = 0; i < n;) {
+    if (!isnan(x[i])) {
+      i++;
+      continue;
+    }
+    long a = i, b = i;
+    while (b + 1 < n && isnan(x[b + 1])) b++;
+    double t0 = a > 0 ? t_s[a - 1] : t_s[0], t1 = b + 1 < n ? t_s[b + 1] : t_s[n - 1];
+    for (long k = a; k <= b; k++) {
+      if (a == 0)
+        x[k] = x[b + 1];
+      else if (b + 1 == n)
+        x[k] = x[a - 1];
+      else
+        x[k] = x[a - 1] + (x[b + 1] - x[a - 1]) * (t_s[k] - t0) / (t1 - t0);
+    }
+    HB_CALL(hb_grow((void **)gaps, cap, *ngaps + 1, sizeof **gaps, err));
+    (*gaps)[(*ngaps)++] = (fleet_gap){.channel = channel,
+                                      .first = a,
+                                      .last = b,
+                                      .span_s = t1 - t0,
+                                      .bridged = t1 - t0 <= max_bridge_s};
+    i = b + 1;
+  }
+  return HB_OK;
+}
+
+/* ---- the train --------------------------------------------------------------------------- */
+
+struct fleet_train {
+  const fleet_rec *rec;
+  fleet_train_cfg *cfg;
+  run_case *rc[NTYPE]; /* NULL: type absent from the recording */
+  double inst[NTYPE], fscale[NTYPE];
+  run_rom *rom;
+  int nprobe; /* the ROM's observation nodes */
+  int probe_idx[FLEET_MAX_SENSOR_PROBES];
+  long n;
+  double *speed_m_s, *ambient_k; /* bridged */
+  unsigned char *usable;
+  double *probe_k; /* n x nprobe, reused */
+  fleet_gap *gaps;
+  int ngaps;
+  hb_int gap_cap;
+  long calls;
+  double sim_s;
+};
+
+static const char *type_name(fleet_car_type ty) { return fleet_car_type_name(ty); }
+
+/* The user's overrides without train.* ones (they do not concern a run_case and would change
+ * the ROM's key), then the type's. */
+static int type_sets(const fleet_train_cfg *c, fleet_car_type ty, int nset, const char *const *sets,
+                     const char ***out, int *nout, hb_error *err) {
+  const char **s = hb_calloc((size_t)nset + FLEET_MAX_TYPE_SETS + 1, sizeof *s, err);
+  if (!s) return HB_ERR_MEM;
+  int k = 0;
+  for (int i = 0; i < nset; i++)
+    if (strncmp(sets[i], "train.", 6)) s[k++] = sets[i];
+  for (int i = 0; i < c->n_set[ty]; i++) s[k++] = c->set[ty][i];
+  *out = s;
+  *nout = k;
+  return HB_OK;
+}
+
+static int load_type(fleet_train *t, const char *case_path, int nset, const char *const *sets,
+                     fleet_car_type ty, FILE *log, hb_error *err) {
+  const char **s = NULL;
+  int ns = 0;
+  HB_CALL(type_sets(t->cfg, ty, nset, sets, &s, &ns, err));
+  if (log) {
+    fprintf(log, "train: %s cars: the case", type_name(ty));
+    for (int i = 0; i < t->cfg->n_set[ty]; i++)
+      fprintf(log, "%s %s", i ? ";" : " with", t->cfg->set[ty][i]);
+    fputc('\n', log);
+  }
+  int rc = run_case_load(case_path, ns, s, &t->rc[ty], err);
+  free(s);
+  if (rc < 0) return hb_error_prefix(err, "%s cars", type_name(ty));
+  run_case_get_calibration(t->rc[ty], &t->inst[ty], &t->fscale[ty]);
+  return HB_OK;
+}
+
+/* The [train] sensor nodes among the case's probes (the ROM's outputs, in the same order). */
+static int find_probes(fleet_train *t, hb_error *err) {
+  const case_def *cd =
+      run_case_thermal(t->rc[FLEET_TRAILER] ? t->rc[FLEET_TRAILER] : t->rc[FLEET_MOTOR]);
+  const mesh_probe *p = case_probes(cd);
+  for (int j = 0; j < t->cfg->n_probe; j++) {
+    int k = 0;
+    while (k < case_num_probes(cd) && strcmp(p[k].name, t->cfg->probe[j])) k++;
+    if (k == case_num_probes(cd))
+      return hb_fail(err, HB_ERR_VALUE, "%s: the case has no observation node '%s'",
+                     t->cfg->probe_where, t->cfg->probe[j]);
+    t->probe_idx[j] = k;
+  }
+  return HB_OK;
+}
+
+static int bridge_inputs(fleet_train *t, FILE *log, hb_error *err) {
+  long n = t->n;
+  const double *ts = fleet_rec_time_s(t->rec);
+  t->speed_m_s = hb_calloc((size_t)n, sizeof *t->speed_m_s, err);
+  t->ambient_k = hb_calloc((size_t)n, sizeof *t->ambient_k, err);
+  t->usable = hb_calloc((size_t)n, sizeof *t->usable, err);
+  if (!t->speed_m_s || !t->ambient_k || !t->usable) return HB_ERR_MEM;
+  memcpy(t->speed_m_s, fleet_rec_speed_m_s(t->rec), (size_t)n * sizeof(double));
+  memcpy(t->ambient_k, fleet_rec_ambient_k(t->rec), (size_t)n * sizeof(double));
+  double mb = t->cfg->max_bridge_s;
+  HB_CALL(
+      fleet_bridge(n, ts, t->speed_m_s, mb, FLEET_CH_SPEED, &t->gaps, &t->ngaps, &t->gap_cap, err));
+  HB_CALL(fleet_bridge(n, ts, t->ambient_k, mb, FLEET_CH_AMBIENT, &t->gaps, &t->ngaps, &t->gap_cap,
+                       err));
+  memset(t->usable, 1, (size_t)n);
+  for (int g = 0; g < t->ngaps; g++)
+    if (!t->gaps[g].bridged)
+      memset(t->usable + t->gaps[g].first, 0, (size_t)(t->gaps[g].last - t->gaps[g].first + 1));
+  if (log && t->ngaps) fleet_train_bridge_print(t, log, 20);
+  return HB_OK;
+}
+
+/* A short simulation per type: builds its loads over speed (dynamics table, cached) now, and
+ * checks that the shared ROM fits its case. */
+static int prepare_type(fleet_train *t, fleet_car_type ty, FILE *log, hb_error *err) {
+  if (run_rom_num_probes(t->rom) != case_num_probes(run_case_thermal(t->rc[ty])))
+    return hb_fail(err, HB_ERR_VALUE, "%s cars: the case has %d observation nodes, the model %d",
+                   type_name(ty), case_num_probes(run_case_thermal(t->rc[ty])),
+                   run_rom_num_probes(t->rom));
+  if (log)
+    fprintf(log, "train: %s cars: loads over speed ([transient] speeds_kmh)\n", type_name(ty));
+  const double ts[2] = {0, 60}, v[2] = {0, 0};
+  const double ta[2] = {t->ambient_k[0], t->ambient_k[0]};
+  run_rom_series s = {.n = 2, .t_s = ts, .speed_m_s = v, .ambient_k = ta};
+  int rc = run_rom_simulate(t->rc[ty], t->rom, &s, NULL, NULL, NULL, err);
+  return rc < 0 ? hb_error_prefix(err, "%s cars", type_name(ty)) : HB_OK;
+}
+
+static int build(fleet_train *t, const char *case_path, int nset, const char *const *sets,
+                 FILE *log, hb_error *err) {
+  HB_CALL(fleet_train_cfg_load(case_path, nset, sets, &t->cfg, err));
+  int present[NTYPE] = {0, 0};
+  for (int i = 0; i < fleet_rec_num_cars(t->rec); i++) {
+    fleet_car_type ty;
+    fleet_rec_car(t->rec, i, &ty);
+    present[ty] = 1;
+  }
+  HB_CALL(bridge_inputs(t, log, err));
+  for (int ty = NTYPE - 1; ty >= 0; ty--) /* the trailer first: the ROM's case */
+    if (present[ty]) HB_CALL(load_type(t, case_path, nset, sets, (fleet_car_type)ty, log, err));
+  HB_CALL(find_probes(t, err));
+  fleet_car_type rom_type = present[FLEET_TRAILER] ? FLEET_TRAILER : FLEET_MOTOR;
+  run_opts o = {.log = log};
+  if (log) fprintf(log, "train: the reduced-order model (%s cars' case)\n", type_name(rom_type));
+  HB_CALL(run_rom_get(t->rc[rom_type], &o, NULL, &t->rom, err));
+  if (log)
+    fprintf(log, "train: model %s %s in %.1f s\n",
+            run_rom_path(t->rom)[0] ? run_rom_path(t->rom) : "(not stored)",
+            run_rom_from_cache(t->rom) ? "loaded" : "built", run_rom_time_s(t->rom));
+  t->nprobe = run_rom_num_probes(t->rom);
+  for (int ty = 0; ty < NTYPE; ty++)
+    if (present[ty]) HB_CALL(prepare_type(t, (fleet_car_type)ty, log, err));
+  t->probe_k = hb_calloc((size_t)t->n * (size_t)t->nprobe, sizeof *t->probe_k, err);
+  return t->probe_k ? HB_OK : HB_ERR_MEM;
+}
+
+int fleet_train_create(const char *case_path, int nset, const char *const *sets,
+                       const fleet_rec *rec, FILE *log, fleet_train **out, hb_error *err) {
+  *out = NULL;
+  fleet_train *t = hb_calloc(1, sizeof *t, err);
+  if (!t) return HB_ERR_MEM;
+  t->rec = rec;
+  t->n = fleet_rec_num_samples(rec);
+  int rc = build(t, case_path, nset, sets, log, err);
+  if (rc < 0) {
+    fleet_train_destroy(&t);
+    return rc;
+  }
+  *out = t;
+  return HB_OK;
+}
+
+void fleet_train_destroy(fleet_train **t) {
+  if (!t || !*t) return;
+  fleet_train *q = *t;
+  run_rom_destroy(&q->rom);
+  for (int ty = 0; ty < NTYPE; ty++) run_case_destroy(&q->rc[ty]);
+  fleet_train_cfg_destroy(&q->cfg);
+  free(q->speed_m_s), free(q->ambient_k), free(q->usable), free(q->probe_k), free(q->gaps);
+  free(q);
+  *t = NULL;
+}
+
+int fleet_train_simulate(fleet_train *t, int sensor, const fleet_bearing_params *bp, double *sim_k,
+                         hb_error *err) {
+  if (sensor < 0 || sensor >= fleet_rec_num_sensors(t->rec))
+    return hb_fail(err, HB_ERR_VALUE, "fleet_train_simulate: sensor %d of %d", sensor,
+                   fleet_rec_num_sensors(t->rec));
+  const fleet_sensor *s = fleet_rec_sensor(t->rec, sensor);
+  fleet_bearing_params b = bp ? *bp : (fleet_bearing_params){1, 0};
+  if (!(b.friction_mult >= 0) || !isfinite(b.friction_mult) || !isfinite(b.offset_k))
+    return hb_fail(err, HB_ERR_VALUE,
+                   "sensor %s: friction factor %g, offset %g K: expected a "
+                   "factor >= 0 and a finite offset",
+                   s->id, b.friction_mult, b.offset_k);
+  run_case *rc = t->rc[s->type];
+  HB_CALL(run_case_set_calibration(rc, t->inst[s->type], t->fscale[s->type], err));
+  double t0 = hb_time_s();
+  run_rom_series ser = {.n = t->n,
+                        .t_s = fleet_rec_time_s(t->rec),
+                        .speed_m_s = t->speed_m_s,
+                        .ambient_k = t->ambient_k,
+                        .friction_mult = b.friction_mult};
+  int r = run_rom_simulate(rc, t->rom, &ser, t->probe_k, NULL, NULL, err);
+  if (r < 0) return hb_error_prefix(err, "sensor %s", s->id);
+  const int np = t->cfg->n_probe;
+  for (long i = 0; i < t->n; i++) {
+    const double *z = t->probe_k + (size_t)i * (size_t)t->nprobe;
+    double sum = 0;
+    for (int j = 0; j < np; j++) sum += z[t->probe_idx[j]];
+    sim_k[i] = t->usable[i] ? sum / np + b.offset_k : NAN;
+  }
+  t->calls++;
+  t->sim_s += hb_time_s() - t0;
+  return HB_OK;
+}
+
+static int check_type(const fleet_train *t, fleet_car_type ty, hb_error *err) {
+  if ((ty == FLEET_MOTOR || ty == FLEET_TRAILER) && t->rc[ty]) return HB_OK;
+  return hb_fail(err, HB_ERR_VALUE, "the recording has no %s cars",
+                 type_name(ty) ? type_name(ty) : "such");
+}
+
+int fleet_train_set_type_calibration(fleet_train *t, fleet_car_type ty, double installation_factor,
+                                     double friction_scale, hb_error *err) {
+  HB_CALL(check_type(t, ty, err));
+  /* checked against the bounds now, applied at each simulation */
+  HB_CALL(run_case_set_calibration(t->rc[ty], installation_factor, friction_scale, err));
+  t->inst[ty] = installation_factor, t->fscale[ty] = friction_scale;
+  return HB_OK;
+}
+
+int fleet_train_get_type_calibration(const fleet_train *t, fleet_car_type ty,
+                                     double *installation_factor, double *friction_scale) {
+  HB_CALL(check_type(t, ty, NULL));
+  *installation_factor = t->inst[ty], *friction_scale = t->fscale[ty];
+  return HB_OK;
+}
+
+int fleet_train_has_type(const fleet_train *t, fleet_car_type ty) {
+  return (ty == FLEET_MOTOR || ty == FLEET_TRAILER) && t->rc[ty] != NULL;
+}
+
+const fleet_rec *fleet_train_rec(const fleet_train *t) { return t->rec; }
+const fleet_train_cfg *fleet_train_config(const fleet_train *t) { return t->cfg; }
+const run_rom *fleet_train_rom(const fleet_train *t) { return t->rom; }
+run_case *fleet_train_case(fleet_train *t, fleet_car_type ty) {
+  return fleet_train_has_type(t, ty) ? t->rc[ty] : NULL;
+}
+const double *fleet_train_speed_m_s(const fleet_train *t) { return t->speed_m_s; }
+const double *fleet_train_ambient_k(const fleet_train *t) { return t->ambient_k; }
+const unsigned char *fleet_train_usable(const fleet_train *t) { return t->usable; }
+void fleet_train_sim_stats(const fleet_train *t, long *calls, double *seconds) {
+  if (calls) *calls = t->calls;
+  if (seconds) *seconds = t->sim_s;
+}
+
+/* ---- the bridging report ----------------------------------------------------------------- */
+
+void fleet_train_bridge_report(const fleet_train *t, fleet_bridge_report *r) {
+  memset(r, 0, sizeof *r);
+  r->n_gaps = t->ngaps;
+  for (int g = 0; g < t->ngaps; g++) {
+    const fleet_gap *q = &t->gaps[g];
+    if (q->bridged)
+      r->bridged[q->channel] += q->last - q->first + 1;
+    else
+      r->n_long++;
+  }
+  for (long i = 0; i < t->n; i++) r->unusable += !t->usable[i];
+}
+
+const fleet_gap *fleet_train_gap(const fleet_train *t, int i) { return &t->gaps[i]; }
+
+void fleet_train_bridge_print(const fleet_train *t, FILE *f, int max_lines) {
+  static const char *const names[FLEET_NCH] = {"speed", "ambient"};
+  fleet_bridge_report r;
+  fleet_train_bridge_report(t, &r);
+  const double *ts = fleet_rec_time_s(t->rec);
+  for (int ch = 0; ch < FLEET_NCH; ch++) {
+    int ng = 0, nl = 0;
+    for (int g = 0; g < t->ngaps; g++)
+      if (t->gaps[g].channel == ch) ng++, nl += !t->gaps[g].bridged;
+    if (ng)
+      fprintf(f,
+              "train: %s: %d gaps, %ld samples bridged linearly (gaps up to %g s), %d gaps "
+              "longer\n",
+              names[ch], ng, r.bridged[ch], t->cfg->max_bridge_s, nl);
+  }
+  int shown = 0;
+  for (int g = 0; g < t->ngaps; g++) {
+    const fleet_gap *q = &t->gaps[g];
+    if (q->bridged) continue;
+    if (max_lines > 0 && shown == max_lines) {
+      fprintf(f, "train:   ... %d more\n", r.n_long - shown);
+      break;
+    }
+    fprintf(f,
+            "train:   %s missing from %.0f s to %.0f s (samples %ld..%ld, span %.0f s > %g s): "
+            "the sensors' samples there are unusable\n",
+            names[q->channel], ts[q->first], ts[q->last], q->first + 1, q->last + 1, q->span_s,
+            t->cfg->max_bridge_s);
+    shown++;
+  }
+  if (r.unusable)
+    fprintf(f, "train: %ld of %ld samples unusable (inside gaps too long to bridge)\n", r.unusable,
+            t->n);
+}
