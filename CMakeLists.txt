@@ -30,7 +30,16 @@ find_library(OPENBLAS_LIB NAMES openblas PATHS /usr/lib/x86_64-linux-gnu/openbla
 find_path(SUNDIALS_INCLUDE_DIR ida/ida.h REQUIRED)
 find_library(SUNDIALS_IDA_LIB sundials_ida REQUIRED)
 find_library(SUNDIALS_NVECSERIAL_LIB sundials_nvecserial REQUIRED)
-# the reduced-order model (fem_rom.c): CVODE with SUNDIALS' dense matrix and solver
+# the reduced-order model (fem_rom.c): CVODE; its Newton systems by LAPACK's Cholesky
+# (dpotrf_, from OpenBLAS: Debian's carries LAPACK), SUNDIALS' dense matrix and LU as the
+# reference solver
+include(CheckFunctionExists)
+set(CMAKE_REQUIRED_LIBRARIES ${OPENBLAS_LIB})
+check_function_exists(dpotrf_ HOTBOX_BLAS_HAS_LAPACK)
+unset(CMAKE_REQUIRED_LIBRARIES)
+if(NOT HOTBOX_BLAS_HAS_LAPACK)
+  message(FATAL_ERROR "${OPENBLAS_LIB} has no LAPACK (dpotrf_), which fem_rom.c needs")
+endif()
 find_library(SUNDIALS_CVODE_LIB sundials_cvode REQUIRED)
 find_library(SUNDIALS_DENSE_LIB sundials_sunlinsoldense REQUIRED)
 find_library(SUNDIALS_DENSEMAT_LIB sundials_sunmatrixdense REQUIRED)
@@ -73,6 +82,8 @@ foreach(src ${HOTBOX_TESTS})
   set_tests_properties(${name} PROPERTIES TIMEOUT 900
     ENVIRONMENT "HOTBOX=$<TARGET_FILE:hotbox>;HOTBOX_SRC=${CMAKE_SOURCE_DIR};HOTBOX_BUILD=${CMAKE_BINARY_DIR}")
 endforeach()
+# The fleet tests share the ROM stored in fleet-test-cache: built by the first, loaded by the rest
+set_tests_properties(test_fleet_synth PROPERTIES RESOURCE_LOCK fleet_cache)
 # Shell-level tests of the command-line program: tests/cli_*.sh
 file(GLOB HOTBOX_CLI_TESTS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/cli_*.sh)
 foreach(src ${HOTBOX_CLI_TESTS})

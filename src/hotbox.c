@@ -14,6 +14,7 @@
 
 #include "case/case.h"
 #include "core/core.h"
+#include "diagnose/diagnose.h"
 #include "dynamics/dynamics.h"
 #include "fem/fem.h"
 #include "fleet/fleet.h"
@@ -48,7 +49,7 @@ typedef struct cli {
   const char *vary[STUDY_MAX_KEYS + 1];
   int nvary;
   int jobs, force;
-  const char *compare, *recordings, *train, *effect;
+  const char *compare, *recordings, *train, *effect, *truth, *train_days;
   int rebuild;
   long days, seed;
 } cli;
@@ -70,6 +71,8 @@ static const char USAGE[] =
     "  transient CASE    coupled run over an operating profile (--profile CSV)\n"
     "  study CASE        a sweep of runs over --vary KEY=SPEC grids, in parallel, resumable\n"
     "  synth CASE        a synthetic train recording from the case's reduced-order model\n"
+    "  compare CASE      a train's recordings against the case: every sensor simulated,\n"
+    "                    calibrated, the residuals analysed, mismatches located\n"
     "  rom CASE          the case's reduced-order model (built once, stored) over a profile,\n"
     "                    against a full transient's history with --compare\n"
     "  mesh              generate the axle-box bearing mesh (or a block), or import a mesh;\n"
@@ -166,8 +169,29 @@ static const char USAGE_SYNTH[] =
     "                (default M01:motor,T01:trailer, 4 wheelsets: 16 sensors <car>:<ws>:<b>)\n"
     "  --profile CSV the service day to vary (default: the case's [train] service_day)\n"
     "  --out REC.csv the recording, written atomically (required)\n"
+    "  --truth LIST  the car types' calibration to simulate with, as\n"
+    "                <type>:<installation factor>:<friction scale>,... (default: the case's)\n"
     "  --effect SPEC reserved: injected effects are not implemented yet\n"
     "  --set, --quiet as for run\n";
+
+static const char USAGE_COMPARE[] =
+    "usage: hotbox compare CASE --recordings REC.csv [--train-days D] [--out DIR]\n"
+    "                      [--set section.key=value ...] [--quiet]\n"
+    "\n"
+    "A train's recorded axle-box temperatures (README \"Train and recordings\") against the\n"
+    "case: every sensor simulated from the recording's own speed and ambient through the\n"
+    "case's reduced-order model (built once, stored in [heat] cache_dir); per car type the\n"
+    "outside films' installation factor and the friction scale fitted on the first D days\n"
+    "(each bearing's friction factor and sensor offset as random effects), the rest held out;\n"
+    "the residuals analysed per sensor (bias, RMSE, whiteness, regimes, regressors, peers) and\n"
+    "the mismatches located in the train (bearing .. train) and in time (README \"Compare\").\n"
+    "Writes, each atomically: DIR/compare.json, DIR/report.md and its PNG plots.\n"
+    "options:\n"
+    "  --recordings REC.csv  the recording (required)\n"
+    "  --train-days D        days fitted from the start (default: half the record, >= 1)\n"
+    "  --out DIR             default results/<case>/compare\n"
+    "  --set, --quiet        as for run\n"
+    "exit status: 0 no mismatch, 4 mismatches found (results written), 1 error, 2 usage\n";
 
 static const char USAGE_CCX[] =
     "usage: hotbox export-ccx CASE [--set section.key=value ...] --out DIR\n"
@@ -266,6 +290,7 @@ static const char *usage_of(const char *cmd) {
   if (!strcmp(cmd, "rom")) return USAGE_ROM;
   if (!strcmp(cmd, "study")) return USAGE_STUDY;
   if (!strcmp(cmd, "synth")) return USAGE_SYNTH;
+  if (!strcmp(cmd, "compare")) return USAGE_COMPARE;
   return NULL;
 }
 
@@ -362,9 +387,12 @@ static int parse_args(int argc, char **argv, cli *a) {
     else if (!strcmp(s, "--params")) value = &a->params;
     else if (!strcmp(s, "--level")) value = &a->level;
     else if (!strcmp(s, "--profile")) value = &a->profile;
-    else if (!strcmp(s, "--compare")) value = &a->compare;
+    else if (!strcmp(s, "--compare") && !strcmp(a->command, "rom")) value = &a->compare;
+    else if (!strcmp(s, "--recordings") && !strcmp(a->command, "compare")) value = &a->recordings;
+    else if (!strcmp(s, "--train-days") && !strcmp(a->command, "compare")) value = &a->train_days;
     else if (!strcmp(s, "--train") && !strcmp(a->command, "synth")) value = &a->train;
     else if (!strcmp(s, "--effect") && !strcmp(a->command, "synth")) value = &a->effect;
+    else if (!strcmp(s, "--truth") && !strcmp(a->command, "synth")) value = &a->truth;
     else if (s[0] == '-') {
       char msg[256];
       snprintf(msg, sizeof msg, "unknown option '%s'", s);
@@ -1242,6 +1270,26 @@ static int cmd_study(const cli *a) {
 
 /* ---- synth --------------------------------------------------------------------------- */
 
+/* "motor:1.2:1.1,trailer:1:0.9" into o's per-type truth. */
+static int parse_truth(const char *spec, fleet_synth_opts *o, hb_error *err) {
+  char buf[512];
+  snprintf(buf, sizeof buf, "%s", spec);
+  for (char *save = NULL, *e = strtok_r(buf, ",", &save); e; e = strtok_r(NULL, ",", &save)) {
+    char type[16];
+    double inst, fs;
+    fleet_car_type ty;
+    int used = 0;
+    if (sscanf(e, " %15[a-z]:%lf:%lf %n", type, &inst, &fs, &used) != 3 || e[used] ||
+        fleet_car_type_parse(type, &ty) < 0 || !(inst > 0) || !(fs > 0))
+      return hb_fail(err, HB_ERR_PARSE,
+                     "--truth: '%s': expected <motor|trailer>:<installation factor>:<friction "
+                     "scale> with positive numbers",
+                     e);
+    o->installation_factor[ty] = inst, o->friction_scale[ty] = fs;
+  }
+  return HB_OK;
+}
+
 static int cmd_synth(const cli *a) {
   if (!a->positional) return usage_error("synth needs a CASE file", USAGE_SYNTH);
   if (a->effect)
@@ -1256,6 +1304,7 @@ static int cmd_synth(const cli *a) {
     return usage_error(err.msg, USAGE_SYNTH);
   fleet_synth_opts o = {.days = a->days, .seed = (unsigned long)a->seed, .n_cars = ncar,
                         .cars = cars, .service_day = a->profile, .log = a->quiet ? NULL : stderr};
+  if (a->truth && parse_truth(a->truth, &o, &err) < 0) return usage_error(err.msg, USAGE_SYNTH);
   fleet_synth_stats st;
   if (fleet_synth_write(a->positional, a->nset, a->sets, &o, a->out, &st, &err) < 0)
     return fail(&err);
@@ -1266,6 +1315,102 @@ static int cmd_synth(const cli *a) {
            100.0 * st.missing / ((double)st.samples * st.sensors),
            st.rom_from_cache ? "loaded" : "built", st.t_train_s, st.t_simulate_s, a->out);
   return 0;
+}
+
+/* ---- compare ------------------------------------------------------------------------- */
+
+static void compare_print(const fleet_rec *rec, const diag_compare *cmp) {
+  int nm = diag_compare_num_mismatches(cmp);
+  printf("compare: %d mismatch%s\n", nm, nm == 1 ? "" : "es");
+  for (int k = 0; k < nm; k++) {
+    const diag_mismatch *m = diag_compare_mismatch(cmp, k);
+    printf("  %d. %s %s: %+.2f K (%s) from day %.0f %.1f h, regime %s, p = %.2g", k + 1,
+           diag_scope_name(m->scope), m->group, m->magnitude_k, m->signature,
+           floor(m->start_s / 86400), fmod(m->start_s, 86400) / 3600, m->regime, m->p_value);
+    for (int q = 0; q < m->n_corr; q++)
+      printf("%s%s", q ? ", " : "; with ", diag_regressor_name(m->corr[q]));
+    printf("\n");
+  }
+  (void)rec;
+}
+
+static int cmd_compare(const cli *a) {
+  if (!a->positional) return usage_error("compare needs a CASE file", USAGE_COMPARE);
+  if (!a->recordings) return usage_error("compare needs --recordings REC.csv", USAGE_COMPARE);
+  fleet_calib_opts co = fleet_calib_opts_default();
+  if (a->train_days) {
+    char *end;
+    co.train_days = strtod(a->train_days, &end);
+    if (*end || end == a->train_days || !(co.train_days > 0))
+      return usage_error("--train-days: expected a positive number of days", USAGE_COMPARE);
+  }
+  co.log = a->quiet ? NULL : stderr;
+  hb_error err = {0};
+  fleet_rec *rec = NULL;
+  fleet_train *t = NULL;
+  fleet_calib *cal = NULL;
+  diag_compare *cmp = NULL;
+  double **sim = NULL;
+  int status = 1;
+  double t0 = hb_time_s(), tr, tt, tc, ta;
+  FILE *log = a->quiet ? NULL : stderr;
+  if (fleet_rec_read_for_case(a->recordings, a->positional, a->nset, a->sets, log, &rec, &err) < 0)
+    goto done;
+  tr = hb_time_s();
+  if (fleet_train_create(a->positional, a->nset, a->sets, rec, log, &t, &err) < 0) goto done;
+  tt = hb_time_s();
+  if (fleet_calibrate(t, &co, &cal, &err) < 0) goto done;
+  tc = hb_time_s();
+  int ns = fleet_rec_num_sensors(rec);
+  if (!(sim = hb_calloc((size_t)ns, sizeof *sim, &err))) goto done;
+  for (int s = 0; s < ns; s++) sim[s] = (double *)fleet_calib_sim_k(cal, s);
+  diag_compare_input in = {.rec = rec,
+                           .sim_k = (const double *const *)sim,
+                           .speed_m_s = fleet_train_speed_m_s(t),
+                           .ambient_k = fleet_train_ambient_k(t),
+                           .n_train = fleet_calib_num_train_samples(cal)};
+  if (diag_compare_run(&in, NULL, &cmp, &err) < 0) goto done;
+  ta = hb_time_s();
+  char dir[4200];
+  if (a->out)
+    snprintf(dir, sizeof dir, "%s", a->out);
+  else {
+    char name[256];
+    const char *b = strrchr(a->positional, '/');
+    snprintf(name, sizeof name, "%s", b ? b + 1 : a->positional);
+    char *dot = strrchr(name, '.');
+    if (dot) *dot = 0;
+    snprintf(dir, sizeof dir, "results/%s/compare", name);
+  }
+  const run_rom *rom = fleet_train_rom(t);
+  diag_compare_result res = {.case_path = a->positional,
+                             .rec_path = a->recordings,
+                             .rec = rec,
+                             .calib = cal,
+                             .cmp = cmp,
+                             .speed_m_s = fleet_train_speed_m_s(t),
+                             .rom_path = run_rom_path(rom),
+                             .rom_dim = fem_rom_dim(run_rom_model(rom)),
+                             .rom_from_cache = run_rom_from_cache(rom),
+                             .time_name = {"read", "train_and_rom", "calibration", "analysis",
+                                           "rom_build_or_load"},
+                             .time_s = {tr - t0, tt - tr, tc - tt, ta - tc, run_rom_time_s(rom)}};
+  if (diag_compare_write(dir, &res, &err) < 0) goto done;
+  if (!a->quiet) {
+    compare_print(rec, cmp);
+    printf("  read %.1f s, train and model %.1f s, calibration %.1f s, analysis %.1f s\n"
+           "  wrote %s/{compare.json,report.md,*.png}\n",
+           tr - t0, tt - tr, tc - tt, ta - tc, dir);
+  }
+  status = diag_compare_num_mismatches(cmp) ? 4 : 0;
+done:
+  if (status == 1) fail(&err);
+  free(sim);
+  diag_compare_destroy(&cmp);
+  fleet_calib_destroy(&cal);
+  fleet_train_destroy(&t);
+  fleet_rec_destroy(&rec);
+  return status;
 }
 
 int main(int argc, char **argv) {
@@ -1294,5 +1439,6 @@ int main(int argc, char **argv) {
   if (!strcmp(a.command, "study")) return cmd_study(&a);
   if (!strcmp(a.command, "rom")) return cmd_rom(&a);
   if (!strcmp(a.command, "synth")) return cmd_synth(&a);
+  if (!strcmp(a.command, "compare")) return cmd_compare(&a);
   return cmd_mesh(&a);
 }

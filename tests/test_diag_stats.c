@@ -18,7 +18,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "diagnose/diag_stats.h"
+#include "diagnose/diagnose.h"
 #include "testutil.h"
 
 void openblas_set_num_threads(int n); /* OpenBLAS: the BLAS hotbox links (CMakeLists.txt) */

@@ -5,7 +5,11 @@
  * its length to within a pixel; on the medium ABB mesh the same holds for a linear field
  * (timed). Each plot writes a complete PNG whose IHDR has the requested size, leaves no
  * temporary file and restores the caller's PLplot stream; an unwritable path or a bad
- * value is an error naming it, with no file left.
+ * value is an error naming it, with no file left. Value bars (signed, whiskers, NaN
+ * values and whiskers, 20 long labels) and grids (a 2 x 8 train, 1 x 1, 64 x 16 at the
+ * default and at a too small size, long labels) are drawn, their default sizes checked;
+ * their bad arguments (counts, NULL labels, infinite or all-NaN values, one-sided or
+ * negative errors) are rejected by name. Colours are not read back: look at the PNGs.
  *
  * HOTBOX_PLOT_DIR=dir keeps the PNGs there (to look at them); default: a temporary dir. */
 #include <dirent.h>
@@ -193,6 +197,25 @@ static void check_png(const char *path, int w, int h, const char *what) {
         ok ? (long long)st.st_size : -1LL);
 }
 
+/* The IHDR size of a PNG, 0 x 0 when the file is not one. */
+static void png_size(const char *path, int *w, int *h) {
+  unsigned char head[24] = {0};
+  FILE *f = fopen(path, "rb");
+  int ok = f && fread(head, 1, 24, f) == 24 && memcmp(head + 12, "IHDR", 4) == 0;
+  if (f) fclose(f);
+  *w = ok ? (int)be32(head + 16) : 0;
+  *h = ok ? (int)be32(head + 20) : 0;
+}
+
+/* A rejected call: status code, a message holding want, no file under path. */
+static void check_rejected(int rc, int code, const hb_error *err, const char *want,
+                           const char *path, const char *what) {
+  struct stat st;
+  int ok = rc == code && strstr(err->msg, want) && stat(path, &st) != 0;
+  printf("%s %s -> %d: %s\n", ok ? "ok  " : "FAIL", what, rc, rc < 0 ? err->msg : "");
+  CHECK(ok, "%s: status %d (want %d), message naming \"%s\", no file", what, rc, code, want);
+}
+
 /* No PATH.tmp.* left in the plot directory. */
 static void check_no_tmp(const char *what) {
   DIR *d = opendir(g_dir);
@@ -240,6 +263,179 @@ static void test_bars(void) {
   ok = rc < 0 && strstr(err.msg, "roller") && strstr(err.msg, "min_k");
   printf("%s min > mean -> %s\n", ok ? "ok  " : "FAIL", err.msg);
   CHECK(ok, "bars: inverted whiskers are an error naming the component");
+}
+
+static void test_value_bars(void) {
+  hb_error err;
+  const char *regimes[] = {"standstill", "run-up", "cruise 200-250 km/h", "cruise > 250 km/h",
+                           "braking", "coasting"};
+  /* a NaN value (no bar, the label stays), a NaN whisker end (no whisker), a whisker
+   * crossing 0, a value rounding to -0.00 */
+  const double mean[] = {0.42, -0.31, 1.27, -0.004, NAN, -1.65};
+  const double elo[] = {0.10, 0.22, 0.35, 0.30, 0.2, 0.41};
+  const double ehi[] = {0.12, NAN, 0.40, 0.28, 0.2, 0.39};
+  char path[4200];
+  PLINT before, after;
+  plgstrm(&before);
+  plot_path(path, sizeof path, "value_bars.png");
+  CHECK_OK(rep_plot_value_bars(path, "Mean residual per regime (test)", "Mean residual [K]", 6,
+                               regimes, mean, elo, ehi, NULL, &err), &err);
+  plgstrm(&after);
+  CHECK(before == after, "value bars: caller's PLplot stream restored (%d, %d)", (int)before,
+        (int)after);
+  check_png(path, 1000, 625, "value bars, 6 regimes with whiskers");
+  /* the train comparison's nine regimes, regimes without data NaN, a long title */
+  const char *nine[] = {"standstill", "run-up", "braking", "cruise <100 km/h",
+                        "cruise 100-200 km/h", "cruise 200-250 km/h", "cruise 250-300 km/h",
+                        "cruise >=300 km/h", "night 22-06 h"};
+  const double r9[] = {0.81, -0.42, NAN, 0.12, -0.07, 0.33, 0.95, NAN, -0.18};
+  const double e9[] = {0.20, 0.31, NAN, 0.08, 0.05, 0.06, 0.09, NAN, 0.11};
+  plot_path(path, sizeof path, "value_bars_regimes.png");
+  CHECK_OK(rep_plot_value_bars(path, "B-M01-1:1: residual in each regime minus the rest (95 % "
+                               "interval, test)", "recorded - simulated, K", 9, nine, r9, e9, e9,
+                               NULL, &err), &err);
+  check_png(path, 1000, 625, "value bars, 9 regimes, long title");
+  /* 20 long labels at the default 1000 x 625 */
+  char name[20][40];
+  const char *many[20];
+  double v[20];
+  for (int i = 0; i < 20; i++) {
+    snprintf(name[i], sizeof name[i], "cruise %d-%d km/h", 100 + 10 * i, 110 + 10 * i);
+    many[i] = name[i];
+    v[i] = (i % 3 ? 1 : -1) * (0.15 * i - 1.1);
+  }
+  plot_path(path, sizeof path, "value_bars_20.png");
+  CHECK_OK(rep_plot_value_bars(path, NULL, "Mean residual [K]", 20, many, v, NULL, NULL, NULL,
+                               &err), &err);
+  check_png(path, 1000, 625, "value bars, 20 long labels");
+  /* all negative, a small page */
+  const double neg[] = {-12.5, -3.25, -7.0};
+  rep_plot_opts o = {640, 400, "All negative (test)", NULL, NULL};
+  plot_path(path, sizeof path, "value_bars_negative.png");
+  CHECK_OK(rep_plot_value_bars(path, NULL, "Offset [K]", 3, regimes, neg, NULL, NULL, &o, &err),
+           &err);
+  check_png(path, 640, 400, "value bars, all negative, 640 x 400");
+  /* bad arguments name the argument and leave nothing */
+  plot_path(path, sizeof path, "value_bars_bad.png");
+  const char *holey[] = {"a", "b", "c", NULL, "e", "f"};
+  const double nan6[6] = {NAN, NAN, NAN, NAN, NAN, NAN}, inf6[6] = {1, INFINITY, 2, 3, 4, 5};
+  const double negerr[6] = {0.1, 0.1, -0.2, 0.1, 0.1, 0.1};
+  check_rejected(rep_plot_value_bars(path, "x", "K", 0, regimes, mean, NULL, NULL, NULL, &err),
+                 HB_ERR_VALUE, &err, "n = 0", path, "value bars: n = 0");
+  check_rejected(rep_plot_value_bars(path, "x", "K", 6, NULL, mean, NULL, NULL, NULL, &err),
+                 HB_ERR_VALUE, &err, "labels is NULL", path, "value bars: labels NULL");
+  check_rejected(rep_plot_value_bars(path, "x", "K", 6, holey, mean, NULL, NULL, NULL, &err),
+                 HB_ERR_VALUE, &err, "labels[3]", path, "value bars: labels[3] NULL");
+  check_rejected(rep_plot_value_bars(path, "x", "K", 6, regimes, NULL, NULL, NULL, NULL, &err),
+                 HB_ERR_VALUE, &err, "value is NULL", path, "value bars: value NULL");
+  check_rejected(rep_plot_value_bars(path, "x", "K", 6, regimes, nan6, NULL, NULL, NULL, &err),
+                 HB_ERR_VALUE, &err, "value: no finite", path, "value bars: all NaN");
+  check_rejected(rep_plot_value_bars(path, "x", "K", 6, regimes, inf6, NULL, NULL, NULL, &err),
+                 HB_ERR_VALUE, &err, "value[1]", path, "value bars: infinite value");
+  check_rejected(rep_plot_value_bars(path, "x", "K", 6, regimes, mean, elo, NULL, NULL, &err),
+                 HB_ERR_VALUE, &err, "err_lo and err_hi", path, "value bars: err_lo alone");
+  check_rejected(rep_plot_value_bars(path, "x", "K", 6, regimes, mean, elo, negerr, NULL, &err),
+                 HB_ERR_VALUE, &err, "err_hi[2]", path, "value bars: negative err_hi");
+  rep_plot_opts huge = {9000, 600, NULL, NULL, NULL};
+  check_rejected(rep_plot_value_bars(path, "x", "K", 6, regimes, mean, NULL, NULL, &huge, &err),
+                 HB_ERR_VALUE, &err, "width_px", path, "value bars: 9000 px wide");
+  char missing[4300];
+  snprintf(missing, sizeof missing, "%s/no_such_dir/value_bars.png", g_dir);
+  check_rejected(rep_plot_value_bars(missing, "x", "K", 6, regimes, mean, elo, ehi, NULL, &err),
+                 HB_ERR_IO, &err, missing, missing, "value bars: missing directory");
+}
+
+static void test_grid(void) {
+  hb_error err;
+  /* a train's peer contrast: 2 cars x 8 bearing positions, one sensor missing */
+  const char *cars[] = {"M01", "T01"};
+  const char *pos[] = {"1:1", "1:2", "2:1", "2:2", "3:1", "3:2", "4:1", "4:2"};
+  const double contrast[16] = {0.35, -0.12, 1.84, 0.02, -0.61, NAN,  0.27, -0.004,
+                               -1.10, 0.48, -0.25, 0.91, 0.11, -2.37, 0.00, 0.66};
+  char path[4200];
+  int w, h, h8 = 0, h64 = 0;
+  PLINT before, after;
+  plgstrm(&before);
+  plot_path(path, sizeof path, "grid_train.png");
+  CHECK_OK(rep_plot_grid(path, "Peer contrast (test)", 2, 8, cars, pos, contrast, "K", NULL,
+                         &err), &err);
+  plgstrm(&after);
+  CHECK(before == after, "grid: caller's PLplot stream restored (%d, %d)", (int)before,
+        (int)after);
+  png_size(path, &w, &h);
+  check_png(path, 1000, h, "grid 2 x 8, default size");
+  CHECK(h >= 300 && h <= 625, "grid 2 x 8: default height %d px in 300..625", h);
+  /* 1 x 1 */
+  const char *one[] = {"only"};
+  const double v1 = -0.5;
+  plot_path(path, sizeof path, "grid_1x1.png");
+  CHECK_OK(rep_plot_grid(path, NULL, 1, 1, one, one, &v1, "K", NULL, &err), &err);
+  png_size(path, &w, &h);
+  check_png(path, 1000, h, "grid 1 x 1, default size");
+  /* 8 x 8 and 64 x 16: the default page grows with the rows */
+  static double big[64 * 16];
+  static char rname[64][16], cname[16][16];
+  const char *rows[64], *cols[16];
+  for (int r = 0; r < 64; r++) {
+    snprintf(rname[r], sizeof rname[r], "%c%02d", r % 2 ? 'T' : 'M', r / 2 + 1);
+    rows[r] = rname[r];
+    for (int c = 0; c < 16; c++) big[r * 16 + c] = 3 * sin(0.21 * r + 0.7 * c) * cos(0.05 * r);
+  }
+  for (int c = 0; c < 16; c++) {
+    snprintf(cname[c], sizeof cname[c], "%d:%d", c / 2 + 1, c % 2 + 1);
+    cols[c] = cname[c];
+  }
+  big[5 * 16 + 3] = NAN;
+  plot_path(path, sizeof path, "grid_8x8.png");
+  CHECK_OK(rep_plot_grid(path, NULL, 8, 8, rows, cols, big, "K", NULL, &err), &err);
+  png_size(path, &w, &h8);
+  check_png(path, 1000, h8, "grid 8 x 8, default size");
+  plot_path(path, sizeof path, "grid_64x16.png");
+  rep_plot_opts o = {0, 0, "64 x 16 (test)", NULL, NULL};
+  CHECK_OK(rep_plot_grid(path, NULL, 64, 16, rows, cols, big, "K", &o, &err), &err);
+  png_size(path, &w, &h64);
+  check_png(path, 1000, h64, "grid 64 x 16, default size");
+  CHECK(h64 > h8 && h64 <= 2000, "grid: default height grows with the rows (%d, %d px)", h8, h64);
+  /* 64 x 16 squeezed into 1000 x 625 (cell texts left out), and long labels */
+  rep_plot_opts small = {1000, 625, "64 x 16 at 1000 x 625 (test)", NULL, NULL};
+  plot_path(path, sizeof path, "grid_64x16_small.png");
+  CHECK_OK(rep_plot_grid(path, NULL, 64, 16, rows, cols, big, "K", &small, &err), &err);
+  check_png(path, 1000, 625, "grid 64 x 16 at 1000 x 625");
+  const char *lrows[] = {"M01 motor car (pantograph)", "T02 trailer car", "M03 motor car"};
+  const char *lcols[] = {"axle 1 left", "axle 1 right", "axle 2 left", "axle 2 right",
+                         "axle 3 left", "axle 3 right", "axle 4 left", "axle 4 right",
+                         "axle 5 left", "axle 5 right", "axle 6 left", "axle 6 right"};
+  plot_path(path, sizeof path, "grid_long_labels.png");
+  CHECK_OK(rep_plot_grid(path, "Long labels (test)", 3, 12, lrows, lcols, big, "residual [K]",
+                         NULL, &err), &err);
+  png_size(path, &w, &h);
+  check_png(path, 1000, h, "grid 3 x 12, long labels");
+  /* bad arguments name the argument and leave nothing */
+  plot_path(path, sizeof path, "grid_bad.png");
+  const char *holey[] = {"1:1", "1:2", NULL, "2:2", "3:1", "3:2", "4:1", "4:2"};
+  double bad[16];
+  for (int k = 0; k < 16; k++) bad[k] = NAN;
+  check_rejected(rep_plot_grid(path, "x", 0, 8, cars, pos, contrast, "K", NULL, &err),
+                 HB_ERR_VALUE, &err, "nrows = 0", path, "grid: nrows = 0");
+  check_rejected(rep_plot_grid(path, "x", 65, 8, rows, pos, big, "K", NULL, &err),
+                 HB_ERR_VALUE, &err, "nrows = 65", path, "grid: nrows = 65");
+  check_rejected(rep_plot_grid(path, "x", 1, 17, cars, cols, big, "K", NULL, &err),
+                 HB_ERR_VALUE, &err, "ncols = 17", path, "grid: ncols = 17");
+  check_rejected(rep_plot_grid(path, "x", 2, 8, NULL, pos, contrast, "K", NULL, &err),
+                 HB_ERR_VALUE, &err, "row_labels is NULL", path, "grid: row_labels NULL");
+  check_rejected(rep_plot_grid(path, "x", 2, 8, cars, holey, contrast, "K", NULL, &err),
+                 HB_ERR_VALUE, &err, "col_labels[2]", path, "grid: col_labels[2] NULL");
+  check_rejected(rep_plot_grid(path, "x", 2, 8, cars, pos, NULL, "K", NULL, &err),
+                 HB_ERR_VALUE, &err, "value is NULL", path, "grid: value NULL");
+  check_rejected(rep_plot_grid(path, "x", 2, 8, cars, pos, bad, "K", NULL, &err),
+                 HB_ERR_VALUE, &err, "value: no finite", path, "grid: all NaN");
+  bad[11] = -INFINITY;
+  check_rejected(rep_plot_grid(path, "x", 2, 8, cars, pos, bad, "K", NULL, &err),
+                 HB_ERR_VALUE, &err, "row T01, column 2:2", path, "grid: infinite value");
+  char missing[4300];
+  snprintf(missing, sizeof missing, "%s/no_such_dir/grid.png", g_dir);
+  check_rejected(rep_plot_grid(missing, "x", 2, 8, cars, pos, contrast, "K", NULL, &err),
+                 HB_ERR_IO, &err, missing, missing, "grid: missing directory");
 }
 
 static void test_history(void) {
@@ -385,15 +581,21 @@ int main(void) {
   test_sample_block();
   test_outline();
   test_bars();
+  test_value_bars();
+  test_grid();
   test_history();
   test_section_png_and_errors();
   test_abb_section();
   check_no_tmp("all plots");
   if (!(keep && *keep)) {
     const char *names[] = {"bars.png", "bars_parts.png", "history.png", "history_nospeed.png",
-                           "section_two_parts.png", "section_abb.png"};
+                           "section_two_parts.png", "section_abb.png", "value_bars.png",
+                           "value_bars_regimes.png", "value_bars_20.png",
+                           "value_bars_negative.png", "grid_train.png", "grid_1x1.png",
+                           "grid_8x8.png", "grid_64x16.png", "grid_64x16_small.png",
+                           "grid_long_labels.png"};
     char path[4200];
-    for (int i = 0; i < 6; i++) {
+    for (size_t i = 0; i < sizeof names / sizeof *names; i++) {
       plot_path(path, sizeof path, names[i]);
       remove(path);
     }

@@ -18,7 +18,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "diagnose/diag_stats.h"
+#include "diagnose/diagnose.h"
 
 #define MAD_TO_SD 1.482602218505602 /* 1 / Phi^-1(3/4): MAD of a Gaussian -> sd */
 #define RHO_BLOCK_MAX 0.9           /* cap of the robust lag-1 correlation of block means */

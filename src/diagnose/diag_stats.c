@@ -7,7 +7,7 @@
  * (kt). Least squares: QR of the unit-norm-scaled design (gsl_linalg_QR_decomp), the
  * unscaled (X'X)^-1 from R^-1 R^-T. Lags always count samples of the original index, so a
  * pair (t, t - l) exists only when both samples are present. */
-#include "diagnose/diag_stats.h"
+#include "diagnose/diagnose.h"
 
 #include <fftw3.h>
 #include <gsl/gsl_cdf.h>

@@ -239,6 +239,12 @@ void fleet_train_destroy(fleet_train **t);
 int fleet_train_simulate(fleet_train *t, int sensor, const fleet_bearing_params *bp, double *sim_k,
                          hb_error *err);
 
+/* The [train] sensor of a car type as simulated (no offset) with the bearing friction factor
+ * friction_mult over the recording's first n_samples samples (2..fleet_rec_num_samples):
+ * every sensor of one type shares the loads and the model, so this is any of them. */
+int fleet_train_simulate_type(fleet_train *t, fleet_car_type type, double friction_mult,
+                              long n_samples, double *sim_k, hb_error *err);
+
 /* A car type's calibration (bounds as run_case_set_calibration's; HB_ERR_VALUE for a type the
  * recording does not have). The initial one is the type's case's own ([films]
  * installation_factor, [friction] friction_scale with the overrides). */
@@ -275,6 +281,66 @@ const fleet_gap *fleet_train_gap(const fleet_train *t, int i);
 /* The report as text: a line per channel with gaps, one per gap too long (at most max_lines
  * of them; 0: all). */
 void fleet_train_bridge_print(const fleet_train *t, FILE *f, int max_lines);
+
+/* ---- calibration (fleet_calib.c) ------------------------------------------------------------
+ * The base model's uncertain parameters fitted to a recording's training part (its first
+ * train_days days; the rest is held out): per car type the outside films' installation
+ * factor and the friction scale (bounds as run_case_set_calibration's), per bearing its own
+ * friction factor and its sensor's mounting offset as random effects with normal priors (a
+ * penalised least-squares fit, GSL multifit_nlinear; fleet_calib.c gives the model). A
+ * bearing's friction factor enters linearly through the type's sensitivity to the friction
+ * scale. The standard errors come from (J'J)^-1 with the samples weighted at their effective
+ * number (the residuals' lag-1 correlation). */
+typedef struct fleet_calib_opts {
+  double train_days;        /* days fitted, from the first sample; 0: half the record, >= 1 */
+  double friction_prior_sd; /* a bearing's ln friction factor ~ N(0, sd^2) (default 0.03) */
+  double offset_prior_sd_k; /* a mounting offset ~ N(0, sd^2) (default 0.5 K) */
+  int max_iter;             /* Levenberg-Marquardt iterations per pass (default 25) */
+  FILE *log;                /* progress and the results, NULL: quiet */
+} fleet_calib_opts;
+fleet_calib_opts fleet_calib_opts_default(void);
+
+typedef struct fleet_calib_type {
+  int present;
+  double installation_factor, se_installation_factor;
+  double friction_scale, se_friction_scale;
+  double corr_inst_fscale;      /* correlation of the two estimates */
+  double installation_factor0;  /* the starting values (the type's case) */
+  double friction_scale0;
+  int at_bound;                 /* an estimate sits on its bound */
+  int converged;                /* the last pass met its tolerances within max_iter */
+  double residual_sd_k;         /* training residuals: sd and lag-1 correlation */
+  double residual_phi;
+  int n_sensors, iterations;
+  long simulations; /* of the training part, and two of the whole record */
+} fleet_calib_type;
+
+typedef struct fleet_calib_sensor {
+  double friction_mult, se_friction_mult; /* the bearing's own friction factor */
+  double offset_k, se_offset_k;           /* its sensor's mounting offset */
+  int offset_supported;                   /* |offset| > 2.576 se (p < 0.01) */
+  double rmse_train_k, bias_train_k;      /* recorded - fitted, training part */
+  double rmse_held_k, bias_held_k;        /* the same, held-out part (NaN: none) */
+} fleet_calib_sensor;
+
+typedef struct fleet_calib fleet_calib;
+/* Fits every car type of t's recording (leaves t's type calibrations at the estimates). */
+int fleet_calibrate(fleet_train *t, const fleet_calib_opts *o, fleet_calib **out,
+                    hb_error *err);
+void fleet_calib_destroy(fleet_calib **c);
+/* Samples 0..n_train-1 are the training part; the split time (first sample + train_days). */
+long fleet_calib_num_train_samples(const fleet_calib *c);
+double fleet_calib_split_s(const fleet_calib *c);
+/* NULL for a type the recording does not have. */
+const fleet_calib_type *fleet_calib_type_result(const fleet_calib *c, fleet_car_type type);
+const fleet_calib_sensor *fleet_calib_sensor_result(const fleet_calib *c, int sensor);
+/* The fitted simulation of a sensor at every sample (K, NaN where unusable). */
+const double *fleet_calib_sim_k(const fleet_calib *c, int sensor);
+/* The correlation matrix of a type's parameters (row-major, returns their number, 0 when
+ * absent) and their names ("installation_factor", "friction_scale", "<id> friction",
+ * "<id> offset"). */
+int fleet_calib_correlation(const fleet_calib *c, fleet_car_type type, const double **corr);
+const char *fleet_calib_param_name(const fleet_calib *c, fleet_car_type type, int i);
 
 /* ---- synthetic recordings (fleet_synth.c, `hotbox synth`) -----------------------------------
  * A recording made by hotbox's own model: days of service shaped after the case's [train]
@@ -332,6 +398,9 @@ typedef struct fleet_synth_opts {
   const fleet_synth_car *cars;
   const char *service_day;          /* NULL: the case's [train] service_day */
   const fleet_synth_params *params; /* NULL: fleet_synth_params_default() */
+  /* the truth per car type (FLEET_MOTOR, FLEET_TRAILER): installation factor and friction
+   * scale; 0 = the type's case's */
+  double installation_factor[2], friction_scale[2];
   FILE *log;                        /* progress, NULL: quiet */
 } fleet_synth_opts;
 #define FLEET_SYNTH_MAX_DAYS 3650

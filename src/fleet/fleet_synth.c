@@ -506,6 +506,14 @@ static int run_synth(synth *y, const char *case_path, int nset, const char *cons
   HB_CALL(fleet_train_create(case_path, nset, sets, y->rec, o->log, &y->train, err));
   st->t_train_s = hb_time_s() - t0;
   st->rom_from_cache = run_rom_from_cache(fleet_train_rom(y->train));
+  for (int ty = 0; ty < 2; ty++) {
+    double inst, fs;
+    if (!fleet_train_has_type(y->train, (fleet_car_type)ty)) continue;
+    fleet_train_get_type_calibration(y->train, (fleet_car_type)ty, &inst, &fs);
+    if (o->installation_factor[ty] > 0) inst = o->installation_factor[ty];
+    if (o->friction_scale[ty] > 0) fs = o->friction_scale[ty];
+    HB_CALL(fleet_train_set_type_calibration(y->train, (fleet_car_type)ty, inst, fs, err));
+  }
   HB_CALL(header_meta(y, case_path, err));
   HB_CALL(simulate_sensors(y, st, err));
   HB_CALL(truth_meta(y, err));

@@ -418,6 +418,36 @@ void fleet_train_destroy(fleet_train **t) {
   *t = NULL;
 }
 
+static int check_type(const fleet_train *t, fleet_car_type ty, hb_error *err) {
+  if ((ty == FLEET_MOTOR || ty == FLEET_TRAILER) && t->rc[ty]) return HB_OK;
+  return hb_fail(err, HB_ERR_VALUE, "the recording has no %s cars",
+                 type_name(ty) ? type_name(ty) : "such");
+}
+
+/* The [train] sensor of car type ty over samples 0..n-1 with friction factor fm, no offset. */
+static int simulate_type(fleet_train *t, fleet_car_type ty, double fm, long n, double *sim_k,
+                         hb_error *err) {
+  run_case *rc = t->rc[ty];
+  HB_CALL(run_case_set_calibration(rc, t->inst[ty], t->fscale[ty], err));
+  double t0 = hb_time_s();
+  run_rom_series ser = {.n = n,
+                        .t_s = fleet_rec_time_s(t->rec),
+                        .speed_m_s = t->speed_m_s,
+                        .ambient_k = t->ambient_k,
+                        .friction_mult = fm};
+  HB_CALL(run_rom_simulate(rc, t->rom, &ser, t->probe_k, NULL, NULL, err));
+  const int np = t->cfg->n_probe;
+  for (long i = 0; i < n; i++) {
+    const double *z = t->probe_k + (size_t)i * (size_t)t->nprobe;
+    double sum = 0;
+    for (int j = 0; j < np; j++) sum += z[t->probe_idx[j]];
+    sim_k[i] = t->usable[i] ? sum / np : NAN;
+  }
+  t->calls++;
+  t->sim_s += hb_time_s() - t0;
+  return HB_OK;
+}
+
 int fleet_train_simulate(fleet_train *t, int sensor, const fleet_bearing_params *bp, double *sim_k,
                          hb_error *err) {
   if (sensor < 0 || sensor >= fleet_rec_num_sensors(t->rec))
@@ -430,33 +460,24 @@ int fleet_train_simulate(fleet_train *t, int sensor, const fleet_bearing_params 
                    "sensor %s: friction factor %g, offset %g K: expected a "
                    "factor >= 0 and a finite offset",
                    s->id, b.friction_mult, b.offset_k);
-  run_case *rc = t->rc[s->type];
-  HB_CALL(run_case_set_calibration(rc, t->inst[s->type], t->fscale[s->type], err));
-  double t0 = hb_time_s();
-  run_rom_series ser = {.n = t->n,
-                        .t_s = fleet_rec_time_s(t->rec),
-                        .speed_m_s = t->speed_m_s,
-                        .ambient_k = t->ambient_k,
-                        .friction_mult = b.friction_mult};
-  int r = run_rom_simulate(rc, t->rom, &ser, t->probe_k, NULL, NULL, err);
-  if (r < 0) return hb_error_prefix(err, "sensor %s", s->id);
-  const int np = t->cfg->n_probe;
-  for (long i = 0; i < t->n; i++) {
-    const double *z = t->probe_k + (size_t)i * (size_t)t->nprobe;
-    double sum = 0;
-    for (int j = 0; j < np; j++) sum += z[t->probe_idx[j]];
-    sim_k[i] = t->usable[i] ? sum / np + b.offset_k : NAN;
-  }
-  t->calls++;
-  t->sim_s += hb_time_s() - t0;
+  if (simulate_type(t, s->type, b.friction_mult, t->n, sim_k, err) < 0)
+    return hb_error_prefix(err, "sensor %s", s->id);
+  for (long i = 0; i < t->n; i++) sim_k[i] += b.offset_k;
   return HB_OK;
 }
 
-static int check_type(const fleet_train *t, fleet_car_type ty, hb_error *err) {
-  if ((ty == FLEET_MOTOR || ty == FLEET_TRAILER) && t->rc[ty]) return HB_OK;
-  return hb_fail(err, HB_ERR_VALUE, "the recording has no %s cars",
-                 type_name(ty) ? type_name(ty) : "such");
+int fleet_train_simulate_type(fleet_train *t, fleet_car_type type, double friction_mult,
+                              long n_samples, double *sim_k, hb_error *err) {
+  HB_CALL(check_type(t, type, err));
+  if (n_samples < 2 || n_samples > t->n || !(friction_mult >= 0) || !isfinite(friction_mult))
+    return hb_fail(err, HB_ERR_VALUE,
+                   "fleet_train_simulate_type: %ld samples of %ld, friction factor %g", n_samples,
+                   t->n, friction_mult);
+  if (simulate_type(t, type, friction_mult, n_samples, sim_k, err) < 0)
+    return hb_error_prefix(err, "%s cars", type_name(type));
+  return HB_OK;
 }
+
 
 int fleet_train_set_type_calibration(fleet_train *t, fleet_car_type ty, double installation_factor,
                                      double friction_scale, hb_error *err) {

@@ -1,5 +1,5 @@
-/* report/plot — PNG plots with PLplot (pngcairo): component bars, a section temperature
- * map with part outlines, and histories.
+/* report/plot — PNG plots with PLplot (pngcairo): component bars and signed value bars, a
+ * section temperature map with part outlines, histories, lines and a coloured table.
  *
  * PLplot keeps a current stream and exits the process on some errors (plexit), so every
  * plot makes its own stream, checks beforehand what PLplot would otherwise fail on (the
@@ -20,7 +20,10 @@
 #define RASTER_MAX 10000
 
 /* cmap0 entries */
-enum { COL_BG, COL_FG, COL_GRID, COL_BAR, COL_SPEED_FILL, COL_SPEED, COL_MARK, COL_SERIES };
+enum {
+  COL_BG, COL_FG, COL_GRID, COL_BAR, COL_SPEED_FILL, COL_SPEED, COL_MARK, COL_POS, COL_NEG,
+  COL_NODATA, COL_SERIES
+};
 #define NUM_SERIES_COLOURS 10
 
 /* Tableau 10: distinct at a glance, readable on white. */
@@ -33,6 +36,15 @@ static const int SERIES_RGB[NUM_SERIES_COLOURS][3] = {
 static const double VIRIDIS[9][3] = {
     {68, 1, 84},    {72, 40, 120},  {62, 73, 137},  {49, 104, 142}, {38, 130, 142},
     {31, 158, 137}, {53, 183, 121}, {110, 206, 88}, {253, 231, 37}};
+
+/* ColorBrewer RdBu, 11 classes (C. Brewer, colorbrewer2.org), from blue to red, its middle
+ * class (247, 247, 247) made white: a diverging map whose two halves have the same
+ * lightness steps, readable by colour-blind readers; white is 0. */
+#define NUM_RDBU 11
+static const double RDBU[NUM_RDBU][3] = {
+    {5, 48, 97},     {33, 102, 172},  {67, 147, 195}, {146, 197, 222}, {209, 229, 240},
+    {255, 255, 255}, {253, 219, 199}, {244, 165, 130}, {214, 96, 77},  {178, 24, 43},
+    {103, 0, 31}};
 
 /* ---- page: one PLplot stream writing one PNG ------------------------------------------ */
 
@@ -63,6 +75,21 @@ static int page_size(const rep_plot_opts *o, int def_w, int def_h, int *w, int *
   return HB_OK;
 }
 
+/* cmap1 (images, colour bars, plcol1): n = 2..16 colours rgb (0..255) equally spaced over
+ * 0..1, interpolated in RGB. */
+static void set_cmap1(const double (*rgb)[3], int n) {
+  PLFLT pos[16], r[16], g[16], b[16];
+  if (n > 16) n = 16;
+  for (int i = 0; i < n; i++) {
+    pos[i] = i / (n - 1.0);
+    r[i] = rgb[i][0] / 255;
+    g[i] = rgb[i][1] / 255;
+    b[i] = rgb[i][2] / 255;
+  }
+  plscmap1n(256);
+  plscmap1l(1, n, pos, r, g, b, NULL);
+}
+
 static void set_colours(void) {
   plscmap0n(COL_SERIES + NUM_SERIES_COLOURS);
   plscol0(COL_BG, 255, 255, 255);
@@ -72,17 +99,12 @@ static void set_colours(void) {
   plscol0(COL_SPEED_FILL, 232, 232, 232);
   plscol0(COL_SPEED, 150, 150, 150);
   plscol0(COL_MARK, 255, 255, 255);
+  plscol0(COL_POS, 214, 96, 77);  /* RdBu's reds and blues at +-0.6 */
+  plscol0(COL_NEG, 67, 147, 195);
+  plscol0(COL_NODATA, 190, 190, 190);
   for (int k = 0; k < NUM_SERIES_COLOURS; k++)
     plscol0(COL_SERIES + k, SERIES_RGB[k][0], SERIES_RGB[k][1], SERIES_RGB[k][2]);
-  PLFLT pos[9], r[9], g[9], b[9];
-  for (int i = 0; i < 9; i++) {
-    pos[i] = i / 8.0;
-    r[i] = VIRIDIS[i][0] / 255;
-    g[i] = VIRIDIS[i][1] / 255;
-    b[i] = VIRIDIS[i][2] / 255;
-  }
-  plscmap1n(256);
-  plscmap1l(1, 9, pos, r, g, b, NULL);
+  set_cmap1(VIRIDIS, 9);
 }
 
 /* Opens a stream on PATH.tmp.<pid>, size w x h px, white background; pladv'ed. */
@@ -201,6 +223,53 @@ static int check_strings(const char *const *s, int n, const char *what, hb_error
   return HB_OK;
 }
 
+/* Finite or NaN (no value) entries, at least one of them finite. */
+static int check_finite_or_nan(const double *v, int n, const char *what, hb_error *err) {
+  int nfinite = 0;
+  for (int i = 0; i < n; i++) {
+    if (isinf(v[i])) return hb_fail(err, HB_ERR_VALUE, "%s[%d] is not finite (%g)", what, i, v[i]);
+    nfinite += !isnan(v[i]);
+  }
+  if (!nfinite) return hb_fail(err, HB_ERR_VALUE, "%s: no finite entry (all %d NaN)", what, n);
+  return HB_OK;
+}
+
+/* v with `decimals` decimals, without the sign of a value that rounds to zero ("-0.00"). */
+static void format_value(char *buf, size_t n, double v, int decimals) {
+  snprintf(buf, n, "%.*f", decimals, v);
+  if (buf[0] == '-' && strspn(buf + 1, "0.") == strlen(buf + 1)) memmove(buf, buf + 1, strlen(buf));
+}
+
+/* Advance width of character c in em, grouped from DejaVu Sans (fontconfig's "sans" on
+ * Debian, which the cairo driver uses); any other code point counts 0.8 em. */
+static double char_em(unsigned char c) {
+  static const char *const GROUP[] = {" .,:;'|!ijl", "ftr()[]{}-/\\I\"", "csz_J`", "kvxy?^*L",
+                                      "<>=+~", "mwMW%@&"};
+  static const double EM[] = {0.30, 0.38, 0.53, 0.60, 0.84, 0.92};
+  if (c >= 0x80) return (c & 0xC0) == 0x80 ? 0 : 0.8; /* UTF-8: once per code point */
+  for (int k = 0; k < 6; k++)
+    if (c && strchr(GROUP[k], c)) return EM[k];
+  return c >= 'A' && c <= 'Z' ? 0.72 : 0.63; /* capitals; digits and other lower case */
+}
+
+/* Width of s in character heights at the current size: pngcairo draws an em of 1.2 to 1.4
+ * PLplot character heights (measured on its PNGs; within 5 % for labels and values). */
+static double text_width(const char *s) {
+  double em = 0;
+  for (; *s; s++) em += char_em((unsigned char)*s);
+  return 1.33 * em;
+}
+
+/* The current character height in world units along y. */
+static double char_height_world(void) {
+  PLFLT wx0, wx1, wy0, wy1, def, ht, vx0, vx1, vy0, vy1, sx0, sx1, sy0, sy1;
+  plgvpw(&wx0, &wx1, &wy0, &wy1);
+  plgchr(&def, &ht);
+  plgvpd(&vx0, &vx1, &vy0, &vy1);
+  plgspa(&sx0, &sx1, &sy0, &sy1);
+  return ht / ((vy1 - vy0) * (sy1 - sy0)) * (wy1 - wy0);
+}
+
 /* Viewport with margins given in character heights (left, right, bottom, top), so that
  * labels fit whatever the page size; aspect > 0 fixes height/width in world units. */
 static void viewport_chars(double left, double right, double bottom, double top, double aspect) {
@@ -217,15 +286,126 @@ static void viewport_chars(double left, double right, double bottom, double top,
     plvpor(x0, x1, y0, y1);
 }
 
-/* Title above the viewport, disp character heights (of the normal size) above it. */
+/* Title above the viewport, disp character heights (of the normal size) above it, 1.25
+ * times the normal size or smaller when it would not fit the page. */
 static void title_text(const char *title, double disp) {
+  PLFLT def, ht, sx0, sx1, sy0, sy1, vx0, vx1, vy0, vy1;
+  plgchr(&def, &ht);
+  plgspa(&sx0, &sx1, &sy0, &sy1);
+  plgvpd(&vx0, &vx1, &vy0, &vy1);
+  double half_mm = fmin(vx0 + vx1, 2 - vx0 - vx1) / 2 * (sx1 - sx0); /* to the nearer side */
+  double scale = fmin(1.25, 0.95 * 2 * half_mm / (fmax(text_width(title), 0.1) * ht));
   plcol0(COL_FG);
-  plschr(0, 1.25);
-  plmtex("t", disp / 1.25, 0.5, 0.5, title);
+  plschr(0, scale);
+  plmtex("t", disp / scale, 0.5, 0.5, title);
+  plschr(0, 1.0);
+}
+
+/* ---- axis labels ------------------------------------------------------------------------ */
+
+#define LABEL_MAX 256 /* longer labels are never broken in two lines */
+
+/* Where s is best broken in two lines: the index of the space that makes the longer line
+ * the shortest, -1 when there is none; *width: that line's width (character heights), or
+ * the width of s when it cannot be broken. */
+static int label_break(const char *s, double *width) {
+  size_t n = strlen(s);
+  int best = -1;
+  *width = text_width(s);
+  for (size_t i = 1; n < LABEL_MAX && i + 1 < n; i++) {
+    char head[LABEL_MAX];
+    if (s[i] != ' ') continue;
+    memcpy(head, s, i);
+    head[i] = 0;
+    double w = fmax(text_width(head), text_width(s + i + 1));
+    if (w < *width) {
+      *width = w;
+      best = (int)i;
+    }
+  }
+  return best;
+}
+
+/* How n labels, one per slot of slot_mm along a horizontal edge of the viewport, fit:
+ * across, on one line or broken at a space on two, at full size or shrunk to no less than
+ * 0.8; else vertically, shrunk to the slot's width and (to no less than 0.6) to a depth of
+ * max_mm, longer ones cut. */
+typedef struct label_fit {
+  int vertical, two_lines;
+  double scale;  /* character size, times the normal size */
+  double room;   /* a slot's width, normal character heights */
+  double margin; /* the depth the labels need, normal character heights */
+} label_fit;
+
+static label_fit label_fit_edge(int n, const char *const *labels, double slot_mm,
+                                double max_mm) {
+  PLFLT def, ht;
+  plgchr(&def, &ht);
+  double one = 0.1, two = 0.1; /* the widest label on one line, on two */
+  for (int i = 0; i < n; i++) {
+    double w;
+    label_break(labels[i], &w);
+    one = fmax(one, text_width(labels[i]));
+    two = fmax(two, w);
+  }
+  label_fit f = {0, 0, 1.0, 0.95 * slot_mm / ht, 0};
+  f.scale = fmin(1.0, f.room / one);
+  if (f.scale >= 0.8) {
+    f.margin = 2.2 + f.scale;
+    return f;
+  }
+  f.scale = fmin(1.0, f.room / two);
+  if (f.scale >= 0.8) {
+    f.two_lines = 1;
+    f.margin = 2.2 + 2.15 * f.scale;
+    return f;
+  }
+  f.vertical = 1;
+  f.scale = fmin(fmin(1.0, 0.9 * slot_mm / ht), fmax(0.6, (max_mm / ht - 2.5) / one));
+  f.margin = fmin(max_mm / ht, 2.5 + one * f.scale);
+  return f;
+}
+
+/* Labels laid out by label_fit_edge under ('b') or over ('t') the viewport, each centred
+ * on its slot; in two-line mode the labels too wide for one line are broken. */
+static void draw_edge_labels(char side, int n, const char *const *labels, const label_fit *f) {
+  int top = side == 't';
+  double s = f->scale, near = (1.1 + 0.5 * s) / s, far = near + 1.15; /* line centres */
+  plcol0(COL_FG);
+  plschr(0, s);
+  for (int i = 0; i < n; i++) {
+    double pos = (i + 0.5) / n, w;
+    if (f->vertical) { /* reading upwards: the end at the bottom edge, the start at the top */
+      plmtex(top ? "tv" : "bv", 0.8 / s, pos, top ? 0.0 : 1.0, labels[i]);
+      continue;
+    }
+    int k = f->two_lines && text_width(labels[i]) * s > f->room ? label_break(labels[i], &w) : -1;
+    if (k < 0) {
+      plmtex(top ? "t" : "b", near, pos, 0.5, labels[i]);
+      continue;
+    }
+    char head[LABEL_MAX];
+    memcpy(head, labels[i], (size_t)k);
+    head[k] = 0;
+    plmtex(top ? "t" : "b", top ? far : near, pos, 0.5, head);
+    plmtex(top ? "t" : "b", top ? near : far, pos, 0.5, labels[i] + k + 1);
+  }
   plschr(0, 1.0);
 }
 
 /* ---- bars ------------------------------------------------------------------------------- */
+
+/* Bars from 0 to v[i], one per label, in the unit ylabel names: NaN draws no bar (the
+ * label stays); with lo/hi a whisker lo[i]..hi[i] (NaN: none on that bar); the value
+ * printed with `decimals` beyond the bar's end (above a bar >= 0, below a negative one). */
+typedef struct bar_plot {
+  int n;
+  const char *const *labels;
+  const double *v, *lo, *hi;
+  int decimals;
+  int by_sign; /* red above zero, blue below; else every bar COL_BAR */
+  const char *ylabel, *title;
+} bar_plot;
 
 static int check_bars(int n, const char *const *labels, const double *temp_k,
                       const rep_plot_opts *o, hb_error *err) {
@@ -246,79 +426,93 @@ static int check_bars(int n, const char *const *labels, const double *temp_k,
   return HB_OK;
 }
 
-static void bar_range(int n, const double *t_c, const double *lo_c, const double *hi_c,
-                      double *ylo, double *yhi) {
-  double a = INFINITY, b = -INFINITY;
-  for (int i = 0; i < n; i++) {
-    a = fmin(a, lo_c ? lo_c[i] : t_c[i]);
-    b = fmax(b, hi_c ? hi_c[i] : t_c[i]);
-  }
-  a = fmin(a, 0); /* bars start at 0 °C unless a value is below it */
-  nice_range(a, b + 0.12 * (b - a > 0 ? b - a : 1), ylo, yhi);
+static int bar_whisker(const bar_plot *b, int i) {
+  return b->lo && !isnan(b->lo[i]) && !isnan(b->hi[i]);
 }
 
-static void draw_bar(int i, double base, double t_c, const double *lo_c, const double *hi_c) {
-  PLFLT x[4] = {i + 0.18, i + 0.82, i + 0.82, i + 0.18}, y[4] = {base, base, t_c, t_c};
-  plcol0(COL_BAR);
+/* The end of bar i away from 0: the value, or its whisker's end on the same side. */
+static double bar_end(const bar_plot *b, int i) {
+  if (!bar_whisker(b, i)) return b->v[i];
+  return b->v[i] < 0 ? fmin(b->v[i], b->lo[i]) : fmax(b->v[i], b->hi[i]);
+}
+
+/* y range over 0, the bars and the whiskers, with 12 % of that span beyond every bar's
+ * end for its printed value; on the nice steps of nice_range. */
+static void bar_range(const bar_plot *b, double *ylo, double *yhi) {
+  double a = 0, c = 0;
+  for (int i = 0; i < b->n; i++) {
+    if (isnan(b->v[i])) continue;
+    a = fmin(a, fmin(b->v[i], bar_whisker(b, i) ? b->lo[i] : b->v[i]));
+    c = fmax(c, fmax(b->v[i], bar_whisker(b, i) ? b->hi[i] : b->v[i]));
+  }
+  double pad = 0.12 * (c > a ? c - a : 1), lo = a, hi = c;
+  for (int i = 0; i < b->n; i++) {
+    if (isnan(b->v[i])) continue;
+    if (b->v[i] < 0)
+      lo = fmin(lo, bar_end(b, i) - pad);
+    else
+      hi = fmax(hi, bar_end(b, i) + pad);
+  }
+  nice_range(lo, hi, ylo, yhi);
+}
+
+/* Size of the printed values: 1, or 0.8 with more than 8 bars, smaller when the widest
+ * is wider than 85 % of its slot. */
+static double bar_value_scale(const bar_plot *b, double slot_mm) {
+  PLFLT def, ht;
+  plgchr(&def, &ht);
+  double widest = 0.1;
+  for (int i = 0; i < b->n; i++) {
+    char txt[64];
+    if (isnan(b->v[i])) continue;
+    format_value(txt, sizeof txt, b->v[i], b->decimals);
+    widest = fmax(widest, text_width(txt));
+  }
+  return fmin(b->n > 8 ? 0.8 : 1.0, 0.85 * slot_mm / (ht * widest));
+}
+
+static void draw_bar(const bar_plot *b, int i, double lift) {
+  double v = b->v[i];
+  if (isnan(v)) return;
+  PLFLT x[4] = {i + 0.18, i + 0.82, i + 0.82, i + 0.18}, y[4] = {0, 0, v, v};
+  plcol0(!b->by_sign ? COL_BAR : v < 0 ? COL_NEG : COL_POS);
   plfill(4, x, y);
-  double top = t_c;
   plcol0(COL_FG);
-  if (lo_c && hi_c) {
+  if (bar_whisker(b, i)) {
     plwidth(1.5);
-    pljoin(i + 0.5, lo_c[i], i + 0.5, hi_c[i]);
-    pljoin(i + 0.4, lo_c[i], i + 0.6, lo_c[i]);
-    pljoin(i + 0.4, hi_c[i], i + 0.6, hi_c[i]);
+    pljoin(i + 0.5, b->lo[i], i + 0.5, b->hi[i]);
+    pljoin(i + 0.4, b->lo[i], i + 0.6, b->lo[i]);
+    pljoin(i + 0.4, b->hi[i], i + 0.6, b->hi[i]);
     plwidth(1.0);
-    top = hi_c[i];
   }
   char txt[64];
-  snprintf(txt, sizeof txt, "%.1f", t_c);
-  PLFLT wx0, wx1, wy0, wy1, def, ht, vx0, vx1, vy0, vy1, sx0, sx1, sy0, sy1;
-  plgvpw(&wx0, &wx1, &wy0, &wy1);
-  plgchr(&def, &ht);
-  plgvpd(&vx0, &vx1, &vy0, &vy1);
-  plgspa(&sx0, &sx1, &sy0, &sy1);
-  /* plptex centres the text vertically on its point: lift it by 0.9 character heights */
-  double lift = 0.9 * ht / ((vy1 - vy0) * (sy1 - sy0)) * (wy1 - wy0);
-  plptex(i + 0.5, top + lift, 1, 0, 0.5, txt);
+  format_value(txt, sizeof txt, v, b->decimals);
+  plptex(i + 0.5, bar_end(b, i) + (v < 0 ? -lift : lift), 1, 0, 0.5, txt);
 }
 
-/* Label length in characters, counting UTF-8 code points. */
-static int text_chars(const char *s) {
-  int n = 0;
-  for (; *s; s++) n += ((unsigned char)*s & 0xC0) != 0x80;
-  return n;
-}
-
-static void draw_bars(int n, const char *const *labels, const double *t_c, const double *lo_c,
-                     const double *hi_c, const char *title) {
+static void draw_bar_plot(const bar_plot *b) {
   PLFLT def, ht, sx0, sx1, sy0, sy1;
   plgchr(&def, &ht);
   plgspa(&sx0, &sx1, &sy0, &sy1);
-  int longest = 0;
-  for (int i = 0; i < n; i++) longest = longest > text_chars(labels[i]) ? longest : text_chars(labels[i]);
-  double slot_mm = 0.85 * (sx1 - sx0) / n, label_mm = 0.62 * ht * longest;
-  int vertical = label_mm > 0.95 * slot_mm;
-  double bottom = vertical ? fmin(0.5 * (sy1 - sy0) / ht, 2.5 + label_mm / ht) : 3.2;
+  double slot_mm = (sx1 - sx0 - 8 * ht) / b->n; /* the viewport's margins: 6 + 2 characters */
+  label_fit lf = label_fit_edge(b->n, b->labels, slot_mm, 0.45 * (sy1 - sy0));
   double ylo, yhi;
-  bar_range(n, t_c, lo_c, hi_c, &ylo, &yhi);
-  viewport_chars(6, 2, bottom, 3.5, 0);
-  plwind(0, n, ylo, yhi);
+  bar_range(b, &ylo, &yhi);
+  viewport_chars(6, 2, lf.margin, 3.5, 0);
+  plwind(0, b->n, ylo, yhi);
   plcol0(COL_GRID);
   plbox("", 0, 0, "g", 0, 0);
-  plschr(0, n > 8 ? 0.8 : 1.0);
-  for (int i = 0; i < n; i++) draw_bar(i, fmax(ylo, 0), t_c[i], lo_c, hi_c);
+  plschr(0, bar_value_scale(b, slot_mm));
+  /* plptex centres the text vertically on its point: 0.9 character heights off the end */
+  double lift = 0.9 * char_height_world();
+  for (int i = 0; i < b->n; i++) draw_bar(b, i, lift);
   plschr(0, 1.0);
   plcol0(COL_FG);
+  if (ylo < 0 && yhi > 0) pljoin(0, 0, b->n, 0); /* the zero line */
   plbox("bc", 0, 0, "bcnstv", 0, 0);
-  for (int i = 0; i < n; i++) {
-    if (vertical)
-      plmtex("bv", 0.8, (i + 0.5) / n, 1.0, labels[i]);
-    else
-      plmtex("b", 1.6, (i + 0.5) / n, 0.5, labels[i]);
-  }
-  plmtex("l", 3.8, 0.5, 0.5, "Temperature [°C]");
-  title_text(title, 1.6);
+  draw_edge_labels('b', b->n, b->labels, &lf);
+  plmtex("l", 3.8, 0.5, 0.5, b->ylabel);
+  title_text(b->title, 1.6);
 }
 
 int rep_plot_bars(const char *path, const char *title, int n, const char *const *labels,
@@ -337,12 +531,61 @@ int rep_plot_bars(const char *path, const char *title, int n, const char *const 
     }
   }
   if (!title) title = opts && opts->title ? opts->title : "Component temperatures";
+  bar_plot b = {n, labels, t_c, spread ? t_c + n : NULL, spread ? t_c + 2 * n : NULL, 1, 0,
+                "Temperature [°C]", title};
   plot_page pg;
   HB_TRY(page_open(&pg, path, w, h, err));
-  draw_bars(n, labels, t_c, spread ? t_c + n : NULL, spread ? t_c + 2 * n : NULL, title);
+  draw_bar_plot(&b);
   rc = page_commit(&pg, err);
 done:
   free(t_c);
+  return rc;
+}
+
+static int check_value_bars(int n, const char *const *labels, const double *value,
+                            const double *err_lo, const double *err_hi, hb_error *err) {
+  if (n < 1 || n > 200)
+    return hb_fail(err, HB_ERR_VALUE, "plot value bars: n = %d must be 1..200", n);
+  HB_CALL(check_strings(labels, n, "plot value bars: labels", err));
+  if (!value) return hb_fail(err, HB_ERR_VALUE, "plot value bars: value is NULL");
+  HB_CALL(check_finite_or_nan(value, n, "plot value bars: value", err));
+  if (!err_lo != !err_hi)
+    return hb_fail(err, HB_ERR_VALUE, "plot value bars: give both err_lo and err_hi, or neither");
+  const double *e[2] = {err_lo, err_hi};
+  const char *name[2] = {"err_lo", "err_hi"};
+  for (int k = 0; err_lo && k < 2; k++)
+    for (int i = 0; i < n; i++)
+      if (isinf(e[k][i]) || e[k][i] < 0)
+        return hb_fail(err, HB_ERR_VALUE, "plot value bars: %s[%d] (%s) = %g must be finite "
+                       "and >= 0 (a distance from the value; NaN: no whisker)", name[k], i,
+                       labels[i], e[k][i]);
+  return HB_OK;
+}
+
+int rep_plot_value_bars(const char *path, const char *title, const char *ylabel, int n,
+                        const char *const *labels, const double *value, const double *err_lo,
+                        const double *err_hi, const rep_plot_opts *opts, hb_error *err) {
+  int w, h, rc = HB_OK;
+  HB_CALL(check_value_bars(n, labels, value, err_lo, err_hi, err));
+  HB_CALL(page_size(opts, 1000, 625, &w, &h, err));
+  double *ends = NULL; /* whisker ends: lo[0..n-1], hi[0..n-1] (NaN propagates) */
+  if (err_lo) {
+    ends = hb_calloc(2 * (size_t)n, sizeof *ends, err);
+    if (!ends) return HB_ERR_MEM;
+    for (int i = 0; i < n; i++) {
+      ends[i] = value[i] - err_lo[i];
+      ends[n + i] = value[i] + err_hi[i];
+    }
+  }
+  if (!title) title = opts && opts->title ? opts->title : "Values";
+  bar_plot b = {n, labels, value, ends, ends ? ends + n : NULL, 2, 1, ylabel ? ylabel : "",
+                title};
+  plot_page pg;
+  HB_TRY(page_open(&pg, path, w, h, err));
+  draw_bar_plot(&b);
+  rc = page_commit(&pg, err);
+done:
+  free(ends);
   return rc;
 }
 
@@ -632,10 +875,11 @@ static void draw_probes(const rep_section *s, double px_m, double mm) {
   plschr(0, 1.0);
 }
 
-static void draw_colour_bar(double lo, double hi) {
+/* cmap1 from lo to hi right of the viewport, labelled `text`. */
+static void draw_colour_bar(double lo, double hi, const char *text) {
   PLFLT cw, ch;
   PLINT label_opt[] = {PL_COLORBAR_LABEL_RIGHT};
-  const char *label[] = {"Temperature [°C]"};
+  const char *label[] = {text};
   const char *axis[] = {"bcvtm"};
   PLFLT ticks[] = {0};
   PLINT sub[] = {0}, nval[] = {2};
@@ -690,7 +934,7 @@ int rep_plot_section(const char *path, const mesh *m, const double *temp_k,
   plbox("bcnst", 0, 0, "bcnstv", 0, 0);
   plmtex("b", 3.0, 0.5, 0.5, xl);
   plmtex("l", 4.0, 0.5, 0.5, yl);
-  draw_colour_bar(lo, hi);
+  draw_colour_bar(lo, hi, "Temperature [°C]");
   title_text(opts && opts->title ? opts->title : "Temperature in the section", 1.6);
   rc = page_commit(&pg, err);
 done:
@@ -898,4 +1142,174 @@ int rep_plot_lines(const char *path, int n, const double *x, const char *xlabel,
 done:
   free(hs.tx);
   return rc;
+}
+
+/* ---- grid: a coloured table ------------------------------------------------------------- */
+
+#define GRID_MAX_ROWS 64
+#define GRID_MAX_COLS 16
+
+typedef struct grid_plot {
+  int nrows, ncols;
+  const char *const *row_labels;
+  const char *const *col_labels;
+  const double *value; /* row-major, NaN: no cell */
+  double limit;        /* the colour map spans -limit..limit */
+} grid_plot;
+
+static int check_grid(int nrows, int ncols, const char *const *row_labels,
+                      const char *const *col_labels, const double *value, hb_error *err) {
+  if (nrows < 1 || nrows > GRID_MAX_ROWS)
+    return hb_fail(err, HB_ERR_VALUE, "plot grid: nrows = %d must be 1..%d", nrows,
+                   GRID_MAX_ROWS);
+  if (ncols < 1 || ncols > GRID_MAX_COLS)
+    return hb_fail(err, HB_ERR_VALUE, "plot grid: ncols = %d must be 1..%d", ncols,
+                   GRID_MAX_COLS);
+  HB_CALL(check_strings(row_labels, nrows, "plot grid: row_labels", err));
+  HB_CALL(check_strings(col_labels, ncols, "plot grid: col_labels", err));
+  if (!value) return hb_fail(err, HB_ERR_VALUE, "plot grid: value is NULL");
+  for (int k = 0; k < nrows * ncols; k++)
+    if (isinf(value[k]))
+      return hb_fail(err, HB_ERR_VALUE, "plot grid: value[%d] (row %s, column %s) is not "
+                     "finite (%g)", k, row_labels[k / ncols], col_labels[k % ncols], value[k]);
+  return check_finite_or_nan(value, nrows * ncols, "plot grid: value", err);
+}
+
+/* Position 0..1 of v in the colour map. */
+static double grid_frac(const grid_plot *g, double v) {
+  double f = 0.5 + 0.5 * v / g->limit;
+  return f < 0 ? 0 : f > 1 ? 1 : f;
+}
+
+/* A cell of colour-map position f is dark when its relative luminance (WCAG 2, of the
+ * sRGB colour interpolated as plscmap1l does) is below 0.179, where black and white text
+ * have the same contrast ratio on it. */
+static int grid_dark(double f) {
+  static const double W[3] = {0.2126, 0.7152, 0.0722};
+  double x = f * (NUM_RDBU - 1);
+  int k = x >= NUM_RDBU - 1 ? NUM_RDBU - 2 : (int)x;
+  double t = x - k, y = 0;
+  for (int c = 0; c < 3; c++) {
+    double s = (RDBU[k][c] + t * (RDBU[k + 1][c] - RDBU[k][c])) / 255;
+    y += W[c] * (s <= 0.04045 ? s / 12.92 : pow((s + 0.055) / 1.055, 2.4));
+  }
+  return y < 0.179;
+}
+
+/* The text of cell k: its value with 2 decimals, or a dash for no value. */
+static void grid_text(const grid_plot *g, int k, char *buf, size_t n) {
+  if (isnan(g->value[k]))
+    snprintf(buf, n, "—");
+  else
+    format_value(buf, n, g->value[k], 2);
+}
+
+/* Size of the cell texts: the widest within 80 % of a cell's width, the height within 60 %
+ * of its height, at most the normal size; 0 (none) below 0.35 of it. */
+static double grid_text_scale(const grid_plot *g, double cell_w_mm, double cell_h_mm) {
+  PLFLT def, ht;
+  plgchr(&def, &ht);
+  double widest = 0.1;
+  for (int k = 0; k < g->nrows * g->ncols; k++) {
+    char txt[64];
+    grid_text(g, k, txt, sizeof txt);
+    widest = fmax(widest, text_width(txt));
+  }
+  double s = fmin(1.0, fmin(0.6 * cell_h_mm / ht, 0.8 * cell_w_mm / (ht * widest)));
+  return s < 0.35 ? 0 : s;
+}
+
+/* Cells in world units: column c spans x = c..c+1, row r (0 at the top) y = nrows-1-r..nrows-r. */
+static void draw_cells(const grid_plot *g, double text_scale) {
+  plschr(0, text_scale > 0 ? text_scale : 1.0);
+  for (int r = 0; r < g->nrows; r++)
+    for (int c = 0; c < g->ncols; c++) {
+      int k = r * g->ncols + c;
+      double v = g->value[k], y0 = g->nrows - 1 - r, f = grid_frac(g, v);
+      PLFLT x[4] = {c, c + 1, c + 1, c}, y[4] = {y0, y0, y0 + 1, y0 + 1};
+      if (isnan(v))
+        plcol0(COL_NODATA);
+      else
+        plcol1(f);
+      plfill(4, x, y);
+      if (text_scale <= 0) continue;
+      char txt[64];
+      grid_text(g, k, txt, sizeof txt);
+      plcol0(!isnan(v) && grid_dark(f) ? COL_BG : COL_FG);
+      plptex(c + 0.5, y0 + 0.5, 1, 0, 0.5, txt);
+    }
+  plschr(0, 1.0);
+  plcol0(COL_BG); /* white rules between the cells */
+  for (int c = 1; c < g->ncols; c++) pljoin(c, 0, c, g->nrows);
+  for (int r = 1; r < g->nrows; r++) pljoin(0, r, g->ncols, r);
+}
+
+/* Row labels right-aligned left of their rows, at size scale. */
+static void draw_row_labels(const grid_plot *g, double scale) {
+  plcol0(COL_FG);
+  plschr(0, scale);
+  for (int r = 0; r < g->nrows; r++)
+    plmtex("lv", 0.6 / scale, (g->nrows - r - 0.5) / g->nrows, 1.0, g->row_labels[r]);
+  plschr(0, 1.0);
+}
+
+static void draw_grid(const grid_plot *g, const char *unit, const char *title) {
+  PLFLT def, ht, sx0, sx1, sy0, sy1;
+  plgspa(&sx0, &sx1, &sy0, &sy1);
+  double page_w = sx1 - sx0, page_h = sy1 - sy0, bottom = 1.0, right = 11;
+  plgchr(&def, &ht);
+  /* PLplot's character height grows with the page's height too: on a tall table keep
+   * that of a 1000 x 625 page of the same width (1.625 % of the width) */
+  if (ht > 0.01625 * page_w) plschr(def * 0.01625 * page_w / ht, 1.0);
+  plgchr(&def, &ht);
+  double widest = 0.1;
+  for (int r = 0; r < g->nrows; r++) widest = fmax(widest, text_width(g->row_labels[r]));
+  /* the row labels sized for column labels across (top margin 6.2) and at most 30 % of
+   * the width; the columns' slots from the margin they leave; the row labels again for
+   * the rows' real height */
+  double max_left = 0.3 * page_w / ht;
+  double row_scale = fmin(1.0, 0.7 * (page_h / ht - bottom - 6.2) / g->nrows);
+  row_scale = fmin(row_scale, fmax(0.5, (max_left - 1.5) / widest));
+  double left = fmin(1.5 + widest * row_scale, max_left);
+  double cell_w = (page_w - (left + right) * ht) / g->ncols;
+  label_fit lf = label_fit_edge(g->ncols, g->col_labels, cell_w, 0.3 * page_h);
+  double top = lf.margin + 3.0;
+  double cell_h = (page_h - (bottom + top) * ht) / g->nrows;
+  row_scale = fmin(row_scale, 0.7 * cell_h / ht);
+  viewport_chars(left, right, bottom, top, 0);
+  plwind(0, g->ncols, 0, g->nrows);
+  draw_cells(g, grid_text_scale(g, cell_w, cell_h));
+  plcol0(COL_FG);
+  plbox("bc", 0, 0, "bc", 0, 0);
+  draw_row_labels(g, row_scale);
+  draw_edge_labels('t', g->ncols, g->col_labels, &lf);
+  draw_colour_bar(-g->limit, g->limit, unit);
+  title_text(title, lf.margin + 1.3);
+}
+
+/* Default PNG height: rows half as tall as the columns are wide, 2.2 to 6.4 % of the width
+ * each, plus the margins. */
+static int grid_height_px(int nrows, int ncols, const rep_plot_opts *o) {
+  int w = o && o->width_px ? o->width_px : 1000;
+  double col_px = 0.74 * w / ncols, row_px = fmin(fmax(0.5 * col_px, 0.022 * w), 0.064 * w);
+  double h = 0.16 * w + nrows * row_px;
+  return h < 300 ? 300 : h > PLOT_MAX_PX ? PLOT_MAX_PX : (int)lround(h);
+}
+
+int rep_plot_grid(const char *path, const char *title, int nrows, int ncols,
+                  const char *const *row_labels, const char *const *col_labels,
+                  const double *value, const char *unit, const rep_plot_opts *opts,
+                  hb_error *err) {
+  int w, h;
+  HB_CALL(check_grid(nrows, ncols, row_labels, col_labels, value, err));
+  HB_CALL(page_size(opts, 1000, grid_height_px(nrows, ncols, opts), &w, &h, err));
+  grid_plot g = {nrows, ncols, row_labels, col_labels, value, 1e-6};
+  for (int k = 0; k < nrows * ncols; k++)
+    if (!isnan(value[k])) g.limit = fmax(g.limit, fabs(value[k]));
+  if (!title) title = opts && opts->title ? opts->title : "Values";
+  plot_page pg;
+  HB_CALL(page_open(&pg, path, w, h, err));
+  set_cmap1(RDBU, NUM_RDBU);
+  draw_grid(&g, unit ? unit : "", title);
+  return page_commit(&pg, err);
 }

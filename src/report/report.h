@@ -63,7 +63,8 @@ void rep_json_fem(rep_json *j, const mesh *m, const fem_problem *p, const fem_st
 /* Common options; NULL or zero fields take the defaults. */
 typedef struct rep_plot_opts {
   int width_px, height_px; /* PNG size, 64..8000 (1000 x 625; section: 1000 x 800) */
-  const char *title;       /* section and history title (bars: used when title is NULL) */
+  const char *title;       /* section and history title (bars, value bars and grid: used
+                              when title is NULL) */
   /* rep_plot_bars only: per-component range drawn as whiskers (both or neither) */
   const double *min_k, *max_k;
 } rep_plot_opts;
@@ -72,6 +73,17 @@ typedef struct rep_plot_opts {
  * printed above each bar; with opts->min_k/max_k a min-max whisker on each bar. */
 int rep_plot_bars(const char *path, const char *title, int n, const char *const *labels,
                   const double *temp_k, const rep_plot_opts *opts, hb_error *err);
+
+/* Signed values as bars from 0, one per label (e.g. a mean residual per operating regime),
+ * plotted as given in the unit ylabel names (no conversion): red above 0, blue below, the
+ * zero line drawn, each value printed with 2 decimals beyond its bar's end; NaN draws no
+ * bar and keeps the label. With err_lo and err_hi (both or neither; distances >= 0, NaN: no
+ * whisker) a whisker from value - err_lo to value + err_hi. The y range covers the bars
+ * and whiskers with a margin and always holds 0; long or many labels are shrunk or
+ * written vertically. n = 1..200, at least one value finite; title NULL: opts->title. */
+int rep_plot_value_bars(const char *path, const char *title, const char *ylabel, int n,
+                        const char *const *labels, const double *value, const double *err_lo,
+                        const double *err_hi, const rep_plot_opts *opts, hb_error *err);
 
 /* A plane section: the points origin + a u + b v (u, v orthonormal; the plot's right and
  * up), a in [u_min_m, u_max_m], b in [v_min_m, v_max_m], sampled at the centres of an
@@ -124,5 +136,19 @@ int rep_plot_history(const char *path, int n, const double *t_s, int nseries,
 int rep_plot_lines(const char *path, int n, const double *x, const char *xlabel, int nseries,
                    const char *const *names, const double *const *temp_k, const int *dashed,
                    const rep_plot_opts *opts, hb_error *err);
+
+/* A coloured table of nrows x ncols cells (e.g. a train's peer contrast: rows the cars,
+ * columns the bearing positions): value[r * ncols + c] (row-major; NaN: no cell, grey with
+ * a dash) under col_labels[c] (along the top) and right of row_labels[r] (row 0 at the
+ * top), printed in its cell with 2 decimals. Diverging colours symmetric about 0: blue
+ * negative, white 0, red positive, saturated at +-max |value| (at least 1e-6); a colour bar
+ * labelled unit (printed as given, e.g. "K"; values are not converted). nrows 1..64, ncols
+ * 1..16, at least one value finite; title NULL: opts->title. Default size 1000 px wide and
+ * as tall as the rows need (300 px for a few rows, about 1.6k px for 64); cell texts too
+ * small to read on a smaller page are left out. */
+int rep_plot_grid(const char *path, const char *title, int nrows, int ncols,
+                  const char *const *row_labels, const char *const *col_labels,
+                  const double *value, const char *unit, const rep_plot_opts *opts,
+                  hb_error *err);
 
 #endif

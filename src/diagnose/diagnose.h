@@ -21,8 +21,8 @@
  * returns HB_OK or a negative HB_ERR_* with a message in err: HB_ERR_VALUE for bad
  * arguments or too few valid samples, HB_ERR_NUMERIC for collinear regressors, HB_ERR_MEM.
  * Results are written only on success. */
-#ifndef HOTBOX_DIAG_STATS_H
-#define HOTBOX_DIAG_STATS_H
+#ifndef HOTBOX_DIAGNOSE_H
+#define HOTBOX_DIAGNOSE_H
 
 #include "core/core.h"
 
@@ -246,5 +246,117 @@ typedef struct diag_cusum {
   hb_int n_blocks;
 } diag_cusum;
 int diag_cp_cusum(const double *y, hb_int n, const diag_cp_opts *o, diag_cusum *c, hb_error *err);
+
+/* ---- a train's recordings against its simulation (diag_compare.c) ----------------------
+ * Residuals r_s(t) = recorded - simulated per sensor; per sensor its statistics (bias,
+ * RMSE, whiteness), its mean by operating regime against the rest and its slope on each
+ * operating regressor (one at a time, FGLS + HAC), its contrast with its peers; and the
+ * mismatches: groups of sensors (scopes bearing .. train) whose residuals changed at an
+ * onset, by a step or an effect growing with speed, found by a greedy search whose p-values
+ * are Bonferroni-adjusted for the groups and signatures searched (diag_compare.c gives the
+ * method). Regimes from the speed v and dv/dt (central difference): standstill v < 0.5 km/h,
+ * run-up / braking |dv/dt| > 0.02 m/s^2, cruising by speed band, night 22-06 h (clock time
+ * = time_s modulo a day). Regressors: speed (km/h), (speed / 100 km/h)^2, ambient (°C),
+ * dv/dt (m/s^2), specific braking power max(0, -dv/dt) v (W/kg), time of day
+ * cos(2 pi (h - 14) / 24), elapsed days. */
+#include "fleet/fleet.h"
+
+typedef enum {
+  DIAG_SCOPE_BEARING = 0,
+  DIAG_SCOPE_AXLE,
+  DIAG_SCOPE_BOGIE,
+  DIAG_SCOPE_CAR,
+  DIAG_SCOPE_CAR_TYPE,
+  DIAG_SCOPE_SIDE,
+  DIAG_SCOPE_TRAIN,
+  DIAG_NSCOPE
+} diag_scope;
+enum { DIAG_NREGIME = 9, DIAG_NREGRESSOR = 7, DIAG_NPEER = 5, DIAG_MAX_MISMATCH = 8 };
+#define DIAG_MISMATCH_MAX_SENSORS 64
+const char *diag_scope_name(diag_scope s); /* "bearing", ..., "train" */
+const char *diag_regime_name(int i);       /* "standstill", "run-up", ... */
+const char *diag_regressor_name(int i);    /* "speed_kmh", ... */
+const char *diag_peer_name(int i);         /* "axle partner", "bogie", "car", ... */
+
+typedef struct diag_compare_opts {
+  double alpha;            /* significance of a mismatch, after adjustment (0.01) */
+  double min_magnitude_k;  /* smallest fitted effect reported (0.25 K: above the sensor's
+                              0.1 K quantum and the ROM's error, below any effect a bearing
+                              engineer acts on) */
+  hb_int min_post_samples; /* shortest effect and shortest run before it (180 = 3 h) */
+  int max_mismatches;      /* at most DIAG_MAX_MISMATCH */
+} diag_compare_opts;
+void diag_compare_opts_default(diag_compare_opts *o);
+
+typedef struct diag_sensor_report {
+  diag_summary all, held; /* every sample; the held-out part (ok_held) */
+  diag_whiteness ljung_box, cumper; /* Ljung-Box with 60 lags; cumulated periodogram */
+  int ok_all, ok_held, ok_lb, ok_cp;
+  diag_test regime[DIAG_NREGIME]; /* mean in the regime minus the rest */
+  int regime_ok[DIAG_NREGIME];
+  diag_test regressor[DIAG_NREGRESSOR]; /* slope, K per unit of the regressor */
+  int regressor_ok[DIAG_NREGRESSOR];
+  /* mean of r_s minus its peers' mean, bias-test p, number of peers (0: no such peer) */
+  double peer_diff_k[DIAG_NPEER], peer_p[DIAG_NPEER];
+  int peer_n[DIAG_NPEER];
+} diag_sensor_report;
+
+typedef struct diag_mismatch {
+  diag_scope scope;
+  char group[48]; /* "T01:2:1", "T01:2", "T01 bogie 1", "T01", "trailer cars", ... */
+  char same_as[160]; /* other scopes with exactly these sensors ("car_type trailer cars"):
+                        a group is reported at its most local scope */
+  int n_sensors;
+  int sensor[DIAG_MISMATCH_MAX_SENSORS]; /* recording sensor indices */
+  char signature[16];                    /* "step", "speed", "speed_sq" */
+  double effect_coef_k; /* K per unit of the signature (1; speed / 300 km/h; its square) */
+  double magnitude_k;   /* the largest fitted effect after the onset */
+  double start_s, start_min_s, start_max_s, end_s;
+  char regime[32]; /* where the mean residual after the onset is largest, or "all" */
+  double p_value;  /* Bonferroni-adjusted, conditional on the onset */
+  double p_raw, score, evidence; /* evidence = -log10 p_raw, the ranking */
+  int n_corr;                    /* regressors the residual moves with (p < alpha) */
+  int corr[DIAG_NREGRESSOR];
+  double corr_slope[DIAG_NREGRESSOR], corr_p[DIAG_NREGRESSOR];
+} diag_mismatch;
+
+typedef struct diag_compare_input {
+  const fleet_rec *rec;          /* recorded temperatures, sensors, times */
+  const double *const *sim_k;    /* per sensor, the simulation at every sample (NaN: none) */
+  const double *speed_m_s;       /* as simulated (gaps bridged) */
+  const double *ambient_k;
+  long n_train;                  /* samples 0..n_train-1 were fitted */
+} diag_compare_input;
+
+typedef struct diag_compare diag_compare;
+int diag_compare_run(const diag_compare_input *in, const diag_compare_opts *o,
+                     diag_compare **out, hb_error *err);
+void diag_compare_destroy(diag_compare **c);
+int diag_compare_num_mismatches(const diag_compare *c);
+const diag_mismatch *diag_compare_mismatch(const diag_compare *c, int i); /* by evidence */
+const diag_sensor_report *diag_compare_sensor(const diag_compare *c, int sensor);
+const double *diag_compare_residual_k(const diag_compare *c, int sensor);
+const unsigned char *diag_compare_regime_mask(const diag_compare *c, int regime);
+long diag_compare_num_tests(const diag_compare *c); /* (group, signature) pairs searched */
+int diag_compare_num_groups(const diag_compare *c);
+
+/* hotbox compare's outputs: DIR/compare.json (the calibration with standard errors and
+ * correlation matrices, every sensor's statistics, the mismatches ranked by evidence, the
+ * timings), DIR/report.md and its PNGs (recorded against simulated for the worst sensors,
+ * the residual by regime of the worst one, the peer map: cars x positions coloured by the
+ * held-out mean residual). Every file is written atomically. */
+#define DIAG_REPORT_NTIMES 8
+typedef struct diag_compare_result {
+  const char *case_path, *rec_path;
+  const fleet_rec *rec;
+  const fleet_calib *calib;
+  const diag_compare *cmp;
+  const double *speed_m_s; /* as simulated */
+  const char *rom_path;
+  int rom_dim, rom_from_cache;
+  const char *time_name[DIAG_REPORT_NTIMES]; /* NULL: unused slot */
+  double time_s[DIAG_REPORT_NTIMES];
+} diag_compare_result;
+int diag_compare_write(const char *dir, const diag_compare_result *res, hb_error *err);
 
 #endif

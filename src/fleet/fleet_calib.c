@@ -1,0 +1,482 @@
+/* fleet/calib — the base model's uncertain parameters fitted to a recording (fleet.h).
+ *
+ * Per car type c, with its sensors s = 1..n on the recording's training part (its first days):
+ *
+ *   T_s(t) = F_c(t; eta_c, f_c) + d_s S_c(t) + o_s,
+ *
+ * F_c the type's simulated sensor (fleet_train_simulate_type) with the outside films'
+ * installation factor eta_c and the friction scale f_c, d_s = ln of bearing s's own friction
+ * factor, S_c = dF_c / d ln f at the pass's reference point (a bearing's few percent enter
+ * linearly: the second-order term is (d_s)^2 / 2 d2F/d(ln f)^2, below 0.01 K for 3 % on a
+ * 40 K rise), o_s the sensor's mounting offset. Parameters x = (ln eta_c, ln f_c, d_1..d_n,
+ * o_1..o_n) minimise
+ *
+ *   sum_s,t w^2 (T_s(t) - R_s(t))^2 + sum_s (d_s / sd_f)^2 + (o_s / sd_o)^2
+ *
+ * (GSL multifit_nlinear, Levenberg-Marquardt trust region): a penalised fit, the bearings'
+ * parameters as random effects with the normal priors N(0, sd_f^2), N(0, sd_o^2) of a fleet's
+ * scatter, so that normal scatter is absorbed while the type's parameters are fitted to the
+ * data. The data weight w = 1 / (sigma sqrt((1 + phi) / (1 - phi))) counts minute samples
+ * at their effective number: sigma and the lag-1 correlation phi of the residuals come from a
+ * first pass at w = 1 / 0.3 K (then the prior barely acts), the second pass refits with them
+ * and gives the covariance (J'J)^-1 of x, its standard errors and correlations. The
+ * Jacobian's columns for eta and f are forward differences of simulations (step 0.02 in the
+ * logarithm); the model's value at each x is one simulation of the training part. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <gsl/gsl_blas.h>
+#include <gsl/gsl_errno.h>
+#include <gsl/gsl_multifit_nlinear.h>
+
+#include "fleet/fleet.h"
+
+#define NTYPE 2
+#define FD_STEP 0.02     /* step in ln eta, ln f for the Jacobian's simulated columns */
+#define SIGMA0_K 0.3     /* first-pass residual scale: the sensor noise of seed 000 §4 */
+#define PHI_MAX 0.99     /* cap of the residual lag-1 correlation in the weight */
+#define CONV_STEP 1e-3 /* convergence: a step in ln eta and ln f below this */
+#define NCACHE 8         /* simulations kept per type (the fit revisits points) */
+#define DAY_S 86400.0
+
+struct fleet_calib {
+  int nsens;
+  long n, n_train;
+  double t_split_s;
+  fleet_calib_type type[NTYPE];
+  fleet_calib_sensor *sens;
+  double *sim_k; /* nsens x n, fitted, every sample */
+  int np[NTYPE];
+  double *corr[NTYPE]; /* np x np */
+  char (*pname[NTYPE])[48];
+};
+
+fleet_calib_opts fleet_calib_opts_default(void) {
+  return (fleet_calib_opts){.train_days = 0,
+                            .friction_prior_sd = 0.03,
+                            .offset_prior_sd_k = 0.5,
+                            .max_iter = 25,
+                            .log = NULL};
+}
+
+/* ---- one type's fit -------------------------------------------------------------------- */
+
+typedef struct sim_entry {
+  double leta, lf; /* ln eta, ln f */
+  double *F;       /* n_train */
+  int used;
+} sim_entry;
+
+typedef struct fit_ctx {
+  fleet_train *t;
+  fleet_car_type ty;
+  long n;              /* training samples */
+  int ns;              /* sensors of the type */
+  const int *sidx;     /* their indices in the recording */
+  const double **rec;  /* recorded K, per sensor */
+  long nrow;           /* data rows: valid (sensor, sample) pairs */
+  int *row_s;          /* sensor (0..ns-1) of each row */
+  long *row_t;         /* sample of each row */
+  double w;            /* data weight, 1/K */
+  double sd_f, sd_o;   /* priors */
+  double *S;           /* dF/d ln f at the pass's reference, n */
+  sim_entry cache[NCACHE];
+  int clock;
+  long sims;
+  int failed;
+  hb_error *err;
+} fit_ctx;
+
+static double clampd(double x, double lo, double hi) { return x < lo ? lo : x > hi ? hi : x; }
+
+/* The bounds of run_case_set_calibration: eta in [0.5, 2.5], f in [0.5, 2]. */
+static void bounded(double leta, double lf, double *eta, double *f) {
+  *eta = clampd(exp(leta), 0.5, 2.5), *f = clampd(exp(lf), 0.5, 2.0);
+}
+
+/* F at (ln eta, ln f), from the cache or simulated. */
+static const double *sim_at(fit_ctx *c, double leta, double lf) {
+  double eta, f;
+  bounded(leta, lf, &eta, &f);
+  for (int k = 0; k < NCACHE; k++)
+    if (c->cache[k].F && c->cache[k].leta == log(eta) && c->cache[k].lf == log(f)) {
+      c->cache[k].used = ++c->clock;
+      return c->cache[k].F;
+    }
+  int k = 0;
+  for (int j = 1; j < NCACHE; j++)
+    if (c->cache[j].used < c->cache[k].used) k = j;
+  sim_entry *e = &c->cache[k];
+  if (!e->F && !(e->F = hb_calloc((size_t)c->n, sizeof(double), c->err))) return NULL;
+  e->used = 0, e->leta = e->lf = NAN; /* invalid until simulated */
+  if (fleet_train_set_type_calibration(c->t, c->ty, eta, f, c->err) < 0 ||
+      fleet_train_simulate_type(c->t, c->ty, 1.0, c->n, e->F, c->err) < 0)
+    return NULL;
+  e->leta = log(eta), e->lf = log(f), e->used = ++c->clock;
+  c->sims++;
+  return e->F;
+}
+
+/* x = (ln eta, ln f, d_1..d_ns, o_1..o_ns) */
+static int fit_f(const gsl_vector *x, void *user, gsl_vector *fv) {
+  fit_ctx *c = user;
+  const double *F = sim_at(c, gsl_vector_get(x, 0), gsl_vector_get(x, 1));
+  if (!F) {
+    c->failed = 1;
+    return GSL_EBADFUNC;
+  }
+  for (long r = 0; r < c->nrow; r++) {
+    int s = c->row_s[r];
+    long i = c->row_t[r];
+    double m = F[i] + gsl_vector_get(x, 2 + s) * c->S[i] + gsl_vector_get(x, 2 + c->ns + s);
+    double v = c->w * (m - c->rec[s][i]);
+    gsl_vector_set(fv, (size_t)r, isfinite(v) ? v : 0);
+  }
+  for (int s = 0; s < c->ns; s++) {
+    gsl_vector_set(fv, (size_t)(c->nrow + s), gsl_vector_get(x, 2 + s) / c->sd_f);
+    gsl_vector_set(fv, (size_t)(c->nrow + c->ns + s), gsl_vector_get(x, 2 + c->ns + s) / c->sd_o);
+  }
+  return GSL_SUCCESS;
+}
+
+static int fit_df(const gsl_vector *x, void *user, gsl_matrix *J) {
+  fit_ctx *c = user;
+  double le = gsl_vector_get(x, 0), lf = gsl_vector_get(x, 1);
+  const double *F = sim_at(c, le, lf);
+  /* a step inside the bounds (backward at the upper one) */
+  double eta, f;
+  bounded(le, lf, &eta, &f);
+  double he = exp(log(eta) + FD_STEP) <= 2.5 ? FD_STEP : -FD_STEP;
+  double hf = exp(log(f) + FD_STEP) <= 2.0 ? FD_STEP : -FD_STEP;
+  /* LRU cache of NCACHE > 3 entries: the three stay valid while fetched in turn */
+  const double *Fe = F ? sim_at(c, log(eta) + he, log(f)) : NULL;
+  const double *Ff = Fe ? sim_at(c, log(eta), log(f) + hf) : NULL;
+  if (!F || !Fe || !Ff) {
+    c->failed = 1;
+    return GSL_EBADFUNC;
+  }
+  gsl_matrix_set_zero(J);
+  for (long r = 0; r < c->nrow; r++) {
+    int s = c->row_s[r];
+    long i = c->row_t[r];
+    gsl_matrix_set(J, (size_t)r, 0, c->w * (Fe[i] - F[i]) / he);
+    gsl_matrix_set(J, (size_t)r, 1, c->w * (Ff[i] - F[i]) / hf);
+    gsl_matrix_set(J, (size_t)r, (size_t)(2 + s), c->w * c->S[i]);
+    gsl_matrix_set(J, (size_t)r, (size_t)(2 + c->ns + s), c->w);
+  }
+  for (int s = 0; s < c->ns; s++) {
+    gsl_matrix_set(J, (size_t)(c->nrow + s), (size_t)(2 + s), 1 / c->sd_f);
+    gsl_matrix_set(J, (size_t)(c->nrow + c->ns + s), (size_t)(2 + c->ns + s), 1 / c->sd_o);
+  }
+  return GSL_SUCCESS;
+}
+
+/* S = dF / d ln f at x's (eta, f), by the same forward difference as the Jacobian's. */
+static int set_sensitivity(fit_ctx *c, const gsl_vector *x) {
+  double eta, f;
+  bounded(gsl_vector_get(x, 0), gsl_vector_get(x, 1), &eta, &f);
+  double hf = exp(log(f) + FD_STEP) <= 2.0 ? FD_STEP : -FD_STEP;
+  const double *F = sim_at(c, log(eta), log(f));
+  const double *Ff = F ? sim_at(c, log(eta), log(f) + hf) : NULL; /* F stays valid (LRU) */
+  if (!Ff) return c->err->code;
+  for (long i = 0; i < c->n; i++) c->S[i] = (Ff[i] - F[i]) / hf;
+  return HB_OK;
+}
+
+/* Residual scale and lag-1 correlation of the data rows at x (pooled over sensors). */
+static void residual_stats(fit_ctx *c, const gsl_vector *fv, double *sigma, double *phi) {
+  double ss = 0, sp = 0, sq = 0;
+  long n = 0;
+  for (long r = 0; r < c->nrow; r++) {
+    double e = gsl_vector_get(fv, (size_t)r) / c->w;
+    ss += e * e, n++;
+    if (r > 0 && c->row_s[r - 1] == c->row_s[r] && c->row_t[r - 1] == c->row_t[r] - 1) {
+      double e0 = gsl_vector_get(fv, (size_t)(r - 1)) / c->w;
+      sp += e * e0, sq += e0 * e0;
+    }
+  }
+  *sigma = n > 1 ? sqrt(ss / (double)(n - 1)) : SIGMA0_K;
+  *phi = sq > 0 ? clampd(sp / sq, 0, PHI_MAX) : 0;
+}
+
+static int run_pass(fit_ctx *c, gsl_vector *x, int max_iter, int *iters, int *status,
+                    gsl_matrix *covar, gsl_vector *fres) {
+  size_t p = x->size, N = (size_t)(c->nrow + 2 * c->ns);
+  gsl_multifit_nlinear_fdf fdf = {.f = fit_f, .df = fit_df, .fvv = NULL, .n = N, .p = p,
+                                  .params = c};
+  gsl_multifit_nlinear_parameters par = gsl_multifit_nlinear_default_parameters();
+  gsl_multifit_nlinear_workspace *w =
+      gsl_multifit_nlinear_alloc(gsl_multifit_nlinear_trust, &par, N, p);
+  if (!w) return hb_fail(c->err, HB_ERR_MEM, "calibration: no memory for %zu x %zu", N, p);
+  int st = gsl_multifit_nlinear_init(x, &fdf, w), it = 0;
+  for (; st == GSL_SUCCESS && it < max_iter; it++) {
+    double le = gsl_vector_get(w->x, 0), lf = gsl_vector_get(w->x, 1);
+    st = gsl_multifit_nlinear_iterate(w);
+    if (st == GSL_ENOPROG) { /* no step lowers the cost: at a minimum (or a bound) */
+      st = GSL_SUCCESS;
+      break;
+    }
+    int info = 0;
+    if (st != GSL_SUCCESS) break;
+    /* converged when the type's parameters move by less than CONV_STEP in the logarithm
+     * (far below their standard errors: the bearings' parameters, linear at a fixed eta and
+     * f, follow in the same step), or by GSL's tests */
+    if ((fabs(gsl_vector_get(w->x, 0) - le) < CONV_STEP &&
+         fabs(gsl_vector_get(w->x, 1) - lf) < CONV_STEP && it > 0) ||
+        gsl_multifit_nlinear_test(1e-8, 1e-10, 1e-10, &info, w) == GSL_SUCCESS) {
+      it++;
+      break;
+    }
+  }
+  if (st == GSL_SUCCESS && it >= max_iter) st = GSL_EMAXITER;
+  int rc = HB_OK;
+  if (c->failed)
+    rc = c->err->code < 0 ? c->err->code : HB_ERR_NUMERIC;
+  else if (st != GSL_SUCCESS && st != GSL_EMAXITER)
+    rc = hb_fail(c->err, HB_ERR_NUMERIC, "calibration of the %s cars: %s",
+                 fleet_car_type_name(c->ty), gsl_strerror(st));
+  if (rc == HB_OK) {
+    gsl_vector_memcpy(x, gsl_multifit_nlinear_position(w));
+    gsl_vector_memcpy(fres, gsl_multifit_nlinear_residual(w));
+    gsl_multifit_nlinear_covar(gsl_multifit_nlinear_jac(w), 1e-12, covar);
+    *iters = it, *status = st;
+  }
+  gsl_multifit_nlinear_free(w);
+  return rc;
+}
+
+static int mkrows(fit_ctx *c, hb_error *err) {
+  long cap = (long)c->ns * c->n;
+  c->row_s = hb_calloc((size_t)cap, sizeof *c->row_s, err);
+  c->row_t = hb_calloc((size_t)cap, sizeof *c->row_t, err);
+  if (!c->row_s || !c->row_t) return HB_ERR_MEM;
+  c->nrow = 0;
+  const unsigned char *usable = fleet_train_usable(c->t); /* simulated there */
+  for (int s = 0; s < c->ns; s++)
+    for (long i = 0; i < c->n; i++)
+      if (isfinite(c->rec[s][i]) && usable[i]) c->row_s[c->nrow] = s, c->row_t[c->nrow++] = i;
+  return HB_OK;
+}
+
+static void free_ctx(fit_ctx *c) {
+  for (int k = 0; k < NCACHE; k++) free(c->cache[k].F);
+  free(c->row_s), free(c->row_t), free(c->S), free(c->rec);
+}
+
+/* The type's and its bearings' estimates, standard errors and correlations at x. */
+static void fill_type_result(fleet_calib *cal, fit_ctx *c, const gsl_vector *x,
+                             const gsl_matrix *cov, double sigma, double phi, int iters, int st) {
+  fleet_calib_type *T = &cal->type[c->ty];
+  int ns = c->ns;
+  double eta, f;
+  bounded(gsl_vector_get(x, 0), gsl_vector_get(x, 1), &eta, &f);
+  T->present = 1;
+  T->installation_factor = eta, T->friction_scale = f;
+  T->se_installation_factor = eta * sqrt(gsl_matrix_get(cov, 0, 0));
+  T->se_friction_scale = f * sqrt(gsl_matrix_get(cov, 1, 1));
+  T->corr_inst_fscale = gsl_matrix_get(cov, 0, 1) /
+                        sqrt(gsl_matrix_get(cov, 0, 0) * gsl_matrix_get(cov, 1, 1));
+  T->at_bound = eta <= 0.5 || eta >= 2.5 || f <= 0.5 || f >= 2.0;
+  T->residual_sd_k = sigma, T->residual_phi = phi;
+  T->n_sensors = ns, T->iterations = iters, T->simulations = c->sims;
+  T->converged = st == GSL_SUCCESS;
+  int p = 2 + 2 * ns;
+  cal->np[c->ty] = p;
+  for (int a = 0; a < p; a++)
+    for (int b = 0; b < p; b++)
+      cal->corr[c->ty][a * p + b] =
+          gsl_matrix_get(cov, a, b) / sqrt(gsl_matrix_get(cov, a, a) * gsl_matrix_get(cov, b, b));
+  snprintf(cal->pname[c->ty][0], 48, "installation_factor");
+  snprintf(cal->pname[c->ty][1], 48, "friction_scale");
+  for (int s = 0; s < ns; s++) {
+    const fleet_sensor *se = fleet_rec_sensor(fleet_train_rec(c->t), c->sidx[s]);
+    snprintf(cal->pname[c->ty][2 + s], 48, "%s friction", se->id);
+    snprintf(cal->pname[c->ty][2 + ns + s], 48, "%s offset", se->id);
+    fleet_calib_sensor *R = &cal->sens[c->sidx[s]];
+    double d = gsl_vector_get(x, 2 + s), o = gsl_vector_get(x, 2 + ns + s);
+    R->friction_mult = exp(d);
+    R->se_friction_mult = exp(d) * sqrt(gsl_matrix_get(cov, 2 + s, 2 + s));
+    R->offset_k = o;
+    R->se_offset_k = sqrt(gsl_matrix_get(cov, 2 + ns + s, 2 + ns + s));
+    R->offset_supported = fabs(o) > 2.576 * R->se_offset_k; /* p < 0.01, two-sided */
+  }
+}
+
+/* Final series over every sample: F and S at the fitted (eta, f), then each sensor's. */
+static int fill_series(fleet_calib *cal, fit_ctx *c, const gsl_vector *x, hb_error *err) {
+  long n = cal->n;
+  double eta, f;
+  bounded(gsl_vector_get(x, 0), gsl_vector_get(x, 1), &eta, &f);
+  double hf = exp(log(f) + FD_STEP) <= 2.0 ? FD_STEP : -FD_STEP;
+  double *F = hb_calloc((size_t)n, sizeof *F, err), *Ff = hb_calloc((size_t)n, sizeof *Ff, err);
+  int rc = F && Ff ? HB_OK : HB_ERR_MEM;
+  if (rc == HB_OK) rc = fleet_train_set_type_calibration(c->t, c->ty, eta, f * exp(hf), err);
+  if (rc == HB_OK) rc = fleet_train_simulate_type(c->t, c->ty, 1.0, n, Ff, err);
+  if (rc == HB_OK) rc = fleet_train_set_type_calibration(c->t, c->ty, eta, f, err);
+  if (rc == HB_OK) rc = fleet_train_simulate_type(c->t, c->ty, 1.0, n, F, err);
+  if (rc == HB_OK) {
+    c->sims += 2;
+    for (int s = 0; s < c->ns; s++) {
+      const fleet_calib_sensor *R = &cal->sens[c->sidx[s]];
+      double d = log(R->friction_mult), *y = cal->sim_k + (size_t)c->sidx[s] * (size_t)n;
+      for (long i = 0; i < n; i++) y[i] = F[i] + d * (Ff[i] - F[i]) / hf + R->offset_k;
+    }
+  }
+  free(F), free(Ff);
+  return rc;
+}
+
+static int fit_type(fleet_calib *cal, fleet_train *t, fleet_car_type ty, const fleet_calib_opts *o,
+                    hb_error *err) {
+  const fleet_rec *rec = fleet_train_rec(t);
+  int nsens = fleet_rec_num_sensors(rec), idx[FLEET_MAX_SENSORS], ns = 0;
+  for (int s = 0; s < nsens; s++)
+    if (fleet_rec_sensor(rec, s)->type == ty) idx[ns++] = s;
+  if (ns == 0) return HB_OK;
+  fit_ctx c = {.t = t, .ty = ty, .n = cal->n_train, .ns = ns, .sidx = idx,
+               .sd_f = o->friction_prior_sd, .sd_o = o->offset_prior_sd_k, .err = err};
+  c.rec = hb_calloc((size_t)ns, sizeof *c.rec, err);
+  c.S = hb_calloc((size_t)c.n, sizeof *c.S, err);
+  int rc = c.rec && c.S ? HB_OK : HB_ERR_MEM;
+  size_t p = (size_t)(2 + 2 * ns);
+  gsl_vector *x = gsl_vector_calloc(p), *fres = NULL;
+  gsl_matrix *cov = gsl_matrix_calloc(p, p);
+  if (rc == HB_OK && (!x || !cov)) rc = hb_fail(err, HB_ERR_MEM, "calibration: no memory");
+  for (int s = 0; rc == HB_OK && s < ns; s++) c.rec[s] = fleet_rec_temp_k(rec, idx[s]);
+  if (rc == HB_OK) rc = mkrows(&c, err);
+  if (rc == HB_OK && c.nrow < (long)p + 10)
+    rc = hb_fail(err, HB_ERR_VALUE,
+                 "calibration of the %s cars: %ld recorded samples in the training part, "
+                 "expected at least %zu",
+                 fleet_car_type_name(ty), c.nrow, p + 10);
+  if (rc == HB_OK && !(fres = gsl_vector_alloc((size_t)(c.nrow + 2 * ns))))
+    rc = hb_fail(err, HB_ERR_MEM, "calibration: no memory");
+  double eta0, f0, sigma = SIGMA0_K, phi = 0;
+  int iters = 0, st = 0, it2 = 0;
+  if (rc == HB_OK) {
+    fleet_train_get_type_calibration(t, ty, &eta0, &f0);
+    cal->type[ty].installation_factor0 = eta0, cal->type[ty].friction_scale0 = f0;
+    gsl_vector_set(x, 0, log(eta0)), gsl_vector_set(x, 1, log(f0));
+    c.w = 1 / SIGMA0_K;
+    if (o->log)
+      fprintf(o->log, "calibrate: %s cars, %d sensors, %ld samples of %ld (training part)\n",
+              fleet_car_type_name(ty), ns, c.nrow, (long)ns * c.n);
+    rc = set_sensitivity(&c, x);
+  }
+  if (rc == HB_OK) rc = run_pass(&c, x, o->max_iter, &iters, &st, cov, fres);
+  if (rc == HB_OK) {
+    residual_stats(&c, fres, &sigma, &phi);
+    c.w = 1 / (sigma * sqrt((1 + phi) / (1 - phi)));
+    rc = set_sensitivity(&c, x);
+  }
+  if (rc == HB_OK) rc = run_pass(&c, x, o->max_iter, &it2, &st, cov, fres);
+  if (rc == HB_OK) {
+    residual_stats(&c, fres, &sigma, &phi);
+    fill_type_result(cal, &c, x, cov, sigma, phi, iters + it2, st);
+    rc = fill_series(cal, &c, x, err);
+  }
+  if (rc == HB_OK) {
+    cal->type[ty].simulations = c.sims;
+    fleet_calib_type *T = &cal->type[ty];
+    if (o->log)
+      fprintf(o->log,
+              "calibrate: %s cars: installation factor %.3f +- %.3f, friction scale %.3f +- "
+              "%.3f (correlation %+.2f), residual sd %.3f K (lag-1 %.2f), %d iterations, %ld "
+              "simulations\n",
+              fleet_car_type_name(ty), T->installation_factor, T->se_installation_factor,
+              T->friction_scale, T->se_friction_scale, T->corr_inst_fscale, T->residual_sd_k,
+              T->residual_phi, T->iterations, c.sims);
+  }
+  gsl_vector_free(x), gsl_vector_free(fres), gsl_matrix_free(cov);
+  free_ctx(&c);
+  return rc;
+}
+
+/* RMSE and bias of recorded - fitted over [a, b). */
+static void split_stats(const double *rec, const double *sim, long a, long b, double *rmse,
+                        double *bias) {
+  double ss = 0, sum = 0;
+  long n = 0;
+  for (long i = a; i < b; i++)
+    if (isfinite(rec[i]) && isfinite(sim[i])) {
+      double e = rec[i] - sim[i];
+      ss += e * e, sum += e, n++;
+    }
+  *rmse = n ? sqrt(ss / (double)n) : NAN, *bias = n ? sum / (double)n : NAN;
+}
+
+void fleet_calib_destroy(fleet_calib **c) {
+  if (!c || !*c) return;
+  for (int k = 0; k < NTYPE; k++) free((*c)->corr[k]), free((*c)->pname[k]);
+  free((*c)->sens), free((*c)->sim_k), free(*c);
+  *c = NULL;
+}
+
+int fleet_calibrate(fleet_train *t, const fleet_calib_opts *opts, fleet_calib **out,
+                    hb_error *err) {
+  *out = NULL;
+  fleet_calib_opts o = opts ? *opts : fleet_calib_opts_default();
+  if (!(o.friction_prior_sd > 0) || !(o.offset_prior_sd_k > 0) || o.max_iter < 1 ||
+      !(o.train_days >= 0))
+    return hb_fail(err, HB_ERR_VALUE,
+                   "calibration: priors %g, %g K, %d iterations, %g training days: expected "
+                   "positive priors, >= 1 iteration and >= 0 days",
+                   o.friction_prior_sd, o.offset_prior_sd_k, o.max_iter, o.train_days);
+  const fleet_rec *rec = fleet_train_rec(t);
+  const double *ts = fleet_rec_time_s(rec);
+  long n = fleet_rec_num_samples(rec);
+  int nsens = fleet_rec_num_sensors(rec);
+  double days = (ts[n - 1] - ts[0]) / DAY_S;
+  double td = o.train_days > 0 ? o.train_days : fmax(1.0, floor(days / 2));
+  fleet_calib *c = hb_calloc(1, sizeof *c, err);
+  if (!c) return HB_ERR_MEM;
+  c->nsens = nsens, c->n = n, c->t_split_s = ts[0] + td * DAY_S;
+  c->n_train = 0;
+  while (c->n_train < n && ts[c->n_train] < c->t_split_s) c->n_train++;
+  if (c->n_train < 2) c->n_train = n < 2 ? n : 2;
+  c->sens = hb_calloc((size_t)nsens, sizeof *c->sens, err);
+  c->sim_k = hb_calloc((size_t)nsens * (size_t)n, sizeof *c->sim_k, err);
+  int rc = c->sens && c->sim_k ? HB_OK : HB_ERR_MEM;
+  for (int k = 0; rc == HB_OK && k < NTYPE; k++) {
+    int p = 2 + 2 * nsens;
+    c->corr[k] = hb_calloc((size_t)p * (size_t)p, sizeof(double), err);
+    c->pname[k] = hb_calloc((size_t)p, sizeof *c->pname[k], err);
+    if (!c->corr[k] || !c->pname[k]) rc = HB_ERR_MEM;
+  }
+  for (long i = 0; rc == HB_OK && i < (long)nsens * n; i++) c->sim_k[i] = NAN;
+  for (int k = 0; rc == HB_OK && k < NTYPE; k++)
+    if (fleet_train_has_type(t, (fleet_car_type)k)) rc = fit_type(c, t, (fleet_car_type)k, &o, err);
+  for (int s = 0; rc == HB_OK && s < nsens; s++) {
+    fleet_calib_sensor *R = &c->sens[s];
+    const double *r = fleet_rec_temp_k(rec, s), *y = c->sim_k + (size_t)s * (size_t)n;
+    split_stats(r, y, 0, c->n_train, &R->rmse_train_k, &R->bias_train_k);
+    split_stats(r, y, c->n_train, n, &R->rmse_held_k, &R->bias_held_k);
+  }
+  if (rc < 0) {
+    fleet_calib_destroy(&c);
+    return rc;
+  }
+  *out = c;
+  return HB_OK;
+}
+
+long fleet_calib_num_train_samples(const fleet_calib *c) { return c->n_train; }
+double fleet_calib_split_s(const fleet_calib *c) { return c->t_split_s; }
+const fleet_calib_type *fleet_calib_type_result(const fleet_calib *c, fleet_car_type ty) {
+  return (ty == FLEET_MOTOR || ty == FLEET_TRAILER) && c->type[ty].present ? &c->type[ty] : NULL;
+}
+const fleet_calib_sensor *fleet_calib_sensor_result(const fleet_calib *c, int s) {
+  return s >= 0 && s < c->nsens ? &c->sens[s] : NULL;
+}
+const double *fleet_calib_sim_k(const fleet_calib *c, int s) {
+  return s >= 0 && s < c->nsens ? c->sim_k + (size_t)s * (size_t)c->n : NULL;
+}
+int fleet_calib_correlation(const fleet_calib *c, fleet_car_type ty, const double **corr) {
+  if (!fleet_calib_type_result(c, ty)) return 0;
+  *corr = c->corr[ty];
+  return c->np[ty];
+}
+const char *fleet_calib_param_name(const fleet_calib *c, fleet_car_type ty, int i) {
+  return fleet_calib_type_result(c, ty) && i >= 0 && i < c->np[ty] ? c->pname[ty][i] : NULL;
+}
