@@ -188,7 +188,7 @@ static const char USAGE_COMPARE[] =
     "Writes, each atomically: DIR/compare.json, DIR/report.md and its PNG plots.\n"
     "options:\n"
     "  --recordings REC.csv  the recording (required)\n"
-    "  --train-days D        days fitted from the start (default: half the record, >= 1)\n"
+    "  --train-days D        days fitted from the start (default: half the record, 1 to 7)\n"
     "  --out DIR             default results/<case>/compare\n"
     "  --set, --quiet        as for run\n"
     "exit status: 0 no mismatch, 4 mismatches found (results written), 1 error, 2 usage\n";
@@ -386,7 +386,7 @@ static int parse_args(int argc, char **argv, cli *a) {
     else if (!strcmp(s, "--bonded")) value = &a->bonded;
     else if (!strcmp(s, "--params")) value = &a->params;
     else if (!strcmp(s, "--level")) value = &a->level;
-    else if (!strcmp(s, "--profile")) value = &a->profile;
+    else if (!strcmp(s, "--profile") && strcmp(a->command, "compare")) value = &a->profile;
     else if (!strcmp(s, "--compare") && !strcmp(a->command, "rom")) value = &a->compare;
     else if (!strcmp(s, "--recordings") && !strcmp(a->command, "compare")) value = &a->recordings;
     else if (!strcmp(s, "--train-days") && !strcmp(a->command, "compare")) value = &a->train_days;
@@ -1356,6 +1356,14 @@ static int cmd_compare(const cli *a) {
   FILE *log = a->quiet ? NULL : stderr;
   if (fleet_rec_read_for_case(a->recordings, a->positional, a->nset, a->sets, log, &rec, &err) < 0)
     goto done;
+  diag_compare_opts dopt;
+  diag_compare_opts_default(&dopt);
+  if (fleet_rec_num_samples(rec) < 2 * dopt.min_post_samples) {
+    hb_fail(&err, HB_ERR_VALUE, "%s: %ld samples, expected at least %ld (the shortest effect "
+            "searched and as much before it)", a->recordings, fleet_rec_num_samples(rec),
+            (long)(2 * dopt.min_post_samples));
+    goto done;
+  }
   tr = hb_time_s();
   if (fleet_train_create(a->positional, a->nset, a->sets, rec, log, &t, &err) < 0) goto done;
   tt = hb_time_s();
@@ -1369,7 +1377,7 @@ static int cmd_compare(const cli *a) {
                            .speed_m_s = fleet_train_speed_m_s(t),
                            .ambient_k = fleet_train_ambient_k(t),
                            .n_train = fleet_calib_num_train_samples(cal)};
-  if (diag_compare_run(&in, NULL, &cmp, &err) < 0) goto done;
+  if (diag_compare_run(&in, &dopt, &cmp, &err) < 0) goto done;
   ta = hb_time_s();
   char dir[4200];
   if (a->out)
@@ -1390,7 +1398,7 @@ static int cmd_compare(const cli *a) {
                              .cmp = cmp,
                              .speed_m_s = fleet_train_speed_m_s(t),
                              .rom_path = run_rom_path(rom),
-                             .rom_dim = fem_rom_dim(run_rom_model(rom)),
+                             .rom_dim = fleet_train_dim(t),
                              .rom_from_cache = run_rom_from_cache(rom),
                              .time_name = {"read", "train_and_rom", "calibration", "analysis",
                                            "rom_build_or_load"},

@@ -6,7 +6,13 @@
  *  - the steady outputs at a training point equal the full steady solution (1e-6 K);
  *  - the transient outputs agree with the full transient within 0.05 K over 2 h (the bar
  *    heats by ~60 K);
- *  - the model's file round trip and a stale key rejected. */
+ *  - the model's file round trip and a stale key rejected;
+ *  - the simulation's pieces against their references over the same 2 h (outputs every
+ *    minute): the Cholesky linear solver against SUNDIALS' dense LU, the factored terms'
+ *    right-hand side against the dense one, a long run at constant coefficients against the
+ *    steady solution; a sub-basis of fem_rom_dim_for's rule (the smallest tabulated size
+ *    within tol for the outputs asked) against the full basis, and against the truncated
+ *    model of that size (the same system). */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -140,7 +146,8 @@ static void check_transient(bar *b, const fem_rom *rom) {
   CHECK_OK(full_tdep(0, T0, b->p, b), &err);
   CHECK_OK(fem_transient_create(b->p, &o, 0, T0, &tr, &err), &err);
   fem_rom_sim *sim = NULL;
-  CHECK_OK(fem_rom_sim_create(rom, 1e-7, rom_coef, b, &sim, &err), &err);
+  CHECK_OK(fem_rom_sim_create(rom, &(fem_rom_sim_opts){.rtol = 1e-7}, rom_coef, b, &sim, &err),
+           &err);
   CHECK_OK(fem_rom_sim_start(sim, 0, ta_of_t(0), &err), &err);
   for (int k = 1; k <= 120; k++) {
     double t = 60.0 * k;
@@ -162,6 +169,137 @@ static void check_transient(bar *b, const fem_rom *rom) {
   free(T0);
 }
 
+#define NMIN 120
+
+/* The bar's 2 h at opts, the outputs at every minute into z (NMIN x 2). */
+static void sim_run(bar *b, const fem_rom *rom, const fem_rom_sim_opts *o, double z[NMIN][2],
+                    fem_rom_sim_stats *st) {
+  hb_error err;
+  fem_rom_sim *sim = NULL;
+  CHECK_OK(fem_rom_sim_create(rom, o, rom_coef, b, &sim, &err), &err);
+  CHECK_OK(fem_rom_sim_start(sim, 0, ta_of_t(0), &err), &err);
+  CHECK_OK(fem_rom_sim_stop_at(sim, 600, &err), &err); /* q's kink, then q's and h0's steps */
+  for (int k = 0; k < NMIN; k++) {
+    double t = 60.0 * (k + 1);
+    CHECK_OK(fem_rom_sim_advance(sim, t, &err), &err);
+    if (t == 600) CHECK_OK(fem_rom_sim_stop_at(sim, 3600, &err), &err);
+    fem_rom_sim_outputs(sim, z[k]);
+  }
+  fem_rom_sim_get_stats(sim, st);
+  fem_rom_sim_destroy(&sim);
+}
+
+static double max_diff(double a[NMIN][2], double b[NMIN][2]) {
+  double d = 0;
+  for (int k = 0; k < NMIN; k++)
+    d = fmax(d, fmax(fabs(a[k][0] - b[k][0]), fabs(a[k][1] - b[k][1])));
+  return d;
+}
+
+/* Cholesky (default) against SUNDIALS' dense LU, factored terms against dense ones: the same
+ * system, so the difference is CVODE's own (steps chosen on slightly different roundoff),
+ * far below rtol x the rise; and the count of setups. */
+static void check_solver_parts(bar *b, const fem_rom *rom) {
+  static double z_ref[NMIN][2], z[NMIN][2];
+  fem_rom_sim_stats st_ref, st;
+  fem_rom_info in;
+  fem_rom_get_info(rom, &in);
+  printf("     factored terms: rank %d of %d (relative tolerance %.1g, largest dropped %.2g)\n",
+         in.terms_rank, in.dim * fem_rom_num_terms(rom), in.terms_rtol, in.terms_err);
+  CHECK(in.terms_err <= in.terms_rtol, "dropped eigenvalues below the tolerance");
+  fem_rom_sim_opts ref = {.rtol = 1e-7, .rhs = FEM_ROM_RHS_DENSE, .linsol = FEM_ROM_LS_DENSE_LU};
+  sim_run(b, rom, &ref, z_ref, &st_ref);
+  fem_rom_sim_opts o = ref;
+  o.linsol = FEM_ROM_LS_CHOLESKY;
+  sim_run(b, rom, &o, z, &st);
+  printf("     Cholesky: %ld steps, %ld setups; dense LU: %ld steps, %ld setups\n", st.steps,
+         st.setups, st_ref.steps, st_ref.setups);
+  CHECK(st.setups > 0 && st.setups <= st.steps, "setups counted (%ld)", st.setups);
+  CHECK_NEAR(max_diff(z, z_ref), 0, 1e-5, "Cholesky vs dense LU: max |dz| over 2 h (K)");
+  o = ref;
+  o.rhs = FEM_ROM_RHS_FACTORED;
+  sim_run(b, rom, &o, z, &st);
+  CHECK(st.factored_terms == fem_rom_num_terms(rom) && st.dense_terms == 0, "every term factored");
+  CHECK_NEAR(max_diff(z, z_ref), 0, 1e-5, "factored vs dense right-hand side: max |dz| (K)");
+}
+
+/* Constant coefficients for long: the transient's end is the steady solution. */
+static int const_coef(double t, const double *z, double *theta, double *u, void *user,
+                      hb_error *err) {
+  (void)t, (void)z, (void)user, (void)err;
+  theta[0] = 60, u[0] = 2e4, u[1] = 60 * TA0;
+  return HB_OK;
+}
+
+static void check_steady_limit(const fem_rom *rom) {
+  hb_error err;
+  fem_rom_sim *sim = NULL;
+  double th = 60, u[2] = {2e4, 60 * TA0}, zs[2], z[2];
+  CHECK_OK(fem_rom_steady(rom, &th, u, zs, &err), &err);
+  CHECK_OK(fem_rom_sim_create(rom, &(fem_rom_sim_opts){.rtol = 1e-8}, const_coef, NULL, &sim, &err),
+           &err);
+  CHECK_OK(fem_rom_sim_start(sim, 0, TA0, &err), &err);
+  CHECK_OK(fem_rom_sim_advance(sim, 2e5, &err), &err); /* ~50 of the slowest time constant */
+  fem_rom_sim_outputs(sim, z);
+  CHECK_NEAR(z[0], zs[0], 1e-4, "long run at constant coefficients = steady, xmin (K)");
+  CHECK_NEAR(z[1], zs[1], 1e-4, "long run at constant coefficients = steady, xmax (K)");
+  fem_test_error(fem_rom_sim_stop_at(sim, 1e5, &err), &err, "behind the integration");
+  fem_rom_sim_destroy(&sim);
+}
+
+/* fem_rom_dim_for: the smallest tabulated size whose estimate for every output asked is <=
+ * tol; a sub-basis simulation against the full one and against the truncated model. */
+static void check_dim_rule(bar *b, const fem_rom *rom) {
+  hb_error err;
+  int n, dim, full = fem_rom_dim(rom), nc = fem_rom_num_outputs(rom);
+  const int *dims;
+  const double *est;
+  double e;
+  fem_rom_output_curve(rom, &n, &dims, &est);
+  CHECK(n >= 2 && dims[0] == 1 && dims[n - 1] == full, "output curve 1..%d (%d sizes)", full, n);
+  for (int i = 1; i < n; i++) CHECK(dims[i] > dims[i - 1], "output curve sizes increase");
+  for (int i = 0; i < n; i++)
+    printf("       dim %3d: estimate xmin %.3g K, xmax %.3g K\n", dims[i], est[i * nc],
+           est[i * nc + 1]);
+  const int out1[1] = {1}, both[2] = {0, 1};
+  for (int i = 0; i < n; i++) { /* each tabulated estimate as tol: that size or a smaller one */
+    CHECK_OK(fem_rom_dim_for(rom, 1, out1, est[i * nc + 1], &dim, &e, &err), &err);
+    int j = 0;
+    while (est[j * nc + 1] > est[i * nc + 1]) j++;
+    CHECK(dim == dims[j] && e == est[j * nc + 1], "xmax within %.3g K: size %d (want %d)",
+          est[i * nc + 1], dim, dims[j]);
+  }
+  CHECK_OK(fem_rom_dim_for(rom, 2, both, 1e30, &dim, &e, &err), &err);
+  CHECK(dim == 1, "any tolerance met at once: size 1 (%d)", dim);
+  CHECK_OK(fem_rom_dim_for(rom, 2, both, 0, &dim, &e, &err), &err);
+  CHECK(dim == full, "tolerance 0: the full basis (%d)", dim);
+  const int bad[1] = {nc};
+  fem_test_error(fem_rom_dim_for(rom, 1, bad, 1, &dim, &e, &err), &err, "not in [0, 2)");
+  fem_rom_sim *sim = NULL;
+  fem_test_error(
+      fem_rom_sim_create(rom, &(fem_rom_sim_opts){.dim = full + 1}, rom_coef, b, &sim, &err), &err,
+      "dimension");
+
+  /* the size for 0.1 K at both outputs: the bar's nonlinear film follows the outputs, so
+   * the transient's error may exceed the (fixed-coefficient) estimate somewhat */
+  CHECK_OK(fem_rom_dim_for(rom, 2, both, 0.1, &dim, &e, &err), &err);
+  static double z_full[NMIN][2], z_sub[NMIN][2], z_trunc[NMIN][2];
+  fem_rom_sim_stats st;
+  sim_run(b, rom, &(fem_rom_sim_opts){.rtol = 1e-7}, z_full, &st);
+  sim_run(b, rom, &(fem_rom_sim_opts){.rtol = 1e-7, .dim = dim}, z_sub, &st);
+  CHECK(st.dim == dim, "simulated with %d vectors", st.dim);
+  double d = max_diff(z_sub, z_full);
+  printf("     size %d for 0.1 K (estimate %.3g K): max |z_sub - z_full| over 2 h %.3g K\n", dim, e,
+         d);
+  CHECK(d <= 2 * 0.1, "sub-basis transient within twice the tolerance (%.3g K)", d);
+  fem_rom *tr = NULL;
+  CHECK_OK(fem_rom_truncated(rom, dim, &tr, &err), &err);
+  sim_run(b, tr, &(fem_rom_sim_opts){.rtol = 1e-7}, z_trunc, &st);
+  /* the same system; only BLAS's blocking differs (leading dimension r instead of dim) */
+  CHECK_NEAR(max_diff(z_trunc, z_sub), 0, 1e-6, "truncated model = sub-basis simulation (K)");
+  fem_rom_destroy(&tr);
+}
+
 static void check_file(const fem_rom *rom) {
   hb_error err;
   char path[] = "/tmp/hotbox_test_rom_XXXXXX";
@@ -174,6 +312,19 @@ static void check_file(const fem_rom *rom) {
   CHECK_OK(fem_rom_steady(rom, &th, u, z1, &err), &err);
   CHECK_OK(fem_rom_steady(back, &th, u, z2, &err), &err);
   CHECK_NEAR(z2[1] - z1[1], 0, 0, "file round trip: same outputs");
+  int n1, n2;
+  const int *d1, *d2;
+  const double *e1, *e2;
+  fem_rom_output_curve(rom, &n1, &d1, &e1);
+  fem_rom_output_curve(back, &n2, &d2, &e2);
+  int same = n1 == n2;
+  for (int i = 0; same && i < n1; i++)
+    same = d1[i] == d2[i] && !memcmp(e1 + 2 * i, e2 + 2 * i, 2 * sizeof *e1);
+  CHECK(same, "file round trip: the output curve");
+  fem_rom_info a, c;
+  fem_rom_get_info(rom, &a), fem_rom_get_info(back, &c);
+  CHECK(a.terms_rank == c.terms_rank, "file round trip: the factored terms (rank %d)",
+        c.terms_rank);
   fem_rom_destroy(&back);
   fem_test_error(fem_rom_read(path, 43, &back, &err), &err, "built for another model");
   remove(path);
@@ -193,6 +344,9 @@ int main(void) {
   CHECK_NEAR(in.steady_err, 0, 0.01, "exact steady error at the check points (K)");
   check_steady(&b, rom);
   check_transient(&b, rom);
+  check_solver_parts(&b, rom);
+  check_steady_limit(rom);
+  check_dim_rule(&b, rom);
   check_file(rom);
   fem_rom_destroy(&rom);
   bar_destroy(&b);

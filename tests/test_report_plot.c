@@ -459,6 +459,13 @@ static void test_history(void) {
   plot_path(path, sizeof path, "history_nospeed.png");
   CHECK_OK(rep_plot_history(path, 100, t, 1, names, series, NULL, NULL, &err), &err);
   check_png(path, 1000, 625, "history without speed, 99 min");
+  for (int i = 100; i < 130; i++) b[i] = NAN; /* missing samples of a recording: a gap */
+  plot_path(path, sizeof path, "history_gap.png");
+  CHECK_OK(rep_plot_history(path, N, t, 2, names, series, v, NULL, &err), &err);
+  check_png(path, 1000, 625, "history with a gap (NaN samples)");
+  for (int i = 0; i < N; i++) b[i] = NAN;
+  int rc0 = rep_plot_history(path, N, t, 2, names, series, v, NULL, &err);
+  CHECK(rc0 < 0 && strstr(err.msg, "no finite entry"), "history: an all-NaN series is an error");
   t[5] = t[4];
   int rc = rep_plot_history(path, N, t, 2, names, series, v, NULL, &err);
   int ok = rc < 0 && strstr(err.msg, "t_s must increase") && strstr(err.msg, "t_s[5]");

@@ -504,6 +504,11 @@ typedef struct fem_rom_info {
   int curve_dim[FEM_ROM_MAX_CURVE];
   double curve_err[FEM_ROM_MAX_CURVE];
   double t_build_s, t_krylov_s, t_project_s;
+  /* the terms' factored form K_i ~ U_i diag(lambda_i) U_i' (fem_rom_sim's right-hand side):
+   * eigenpairs with |lambda| <= terms_rtol max |lambda| of the term dropped, i.e.
+   * ||K_i - U_i diag(lambda_i) U_i'||_2 <= terms_err max |lambda| of K_i */
+  int terms_rank; /* sum of the ranks kept */
+  double terms_rtol, terms_err;
 } fem_rom_info;
 
 int fem_rom_build(const fem_rom_spec *s, fem_rom **rom, hb_error *err);
@@ -515,6 +520,18 @@ int fem_rom_dim(const fem_rom *rom);
 int fem_rom_num_terms(const fem_rom *rom);   /* nk */
 int fem_rom_num_inputs(const fem_rom *rom);  /* nb */
 int fem_rom_num_outputs(const fem_rom *rom); /* nc */
+/* The estimate per output against the size, as the build measured it (the same estimate as
+ * est_err, each output's own maximum over the points, frequencies and inputs) at sizes 1, 2,
+ * ... growing by ~1/8 up to dim: *n sizes dims[i] (increasing, <= fem_rom_dim) with the nc
+ * estimates err[i nc + k] (K). Pointers into the model, valid while it lives. */
+void fem_rom_output_curve(const fem_rom *rom, int *n, const int **dims, const double **err);
+/* The smallest leading sub-basis for a purpose: the smallest size of that curve whose
+ * estimate for every output out_idx[0..n_out-1] is <= tol_k, into *dim, its estimate (the
+ * largest over those outputs) into *est_k (may be NULL). When no size qualifies, *dim =
+ * fem_rom_dim and *est_k the estimate at the largest size of the curve. A mean of several
+ * outputs is within the largest of theirs. HB_ERR_VALUE on an index outside 0..nc-1. */
+int fem_rom_dim_for(const fem_rom *rom, int n_out, const int *out_idx, double tol_k, int *dim,
+                    double *est_k, hb_error *err);
 /* Binary file (atomic); key: a caller's 64-bit hash stored with it, read back checks it
  * (HB_ERR_VALUE on a different key: a stale file). */
 int fem_rom_write(const fem_rom *rom, const char *path, uint64_t key, hb_error *err);
@@ -523,25 +540,61 @@ int fem_rom_read(const char *path, uint64_t key, fem_rom **rom, hb_error *err);
 int fem_rom_steady(const fem_rom *rom, const double *theta, const double *u, double *z,
                    hb_error *err);
 
-/* Integration of the reduced system by SUNDIALS CVODE (BDF, dense linear solver on
- * SUNDIALS' dense matrix, Jacobian -K_r(theta) with the coefficients' own dependence on the
- * state dropped): at every right-hand side the caller's coef(t, z) gives theta (nk) and u
- * (nb) from the outputs z (nc) there, so that nonlinear coefficients (friction on the oil
- * temperature, films on surface temperatures) follow the reduced state continuously. coef
- * returns HB_OK or an error it has set in err (the integration stops with it). */
+/* Integration of the reduced system by SUNDIALS CVODE (BDF): at every right-hand side the
+ * caller's coef(t, z) gives theta (nk) and u (nb) from the outputs z (nc) there, so that
+ * nonlinear coefficients (friction on the oil temperature, films on surface temperatures)
+ * follow the reduced state continuously. coef returns HB_OK or an error it has set in err
+ * (the integration stops with it).
+ * Right-hand side -K_r(theta) y + B_r u without forming K_r(theta): K_0 y plus, per term,
+ * theta_i K_i y with K_i dense or factored (fem_rom_info.terms_*: U_i (lambda_i .* (U_i' y))),
+ * whichever costs less at the dimension used. Newton systems I + gamma K_r(theta) (symmetric
+ * positive definite; the Jacobian -K_r(theta) at the last right-hand side, the
+ * coefficients' own dependence on the state dropped: a modified Newton iteration) by
+ * LAPACK's Cholesky (dpotrf of the BLAS library, then two triangular solves). BLAS runs on
+ * one thread inside start, advance and outputs (OpenBLAS's count set to 1 and restored:
+ * these operations are too small for threads, whose waiting costs more than they save; not
+ * for simulations on several threads of one process at once). */
 typedef int (*fem_rom_coef_fn)(double t_s, const double *z, double *theta, double *u,
                                void *user, hb_error *err);
 typedef struct fem_rom_sim fem_rom_sim;
+enum {
+  FEM_ROM_RHS_AUTO = 0,    /* each term dense or factored, whichever is cheaper */
+  FEM_ROM_RHS_DENSE = 1,   /* every term dense (exact: the reference for checks) */
+  FEM_ROM_RHS_FACTORED = 2 /* every term factored */
+};
+enum {
+  FEM_ROM_LS_CHOLESKY = 0, /* LAPACK dpotrf, two triangular solves */
+  FEM_ROM_LS_DENSE_LU = 1  /* SUNDIALS' own dense LU (the reference for checks) */
+};
+typedef struct fem_rom_sim_opts {
+  double rtol; /* CVODE's relative tolerance; 0: 1e-6 */
+  int dim;     /* leading basis vectors integrated, 1..fem_rom_dim (fem_rom_dim_for); 0: all */
+  int rhs;     /* FEM_ROM_RHS_* */
+  int linsol;  /* FEM_ROM_LS_* */
+} fem_rom_sim_opts;
 typedef struct fem_rom_sim_stats {
   long steps, rhs, jacobians, coef_calls;
+  long setups; /* Newton matrix factorisations */
+  long err_test_fails, conv_fails;
+  int dim;                                        /* basis vectors integrated */
+  int dense_terms, factored_terms, factored_rank; /* the right-hand side's terms */
 } fem_rom_sim_stats;
-int fem_rom_sim_create(const fem_rom *rom, double rtol, fem_rom_coef_fn coef, void *user,
-                       fem_rom_sim **sim, hb_error *err);
+/* opts may be NULL (defaults); the outputs are those of all nc functionals on the first dim
+ * vectors. HB_ERR_VALUE on a dim outside 0..fem_rom_dim. */
+int fem_rom_sim_create(const fem_rom *rom, const fem_rom_sim_opts *opts, fem_rom_coef_fn coef,
+                       void *user, fem_rom_sim **sim, hb_error *err);
 void fem_rom_sim_destroy(fem_rom_sim **sim);
 /* Starts at t0_s from the uniform field temp0_k. */
 int fem_rom_sim_start(fem_rom_sim *sim, double t0_s, double temp0_k, hb_error *err);
-/* Advances to t1_s > the current time. */
+/* Advances to t1_s > the current time (steps may go past it: the state at t1_s is
+ * interpolated), but not past a time set by fem_rom_sim_stop_at. */
 int fem_rom_sim_advance(fem_rom_sim *sim, double t1_s, hb_error *err);
+/* No step across t_s until it is reached: an instant where coef's theta or u are not smooth in
+ * time (a kink of piecewise-linear inputs), which a step across would smear (BDF's error
+ * estimate assumes a smooth solution). Steps may run ahead of the last t1_s, not of a stop:
+ * set each stop at the start or when the one before is reached (HB_ERR_VALUE when the
+ * integration is already past t_s). */
+int fem_rom_sim_stop_at(fem_rom_sim *sim, double t_s, hb_error *err);
 /* Outputs z (nc) at the current time. */
 void fem_rom_sim_outputs(const fem_rom_sim *sim, double *z);
 void fem_rom_sim_get_stats(const fem_rom_sim *sim, fem_rom_sim_stats *st);

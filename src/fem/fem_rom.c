@@ -1,5 +1,15 @@
 /* fem_rom — the reduced-order model of fem.h: multi-point block moment matching on CHOLMOD,
- * M-orthonormal basis compressed by POD, size by an error estimate, CVODE integration. */
+ * M-orthonormal basis compressed by POD, size by an error estimate, CVODE integration.
+ *
+ * The simulation's cost is the right-hand side -K_r(theta) y + B_r u at every CVODE
+ * evaluation and the Newton matrix I + gamma K_r(theta) at every setup. The terms K_i are
+ * factored once at the build, K_i = Q diag(lambda) Q' (symmetric: K_i = V' K_i^FE V), the
+ * eigenpairs with |lambda| <= TERMS_RTOL max |lambda| dropped, so that K_i y costs 2 r k_i
+ * instead of r^2 for a term of rank k_i (films and contacts act on a few surfaces: many of
+ * their eigenvalues are negligible); the leading block of K_i (a sub-basis) is the same
+ * product with the leading rows of U_i. K_r(theta) itself is formed only for the Jacobian.
+ * The Newton matrix is symmetric positive definite (K_r(theta) is: theta >= 0, V full rank):
+ * LAPACK's Cholesky. */
 #include <gsl/gsl_cblas.h> /* the cblas_* of OpenBLAS, linked first */
 #include <cholmod.h>
 #include <cvode/cvode.h>
@@ -14,7 +24,20 @@
 
 #include "fem/fem.h"
 
-#define ROM_MAGIC "HBROM001"
+#define ROM_MAGIC "HBROM002"
+/* Relative eigenvalue tolerance of the factored terms (||K_i - U_i L_i U_i'||_2 <= TERMS_RTOL
+ * ||K_i||_2). Measured on the coarse default's service day (results/validation/rom.md): the
+ * right-hand side's relative error <= 2e-7, the outputs' quasi-static error K_r^-1 times it
+ * <= 4e-5 K; each decade costs ~12 % of the factored ranks. */
+#define TERMS_RTOL 1e-7
+
+/* LAPACK (the BLAS library's: OpenBLAS carries it), the Fortran symbol with the hidden length
+ * of the character argument last. */
+void dpotrf_(const char *uplo, const int *n, double *a, const int *lda, int *info, size_t len);
+/* OpenBLAS's thread count: weak, absent with another BLAS (fem.h: one thread inside the
+ * simulation). */
+int openblas_get_num_threads(void) __attribute__((weak));
+void openblas_set_num_threads(int n) __attribute__((weak));
 
 struct fem_rom {
   int r, nk, nb, nc;
@@ -24,6 +47,12 @@ struct fem_rom {
   double *c;   /* nc x r */
   double *e;   /* r: coordinates of the uniform field 1 */
   double *ce;  /* nc: c_k . 1 */
+  int *off;    /* nk + 1: term i's factored form is columns off[i]..off[i+1]-1 of u and s */
+  double *u;   /* term i: an r x (off[i+1] - off[i]) row-major block at u + r off[i] */
+  double *s;   /* off[nk] eigenvalues */
+  int n_oc;    /* the estimate per output against the size (fem_rom_output_curve) */
+  int *oc_dim;
+  double *oc_err; /* n_oc x nc */
   fem_rom_info info;
 };
 
@@ -47,6 +76,19 @@ static double dot(hb_int n, const double *a, const double *b) {
   return s;
 }
 
+/* Room for the factored terms (off set) and for n_oc sizes of the output curve, replacing
+ * what was there. */
+static int alloc_extra(fem_rom *m, int n_oc, hb_error *err) {
+  size_t kt = (size_t)m->off[m->nk];
+  free(m->u), free(m->s), free(m->oc_dim), free(m->oc_err);
+  m->u = hb_calloc((size_t)m->r * (kt ? kt : 1), sizeof(double), err);
+  m->s = hb_calloc(kt ? kt : 1, sizeof(double), err);
+  m->n_oc = n_oc;
+  m->oc_dim = hb_calloc((size_t)(n_oc ? n_oc : 1), sizeof(int), err);
+  m->oc_err = hb_calloc((size_t)(n_oc ? n_oc : 1) * m->nc, sizeof(double), err);
+  return m->u && m->s && m->oc_dim && m->oc_err ? HB_OK : HB_ERR_MEM;
+}
+
 static fem_rom *rom_alloc(int r, int nk, int nb, int nc, hb_error *err) {
   fem_rom *m = hb_calloc(1, sizeof *m, err);
   if (!m) return NULL;
@@ -58,7 +100,9 @@ static fem_rom *rom_alloc(int r, int nk, int nb, int nc, hb_error *err) {
   m->c = hb_calloc((size_t)r * (nc ? nc : 1), sizeof(double), err);
   m->e = hb_calloc((size_t)r, sizeof(double), err);
   m->ce = hb_calloc((size_t)(nc ? nc : 1), sizeof(double), err);
-  if (!m->k0 || !m->k || !m->b || !m->c || !m->e || !m->ce) {
+  m->off = hb_calloc((size_t)nk + 1, sizeof(int), err);
+  if (!m->k0 || !m->k || !m->b || !m->c || !m->e || !m->ce || !m->off ||
+      alloc_extra(m, 0, err) < 0) {
     fem_rom_destroy(&m);
     return NULL;
   }
@@ -69,6 +113,7 @@ void fem_rom_destroy(fem_rom **rom) {
   if (!rom || !*rom) return;
   fem_rom *m = *rom;
   free(m->k0), free(m->k), free(m->b), free(m->c), free(m->e), free(m->ce);
+  free(m->off), free(m->u), free(m->s), free(m->oc_dim), free(m->oc_err);
   free(m);
   *rom = NULL;
 }
@@ -80,8 +125,11 @@ static void reduced_k(const fem_rom *m, int r, const double *theta, double *out)
   for (int t = 0; t < m->nk; t++) {
     if (theta[t] == 0) continue;
     const double *kt = m->k + (size_t)t * R * R;
-    for (int i = 0; i < r; i++)
-      for (int j = 0; j < r; j++) out[(size_t)i * r + j] += theta[t] * kt[(size_t)i * R + j];
+    if (r == R)
+      cblas_daxpy(r * r, theta[t], kt, 1, out, 1);
+    else
+      for (int i = 0; i < r; i++)
+        cblas_daxpy(r, theta[t], kt + (size_t)i * R, 1, out + (size_t)i * r, 1);
   }
 }
 
@@ -347,20 +395,56 @@ static const double *point_theta(const fem_rom_spec *s, int p) {
   return p < s->ns ? s->theta_train + (size_t)p * s->nk : s->theta_check + (size_t)(p - s->ns) * s->nk;
 }
 
-/* The estimate at size r: max |H_r - H_full| over the points, frequencies, outputs, inputs;
- * Hf holds H_full at every point (sz values each). */
+/* The estimate at size r: max |H_r - H_full| over the points, frequencies, outputs, inputs,
+ * and per output into est_out (nc, may be NULL); Hf holds H_full at every point (sz values
+ * each, ordered frequency, output, input). */
 static int estimate(const fem_rom *m, const fem_rom_spec *s, int r, const double *Hf, size_t sz,
-                    double *est, hb_error *err) {
+                    double *est, double *est_out, hb_error *err) {
   double *Hr = hb_calloc(sz, sizeof *Hr, err);
   int rc = Hr ? HB_OK : HB_ERR_MEM;
   *est = 0;
+  if (est_out) memset(est_out, 0, (size_t)m->nc * sizeof *est_out);
   for (int p = 0; p < s->ns + s->nv && rc == HB_OK; p++) {
     rc = transfer(m, r, point_theta(s, p), s->u_ref, N_FREQ, FREQ_RAD_S, Hr, err);
     const double *hf = Hf + (size_t)p * sz;
-    for (size_t i = 0; rc == HB_OK && i < sz; i += 2)
-      *est = fmax(*est, hypot(Hr[i] - hf[i], Hr[i + 1] - hf[i + 1]));
+    for (size_t i = 0; rc == HB_OK && i < sz; i += 2) {
+      double d = hypot(Hr[i] - hf[i], Hr[i + 1] - hf[i + 1]);
+      *est = fmax(*est, d);
+      if (est_out) {
+        size_t k = (i / 2 / (size_t)m->nb) % (size_t)m->nc;
+        est_out[k] = fmax(est_out[k], d);
+      }
+    }
   }
   free(Hr);
+  return rc;
+}
+
+/* Sizes of the output curve: 1, 2, ..., growing by ~1/8, then dim. */
+static int output_sizes(int dim, int *dims) {
+  int n = 0;
+  for (int r = 1; r < dim; r += 1 + r / 8) {
+    if (dims) dims[n] = r;
+    n++;
+  }
+  if (dims) dims[n] = dim;
+  return n + 1;
+}
+
+/* The estimate per output at the output curve's sizes up to dim (m the candidate set). */
+static int output_curve(fem_rom *m, const fem_rom_spec *s, int dim, const double *Hf, size_t sz,
+                        hb_error *err) {
+  int n = output_sizes(dim, NULL);
+  free(m->oc_dim), free(m->oc_err);
+  m->n_oc = n;
+  m->oc_dim = hb_calloc((size_t)n, sizeof *m->oc_dim, err);
+  m->oc_err = hb_calloc((size_t)n * m->nc, sizeof *m->oc_err, err);
+  if (!m->oc_dim || !m->oc_err) return HB_ERR_MEM;
+  output_sizes(dim, m->oc_dim);
+  int rc = HB_OK;
+  double e;
+  for (int i = 0; i < n && rc == HB_OK; i++)
+    rc = estimate(m, s, m->oc_dim[i], Hf, sz, &e, m->oc_err + (size_t)i * m->nc, err);
   return rc;
 }
 
@@ -379,7 +463,7 @@ static int choose_dim(fem_rom *m, const fem_rom_spec *s, hb_error *err) {
   double e, e_hi = 0; /* the full set against itself */
   in->n_curve = 0;
   for (int r = 2; rc == HB_OK && r < m->r && in->n_curve < FEM_ROM_MAX_CURVE - 8; r = r + 1 + r / 3) {
-    rc = estimate(m, s, r, Hf, sz, &e, err);
+    rc = estimate(m, s, r, Hf, sz, &e, NULL, err);
     if (rc < 0) break;
     in->curve_dim[in->n_curve] = r, in->curve_err[in->n_curve++] = e;
     if (e <= s->tol_k) {
@@ -390,12 +474,13 @@ static int choose_dim(fem_rom *m, const fem_rom_spec *s, hb_error *err) {
   }
   while (rc == HB_OK && hi - lo > 1) {
     int mid = (lo + hi) / 2;
-    rc = estimate(m, s, mid, Hf, sz, &e, err);
+    rc = estimate(m, s, mid, Hf, sz, &e, NULL, err);
     if (rc == HB_OK && e <= s->tol_k) hi = mid, e_hi = e;
     else lo = mid;
   }
-  free(Hf);
   in->dim = hi, in->est_err = e_hi;
+  if (rc == HB_OK) rc = output_curve(m, s, hi, Hf, sz, err);
+  free(Hf);
   return rc;
 }
 
@@ -411,6 +496,15 @@ static void sub_copy(const fem_rom *src, int r, fem_rom *dst) {
     memcpy(dst->c + (size_t)k * r, src->c + (size_t)k * R, r * sizeof *dst->c);
   memcpy(dst->e, src->e, r * sizeof *dst->e);
   memcpy(dst->ce, src->ce, src->nc * sizeof *dst->ce);
+  /* the factored terms' leading rows: the leading blocks' factored form */
+  for (int t = 0; t < src->nk; t++) {
+    size_t k = (size_t)(src->off[t + 1] - src->off[t]);
+    memcpy(dst->u + (size_t)r * src->off[t], src->u + (size_t)R * src->off[t],
+           (size_t)r * k * sizeof *dst->u);
+  }
+  memcpy(dst->s, src->s, (size_t)src->off[src->nk] * sizeof *dst->s);
+  memcpy(dst->oc_dim, src->oc_dim, (size_t)dst->n_oc * sizeof *dst->oc_dim);
+  memcpy(dst->oc_err, src->oc_err, (size_t)dst->n_oc * src->nc * sizeof *dst->oc_err);
   dst->info = src->info;
 }
 
@@ -420,10 +514,60 @@ int fem_rom_truncated(const fem_rom *rom, int r, fem_rom **out, hb_error *err) {
     return hb_fail(err, HB_ERR_VALUE, "fem_rom_truncated: size %d not in [1, %d]", r, rom->r);
   fem_rom *m = rom_alloc(r, rom->nk, rom->nb, rom->nc, err);
   if (!m) return HB_ERR_MEM;
+  memcpy(m->off, rom->off, ((size_t)rom->nk + 1) * sizeof *m->off);
+  int n_oc = 0;
+  while (n_oc < rom->n_oc && rom->oc_dim[n_oc] <= r) n_oc++;
+  if (alloc_extra(m, n_oc, err) < 0) {
+    fem_rom_destroy(&m);
+    return HB_ERR_MEM;
+  }
   sub_copy(rom, r, m);
   m->info.dim = r;
   *out = m;
   return HB_OK;
+}
+
+/* Each term's eigendecomposition, the pairs with |lambda| > TERMS_RTOL max |lambda| kept
+ * (ordered by |lambda|, decreasing). */
+static int factor_terms(fem_rom *m, hb_error *err) {
+  int r = m->r;
+  gsl_matrix *A = gsl_matrix_alloc((size_t)r, (size_t)r),
+             *Q = gsl_matrix_alloc((size_t)r, (size_t)r);
+  gsl_vector *lam = gsl_vector_alloc((size_t)r);
+  gsl_eigen_symmv_workspace *ws = gsl_eigen_symmv_alloc((size_t)r);
+  int rc = A && Q && lam && ws ? HB_OK : hb_fail(err, HB_ERR_MEM, "fem_rom: out of memory");
+  double worst = 0;
+  m->off[0] = 0;
+  for (int t = 0; t < m->nk && rc == HB_OK; t++) {
+    memcpy(A->data, m->k + (size_t)t * r * r, (size_t)r * r * sizeof *A->data);
+    if (gsl_eigen_symmv(A, lam, Q, ws)) {
+      rc = hb_fail(err, HB_ERR_NUMERIC, "fem_rom: eigendecomposition of term %d failed", t);
+      break;
+    }
+    gsl_eigen_symmv_sort(lam, Q, GSL_EIGEN_SORT_ABS_DESC);
+    double top = fabs(gsl_vector_get(lam, 0));
+    int k = 0;
+    while (k < r && fabs(gsl_vector_get(lam, (size_t)k)) > TERMS_RTOL * top) k++;
+    if (k < r && top > 0) worst = fmax(worst, fabs(gsl_vector_get(lam, (size_t)k)) / top);
+    int o = m->off[t];
+    double *u = hb_realloc(m->u, (size_t)r * (o + k ? o + k : 1), sizeof *u, err);
+    if (u) m->u = u;
+    double *sv = u ? hb_realloc(m->s, (size_t)(o + k ? o + k : 1), sizeof *sv, err) : NULL;
+    if (!sv) {
+      rc = HB_ERR_MEM;
+      break;
+    }
+    m->s = sv;
+    for (int i = 0; i < r; i++)
+      for (int j = 0; j < k; j++) m->u[(size_t)r * o + (size_t)i * k + j] = gsl_matrix_get(Q, i, j);
+    for (int j = 0; j < k; j++) m->s[o + j] = gsl_vector_get(lam, (size_t)j);
+    m->off[t + 1] = o + k;
+  }
+  m->info.terms_rank = m->off[m->nk];
+  m->info.terms_rtol = TERMS_RTOL, m->info.terms_err = worst;
+  gsl_matrix_free(A), gsl_matrix_free(Q), gsl_vector_free(lam);
+  if (ws) gsl_eigen_symmv_free(ws);
+  return rc;
 }
 
 /* Exact steady outputs at the check points (full solves) against the ROM's. */
@@ -480,6 +624,7 @@ int fem_rom_build(const fem_rom_spec *spec, fem_rom **rom, hb_error *err) {
   double t2 = hb_time_s();
   if (rc == HB_OK) rc = choose_dim(full, &s, err);
   if (rc == HB_OK) rc = fem_rom_truncated(full, full->info.dim, &m, err);
+  if (rc == HB_OK) rc = factor_terms(m, err);
   if (rc == HB_OK) {
     m->info.candidates = bd.nv;
     rc = steady_check(&bd, m, &m->info.steady_err, err);
@@ -503,6 +648,31 @@ int fem_rom_dim(const fem_rom *rom) { return rom->r; }
 int fem_rom_num_terms(const fem_rom *rom) { return rom->nk; }
 int fem_rom_num_inputs(const fem_rom *rom) { return rom->nb; }
 int fem_rom_num_outputs(const fem_rom *rom) { return rom->nc; }
+
+void fem_rom_output_curve(const fem_rom *rom, int *n, const int **dims, const double **err) {
+  *n = rom->n_oc, *dims = rom->oc_dim, *err = rom->oc_err;
+}
+
+int fem_rom_dim_for(const fem_rom *rom, int n_out, const int *out_idx, double tol_k, int *dim,
+                    double *est_k, hb_error *err) {
+  if (n_out < 1) return hb_fail(err, HB_ERR_VALUE, "fem_rom_dim_for: no outputs");
+  for (int j = 0; j < n_out; j++)
+    if (out_idx[j] < 0 || out_idx[j] >= rom->nc)
+      return hb_fail(err, HB_ERR_VALUE, "fem_rom_dim_for: output %d not in [0, %d)", out_idx[j],
+                     rom->nc);
+  *dim = rom->r;
+  double e = NAN;
+  for (int i = 0; i < rom->n_oc; i++) {
+    e = 0;
+    for (int j = 0; j < n_out; j++) e = fmax(e, rom->oc_err[(size_t)i * rom->nc + out_idx[j]]);
+    if (e <= tol_k) {
+      *dim = rom->oc_dim[i];
+      break;
+    }
+  }
+  if (est_k) *est_k = e;
+  return HB_OK;
+}
 
 void fem_rom_uniform_outputs(const fem_rom *rom, double temp_k, double *z) {
   for (int k = 0; k < rom->nc; k++) z[k] = rom->ce[k] * temp_k;
@@ -536,12 +706,68 @@ int fem_rom_steady(const fem_rom *m, const double *theta, const double *u, doubl
 }
 
 /* ---- file ------------------------------------------------------------------------------- */
+/* ROM_MAGIC, key, r nk nb nc (int32), fem_rom_info, K0, K_1..K_nk, B, C, e, c.1, then the
+ * factored terms (off: nk + 1 int32, eigenvalues, the r x off[nk] vectors by term) and the
+ * output curve (n_oc int32, its sizes int32, n_oc x nc estimates); doubles and ints native. */
+
+static int write_ints(FILE *f, const int *v, int n) {
+  for (int i = 0; i < n; i++) {
+    int32_t x = v[i];
+    if (fwrite(&x, sizeof x, 1, f) != 1) return 0;
+  }
+  return 1;
+}
+
+static int read_ints(FILE *f, int *v, int n) {
+  for (int i = 0; i < n; i++) {
+    int32_t x;
+    if (fread(&x, sizeof x, 1, f) != 1) return 0;
+    v[i] = x;
+  }
+  return 1;
+}
+
+/* The factored terms' offsets and the output curve's size (read before their arrays). */
+static int extra_header_ok(const fem_rom *m, int n_oc) {
+  if (m->off[0] != 0) return 0;
+  for (int t = 0; t < m->nk; t++)
+    if (m->off[t + 1] < m->off[t] || m->off[t + 1] - m->off[t] > m->r) return 0;
+  return n_oc >= 0 && n_oc <= 100000;
+}
+
+static int curve_ok(const fem_rom *m) {
+  for (int i = 0; i < m->n_oc; i++)
+    if (m->oc_dim[i] < 1 || m->oc_dim[i] > m->r || (i > 0 && m->oc_dim[i] <= m->oc_dim[i - 1]))
+      return 0;
+  return 1;
+}
+
+/* After the offsets: the factored terms and the output curve. HB_ERR_PARSE when short. */
+static int read_extra(FILE *f, fem_rom *m, hb_error *err) {
+  size_t kt = (size_t)m->off[m->nk];
+  int n_oc = 0;
+  if (alloc_extra(m, 0, err) < 0) return HB_ERR_MEM;
+  if (fread(m->s, sizeof(double), kt, f) != kt ||
+      fread(m->u, sizeof(double), (size_t)m->r * kt, f) != (size_t)m->r * kt ||
+      !read_ints(f, &n_oc, 1) || !extra_header_ok(m, n_oc))
+    return HB_ERR_PARSE;
+  free(m->oc_dim), free(m->oc_err);
+  m->n_oc = n_oc;
+  m->oc_dim = hb_calloc((size_t)(n_oc ? n_oc : 1), sizeof *m->oc_dim, err);
+  m->oc_err = hb_calloc((size_t)(n_oc ? n_oc : 1) * m->nc, sizeof *m->oc_err, err);
+  if (!m->oc_dim || !m->oc_err) return HB_ERR_MEM;
+  size_t noc = (size_t)n_oc * m->nc;
+  return read_ints(f, m->oc_dim, n_oc) && fread(m->oc_err, sizeof(double), noc, f) == noc &&
+                 curve_ok(m)
+             ? HB_OK
+             : HB_ERR_PARSE;
+}
 
 int fem_rom_write(const fem_rom *m, const char *path, uint64_t key, hb_error *err) {
   hb_out o;
   HB_CALL(hb_out_open(&o, path, err));
   int32_t hdr[4] = {m->r, m->nk, m->nb, m->nc};
-  size_t rr = (size_t)m->r * m->r;
+  size_t rr = (size_t)m->r * m->r, kt = (size_t)m->off[m->nk], noc = (size_t)m->n_oc * m->nc;
   int ok = fwrite(ROM_MAGIC, 8, 1, o.f) == 1 && fwrite(&key, sizeof key, 1, o.f) == 1 &&
            fwrite(hdr, sizeof hdr, 1, o.f) == 1 && fwrite(&m->info, sizeof m->info, 1, o.f) == 1 &&
            fwrite(m->k0, sizeof(double), rr, o.f) == rr &&
@@ -549,7 +775,11 @@ int fem_rom_write(const fem_rom *m, const char *path, uint64_t key, hb_error *er
            fwrite(m->b, sizeof(double), (size_t)m->r * m->nb, o.f) == (size_t)m->r * m->nb &&
            fwrite(m->c, sizeof(double), (size_t)m->r * m->nc, o.f) == (size_t)m->r * m->nc &&
            fwrite(m->e, sizeof(double), (size_t)m->r, o.f) == (size_t)m->r &&
-           fwrite(m->ce, sizeof(double), (size_t)m->nc, o.f) == (size_t)m->nc;
+           fwrite(m->ce, sizeof(double), (size_t)m->nc, o.f) == (size_t)m->nc &&
+           write_ints(o.f, m->off, m->nk + 1) && fwrite(m->s, sizeof(double), kt, o.f) == kt &&
+           fwrite(m->u, sizeof(double), (size_t)m->r * kt, o.f) == (size_t)m->r * kt &&
+           write_ints(o.f, &m->n_oc, 1) && write_ints(o.f, m->oc_dim, m->n_oc) &&
+           fwrite(m->oc_err, sizeof(double), noc, o.f) == noc;
   if (!ok) {
     hb_out_abort(&o);
     return hb_fail(err, HB_ERR_IO, "%s: write failed", path);
@@ -588,11 +818,14 @@ int fem_rom_read(const char *path, uint64_t key, fem_rom **rom, hb_error *err) {
        fread(m->b, sizeof(double), (size_t)m->r * m->nb, f) == (size_t)m->r * m->nb &&
        fread(m->c, sizeof(double), (size_t)m->r * m->nc, f) == (size_t)m->r * m->nc &&
        fread(m->e, sizeof(double), (size_t)m->r, f) == (size_t)m->r &&
-       fread(m->ce, sizeof(double), (size_t)m->nc, f) == (size_t)m->nc;
+       fread(m->ce, sizeof(double), (size_t)m->nc, f) == (size_t)m->nc &&
+       read_ints(f, m->off, m->nk + 1) && extra_header_ok(m, 0);
+  int rc = ok ? read_extra(f, m, err) : HB_ERR_PARSE;
   fclose(f);
-  if (!ok) {
+  if (rc < 0) {
     fem_rom_destroy(&m);
-    return hb_fail(err, HB_ERR_PARSE, "%s: truncated reduced-order model", path);
+    return rc == HB_ERR_MEM ? rc
+                            : hb_fail(err, HB_ERR_PARSE, "%s: truncated reduced-order model", path);
   }
   *rom = m;
   return HB_OK;
@@ -600,8 +833,22 @@ int fem_rom_read(const char *path, uint64_t key, fem_rom **rom, hb_error *err) {
 
 /* ---- simulation (CVODE) ------------------------------------------------------------------ */
 
+/* K_r(theta) y of the leading r vectors: K_0 and the dense terms stacked, one product for
+ * all of them; the factored terms' columns side by side, two products. */
+typedef struct rom_op {
+  int r, nd, kf;
+  int *dterm;        /* nd: the term of each dense block */
+  double *stack;     /* (1 + nd) r x r, row-major: K_0, then the dense terms' leading blocks */
+  double *p;         /* (1 + nd) r: their products with y */
+  int nf;            /* factored terms */
+  int *fterm, *foff; /* nf, nf + 1: term and columns of each factored term */
+  double *u;         /* r x kf, row-major */
+  double *s, *w;     /* kf: eigenvalues; U' y, then theta lambda .* U' y */
+} rom_op;
+
 struct fem_rom_sim {
   const fem_rom *m;
+  int r; /* basis vectors integrated */
   void *cv;
   SUNContext ctx;
   N_Vector y;
@@ -610,17 +857,89 @@ struct fem_rom_sim {
   double rtol;
   fem_rom_coef_fn coef;
   void *user;
-  double *k;      /* K_r(theta) at the last right-hand side */
+  rom_op op;
   double *theta, *u, *z, *f;
   long coef_calls;
   int started, failed;
   hb_error cb_err;
+  char cv_msg[512]; /* CVODE's last error message */
 };
 
-/* Outputs, coefficients and K_r(theta) at (t, y). */
+static void op_free(rom_op *op) {
+  free(op->dterm), free(op->stack), free(op->p), free(op->fterm), free(op->foff);
+  free(op->u), free(op->s), free(op->w);
+}
+
+static int term_rank(const fem_rom *m, int t) { return m->off[t + 1] - m->off[t]; }
+
+/* Term t factored at size r: when asked, or (auto) when it costs less, 2 r k_t < r^2. */
+static int factored_at(const fem_rom *m, int t, int r, int rhs) {
+  int k = term_rank(m, t);
+  return rhs == FEM_ROM_RHS_FACTORED || (rhs == FEM_ROM_RHS_AUTO && 2 * k < r);
+}
+
+static int op_build(const fem_rom *m, int r, int rhs, rom_op *op, hb_error *err) {
+  int R = m->r;
+  op->r = r;
+  for (int t = 0; t < m->nk; t++)
+    if (factored_at(m, t, r, rhs))
+      op->nf++, op->kf += term_rank(m, t);
+    else
+      op->nd++;
+  op->dterm = hb_calloc((size_t)op->nd + 1, sizeof *op->dterm, err);
+  op->stack = hb_calloc(((size_t)op->nd + 1) * r * r, sizeof *op->stack, err);
+  op->p = hb_calloc(((size_t)op->nd + 1) * r, sizeof *op->p, err);
+  op->fterm = hb_calloc((size_t)op->nf + 1, sizeof *op->fterm, err);
+  op->foff = hb_calloc((size_t)op->nf + 1, sizeof *op->foff, err);
+  op->u = hb_calloc((size_t)r * (op->kf ? op->kf : 1), sizeof *op->u, err);
+  op->s = hb_calloc((size_t)(op->kf ? op->kf : 1), sizeof *op->s, err);
+  op->w = hb_calloc((size_t)(op->kf ? op->kf : 1), sizeof *op->w, err);
+  if (!op->dterm || !op->stack || !op->p || !op->fterm || !op->foff || !op->u || !op->s || !op->w)
+    return HB_ERR_MEM;
+  int d = 0, f = 0;
+  for (int t = -1; t < m->nk; t++) {
+    if (t >= 0 && factored_at(m, t, r, rhs)) {
+      int k = term_rank(m, t), o = op->foff[f];
+      const double *src = m->u + (size_t)R * m->off[t];
+      for (int i = 0; i < r; i++)
+        memcpy(op->u + (size_t)i * op->kf + o, src + (size_t)i * k, (size_t)k * sizeof *op->u);
+      memcpy(op->s + o, m->s + m->off[t], (size_t)k * sizeof *op->s);
+      op->fterm[f] = t, op->foff[++f] = o + k;
+      continue;
+    }
+    const double *src = t < 0 ? m->k0 : m->k + (size_t)t * R * R;
+    double *dst = op->stack + (size_t)(t < 0 ? 0 : 1 + d) * r * r;
+    for (int i = 0; i < r; i++) memcpy(dst + (size_t)i * r, src + (size_t)i * R, r * sizeof *dst);
+    if (t >= 0) op->dterm[d++] = t;
+  }
+  return HB_OK;
+}
+
+/* ky = K_r(theta) y. */
+static void op_apply(rom_op *op, const double *theta, const double *y, double *ky) {
+  int r = op->r;
+  cblas_dgemv(CblasRowMajor, CblasNoTrans, (1 + op->nd) * r, r, 1, op->stack, r, y, 1, 0, op->p, 1);
+  memcpy(ky, op->p, (size_t)r * sizeof *ky);
+  for (int d = 0; d < op->nd; d++) {
+    double th = theta[op->dterm[d]];
+    const double *pd = op->p + (size_t)(1 + d) * r;
+    if (th != 0)
+      for (int i = 0; i < r; i++) ky[i] += th * pd[i];
+  }
+  if (!op->kf) return;
+  cblas_dgemv(CblasRowMajor, CblasTrans, r, op->kf, 1, op->u, op->kf, y, 1, 0, op->w, 1);
+  for (int f = 0; f < op->nf; f++) {
+    double th = theta[op->fterm[f]];
+    for (int j = op->foff[f]; j < op->foff[f + 1]; j++) op->w[j] *= th * op->s[j];
+  }
+  cblas_dgemv(CblasRowMajor, CblasNoTrans, r, op->kf, 1, op->u, op->kf, op->w, 1, 1, ky, 1);
+}
+
+/* Outputs and coefficients at (t, y), and B_r u into f. */
 static int eval_at(fem_rom_sim *s, double t, const double *y) {
   const fem_rom *m = s->m;
-  cblas_dgemv(CblasRowMajor, CblasNoTrans, m->nc, m->r, 1, m->c, m->r, y, 1, 0, s->z, 1);
+  int r = s->r;
+  cblas_dgemv(CblasRowMajor, CblasNoTrans, m->nc, r, 1, m->c, m->r, y, 1, 0, s->z, 1);
   s->coef_calls++;
   if (s->coef(t, s->z, s->theta, s->u, s->user, &s->cb_err) < 0) return -1;
   for (int i = 0; i < m->nk; i++)
@@ -634,36 +953,174 @@ static int eval_at(fem_rom_sim *s, double t, const double *y) {
       hb_fail(&s->cb_err, HB_ERR_NUMERIC, "fem_rom_sim: input %d = %g at t = %.0f s", j, s->u[j], t);
       return -1;
     }
-  reduced_k(m, m->r, s->theta, s->k);
-  cblas_dgemv(CblasRowMajor, CblasNoTrans, m->r, m->nb, 1, m->b, m->nb, s->u, 1, 0, s->f, 1);
+  cblas_dgemv(CblasRowMajor, CblasNoTrans, r, m->nb, 1, m->b, m->nb, s->u, 1, 0, s->f, 1);
   return 0;
 }
 
 /* y' = -K_r(theta(t, z)) y + B_r u(t, z), z = C_r y. */
 static int rom_rhs(sunrealtype t, N_Vector yv, N_Vector ydot, void *user) {
   fem_rom_sim *s = user;
-  int r = s->m->r;
+  int r = s->r;
   const double *y = N_VGetArrayPointer(yv);
   double *d = N_VGetArrayPointer(ydot);
   if (eval_at(s, t, y) < 0) {
     s->failed = 1;
     return -1; /* unrecoverable: CVODE stops, the message is in cb_err */
   }
-  memcpy(d, s->f, (size_t)r * sizeof *d);
-  cblas_dgemv(CblasRowMajor, CblasNoTrans, r, r, -1, s->k, r, y, 1, 1, d, 1);
+  op_apply(&s->op, s->theta, y, d);
+  for (int i = 0; i < r; i++) d[i] = s->f[i] - d[i];
   return 0;
 }
 
-/* -K_r(theta) at the last right-hand side (the coefficients' own dependence on y dropped:
- * a modified Newton iteration). */
+/* ---- the Newton matrix and its Cholesky SUNLinearSolver --------------------------------------
+ * A custom SUNMatrix: n x n column-major, with the operations CVODE's matrix-based interface
+ * uses at a setup (copy of the saved J, A = c A + I) as single passes (SUNDIALS' dense matrix
+ * does them element by element: at r = 316 they cost as much as the factorisation). CVODE
+ * hands setup A = I - gamma J, refilled from its saved J at every setup, so the factor
+ * overwrites it, as SUNDIALS' own dense LU does. */
+
+typedef struct rom_mat {
+  int n;
+  double *a;
+} rom_mat;
+
+static double *mat_data(SUNMatrix A) {
+  return SUNMatGetID(A) == SUNMATRIX_DENSE ? SUNDenseMatrix_Data(A) : ((rom_mat *)A->content)->a;
+}
+static int mat_n(SUNMatrix A) {
+  return SUNMatGetID(A) == SUNMATRIX_DENSE ? (int)SUNDenseMatrix_Rows(A)
+                                           : ((rom_mat *)A->content)->n;
+}
+static SUNMatrix_ID mat_id(SUNMatrix A) {
+  (void)A;
+  return SUNMATRIX_CUSTOM;
+}
+static void mat_destroy(SUNMatrix A) {
+  if (!A) return;
+  rom_mat *c = A->content;
+  if (c) free(c->a), free(c);
+  A->content = NULL;
+  SUNMatFreeEmpty(A);
+}
+static int mat_zero(SUNMatrix A) {
+  rom_mat *c = A->content;
+  memset(c->a, 0, (size_t)c->n * c->n * sizeof *c->a);
+  return 0;
+}
+static int mat_copy(SUNMatrix A, SUNMatrix B) {
+  const rom_mat *a = A->content;
+  rom_mat *b = B->content;
+  memcpy(b->a, a->a, (size_t)a->n * a->n * sizeof *a->a);
+  return 0;
+}
+static int mat_scale_add_i(sunrealtype cst, SUNMatrix A) {
+  rom_mat *c = A->content;
+  size_t nn = (size_t)c->n * c->n;
+  for (size_t i = 0; i < nn; i++) c->a[i] *= cst;
+  for (int j = 0; j < c->n; j++) c->a[(size_t)j * c->n + j] += 1;
+  return 0;
+}
+
+static SUNMatrix mat_create(int n, SUNContext ctx);
+static SUNMatrix mat_clone(SUNMatrix A) {
+  return mat_create(((rom_mat *)A->content)->n, A->sunctx);
+}
+
+static SUNMatrix mat_create(int n, SUNContext ctx) {
+  SUNMatrix A = SUNMatNewEmpty(ctx);
+  if (!A) return NULL;
+  rom_mat *c = calloc(1, sizeof *c);
+  if (c) c->n = n, c->a = calloc((size_t)n * n, sizeof *c->a);
+  A->content = c;
+  A->ops->getid = mat_id;
+  A->ops->clone = mat_clone;
+  A->ops->destroy = mat_destroy;
+  A->ops->zero = mat_zero;
+  A->ops->copy = mat_copy;
+  A->ops->scaleaddi = mat_scale_add_i;
+  if (!c || !c->a) {
+    mat_destroy(A);
+    return NULL;
+  }
+  return A;
+}
+
+static SUNLinearSolver_Type chol_type(SUNLinearSolver S) {
+  (void)S;
+  return SUNLINEARSOLVER_DIRECT;
+}
+static SUNLinearSolver_ID chol_id(SUNLinearSolver S) {
+  (void)S;
+  return SUNLINEARSOLVER_CUSTOM;
+}
+
+/* Not positive definite is recoverable (CVODE retries with a smaller step). */
+static int chol_setup(SUNLinearSolver S, SUNMatrix A) {
+  (void)S;
+  int n = mat_n(A), info = 0;
+  dpotrf_("L", &n, mat_data(A), &n, &info, 1);
+  return info > 0 ? SUNLS_LUFACT_FAIL : info < 0 ? SUNLS_PACKAGE_FAIL_UNREC : SUNLS_SUCCESS;
+}
+
+static int chol_solve(SUNLinearSolver S, SUNMatrix A, N_Vector x, N_Vector b, sunrealtype tol) {
+  (void)S, (void)tol;
+  int n = mat_n(A);
+  const double *l = mat_data(A);
+  double *xd = N_VGetArrayPointer(x);
+  N_VScale(1, b, x);
+  /* dpotrs for one right-hand side: L L' x = b (OpenBLAS's dpotrs packs as for a block) */
+  cblas_dtrsv(CblasColMajor, CblasLower, CblasNoTrans, CblasNonUnit, n, l, n, xd, 1);
+  cblas_dtrsv(CblasColMajor, CblasLower, CblasTrans, CblasNonUnit, n, l, n, xd, 1);
+  return SUNLS_SUCCESS;
+}
+
+static int chol_free(SUNLinearSolver S) {
+  SUNLinSolFreeEmpty(S);
+  return 0;
+}
+
+static SUNLinearSolver chol_create(SUNContext ctx) {
+  SUNLinearSolver S = SUNLinSolNewEmpty(ctx);
+  if (!S) return NULL;
+  S->ops->gettype = chol_type;
+  S->ops->getid = chol_id;
+  S->ops->setup = chol_setup;
+  S->ops->solve = chol_solve;
+  S->ops->free = chol_free;
+  return S;
+}
+
+/* -K_r(theta) at the last right-hand side's coefficients (CVODE evaluates the right-hand side
+ * at the predicted state just before; the coefficients' own dependence on y dropped: a
+ * modified Newton iteration). */
 static int rom_jac(sunrealtype t, N_Vector y, N_Vector fy, SUNMatrix J, void *user,
                    N_Vector t1, N_Vector t2, N_Vector t3) {
   (void)t, (void)y, (void)fy, (void)t1, (void)t2, (void)t3;
   const fem_rom_sim *s = user;
-  int r = s->m->r;
-  double *jd = SUNDenseMatrix_Data(J); /* column-major; K symmetric */
-  for (size_t i = 0; i < (size_t)r * r; i++) jd[i] = -s->k[i];
+  int r = s->r;
+  double *jd = mat_data(J); /* column-major; K symmetric */
+  reduced_k(s->m, r, s->theta, jd);
+  for (size_t i = 0; i < (size_t)r * r; i++) jd[i] = -jd[i];
   return 0;
+}
+
+/* ---- the simulation ------------------------------------------------------------------------ */
+
+/* OpenBLAS on one thread until blas_restore (fem.h); the count before, 0 if not OpenBLAS. */
+static int blas_one_thread(void) {
+  if (!openblas_get_num_threads || !openblas_set_num_threads) return 0;
+  int n = openblas_get_num_threads();
+  if (n > 1) openblas_set_num_threads(1);
+  return n;
+}
+static void blas_restore(int n) {
+  if (n > 1) openblas_set_num_threads(n);
+}
+
+static void cv_messages(int code, const char *module, const char *function, char *msg, void *user) {
+  fem_rom_sim *s = user;
+  if (code < 0)
+    snprintf(s->cv_msg, sizeof s->cv_msg, "%s (%s, %s, flag %d)", msg, module, function, code);
 }
 
 void fem_rom_sim_destroy(fem_rom_sim **sim) {
@@ -674,25 +1131,42 @@ void fem_rom_sim_destroy(fem_rom_sim **sim) {
   if (s->J) SUNMatDestroy(s->J);
   if (s->y) N_VDestroy(s->y);
   if (s->ctx) SUNContext_Free(&s->ctx);
-  free(s->k), free(s->theta), free(s->u), free(s->z), free(s->f);
+  op_free(&s->op);
+  free(s->theta), free(s->u), free(s->z), free(s->f);
   free(s);
   *sim = NULL;
 }
 
-int fem_rom_sim_create(const fem_rom *m, double rtol, fem_rom_coef_fn coef, void *user,
-                       fem_rom_sim **sim, hb_error *err) {
+int fem_rom_sim_create(const fem_rom *m, const fem_rom_sim_opts *opts, fem_rom_coef_fn coef,
+                       void *user, fem_rom_sim **sim, hb_error *err) {
   *sim = NULL;
+  fem_rom_sim_opts o = opts ? *opts : (fem_rom_sim_opts){0};
+  if (o.dim < 0 || o.dim > m->r)
+    return hb_fail(err, HB_ERR_VALUE, "fem_rom_sim: dimension %d not in [0, %d]", o.dim, m->r);
+  if (o.rhs < FEM_ROM_RHS_AUTO || o.rhs > FEM_ROM_RHS_FACTORED || o.linsol < FEM_ROM_LS_CHOLESKY ||
+      o.linsol > FEM_ROM_LS_DENSE_LU)
+    return hb_fail(err, HB_ERR_VALUE,
+                   "fem_rom_sim: right-hand side %d or linear solver %d "
+                   "unknown",
+                   o.rhs, o.linsol);
   fem_rom_sim *s = hb_calloc(1, sizeof *s, err);
   if (!s) return HB_ERR_MEM;
-  s->m = m, s->rtol = rtol > 0 ? rtol : 1e-6, s->coef = coef, s->user = user;
-  s->k = hb_calloc((size_t)m->r * m->r, sizeof(double), err);
+  int r = o.dim ? o.dim : m->r;
+  s->m = m, s->r = r, s->rtol = o.rtol > 0 ? o.rtol : 1e-6, s->coef = coef, s->user = user;
   s->theta = hb_calloc((size_t)(m->nk ? m->nk : 1), sizeof(double), err);
   s->u = hb_calloc((size_t)m->nb, sizeof(double), err);
   s->z = hb_calloc((size_t)m->nc, sizeof(double), err);
-  s->f = hb_calloc((size_t)m->r, sizeof(double), err);
-  int ok = s->k && s->theta && s->u && s->z && s->f && SUNContext_Create(NULL, &s->ctx) == 0 &&
-           (s->y = N_VNew_Serial(m->r, s->ctx)) && (s->J = SUNDenseMatrix(m->r, m->r, s->ctx)) &&
-           (s->ls = SUNLinSol_Dense(s->y, s->J, s->ctx)) && (s->cv = CVodeCreate(CV_BDF, s->ctx));
+  s->f = hb_calloc((size_t)r, sizeof(double), err);
+  if (!s->theta || !s->u || !s->z || !s->f || op_build(m, r, o.rhs, &s->op, err) < 0) {
+    fem_rom_sim_destroy(&s);
+    return HB_ERR_MEM;
+  }
+  int lu = o.linsol == FEM_ROM_LS_DENSE_LU;
+  int ok = SUNContext_Create(NULL, &s->ctx) == 0 && (s->y = N_VNew_Serial(r, s->ctx)) &&
+           (s->J = lu ? SUNDenseMatrix(r, r, s->ctx) : mat_create(r, s->ctx)) &&
+           (s->ls = lu ? SUNLinSol_Dense(s->y, s->J, s->ctx) : chol_create(s->ctx)) &&
+           (s->cv = CVodeCreate(CV_BDF, s->ctx)) &&
+           CVodeSetErrHandlerFn(s->cv, cv_messages, s) == 0;
   if (!ok) {
     fem_rom_sim_destroy(&s);
     return hb_fail(err, HB_ERR_MEM, "fem_rom_sim: cannot create the CVODE solver");
@@ -706,10 +1180,10 @@ static int callback_error(fem_rom_sim *s, hb_error *err) {
   return s->cb_err.code < 0 ? s->cb_err.code : HB_ERR_NUMERIC;
 }
 
-int fem_rom_sim_start(fem_rom_sim *s, double t0, double temp0_k, hb_error *err) {
+static int sim_start(fem_rom_sim *s, double t0, double temp0_k, hb_error *err) {
   const fem_rom *m = s->m;
   double *y = N_VGetArrayPointer(s->y), ymax = 0;
-  for (int i = 0; i < m->r; i++) y[i] = m->e[i] * temp0_k, ymax = fmax(ymax, fabs(y[i]));
+  for (int i = 0; i < s->r; i++) y[i] = m->e[i] * temp0_k, ymax = fmax(ymax, fabs(y[i]));
   s->failed = 0;
   memset(&s->cb_err, 0, sizeof s->cb_err);
   if (eval_at(s, t0, y) < 0) return callback_error(s, err);
@@ -726,20 +1200,41 @@ int fem_rom_sim_start(fem_rom_sim *s, double t0, double temp0_k, hb_error *err) 
   return HB_OK;
 }
 
+int fem_rom_sim_start(fem_rom_sim *s, double t0, double temp0_k, hb_error *err) {
+  int nt = blas_one_thread();
+  int rc = sim_start(s, t0, temp0_k, err);
+  blas_restore(nt);
+  return rc;
+}
+
+int fem_rom_sim_stop_at(fem_rom_sim *s, double t_s, hb_error *err) {
+  if (CVodeSetStopTime(s->cv, t_s))
+    return hb_fail(err, HB_ERR_VALUE, "fem_rom_sim: stop time %.0f s behind the integration: %s",
+                   t_s, s->cv_msg);
+  return HB_OK;
+}
+
 int fem_rom_sim_advance(fem_rom_sim *s, double t1, hb_error *err) {
   double tret = 0;
-  int flag = CVode(s->cv, t1, s->y, &tret, CV_NORMAL);
+  int nt = blas_one_thread(), flag;
+  /* CVODE returns a stop time reached at an earlier tout at the next call, with no step */
+  do flag = CVode(s->cv, t1, s->y, &tret, CV_NORMAL);
+  while (flag == CV_TSTOP_RETURN && tret < t1 && !s->failed);
+  blas_restore(nt);
+
   if (s->failed) return callback_error(s, err);
   if (flag < 0)
-    return hb_fail(err, HB_ERR_NUMERIC, "fem_rom_sim: CVODE failed at t = %.0f s (flag %d)", tret,
-                   flag);
+    return hb_fail(err, HB_ERR_NUMERIC, "fem_rom_sim: CVODE failed at t = %.0f s (flag %d): %s",
+                   tret, flag, s->cv_msg);
   return HB_OK;
 }
 
 void fem_rom_sim_outputs(const fem_rom_sim *s, double *z) {
   const fem_rom *m = s->m;
-  cblas_dgemv(CblasRowMajor, CblasNoTrans, m->nc, m->r, 1, m->c, m->r, N_VGetArrayPointer(s->y),
-              1, 0, z, 1);
+  int nt = blas_one_thread();
+  cblas_dgemv(CblasRowMajor, CblasNoTrans, m->nc, s->r, 1, m->c, m->r, N_VGetArrayPointer(s->y), 1,
+              0, z, 1);
+  blas_restore(nt);
 }
 
 void fem_rom_sim_get_stats(const fem_rom_sim *s, fem_rom_sim_stats *st) {
@@ -748,5 +1243,10 @@ void fem_rom_sim_get_stats(const fem_rom_sim *s, fem_rom_sim_stats *st) {
   if (CVodeGetNumSteps(s->cv, &v) == 0) st->steps = v;
   if (CVodeGetNumRhsEvals(s->cv, &v) == 0) st->rhs = v;
   if (CVodeGetNumJacEvals(s->cv, &v) == 0) st->jacobians = v;
+  if (CVodeGetNumLinSolvSetups(s->cv, &v) == 0) st->setups = v;
+  if (CVodeGetNumErrTestFails(s->cv, &v) == 0) st->err_test_fails = v;
+  if (CVodeGetNumNonlinSolvConvFails(s->cv, &v) == 0) st->conv_fails = v;
   st->coef_calls = s->coef_calls;
+  st->dim = s->r;
+  st->dense_terms = s->op.nd, st->factored_terms = s->op.nf, st->factored_rank = s->op.kf;
 }

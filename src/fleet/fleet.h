@@ -148,6 +148,9 @@ const char *fleet_rec_meta_key(const fleet_rec *r, int i, const char **value);
  *   max_bridge_s = 600      speed/ambient gaps up to this long are bridged linearly; inside
  *                           longer ones the simulated sensors are NaN (unusable)
  *   service_day = ../loads/profiles/service_day.csv   the day `hotbox synth` varies
+ *   rom_tol_k = 0.05        the sensor is simulated on the smallest leading sub-basis of the
+ *                           ROM whose error estimate on every sensor node is within this
+ *                           (0: the whole basis)
  * Only [train] is read here, and its keys are checked (an unknown one is an error). */
 
 /* Until the motor car's own dynamics land, a motor car is the trailer model with a heavier
@@ -258,6 +261,8 @@ int fleet_train_has_type(const fleet_train *t, fleet_car_type type);
 const fleet_rec *fleet_train_rec(const fleet_train *t);
 const fleet_train_cfg *fleet_train_config(const fleet_train *t);
 const run_rom *fleet_train_rom(const fleet_train *t);
+/* Basis vectors the sensors are simulated on ([train] rom_tol_k). */
+int fleet_train_dim(const fleet_train *t);
 /* The run_case of a car type (NULL if absent): for reading its parameters; its calibration is
  * set from the train's at every simulation. */
 run_case *fleet_train_case(fleet_train *t, fleet_car_type type);
@@ -292,7 +297,7 @@ void fleet_train_bridge_print(const fleet_train *t, FILE *f, int max_lines);
  * scale. The standard errors come from (J'J)^-1 with the samples weighted at their effective
  * number (the residuals' lag-1 correlation). */
 typedef struct fleet_calib_opts {
-  double train_days;        /* days fitted, from the first sample; 0: half the record, >= 1 */
+  double train_days;        /* days fitted from the first sample; 0: half the record, 1..7 */
   double friction_prior_sd; /* a bearing's ln friction factor ~ N(0, sd^2) (default 0.03) */
   double offset_prior_sd_k; /* a mounting offset ~ N(0, sd^2) (default 0.5 K) */
   int max_iter;             /* Levenberg-Marquardt iterations per pass (default 25) */

@@ -34,6 +34,7 @@ struct fleet_train_cfg {
   const char *car_ptr[FLEET_MAX_CAR_TYPES];
   fleet_car_type car_type[FLEET_MAX_CAR_TYPES];
   double max_bridge_s;
+  double rom_tol_k;
   char service_day[4200];
 };
 
@@ -146,6 +147,7 @@ static int read_train(hb_cfg *c, fleet_train_cfg *t, hb_error *err) {
   HB_CALL(read_type_sets(c, FLEET_MOTOR, err, t));
   HB_CALL(read_cars(c, t, err));
   HB_CALL(hb_cfg_double(c, "train", "max_bridge_s", 0, 600, 0, 1e7, &t->max_bridge_s, err));
+  HB_CALL(hb_cfg_double(c, "train", "rom_tol_k", 0, 0.05, 0, 10, &t->rom_tol_k, err));
   const char *sd;
   HB_CALL(
       hb_cfg_string(c, "train", "service_day", 0, "../loads/profiles/service_day.csv", &sd, err));
@@ -263,6 +265,7 @@ struct fleet_train {
   run_rom *rom;
   int nprobe; /* the ROM's observation nodes */
   int probe_idx[FLEET_MAX_SENSOR_PROBES];
+  int dim; /* leading basis vectors integrated ([train] rom_tol_k on the sensor nodes) */
   long n;
   double *speed_m_s, *ambient_k; /* bridged */
   unsigned char *usable;
@@ -363,6 +366,24 @@ static int prepare_type(fleet_train *t, fleet_car_type ty, FILE *log, hb_error *
   return rc < 0 ? hb_error_prefix(err, "%s cars", type_name(ty)) : HB_OK;
 }
 
+/* The smallest leading sub-basis whose error estimate on every sensor node is within
+ * [train] rom_tol_k (0: the whole basis): a sensor far from the contacts needs fewer vectors
+ * than the model's worst node. */
+static int sensor_dim(fleet_train *t, const run_case *rc, FILE *log, hb_error *err) {
+  t->dim = 0;
+  if (!(t->cfg->rom_tol_k > 0)) return HB_OK;
+  const char *names[FLEET_MAX_SENSOR_PROBES];
+  for (int j = 0; j < t->cfg->n_probe; j++) names[j] = t->cfg->probe[j];
+  double est = 0;
+  HB_CALL(run_rom_dim_for_probes(t->rom, rc, t->cfg->n_probe, names, t->cfg->rom_tol_k, &t->dim,
+                                 &est, err));
+  if (log)
+    fprintf(log, "train: the sensor on %d of %d basis vectors (estimate %.3f K, [train] "
+            "rom_tol_k %.3g K)\n", t->dim, fem_rom_dim(run_rom_model(t->rom)), est,
+            t->cfg->rom_tol_k);
+  return HB_OK;
+}
+
 static int build(fleet_train *t, const char *case_path, int nset, const char *const *sets,
                  FILE *log, hb_error *err) {
   HB_CALL(fleet_train_cfg_load(case_path, nset, sets, &t->cfg, err));
@@ -385,6 +406,7 @@ static int build(fleet_train *t, const char *case_path, int nset, const char *co
             run_rom_path(t->rom)[0] ? run_rom_path(t->rom) : "(not stored)",
             run_rom_from_cache(t->rom) ? "loaded" : "built", run_rom_time_s(t->rom));
   t->nprobe = run_rom_num_probes(t->rom);
+  HB_CALL(sensor_dim(t, t->rc[rom_type], log, err));
   for (int ty = 0; ty < NTYPE; ty++)
     if (present[ty]) HB_CALL(prepare_type(t, (fleet_car_type)ty, log, err));
   t->probe_k = hb_calloc((size_t)t->n * (size_t)t->nprobe, sizeof *t->probe_k, err);
@@ -434,7 +456,8 @@ static int simulate_type(fleet_train *t, fleet_car_type ty, double fm, long n, d
                         .t_s = fleet_rec_time_s(t->rec),
                         .speed_m_s = t->speed_m_s,
                         .ambient_k = t->ambient_k,
-                        .friction_mult = fm};
+                        .friction_mult = fm,
+                        .dim = t->dim};
   HB_CALL(run_rom_simulate(rc, t->rom, &ser, t->probe_k, NULL, NULL, err));
   const int np = t->cfg->n_probe;
   for (long i = 0; i < n; i++) {
@@ -502,6 +525,9 @@ int fleet_train_has_type(const fleet_train *t, fleet_car_type ty) {
 const fleet_rec *fleet_train_rec(const fleet_train *t) { return t->rec; }
 const fleet_train_cfg *fleet_train_config(const fleet_train *t) { return t->cfg; }
 const run_rom *fleet_train_rom(const fleet_train *t) { return t->rom; }
+int fleet_train_dim(const fleet_train *t) {
+  return t->dim ? t->dim : fem_rom_dim(run_rom_model(t->rom));
+}
 run_case *fleet_train_case(fleet_train *t, fleet_car_type ty) {
   return fleet_train_has_type(t, ty) ? t->rc[ty] : NULL;
 }

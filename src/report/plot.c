@@ -965,7 +965,7 @@ static int check_history(int n, const double *t_s, int nseries, const char *cons
     char what[160];
     if (!temp_k[k]) return hb_fail(err, HB_ERR_VALUE, "plot history: temp_k[%d] (%s) is NULL", k, names[k]);
     snprintf(what, sizeof what, "plot history: temp_k (%s)", names[k]);
-    HB_CALL(check_finite(temp_k[k], n, what, err));
+    HB_CALL(check_finite_or_nan(temp_k[k], n, what, err)); /* NaN: a missing sample */
   }
   if (speed_kmh) HB_CALL(check_finite(speed_kmh, n, "plot history: speed_kmh", err));
   return HB_OK;

@@ -124,8 +124,8 @@ int rep_plot_section(const char *path, const mesh *m, const double *temp_k,
                      const rep_section *s, const rep_plot_opts *opts, hb_error *err);
 
 /* Histories against time: nseries temperatures temp_k[k][0..n-1] named names[k] (left axis,
- * °C) and, when speed_kmh is not NULL, the speed (right axis, km/h, grey area); t_s
- * increasing; legend above the plot area. */
+ * °C; NaN: a missing sample, which breaks the line) and, when speed_kmh is not NULL, the speed
+ * (right axis, km/h, grey area); t_s increasing; legend above the plot area. */
 int rep_plot_history(const char *path, int n, const double *t_s, int nseries,
                      const char *const *names, const double *const *temp_k,
                      const double *speed_kmh, const rep_plot_opts *opts, hb_error *err);

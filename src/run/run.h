@@ -217,6 +217,12 @@ int run_rom_from_cache(const run_rom *rom);
 double run_rom_time_s(const run_rom *rom); /* build or load */
 const char *run_rom_path(const run_rom *rom);
 int run_rom_num_probes(const run_rom *rom); /* = case_num_probes, in its order */
+/* The smallest leading sub-basis whose error estimate (fem_rom_dim_for) is <= tol_k for every
+ * named observation node (rc's probe names; the model's outputs 0..nprobe-1 are the probes in
+ * the case's order): *dim for run_rom_series.dim, its estimate in *est_k (may be NULL). A mean
+ * of those nodes (a sensor) is within the same estimate. HB_ERR_VALUE on an unknown name. */
+int run_rom_dim_for_probes(const run_rom *rom, const run_case *rc, int n, const char *const *names,
+                           double tol_k, int *dim, double *est_k, hb_error *err);
 
 /* A series to simulate: n samples at increasing t_s with speed and ambient (no gaps: the
  * caller bridges them), optional extra heat inputs per sample (NULL: none) and a multiplier
@@ -227,9 +233,11 @@ typedef struct run_rom_series {
   const double *extra_w[RUN_ROM_NEXTRA];
   double friction_mult;
   double rtol; /* CVODE; 0: 1e-6 */
+  int dim;     /* leading basis vectors (run_rom_dim_for_probes); 0: all */
 } run_rom_series;
 /* From the uniform field at the first ambient: probe_k (n x nprobe, may be NULL) and the
- * friction power (n, may be NULL) at every sample. Uses rc's loads over speed (built at the
+ * friction power (n, may be NULL) at every sample. The integration stops at every sample where
+ * an input changes slope (fem_rom_sim_stop_at). Uses rc's loads over speed (built at the
  * first call: dynamics runs or the cache) and its friction and film parameters as they are
  * (run_case_set_calibration). */
 int run_rom_simulate(run_case *rc, const run_rom *rom, const run_rom_series *s, double *probe_k,

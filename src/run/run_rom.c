@@ -10,7 +10,7 @@
 
 #include "run/run_impl.h"
 
-#define ROM_VERSION 2
+#define ROM_VERSION 3
 
 /* Terms (coefficients theta): the films to fixed sinks, the cavity films by role, the
  * interior films by surface, the contact pairs by row and contact. */
@@ -449,6 +449,31 @@ double run_rom_time_s(const run_rom *rr) { return rr->t_build_s; }
 const char *run_rom_path(const run_rom *rr) { return rr->path; }
 int run_rom_num_probes(const run_rom *rr) { return rr->nprobe; }
 
+int run_rom_dim_for_probes(const run_rom *rr, const run_case *rc, int n, const char *const *names,
+                           double tol_k, int *dim, double *est_k, hb_error *err) {
+  const case_def *cd = rc->thermal;
+  if (n < 1) return hb_fail(err, HB_ERR_VALUE, "run_rom_dim_for_probes: no observation node");
+  if (case_num_probes(cd) != rr->nprobe)
+    return hb_fail(err, HB_ERR_VALUE,
+                   "run_rom_dim_for_probes: the case has %d observation "
+                   "nodes, the model %d",
+                   case_num_probes(cd), rr->nprobe);
+  int *idx = hb_calloc((size_t)n, sizeof *idx, err);
+  if (!idx) return HB_ERR_MEM;
+  int r = HB_OK;
+  for (int j = 0; j < n && r == HB_OK; j++) {
+    idx[j] = -1;
+    for (int i = 0; i < rr->nprobe; i++)
+      if (!strcmp(case_probes(cd)[i].name, names[j])) idx[j] = i;
+    if (idx[j] < 0)
+      r = hb_fail(err, HB_ERR_VALUE, "run_rom_dim_for_probes: no observation node '%s' in %s",
+                  names[j], case_name(cd));
+  }
+  if (r == HB_OK) r = fem_rom_dim_for(rr->rom, n, idx, tol_k, dim, est_k, err);
+  free(idx);
+  return r;
+}
+
 /* ---- simulation ----------------------------------------------------------------------------- */
 
 static int contact_table(run_case *rc, const run_speed_table *tab, run_contact_table *ct,
@@ -504,6 +529,27 @@ static int sim_coef(double t, const double *z, double *th, double *u, void *user
   return coeffs_at(c->rc, c->rr, c->tab, v, ta, z, c->mult, extra, th, u, &c->power_w, err);
 }
 
+/* 1 when an input changes slope at sample i: the middle value off the chord of its neighbours
+ * (beyond rounding). The coefficients have a kink there. */
+static int series_kink(const run_rom_series *s, long i) {
+  const double *x[2 + RUN_ROM_NEXTRA] = {s->speed_m_s, s->ambient_k};
+  for (int j = 0; j < RUN_ROM_NEXTRA; j++) x[2 + j] = s->extra_w[j];
+  double d0 = s->t_s[i] - s->t_s[i - 1], d1 = s->t_s[i + 1] - s->t_s[i];
+  for (int j = 0; j < 2 + RUN_ROM_NEXTRA; j++) {
+    if (!x[j]) continue;
+    double a = x[j][i - 1], b = x[j][i], c = x[j][i + 1];
+    double scale = fmax(fmax(fabs(a), fabs(b)), fmax(fabs(c), 1));
+    if (fabs(b - (a * d1 + c * d0) / (d0 + d1)) > 1e-12 * scale) return 1;
+  }
+  return 0;
+}
+
+/* The first kink at or after sample i (0 < i), n - 1 (the end) when none. */
+static long next_kink(const run_rom_series *s, long i) {
+  while (i < s->n - 1 && !series_kink(s, i)) i++;
+  return i;
+}
+
 int run_rom_simulate(run_case *rc, const run_rom *rr, const run_rom_series *s, double *probe_k,
                      double *power_w, fem_rom_sim_stats *st, hb_error *err) {
   if (s->n < 1) return hb_fail(err, HB_ERR_VALUE, "run_rom_simulate: no samples");
@@ -528,10 +574,16 @@ int run_rom_simulate(run_case *rc, const run_rom *rr, const run_rom_series *s, d
   fem_rom_sim *sim = NULL;
   int r = z && th && u ? HB_OK : HB_ERR_MEM;
   rc->ctab = rc->ctab_own;
-  if (r == HB_OK) r = fem_rom_sim_create(rr->rom, s->rtol, sim_coef, &c, &sim, err);
+  fem_rom_sim_opts so = {.rtol = s->rtol, .dim = s->dim};
+  if (r == HB_OK) r = fem_rom_sim_create(rr->rom, &so, sim_coef, &c, &sim, err);
   if (r == HB_OK) r = fem_rom_sim_start(sim, s->t_s[0], s->ambient_k[0], err);
+  /* the integration stops at each kink of the inputs, each set when the one before is reached */
+  long kink = s->n > 1 ? next_kink(s, 1) : 0;
+  if (r == HB_OK && kink > 0 && kink < s->n - 1) r = fem_rom_sim_stop_at(sim, s->t_s[kink], err);
   for (long i = 0; r == HB_OK && i < s->n; i++) {
     if (i > 0) r = fem_rom_sim_advance(sim, s->t_s[i], err);
+    if (r == HB_OK && i > 0 && i == kink && (kink = next_kink(s, i + 1)) < s->n - 1)
+      r = fem_rom_sim_stop_at(sim, s->t_s[kink], err);
     if (r < 0) break;
     fem_rom_sim_outputs(sim, z);
     if (probe_k) memcpy(probe_k + (size_t)i * rr->nprobe, z, (size_t)rr->nprobe * sizeof *z);
