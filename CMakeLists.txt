@@ -83,7 +83,9 @@ foreach(src ${HOTBOX_TESTS})
     ENVIRONMENT "HOTBOX=$<TARGET_FILE:hotbox>;HOTBOX_SRC=${CMAKE_SOURCE_DIR};HOTBOX_BUILD=${CMAKE_BINARY_DIR}")
 endforeach()
 # The fleet tests share the ROM stored in fleet-test-cache: built by the first, loaded by the rest
-set_tests_properties(test_fleet_synth PROPERTIES RESOURCE_LOCK fleet_cache)
+set_tests_properties(test_fleet_synth test_fleet_compare PROPERTIES RESOURCE_LOCK fleet_cache)
+# seven calibrations of 15-35 ROM simulations each (about 10 min; 13 on a loaded machine)
+set_tests_properties(test_fleet_compare PROPERTIES TIMEOUT 1800)
 # Shell-level tests of the command-line program: tests/cli_*.sh
 file(GLOB HOTBOX_CLI_TESTS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/cli_*.sh)
 foreach(src ${HOTBOX_CLI_TESTS})

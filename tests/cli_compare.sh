@@ -6,11 +6,6 @@
 # and mismatches on synthetic recordings) is tests/test_fleet_compare.c and
 # tests/test_diag_compare.c.
 set -u
-HOTBOX=${HOTBOX:?set by ctest}
-SRC=${HOTBOX_SRC:-$(cd "$(dirname "$0")/.." && pwd)}
-CASE=$SRC/cases/default.ini
-T=$(mktemp -d)
-trap 'rm -rf "$T"' EXIT
 . "$(dirname "$0")/testlib.sh"
 S=(--set case.mesh_level=coarse --set "heat.cache_dir=$T/cache" --quiet)
 O=(--out "$T/o")

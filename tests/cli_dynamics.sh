@@ -4,13 +4,9 @@
 # the peak force), Ctrl-C keeping what was computed, and bad input exiting non-zero with a
 # message naming file:line or --set and the key, writing no output.
 set -u
-HOTBOX=${HOTBOX:?set by ctest}
-SRC=${HOTBOX_SRC:-$(cd "$(dirname "$0")/.." && pwd)}
-CASE=$SRC/cases/dynamics.ini
-VEH=$SRC/loads/vehicles/trailer.ini
-T=$(mktemp -d)
-trap 'rm -rf "$T"' EXIT
 . "$(dirname "$0")/testlib.sh"
+VEH=$SRC/loads/vehicles/trailer.ini
+CASE=$SRC/cases/dynamics.ini
 num() { jq -r "$1" "$2"; }                      # jq path, file
 within() { awk -v a="$1" -v b="$2" -v t="$3" 'BEGIN { d = (a - b) / b; exit !((d < 0 ? -d : d) <= t) }'; }
 

@@ -9,11 +9,6 @@
 # (1e-4); Ctrl-C then --resume reproduces the uninterrupted history (0.01 K); bad input
 # fails naming the problem.
 set -u
-HOTBOX=${HOTBOX:?set by ctest}
-SRC=${HOTBOX_SRC:-$(cd "$(dirname "$0")/.." && pwd)}
-CASE=$SRC/cases/default.ini
-T=$(mktemp -d)
-trap 'rm -rf "$T"' EXIT
 . "$(dirname "$0")/testlib.sh"
 num() { jq -r "$1" "$2/summary.json"; }
 node() { awk -F, -v k="$2" '$1==k{print $6}' "$1/nodes.csv"; }

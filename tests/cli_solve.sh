@@ -3,9 +3,6 @@
 # and every kind of bad input exits non-zero with a message naming the problem, writing
 # no output.
 set -u
-HOTBOX=${HOTBOX:?set by ctest}
-T=$(mktemp -d)
-trap 'rm -rf "$T"' EXIT
 . "$(dirname "$0")/testlib.sh"
 
 "$HOTBOX" --version | grep -q "BLAS:.*OpenBLAS" && ok "--version names OpenBLAS" || bad "--version BLAS"

@@ -6,11 +6,6 @@
 # temperature printed to 1e-9 K) and never recomputes a finished case; bad --vary specs
 # fail before any case runs, naming the problem.
 set -u
-HOTBOX=${HOTBOX:?set by ctest}
-SRC=${HOTBOX_SRC:-$(cd "$(dirname "$0")/.." && pwd)}
-CASE=$SRC/cases/default.ini
-T=$(mktemp -d)
-trap 'rm -rf "$T"' EXIT
 . "$(dirname "$0")/testlib.sh"
 B=(--set case.mesh_level=coarse --set run.distance_m=30 --set run.run_in_m=10
    --set "heat.cache_dir=$T/cache" --quiet)

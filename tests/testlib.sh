@@ -1,5 +1,12 @@
-# Shared by the command-line tests (tests/cli_*.sh): pass/fail counters and the check that
-# bad input fails, names the problem and writes none of the given output files.
+# Shared by the command-line tests (tests/cli_*.sh): the program under test ($HOTBOX, set by
+# ctest), the source tree ($SRC), the default case ($CASE, a test may change it), a scratch
+# directory $T removed at exit, pass/fail counters and the check that bad input fails, names
+# the problem and writes none of the given output files. Sourced after `set -u`.
+HOTBOX=${HOTBOX:?set by ctest}
+SRC=${HOTBOX_SRC:-$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)}
+CASE=$SRC/cases/default.ini
+T=$(mktemp -d)
+trap 'rm -rf "$T"' EXIT
 fails=0
 ok() { echo "ok   $*"; }
 bad() { echo "FAIL $*"; fails=$((fails + 1)); }

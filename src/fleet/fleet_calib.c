@@ -36,7 +36,6 @@
 #define FD_STEP 0.02     /* step in ln eta, ln f for the Jacobian's simulated columns */
 #define SIGMA0_K 0.3     /* first-pass residual scale: the sensor noise of seed 000 §4 */
 #define PHI_MAX 0.99     /* cap of the residual lag-1 correlation in the weight */
-#define REWEIGHT 0.2   /* a second pass when the data weight changes by more than this */
 #define CONV_STEP 1e-3 /* convergence: a step in ln eta and ln f below this */
 #define NCACHE 8         /* simulations kept per type (the fit revisits points) */
 #define DAY_S 86400.0
@@ -366,18 +365,15 @@ static int fit_type(fleet_calib *cal, fleet_train *t, fleet_car_type ty, const f
     rc = set_sensitivity(&c, x);
   }
   if (rc == HB_OK) rc = run_pass(&c, x, o->max_iter, &iters, &st, cov, fres);
-  int pass2 = 0;
   if (rc == HB_OK) {
+    /* the second pass: the data weight from the residuals, and S at pass 1's estimate (from
+     * the simulations of its last Jacobian: no new one; a bearing's factor fitted with S of
+     * the starting point would be off by the change of S, e.g. 20 % of its 3 %) */
     residual_stats(&c, fres, &sigma, &phi);
-    double w = 1 / (sigma * sqrt((1 + phi) / (1 - phi)));
-    /* the second pass only when the weight moves by more than REWEIGHT (else the covariance
-     * is rescaled: the estimates would not move beyond their tolerance) */
-    pass2 = fabs(w / c.w - 1) > REWEIGHT;
-    if (!pass2) gsl_matrix_scale(cov, (c.w / w) * (c.w / w));
-    c.w = w;
-    if (pass2) rc = set_sensitivity(&c, x);
+    c.w = 1 / (sigma * sqrt((1 + phi) / (1 - phi)));
+    rc = set_sensitivity(&c, x);
   }
-  if (rc == HB_OK && pass2) rc = run_pass(&c, x, o->max_iter, &it2, &st, cov, fres);
+  if (rc == HB_OK) rc = run_pass(&c, x, o->max_iter, &it2, &st, cov, fres);
   if (rc == HB_OK) {
     residual_stats(&c, fres, &sigma, &phi);
     fill_type_result(cal, &c, x, cov, sigma, phi, iters + it2, st);

@@ -1,0 +1,84 @@
+#!/usr/bin/env bash
+# hotbox compare end to end (issue 11, "Benchmark"): a 16-sensor, 30-day recording at 1-minute
+# sampling (hotbox synth, default train M01 + T01, 4 wheelsets each) through
+# `hotbox compare` (read, ROM load, calibration, analysis, outputs) with the ROM already
+# built (its build timed once, apart): wall time and peak memory, medians of RUNS runs. Then
+# the ROM against the full coupled transient on one service day (loads/profiles/service_day.csv,
+# the same mesh): the speed-up. Not a test. Writes results/bench/compare.md.
+#   tests/bench/compare.sh                     (LEVEL=coarse DAYS=30 RUNS=3 FULL=1)
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+BUILD=${BUILD:-build}
+RUNS=${RUNS:-3}
+LEVEL=${LEVEL:-coarse}
+DAYS=${DAYS:-30}
+FULL=${FULL:-1}
+case $BUILD in /*) HB=$BUILD/hotbox ;; *) HB=$(pwd)/$BUILD/hotbox ;; esac
+cmake --build "$BUILD" -j"$(nproc)" --target hotbox >/dev/null
+W=${WORK:-$(mktemp -d)}
+mkdir -p "$W"
+S=(--set "case.mesh_level=$LEVEL" --set "heat.cache_dir=$W/cache")
+median() { sort -g | awk '{a[NR]=$1} END{print (NR%2 ? a[(NR+1)/2] : (a[NR/2]+a[NR/2+1])/2)}'; }
+now() { date +%s.%N; }
+since() { awk -v a="$1" -v b="$(now)" 'BEGIN{printf "%.2f", b-a}'; }
+# the ROM's build (and the dynamics tables), timed once
+t0=$(now)
+"$HB" rom cases/default.ini "${S[@]}" --profile loads/profiles/service_day.csv --out "$W/rom" --quiet
+t_build=$(since "$t0")
+rom_sim=$(jq .simulate_s "$W/rom/summary.json")
+rom_dim=$(jq .dim "$W/rom/summary.json")
+# the recording
+t0=$(now)
+[ -f "$W/rec.csv" ] || "$HB" synth cases/default.ini "${S[@]}" --days "$DAYS" --seed 1 --out "$W/rec.csv" --quiet
+t_synth=$(since "$t0")
+for i in $(seq "$RUNS"); do
+  /usr/bin/time -f "%e %M" -o "$W/time$i" "$HB" compare cases/default.ini "${S[@]}" \
+    --recordings "$W/rec.csv" --out "$W/cmp$i" --quiet || [ $? -eq 4 ]
+  cut -d' ' -f1 "$W/time$i" >> "$W/wall.times"
+  awk '{printf "%.0f\n", $2/1024}' "$W/time$i" >> "$W/rss.mb"
+done
+wall=$(median < "$W/wall.times"); rss=$(median < "$W/rss.mb")
+j="$W/cmp1/compare.json"
+# the full transient over the same day
+full="not run (FULL=0)"
+if [ "$FULL" = 1 ]; then
+  t0=$(now)
+  "$HB" transient cases/default.ini "${S[@]}" --profile loads/profiles/service_day.csv --out "$W/full" --quiet
+  full=$(since "$t0")
+  "$HB" rom cases/default.ini "${S[@]}" --profile loads/profiles/service_day.csv --compare "$W/full/history.csv" --out "$W/romcmp" --quiet
+fi
+out=results/bench/compare.md
+mkdir -p results/bench
+{
+  echo "# hotbox compare: benchmark"
+  echo
+  echo "Machine: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //'), $(nproc) cores; $(date -u +%Y-%m-%d)."
+  echo "Command: \`tests/bench/compare.sh\` (LEVEL=$LEVEL DAYS=$DAYS RUNS=$RUNS), commit $(git rev-parse --short HEAD)."
+  echo
+  echo "## End to end: $(jq ".sensors | length" "$j") sensors x $(jq .days "$j" | xargs printf '%.1f') days ($(jq .samples "$j") samples each)"
+  echo
+  echo "| step | seconds |"
+  echo "|---|---|"
+  echo "| ROM build (once; with the dynamics tables) | $t_build |"
+  echo "| synth of the recording (once) | $t_synth |"
+  echo "| **compare, ROM loaded: wall, median of $RUNS** | **$wall** ($(tr '\n' ' ' < "$W/wall.times")) |"
+  for k in read train_and_rom calibration analysis; do
+    echo "| of which $k (run 1) | $(jq ".timings_s.$k" "$j" | xargs printf '%.2f') |"
+  done
+  echo
+  echo "Peak memory (max RSS, median): $rss MB. ROM: $rom_dim vectors, the sensors on $(jq .rom.dim "$j") of them. Simulations in the calibration:"
+  echo "motor $(jq .calibration.motor.simulations "$j"), trailer $(jq .calibration.trailer.simulations "$j");"
+  echo "mismatches found: $(jq '.mismatches | length' "$j") (null data)."
+  echo
+  echo "## ROM against the full transient, one service day ($LEVEL mesh)"
+  echo
+  echo "| model | seconds |"
+  echo "|---|---|"
+  echo "| full coupled transient (\`hotbox transient\`) | $full |"
+  echo "| ROM (\`hotbox rom\`, loaded) | $rom_sim |"
+  if [ "$FULL" = 1 ]; then
+    echo
+    echo "Speed-up: $(awk -v a="$full" -v b="$rom_sim" 'BEGIN{printf "%.0f", a/b}')x; largest |ROM - full| over the day at any node: $(jq .against_full.max_abs_error_k "$W/romcmp/summary.json" 2>/dev/null || echo n/a) K."
+  fi
+} > "$out"
+echo "wrote $out"
