@@ -189,7 +189,7 @@ static const char USAGE_COMPARE[] =
     "options:\n"
     "  --recordings REC.csv  the recording (required)\n"
     "  --train-days D        days fitted from the start (default: half the record, 1 to 7)\n"
-    "  --out DIR             default results/<case>/compare\n"
+    "  --out DIR             default <[case] output, else results/<case>>/compare\n"
     "  --set, --quiet        as for run\n"
     "exit status: 0 no mismatch, 4 mismatches found (results written), 1 error, 2 usage\n";
 
@@ -1380,16 +1380,9 @@ static int cmd_compare(const cli *a) {
   if (diag_compare_run(&in, &dopt, &cmp, &err) < 0) goto done;
   ta = hb_time_s();
   char dir[4200];
-  if (a->out)
-    snprintf(dir, sizeof dir, "%s", a->out);
-  else {
-    char name[256];
-    const char *b = strrchr(a->positional, '/');
-    snprintf(name, sizeof name, "%s", b ? b + 1 : a->positional);
-    char *dot = strrchr(name, '.');
-    if (dot) *dot = 0;
-    snprintf(dir, sizeof dir, "results/%s/compare", name);
-  }
+  fleet_car_type ty = fleet_train_has_type(t, FLEET_TRAILER) ? FLEET_TRAILER : FLEET_MOTOR;
+  snprintf(dir, sizeof dir, "%s/compare", run_case_output_dir(fleet_train_case(t, ty)));
+  if (a->out) snprintf(dir, sizeof dir, "%s", a->out);
   const run_rom *rom = fleet_train_rom(t);
   diag_compare_result res = {.case_path = a->positional,
                              .rec_path = a->recordings,

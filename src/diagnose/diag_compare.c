@@ -254,7 +254,7 @@ static int peer_contrast(diag_compare *c, const fleet_rec *rec, int s, int kind,
 /* ---- mismatch search ----------------------------------------------------------------------- */
 
 typedef struct best {
-  double score;
+  double score, red; /* score = red (the reduction of the sum of squares) x members */
   int g, sig;
   long tau, tau_lo, tau_hi; /* the best onset and the span of equally good ones */
 } best;
@@ -302,8 +302,8 @@ static void scan_onsets(const diag_compare *c, const double *m, int sig, long mi
   onset_best o = {.top = -1, .tau = -1};
   each_onset(c, m, sig, min_post, keep_best, &o);
   if (o.tau >= 0 && weight * o.top > b->score)
-    *b = (best){.score = weight * o.top, .g = g, .sig = sig, .tau = o.tau, .tau_lo = o.tau,
-                .tau_hi = o.tau};
+    *b = (best){.score = weight * o.top, .red = o.top, .g = g, .sig = sig, .tau = o.tau,
+                .tau_lo = o.tau, .tau_hi = o.tau};
 }
 
 /* The onsets whose fit is within `band` of the best: a profile-likelihood confidence set,
@@ -417,9 +417,7 @@ static void onset_interval(const diag_compare *c, const double *m, best *b, long
   diag_summary su;
   hb_error e2;
   double lrv = diag_summary_compute(z, n, &su, &e2) == HB_OK ? su.lrv : 0;
-  onset_best o = {.top = -1, .tau = -1};
-  each_onset(c, m, b->sig, min_post, keep_best, &o);
-  onset_span sp = {.floor = o.top - 3.84 * lrv, .lo = -1, .hi = -1};
+  onset_span sp = {.floor = b->red - 3.84 * lrv, .lo = -1, .hi = -1};
   each_onset(c, m, b->sig, min_post, keep_span, &sp);
   if (sp.lo >= 0) b->tau_lo = sp.lo, b->tau_hi = sp.hi;
 }

@@ -31,6 +31,7 @@
 #include <gsl/gsl_multifit_nlinear.h>
 
 #include "fleet/fleet.h"
+#include "heat/heat.h"
 
 #define NTYPE 2
 #define FD_STEP 0.02     /* step in ln eta, ln f for the Jacobian's simulated columns */
@@ -90,9 +91,17 @@ typedef struct fit_ctx {
 
 static double clampd(double x, double lo, double hi) { return x < lo ? lo : x > hi ? hi : x; }
 
-/* The bounds of run_case_set_calibration: eta in [0.5, 2.5], f in [0.5, 2]. */
+/* eta and f within the bounds of run_case_set_calibration (heat.h). */
 static void bounded(double leta, double lf, double *eta, double *f) {
-  *eta = clampd(exp(leta), 0.5, 2.5), *f = clampd(exp(lf), 0.5, 2.0);
+  *eta = clampd(exp(leta), HEAT_INSTALLATION_MIN, HEAT_INSTALLATION_MAX);
+  *f = clampd(exp(lf), HEAT_FRICTION_SCALE_MIN, HEAT_FRICTION_SCALE_MAX);
+}
+
+/* The difference steps in ln eta and ln f at (eta, f): forward, backward at an upper bound
+ * (he may be NULL). */
+static void fd_steps(double eta, double f, double *he, double *hf) {
+  if (he) *he = exp(log(eta) + FD_STEP) <= HEAT_INSTALLATION_MAX ? FD_STEP : -FD_STEP;
+  *hf = exp(log(f) + FD_STEP) <= HEAT_FRICTION_SCALE_MAX ? FD_STEP : -FD_STEP;
 }
 
 /* F at (ln eta, ln f), from the cache or simulated. */
@@ -144,11 +153,9 @@ static int fit_df(const gsl_vector *x, void *user, gsl_matrix *J) {
   fit_ctx *c = user;
   double le = gsl_vector_get(x, 0), lf = gsl_vector_get(x, 1);
   const double *F = sim_at(c, le, lf);
-  /* a step inside the bounds (backward at the upper one) */
-  double eta, f;
+  double eta, f, he, hf;
   bounded(le, lf, &eta, &f);
-  double he = exp(log(eta) + FD_STEP) <= 2.5 ? FD_STEP : -FD_STEP;
-  double hf = exp(log(f) + FD_STEP) <= 2.0 ? FD_STEP : -FD_STEP;
+  fd_steps(eta, f, &he, &hf);
   /* LRU cache of NCACHE > 3 entries: the three stay valid while fetched in turn */
   const double *Fe = F ? sim_at(c, log(eta) + he, log(f)) : NULL;
   const double *Ff = Fe ? sim_at(c, log(eta), log(f) + hf) : NULL;
@@ -174,9 +181,9 @@ static int fit_df(const gsl_vector *x, void *user, gsl_matrix *J) {
 
 /* S = dF / d ln f at x's (eta, f), by the same forward difference as the Jacobian's. */
 static int set_sensitivity(fit_ctx *c, const gsl_vector *x) {
-  double eta, f;
+  double eta, f, hf;
   bounded(gsl_vector_get(x, 0), gsl_vector_get(x, 1), &eta, &f);
-  double hf = exp(log(f) + FD_STEP) <= 2.0 ? FD_STEP : -FD_STEP;
+  fd_steps(eta, f, NULL, &hf);
   const double *F = sim_at(c, log(eta), log(f));
   const double *Ff = F ? sim_at(c, log(eta), log(f) + hf) : NULL; /* F stays valid (LRU) */
   if (!Ff) return c->err->code;
@@ -277,7 +284,8 @@ static void fill_type_result(fleet_calib *cal, fit_ctx *c, const gsl_vector *x,
   T->se_friction_scale = f * sqrt(gsl_matrix_get(cov, 1, 1));
   T->corr_inst_fscale = gsl_matrix_get(cov, 0, 1) /
                         sqrt(gsl_matrix_get(cov, 0, 0) * gsl_matrix_get(cov, 1, 1));
-  T->at_bound = eta <= 0.5 || eta >= 2.5 || f <= 0.5 || f >= 2.0;
+  T->at_bound = eta <= HEAT_INSTALLATION_MIN || eta >= HEAT_INSTALLATION_MAX ||
+                f <= HEAT_FRICTION_SCALE_MIN || f >= HEAT_FRICTION_SCALE_MAX;
   T->residual_sd_k = sigma, T->residual_phi = phi;
   T->n_sensors = ns, T->iterations = iters, T->simulations = c->sims;
   T->converged = st == GSL_SUCCESS;
@@ -306,9 +314,9 @@ static void fill_type_result(fleet_calib *cal, fit_ctx *c, const gsl_vector *x,
 /* Final series over every sample: F and S at the fitted (eta, f), then each sensor's. */
 static int fill_series(fleet_calib *cal, fit_ctx *c, const gsl_vector *x, hb_error *err) {
   long n = cal->n;
-  double eta, f;
+  double eta, f, hf;
   bounded(gsl_vector_get(x, 0), gsl_vector_get(x, 1), &eta, &f);
-  double hf = exp(log(f) + FD_STEP) <= 2.0 ? FD_STEP : -FD_STEP;
+  fd_steps(eta, f, NULL, &hf);
   double *F = hb_calloc((size_t)n, sizeof *F, err), *Ff = hb_calloc((size_t)n, sizeof *Ff, err);
   int rc = F && Ff ? HB_OK : HB_ERR_MEM;
   if (rc == HB_OK) rc = fleet_train_set_type_calibration(c->t, c->ty, eta, f * exp(hf), err);

@@ -41,6 +41,13 @@
  *     the MEAN loads of the history: paired-bearing equivalent-load factors of a 16 deg
  *     bearing, not this bearing's (heat_friction.c).
  * friction_scale multiplies the whole moment: 1 unless calibrated (bounded [0.5, 2]). */
+/* The bounds of the two calibrated parameters: [friction] friction_scale and [films]
+ * installation_factor (checked by their readers and heat_*_params_check; fitted within them
+ * by the fleet's calibration). */
+#define HEAT_FRICTION_SCALE_MIN 0.5
+#define HEAT_FRICTION_SCALE_MAX 2.0
+#define HEAT_INSTALLATION_MIN 0.5
+#define HEAT_INSTALLATION_MAX 2.5
 typedef enum heat_axial_rule {
   HEAT_AXIAL_INDUCED = 0,
   HEAT_AXIAL_NONE = 1,

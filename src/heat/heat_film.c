@@ -58,7 +58,8 @@ int heat_film_params_check(const heat_film_params *p, hb_error *err) {
                     p->air_speed_fraction >= 0 && p->air_speed_fraction <= 2, "air_speed_fraction",
                     "in [0, 2]", err));
   HB_CALL(heat_need("films", p->installation_factor,
-                    p->installation_factor >= 0.5 && p->installation_factor <= 2.5,
+                    p->installation_factor >= HEAT_INSTALLATION_MIN &&
+                        p->installation_factor <= HEAT_INSTALLATION_MAX,
                     "installation_factor", "in [0.5, 2.5]", err));
   HB_CALL(heat_need("films", p->mixed_exponent, p->mixed_exponent >= 1 && p->mixed_exponent <= 10,
                     "mixed_exponent", "in [1, 10]", err));

@@ -116,7 +116,8 @@ int heat_friction_params_check(const heat_friction_params *p, hb_error *err) {
                    (int)p->viscosity_at);
   HB_CALL(
       heat_need("friction", p->friction_scale,
-                isfinite(p->friction_scale) && p->friction_scale >= 0.5 && p->friction_scale <= 2,
+                isfinite(p->friction_scale) && p->friction_scale >= HEAT_FRICTION_SCALE_MIN &&
+                    p->friction_scale <= HEAT_FRICTION_SCALE_MAX,
                 "friction_scale", "in [0.5, 2]", err));
   HB_CALL(heat_need("friction", p->band_r1_low,
                     p->band_r1_low > 0 && p->band_r1_low <= p->band_r1_high, "band_r1_low",

@@ -59,7 +59,8 @@ int heat_friction_params_read(hb_cfg *c, const char *s, heat_friction_params *p,
   HB_CALL(read_choice(c, s, "viscosity_at", VISCOSITY_AT, 3, &nu_at, err));
   p->axial_rule = (heat_axial_rule)rule;
   p->viscosity_at = (heat_viscosity_ref)nu_at;
-  HB_CALL(get(c, s, "friction_scale", 0.5, 2, 1, &p->friction_scale, err));
+  HB_CALL(get(c, s, "friction_scale", HEAT_FRICTION_SCALE_MIN, HEAT_FRICTION_SCALE_MAX, 1,
+              &p->friction_scale, err));
   HB_CALL(get(c, s, "band_r1_low", 1e-12, 1, 1, &p->band_r1_low, err));
   HB_CALL(get(c, s, "band_r1_high", 1e-12, 1, 1, &p->band_r1_high, err));
   HB_CALL(get(c, s, "band_r2_low", 0, 1e3, 1, &p->band_r2_low, err));
@@ -99,7 +100,8 @@ int heat_film_params_read(hb_cfg *c, const char *s, heat_film_params *p, hb_erro
   HB_CALL(get(c, s, "outer_c", 0, 1e3, 1, &p->outer_c, err));
   HB_CALL(get(c, s, "outer_exp", 0, 2, 1, &p->outer_exp, err));
   HB_CALL(get(c, s, "air_speed_fraction", 0, 2, 1, &p->air_speed_fraction, err));
-  HB_CALL(get(c, s, "installation_factor", 0.5, 2.5, 1, &p->installation_factor, err));
+  HB_CALL(get(c, s, "installation_factor", HEAT_INSTALLATION_MIN, HEAT_INSTALLATION_MAX, 1,
+              &p->installation_factor, err));
   HB_CALL(get(c, s, "mixed_exponent", 1, 10, 1, &p->mixed_exponent, err));
   HB_CALL(get(c, s, "gravity_m_s2", 0, 100, 1, &p->gravity_m_s2, err));
   return prefix_section(c, s, heat_film_params_check(p, err), err);
