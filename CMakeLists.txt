@@ -46,6 +46,7 @@ find_library(SUNDIALS_DENSEMAT_LIB sundials_sunmatrixdense REQUIRED)
 find_library(GSL_LIB gsl REQUIRED)
 find_library(GSLCBLAS_LIB gslcblas REQUIRED)
 find_library(CSV_LIB csv REQUIRED)
+find_package(Threads REQUIRED) # the car types' calibrations side by side (fleet_calib.c)
 
 file(GLOB HOTBOX_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*/*.c)
 add_library(hotbox_lib STATIC ${HOTBOX_LIB_SOURCES})
@@ -57,7 +58,7 @@ target_compile_definitions(hotbox_lib PUBLIC _POSIX_C_SOURCE=200809L
 target_link_libraries(hotbox_lib PUBLIC PkgConfig::ASSIMP PkgConfig::INIH PkgConfig::PLPLOT PkgConfig::FFTW ${CHOLMOD_LIB}
                       ${SUITESPARSECONFIG_LIB} ${OPENBLAS_LIB} ${SUNDIALS_IDA_LIB}
                       ${SUNDIALS_CVODE_LIB} ${SUNDIALS_DENSE_LIB} ${SUNDIALS_DENSEMAT_LIB}
-                      ${SUNDIALS_NVECSERIAL_LIB} ${GSL_LIB} ${OPENBLAS_LIB} ${CSV_LIB} m)
+                      ${SUNDIALS_NVECSERIAL_LIB} ${GSL_LIB} ${OPENBLAS_LIB} ${CSV_LIB} Threads::Threads m)
 
 # hotbox study under mpirun (README "Studies"): optional, OpenMPI from Debian
 option(HOTBOX_MPI "build hotbox study with MPI (OpenMPI)" OFF)

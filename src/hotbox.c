@@ -1365,9 +1365,17 @@ static int cmd_compare(const cli *a) {
     goto done;
   }
   tr = hb_time_s();
-  if (fleet_train_create(a->positional, a->nset, a->sets, rec, log, &t, &err) < 0) goto done;
+  if (fleet_train_create(a->positional, a->nset, a->sets, rec, FLEET_MODEL_SENSOR, log, &t, &err) < 0) goto done;
   tt = hb_time_s();
   if (fleet_calibrate(t, &co, &cal, &err) < 0) goto done;
+  double gap_fit = 0, sm_build, sm_gap, tol_k = fleet_train_cfg_rom_tol_k(fleet_train_config(t));
+  int sm;
+  fleet_train_sensor_model(t, &sm, &sm_build, &sm_gap);
+  if (fleet_train_check_sensor_model(t, &gap_fit, &err) < 0) goto done;
+  if (log && sm)
+    fprintf(log, "train: sensor model at the fitted calibration: within %.3f K of the ROM over "
+            "the first day%s\n", gap_fit, gap_fit > tol_k ? " (more than [train] rom_tol_k: "
+            "the fit may be off by as much)" : "");
   tc = hb_time_s();
   int ns = fleet_rec_num_sensors(rec);
   if (!(sim = hb_calloc((size_t)ns, sizeof *sim, &err))) goto done;
@@ -1393,9 +1401,14 @@ static int cmd_compare(const cli *a) {
                              .rom_path = run_rom_path(rom),
                              .rom_dim = fleet_train_dim(t),
                              .rom_from_cache = run_rom_from_cache(rom),
+                             .sensor_model = sm,
+                             .sensor_gap_start_k = sm_gap,
+                             .sensor_gap_fitted_k = gap_fit,
+                             .sensor_tol_k = tol_k,
                              .time_name = {"read", "train_and_rom", "calibration", "analysis",
                                            "rom_build_or_load"},
                              .time_s = {tr - t0, tt - tr, tc - tt, ta - tc, run_rom_time_s(rom)}};
+  fleet_train_sim_stats(t, &res.sims, &res.sim_s, &res.sim_days);
   if (diag_compare_write(dir, &res, &err) < 0) goto done;
   if (!a->quiet) {
     compare_print(rec, cmp);

@@ -12,7 +12,13 @@
  *    right-hand side against the dense one, a long run at constant coefficients against the
  *    steady solution; a sub-basis of fem_rom_dim_for's rule (the smallest tabulated size
  *    within tol for the outputs asked) against the full basis, and against the truncated
- *    model of that size (the same system). */
+ *    model of that size (the same system);
+ *  - the model on a POD basis of its own trajectory (fem_rom_pod_basis, fem_rom_project):
+ *    the basis orthonormal, the singular values decreasing, the snapshots' squared distance
+ *    from the first q vectors the sum of the squared singular values beyond (the SVD's
+ *    identity, 1e-8); on all of it the same outputs as the model (a rotation: CVODE's
+ *    difference at rtol 1e-7, 1e-4 K); one vector fewer within the dim rule's 0.1 K; a uniform
+ *    field exact (steady at no flux = ambient, 1e-8 K). */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -330,6 +336,81 @@ static void check_file(const fem_rom *rom) {
   remove(path);
 }
 
+/* The bar's 2 h with the state recorded every minute (NMIN x dim). */
+static void sim_states(bar *b, const fem_rom *rom, double *states, double z[NMIN][2]) {
+  hb_error err;
+  fem_rom_sim *sim = NULL;
+  CHECK_OK(fem_rom_sim_create(rom, &(fem_rom_sim_opts){.rtol = 1e-7}, rom_coef, b, &sim, &err),
+           &err);
+  CHECK_OK(fem_rom_sim_start(sim, 0, ta_of_t(0), &err), &err);
+  CHECK_OK(fem_rom_sim_stop_at(sim, 600, &err), &err);
+  CHECK(fem_rom_sim_dim(sim) == fem_rom_dim(rom), "the whole basis integrated");
+  for (int k = 0; k < NMIN; k++) {
+    double t = 60.0 * (k + 1);
+    CHECK_OK(fem_rom_sim_advance(sim, t, &err), &err);
+    if (t == 600) CHECK_OK(fem_rom_sim_stop_at(sim, 3600, &err), &err);
+    fem_rom_sim_outputs(sim, z[k]);
+    if (states) fem_rom_sim_state(sim, states + (size_t)k * fem_rom_dim(rom));
+  }
+  fem_rom_sim_destroy(&sim);
+}
+
+static void check_pod(bar *b, const fem_rom *rom) {
+  hb_error err;
+  int r = fem_rom_dim(rom);
+  static double z_ref[NMIN][2], z[NMIN][2];
+  double *st = calloc((size_t)NMIN * r, sizeof *st), *v = calloc((size_t)r * r, sizeof *v);
+  double *sv = calloc((size_t)r, sizeof *sv);
+  sim_states(b, rom, st, z_ref);
+  CHECK_OK(fem_rom_pod_basis(rom, NMIN, st, v, sv, &err), &err);
+  double orth = 0;
+  for (int i = 0; i < r; i++)
+    for (int j = 0; j < r; j++) {
+      double d = 0;
+      for (int k = 0; k < r; k++) d += v[(size_t)i * r + k] * v[(size_t)j * r + k];
+      orth = fmax(orth, fabs(d - (i == j)));
+    }
+  CHECK_NEAR(orth, 0, 1e-10, "POD basis orthonormal: max |V'V - I|");
+  for (int j = 2; j < r; j++) CHECK(sv[j] <= sv[j - 1] * (1 + 1e-12), "singular values decrease");
+  /* all of it: the same model rotated */
+  fem_rom *all = NULL, *few = NULL;
+  CHECK_OK(fem_rom_project(rom, v, r, &all, &err), &err);
+  sim_states(b, all, NULL, z);
+  CHECK_NEAR(max_diff(z, z_ref), 0, 1e-4, "POD basis, every vector: max |dz| over 2 h (K)");
+  /* the snapshots' distance from the span of the first q vectors: the singular values beyond */
+  for (int q = 1; q < r; q++) {
+    double res = 0, tail = 0;
+    for (int k = 0; k < NMIN; k++) {
+      const double *y = st + (size_t)k * r;
+      double n2 = 0, p2 = 0;
+      for (int i = 0; i < r; i++) n2 += y[i] * y[i];
+      for (int j = 0; j < q; j++) {
+        double d = 0;
+        for (int i = 0; i < r; i++) d += v[(size_t)j * r + i] * y[i];
+        p2 += d * d;
+      }
+      res += n2 - p2;
+    }
+    for (int j = q; j < r; j++) tail += sv[j] * sv[j];
+    CHECK(fabs(res - tail) <= 1e-8 * sv[0] * sv[0], "snapshots off %d vectors: sum %.6g = tail of "
+          "sv^2 %.6g", q, res, tail);
+  }
+  /* one vector fewer: the 2 h within the 0.1 K of the dim rule's check */
+  int q = r - 1;
+  CHECK_OK(fem_rom_project(rom, v, q, &few, &err), &err);
+  sim_states(b, few, NULL, z);
+  printf("     POD of the 2 h: %d of %d vectors (dropped singular value %.3g of %.3g): max |dz| "
+         "%.3g K\n", q, r, sv[q], sv[1], max_diff(z, z_ref));
+  CHECK_NEAR(max_diff(z, z_ref), 0, 0.1, "POD basis, its leading vectors: max |dz| over 2 h (K)");
+  double th = 60, u[2] = {0, 60 * TA0}, zs[2];
+  CHECK_OK(fem_rom_steady(few, &th, u, zs, &err), &err);
+  CHECK_NEAR(zs[0], TA0, 1e-8, "POD model: steady at no flux = ambient, xmin (K)");
+  CHECK_NEAR(zs[1], TA0, 1e-8, "POD model: steady at no flux = ambient, xmax (K)");
+  fem_test_error(fem_rom_project(rom, v, r + 1, &few, &err), &err, "not in [1,");
+  fem_rom_destroy(&all), fem_rom_destroy(&few);
+  free(st), free(v), free(sv);
+}
+
 int main(void) {
   bar b = {0};
   bar_create(&b);
@@ -347,6 +428,7 @@ int main(void) {
   check_solver_parts(&b, rom);
   check_steady_limit(rom);
   check_dim_rule(&b, rom);
+  check_pod(&b, rom);
   check_file(rom);
   fem_rom_destroy(&rom);
   bar_destroy(&b);

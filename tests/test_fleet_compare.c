@@ -6,8 +6,9 @@
  * case's start (motor: installation factor 1.2, friction scale 1.1;
  * trailer: 0.9, 0.95), each bearing's own friction factor (sd 3 %) and offset (sd 0.5 K),
  * noise 0.3 K, 0.1 K rounding and dropouts (fleet_synth defaults). Fitted on the first 2
- * days, the rest held out. Cost: each fit is 15-35 ROM simulations of the training part per
- * car type, so the recordings are short and the sensors on the sub-basis of rom_tol_k 0.2 K.
+ * days, the rest held out. synth runs on the ROM, compare on the sensor model (fleet.h
+ * FLEET_MODEL_SENSOR, [train] rom_tol_k 0.05 K): each fit is 15-35 simulations of the training
+ * part per car type, a simulated day ~0.1 s; the synth's days on the ROM cost most.
  *  - null data, 5 seeds: no mismatch at adjusted p < 0.01, and both types' installation
  *    factor and friction scale within 5 % of the truth;
  *  - +2 K added by hand to T01:2:1 from day 5: the top mismatch is that sensor alone, scope
@@ -25,17 +26,15 @@
 #include "fleet/fleet.h"
 #include "testutil.h"
 
-#define NSET 5
+#define NSET 4
 #define DAYS_NULL 3   /* the null seeds: 2 days fitted, 1 held out */
 #define DAYS_EFFECT 6 /* the planted effects (from day 4 and day 5) */
 #define NSEED 5
 #define DAY_S 86400.0
 
 static char cache_set[4300];
-/* train.rom_tol_k=0.2: the sensor on a smaller sub-basis (estimate 0.2 K, below the 0.3 K
- * noise; synth and compare use the same model, so the tests see no ROM error either way) */
 static const char *SETS[NSET] = {"case.mesh_level=coarse", "run.distance_m=30", "run.run_in_m=10",
-                                 cache_set, "train.rom_tol_k=0.2"};
+                                 cache_set};
 static const char *CASE = "../cases/default.ini";
 static const double TRUTH_INST[2] = {1.2, 0.9}, TRUTH_FS[2] = {1.1, 0.95}; /* motor, trailer */
 
@@ -77,7 +76,7 @@ static void result_free(result *r) {
 static void compare(const fleet_rec *rec, result *r) {
   hb_error err = {0};
   double t0 = hb_time_s();
-  CHECK_OK(fleet_train_create(CASE, NSET, SETS, rec, NULL, &r->t, &err), &err);
+  CHECK_OK(fleet_train_create(CASE, NSET, SETS, rec, FLEET_MODEL_SENSOR, NULL, &r->t, &err), &err);
   fleet_calib_opts co = fleet_calib_opts_default();
   co.train_days = 2;
   CHECK_OK(fleet_calibrate(r->t, &co, &r->cal, &err), &err);
@@ -90,7 +89,7 @@ static void compare(const fleet_rec *rec, result *r) {
   CHECK_OK(diag_compare_run(&in, NULL, &r->cmp, &err), &err);
   long calls;
   double sim_s;
-  fleet_train_sim_stats(r->t, &calls, &sim_s);
+  fleet_train_sim_stats(r->t, &calls, &sim_s, NULL);
   printf("compare: %.1f s (%ld simulations, %.1f s)\n", hb_time_s() - t0, calls, sim_s);
   fflush(stdout);
 }

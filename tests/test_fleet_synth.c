@@ -16,13 +16,16 @@
  * with the same bearing runs warmer while cruising (expected sign +: its box carries 63.6 kN
  * against the trailer's 51.5 kN, and the SKF moment rises with the load, G_rr ~ F^0.31 and
  * G_sl ~ F: more friction heat at the same speed); a 5-min speed gap is bridged and a 2-h
- * ambient gap at the end is reported and makes its samples NaN. The ROM is stored in
+ * ambient gap at the end is reported and makes its samples NaN. The sensors run on the sensor
+ * model, which agrees with the ROM itself off the nominal calibration within 0.1 K (2 x [train]
+ * rom_tol_k; the ROM run here directly). The ROM is stored in
  * $HOTBOX_BUILD/fleet-test-cache and reused by later runs (first run about 3 min: the ROM's
  * build; then about 40 s). */
 #include <stdio.h>
 #include <string.h>
 #include <unistd.h>
 
+#include "case/case.h"
 #include "core/core.h"
 #include "fleet/fleet.h"
 #include "testutil.h"
@@ -168,6 +171,47 @@ static void check_physics(const fleet_rec *r, const unsigned char *cruise, long 
   }
 }
 
+/* The sensor model (fleet_train.c: the ROM on a POD basis of its service-day states) against
+ * the ROM itself, run here directly on the recording's day with the trailer off its nominal
+ * calibration (installation 1.3, friction 0.8: inside the corners the basis was built from,
+ * not a point it was built or checked at): within 2 x [train] rom_tol_k (0.1 K). */
+static void check_sensor_model(fleet_train *t, long n, double *a, double *b) {
+  hb_error err = {0};
+  int reduced = 0;
+  double build_s, gap0;
+  fleet_train_sensor_model(t, &reduced, &build_s, &gap0);
+  CHECK(reduced && fleet_train_dim(t) < fem_rom_dim(run_rom_model(fleet_train_rom(t))),
+        "the sensors on the sensor model (%d of %d directions, %.3f K from the ROM on day 1)",
+        fleet_train_dim(t), fem_rom_dim(run_rom_model(fleet_train_rom(t))), gap0);
+  run_case *rc = fleet_train_case(t, FLEET_TRAILER);
+  CHECK_OK(fleet_train_set_type_calibration(t, FLEET_TRAILER, 1.3, 0.8, &err), &err);
+  CHECK_OK(fleet_train_simulate_type(t, FLEET_TRAILER, 1.0, n, a, &err), &err);
+  const run_rom *rom = fleet_train_rom(t);
+  int np = run_rom_num_probes(rom), i3 = -1, i13 = -1;
+  const mesh_probe *pr = case_probes(run_case_thermal(rc));
+  for (int k = 0; k < np; k++) {
+    if (!strcmp(pr[k].name, "r3")) i3 = k;
+    if (!strcmp(pr[k].name, "r13")) i13 = k;
+  }
+  CHECK(i3 >= 0 && i13 >= 0, "the case has r3 and r13");
+  double *z = hb_calloc((size_t)n * np, sizeof *z, &err);
+  run_rom_series ser = {.n = n,
+                        .t_s = fleet_rec_time_s(fleet_train_rec(t)),
+                        .speed_m_s = fleet_train_speed_m_s(t),
+                        .ambient_k = fleet_train_ambient_k(t)};
+  CHECK_OK(z && i3 >= 0 && i13 >= 0 ? HB_OK : HB_ERR_MEM, &err);
+  CHECK_OK(run_case_set_calibration(rc, 1.3, 0.8, &err), &err);
+  CHECK_OK(run_rom_simulate(rc, rom, &ser, z, NULL, NULL, &err), &err);
+  double gap = 0;
+  for (long i = 0; i < n; i++) {
+    b[i] = 0.5 * (z[(size_t)i * np + i3] + z[(size_t)i * np + i13]);
+    if (!isnan(a[i])) gap = fmax(gap, fabs(a[i] - b[i]));
+  }
+  CHECK_NEAR(gap, 0, 0.1, "sensor model vs ROM, trailer at 1.3 / 0.8: max |dT| over the day (K)");
+  CHECK_OK(fleet_train_set_type_calibration(t, FLEET_TRAILER, 1, 1, &err), &err);
+  free(z);
+}
+
 /* The train on the recording, with a bridged speed gap and a too-long ambient gap punched in. */
 static void check_train(fleet_rec *r, const double *fm, const double *off,
                         const unsigned char *cruise) {
@@ -178,7 +222,7 @@ static void check_train(fleet_rec *r, const double *fm, const double *off,
   for (long i = n - 120; i < n; i++) ta[i] = NAN; /* the last 2 h: held, unusable */
   fleet_train *t = NULL;
   double t0 = hb_time_s();
-  CHECK_OK(fleet_train_create(CASE, NSET, SETS, r, NULL, &t, &err), &err);
+  CHECK_OK(fleet_train_create(CASE, NSET, SETS, r, FLEET_MODEL_SENSOR, NULL, &t, &err), &err);
   printf("ok   fleet_train_create in %.1f s (model %s)\n", hb_time_s() - t0,
          run_rom_from_cache(fleet_train_rom(t)) ? "loaded" : "built");
   fleet_bridge_report br;
@@ -222,9 +266,10 @@ static void check_train(fleet_rec *r, const double *fm, const double *off,
       "friction)\n",
       dmt > 1 ? "ok  " : "FAIL", dmt);
   CHECK(dmt > 1, "motor - trailer %+.2f K", dmt);
+  check_sensor_model(t, n, a, b);
   long calls;
   double secs;
-  fleet_train_sim_stats(t, &calls, &secs);
+  fleet_train_sim_stats(t, &calls, &secs, NULL);
   printf("ok   %ld simulations of %ld samples in %.1f s\n", calls, n, secs);
   free(a), free(b);
   fleet_train_destroy(&t);

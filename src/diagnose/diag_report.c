@@ -164,6 +164,13 @@ static int write_json(const char *path, const diag_compare_result *res, hb_error
   rep_json_string(j, "path", res->rom_path);
   rep_json_int(j, "dim", res->rom_dim);
   rep_json_bool(j, "from_cache", res->rom_from_cache);
+  rep_json_bool(j, "sensor_model", res->sensor_model);
+  rep_json_number(j, "sensor_model_gap_start_k", res->sensor_gap_start_k);
+  rep_json_number(j, "sensor_model_gap_fitted_k", res->sensor_gap_fitted_k);
+  rep_json_number(j, "sensor_model_tol_k", res->sensor_tol_k);
+  rep_json_int(j, "simulations", res->sims);
+  rep_json_number(j, "simulated_days", res->sim_days);
+  rep_json_number(j, "simulation_s", res->sim_s);
   rep_json_end(j);
   rep_json_object(j, "calibration");
   json_type(j, res->calib, FLEET_MOTOR);
@@ -358,10 +365,17 @@ static int write_md(const char *path, const diag_compare_result *res, const char
   const double *t = fleet_rec_time_s(rec);
   fprintf(f, "# hotbox compare: %s against %s\n\n", res->rec_path, res->case_path);
   fprintf(f, "%d sensors, %ld samples over %.1f days; the first %.1f days fitted, the rest held "
-             "out. Reduced-order model: %d vectors (%s).\n\n",
+             "out. Reduced-order model %s; the sensors simulated on %d directions",
           fleet_rec_num_sensors(rec), n, (t[n - 1] - t[0]) / 86400,
-          (fleet_calib_split_s(res->calib) - t[0]) / 86400, res->rom_dim,
-          res->rom_from_cache ? "loaded" : "built");
+          (fleet_calib_split_s(res->calib) - t[0]) / 86400,
+          res->rom_from_cache ? "loaded" : "built", res->rom_dim);
+  if (res->sensor_model)
+    fprintf(f, " (the sensor model: within %.3f K of the ROM's sensor over the first day at the "
+               "start, %.3f K at the fitted calibration; tolerance %.3g K%s)",
+            res->sensor_gap_start_k, res->sensor_gap_fitted_k, res->sensor_tol_k,
+            res->sensor_gap_fitted_k > res->sensor_tol_k ? ": EXCEEDED at the fit" : "");
+  fprintf(f, "; %ld simulations, %.0f simulated days in %.1f s.\n\n", res->sims, res->sim_days,
+          res->sim_s);
   md_mismatches(f, res);
   md_calibration(f, res->calib);
   md_sensors(f, res);

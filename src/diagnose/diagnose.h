@@ -354,6 +354,13 @@ typedef struct diag_compare_result {
   const double *speed_m_s; /* as simulated */
   const char *rom_path;
   int rom_dim, rom_from_cache;
+  /* the sensor model (fleet_train_sensor_model): used, its difference from the ROM over the
+   * first day at the start and at the fitted calibration (K), the tolerance ([train]
+   * rom_tol_k); the simulations: count, seconds, simulated days */
+  int sensor_model;
+  double sensor_gap_start_k, sensor_gap_fitted_k, sensor_tol_k;
+  long sims;
+  double sim_s, sim_days;
   const char *time_name[DIAG_REPORT_NTIMES]; /* NULL: unused slot */
   double time_s[DIAG_REPORT_NTIMES];
 } diag_compare_result;

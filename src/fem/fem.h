@@ -515,6 +515,17 @@ int fem_rom_build(const fem_rom_spec *s, fem_rom **rom, hb_error *err);
 void fem_rom_destroy(fem_rom **rom);
 /* The same model with only the first r basis vectors (1 <= r <= dim): the error curve. */
 int fem_rom_truncated(const fem_rom *rom, int r, fem_rom **out, hb_error *err);
+/* A basis of the model's own space from trajectories (proper orthogonal decomposition):
+ * snap holds n_snap states (fem_rom_sim_state, rows of dim values). v gets dim vectors of dim
+ * values (vector j at v + j dim), orthonormal: first the uniform field, then the principal
+ * directions of the snapshots with the uniform field projected out, by decreasing singular
+ * value sv[j] (sv[0]: the snapshots' norm along the uniform field). */
+int fem_rom_pod_basis(const fem_rom *rom, long n_snap, const double *snap, double *v, double *sv,
+                      hb_error *err);
+/* The model on the span of the first q vectors of v (orthonormal, as fem_rom_pod_basis's):
+ * K_i' = W' K_i W, B' = W' B, C' = C W, its terms factored anew; no output curve. Exact for
+ * the uniform field when it is the first vector. */
+int fem_rom_project(const fem_rom *rom, const double *v, int q, fem_rom **out, hb_error *err);
 void fem_rom_get_info(const fem_rom *rom, fem_rom_info *info);
 int fem_rom_dim(const fem_rom *rom);
 int fem_rom_num_terms(const fem_rom *rom);   /* nk */
@@ -598,6 +609,13 @@ int fem_rom_sim_stop_at(fem_rom_sim *sim, double t_s, hb_error *err);
 /* Outputs z (nc) at the current time. */
 void fem_rom_sim_outputs(const fem_rom_sim *sim, double *z);
 void fem_rom_sim_get_stats(const fem_rom_sim *sim, fem_rom_sim_stats *st);
+/* OpenBLAS's thread count set to n (>= 1): the count before, 0 when the BLAS library is not
+ * OpenBLAS (nothing done). Simulations on several threads at once need 1 for the whole
+ * time (start, advance and outputs then leave it alone). */
+int fem_blas_threads(int n);
+/* The state (the integrated dimension's coordinates) at the current time. */
+void fem_rom_sim_state(const fem_rom_sim *sim, double *y);
+int fem_rom_sim_dim(const fem_rom_sim *sim); /* the dimension integrated */
 /* Outputs of the uniform field T (nc): the c_k . 1 T (for a cold start's coefficients). */
 void fem_rom_uniform_outputs(const fem_rom *rom, double temp_k, double *z);
 

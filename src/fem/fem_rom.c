@@ -570,6 +570,105 @@ static int factor_terms(fem_rom *m, hb_error *err) {
   return rc;
 }
 
+/* ---- a sub-space of the basis: POD of trajectories ------------------------------------- */
+
+/* In the model's coordinates (M-orthonormal: the Euclidean norm of y is the M-norm of the
+ * field) the first vector is the uniform field e/|e|, the others the eigenvectors of the
+ * snapshots' Gram matrix with e projected out, by decreasing eigenvalue. */
+int fem_rom_pod_basis(const fem_rom *rom, long n_snap, const double *snap, double *v, double *sv,
+                      hb_error *err) {
+  int r = rom->r;
+  if (n_snap < 1) return hb_fail(err, HB_ERR_VALUE, "fem_rom_pod_basis: no snapshots");
+  double en = sqrt(dot(r, rom->e, rom->e));
+  if (!(en > 0)) return hb_fail(err, HB_ERR_VALUE, "fem_rom_pod_basis: no uniform field");
+  gsl_matrix *G = gsl_matrix_calloc((size_t)r, (size_t)r), *Q = gsl_matrix_alloc((size_t)r, (size_t)r);
+  gsl_vector *lam = gsl_vector_alloc((size_t)r);
+  gsl_eigen_symmv_workspace *ws = gsl_eigen_symmv_alloc((size_t)r);
+  double *y = hb_calloc((size_t)r, sizeof *y, err);
+  int rc = G && Q && lam && ws && y ? HB_OK : hb_fail(err, HB_ERR_MEM, "fem_rom_pod_basis: out of memory");
+  double along = 0;
+  for (long k = 0; rc == HB_OK && k < n_snap; k++) {
+    const double *x = snap + (size_t)k * r;
+    double a = dot(r, x, rom->e) / (en * en);
+    for (int i = 0; i < r; i++) y[i] = x[i] - a * rom->e[i];
+    along += a * a * en * en;
+    cblas_dsyr(CblasRowMajor, CblasLower, r, 1, y, 1, G->data, r);
+  }
+  if (rc == HB_OK) {
+    for (int i = 0; i < r; i++)
+      for (int j = i + 1; j < r; j++) gsl_matrix_set(G, i, j, gsl_matrix_get(G, j, i));
+    if (gsl_eigen_symmv(G, lam, Q, ws))
+      rc = hb_fail(err, HB_ERR_NUMERIC, "fem_rom_pod_basis: eigendecomposition failed");
+  }
+  if (rc == HB_OK) {
+    gsl_eigen_symmv_sort(lam, Q, GSL_EIGEN_SORT_VAL_DESC);
+    for (int i = 0; i < r; i++) v[i] = rom->e[i] / en;
+    sv[0] = sqrt(along);
+    /* e's own direction is the Gram's null vector, last: the first r - 1 others, kept
+     * orthogonal to e against rounding */
+    for (int j = 1; j < r; j++) {
+      double *vj = v + (size_t)j * r;
+      for (int i = 0; i < r; i++) vj[i] = gsl_matrix_get(Q, i, j - 1);
+      double a = dot(r, vj, v);
+      for (int i = 0; i < r; i++) vj[i] -= a * v[i];
+      double nv = sqrt(dot(r, vj, vj));
+      for (int i = 0; i < r; i++) vj[i] /= nv > 0 ? nv : 1;
+      sv[j] = sqrt(fmax(gsl_vector_get(lam, (size_t)j - 1), 0));
+    }
+  }
+  gsl_matrix_free(G), gsl_matrix_free(Q), gsl_vector_free(lam);
+  if (ws) gsl_eigen_symmv_free(ws);
+  free(y);
+  return rc;
+}
+
+/* W' A W of an r x r row-major A (symmetric), W r x q column-major, into q x q row-major. */
+static int congruence(int r, int q, const double *a, const double *w, double *out, hb_error *err) {
+  double *t = hb_calloc((size_t)r * q, sizeof *t, err);
+  if (!t) return HB_ERR_MEM;
+  /* T = A W (column-major r x q: A symmetric, so row- and column-major agree) */
+  cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, r, q, r, 1, a, r, w, r, 0, t, r);
+  cblas_dgemm(CblasColMajor, CblasTrans, CblasNoTrans, q, q, r, 1, w, r, t, r, 0, out, q);
+  for (int i = 0; i < q; i++) /* exactly symmetric */
+    for (int j = i + 1; j < q; j++) out[(size_t)i * q + j] = out[(size_t)j * q + i] =
+        0.5 * (out[(size_t)i * q + j] + out[(size_t)j * q + i]);
+  free(t);
+  return HB_OK;
+}
+
+int fem_rom_project(const fem_rom *rom, const double *v, int q, fem_rom **out, hb_error *err) {
+  *out = NULL;
+  int r = rom->r;
+  if (q < 1 || q > r)
+    return hb_fail(err, HB_ERR_VALUE, "fem_rom_project: size %d not in [1, %d]", q, r);
+  fem_rom *m = rom_alloc(q, rom->nk, rom->nb, rom->nc, err);
+  if (!m) return HB_ERR_MEM;
+  int rc = congruence(r, q, rom->k0, v, m->k0, err);
+  for (int t = 0; rc == HB_OK && t < rom->nk; t++)
+    rc = congruence(r, q, rom->k + (size_t)t * r * r, v, m->k + (size_t)t * q * q, err);
+  if (rc == HB_OK) {
+    /* B' = W' B (q x nb), C' = C W (nc x q), e' = W' e */
+    /* (the vectors as rows: W' is q x r row-major) */
+    cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, q, rom->nb, r, 1, v, r, rom->b, rom->nb,
+                0, m->b, rom->nb);
+    for (int j = 0; j < q; j++) {
+      const double *wj = v + (size_t)j * r;
+      for (int k = 0; k < rom->nc; k++) m->c[(size_t)k * q + j] = dot(r, rom->c + (size_t)k * r, wj);
+      m->e[j] = dot(r, rom->e, wj);
+    }
+    memcpy(m->ce, rom->ce, (size_t)rom->nc * sizeof *m->ce);
+    m->info = rom->info;
+    m->info.dim = q, m->info.n_curve = 0;
+    rc = factor_terms(m, err);
+  }
+  if (rc < 0) {
+    fem_rom_destroy(&m);
+    return rc;
+  }
+  *out = m;
+  return HB_OK;
+}
+
 /* Exact steady outputs at the check points (full solves) against the ROM's. */
 static int steady_check(builder *bd, const fem_rom *m, double *worst, hb_error *err) {
   const fem_rom_spec *s = bd->s;
@@ -1117,6 +1216,13 @@ static void blas_restore(int n) {
   if (n > 1) openblas_set_num_threads(n);
 }
 
+int fem_blas_threads(int n) {
+  if (!openblas_get_num_threads || !openblas_set_num_threads || n < 1) return 0;
+  int before = openblas_get_num_threads();
+  openblas_set_num_threads(n);
+  return before;
+}
+
 static void cv_messages(int code, const char *module, const char *function, char *msg, void *user) {
   fem_rom_sim *s = user;
   if (code < 0)
@@ -1236,6 +1342,12 @@ void fem_rom_sim_outputs(const fem_rom_sim *s, double *z) {
               0, z, 1);
   blas_restore(nt);
 }
+
+void fem_rom_sim_state(const fem_rom_sim *s, double *y) {
+  memcpy(y, N_VGetArrayPointer(s->y), (size_t)s->r * sizeof *y);
+}
+
+int fem_rom_sim_dim(const fem_rom_sim *s) { return s->r; }
 
 void fem_rom_sim_get_stats(const fem_rom_sim *s, fem_rom_sim_stats *st) {
   long v = 0;

@@ -181,6 +181,7 @@ const char *fleet_train_cfg_probe(const fleet_train_cfg *c, int i);
 int fleet_train_cfg_num_sets(const fleet_train_cfg *c, fleet_car_type type);
 const char *const *fleet_train_cfg_sets(const fleet_train_cfg *c, fleet_car_type type);
 double fleet_train_cfg_max_bridge_s(const fleet_train_cfg *c);
+double fleet_train_cfg_rom_tol_k(const fleet_train_cfg *c);
 /* [train] service_day resolved against the case file's directory. */
 const char *fleet_train_cfg_service_day(const fleet_train_cfg *c);
 /* The [train] sensor probes joined by ", " into buf ("r3, r13"). */
@@ -227,12 +228,21 @@ typedef struct fleet_bearing_params {
   double offset_k;      /* the sensor's mounting offset, added to the simulated K */
 } fleet_bearing_params;
 
+/* The model the sensors are simulated on:
+ *  - FLEET_MODEL_ROM: the case's ROM, on the leading part of its basis whose error estimate
+ *    on the sensor nodes is within [train] rom_tol_k (hotbox synth: the recordings' truth);
+ *  - FLEET_MODEL_SENSOR: the sensor model (fleet_train.c: the ROM on a POD basis of its own
+ *    service-day trajectories, sized on the recording against the ROM within [train]
+ *    rom_tol_k; the ROM as above when no size is; hotbox compare's many simulations). */
+typedef enum { FLEET_MODEL_ROM = 0, FLEET_MODEL_SENSOR = 1 } fleet_model;
+
 /* Loads the case once per car type of rec, gets the ROM, bridges rec's speed and ambient
- * ([train] max_bridge_s) and prepares each type's loads over speed (dynamics table, cached).
- * rec is borrowed: it must outlive the train. log (may be NULL): progress and the bridging
- * report. train.* overrides are read for [train] and not passed to the run_cases. */
+ * ([train] max_bridge_s), prepares each type's loads over speed (dynamics table, cached) and
+ * the model. rec is borrowed: it must outlive the train. log (may be NULL): progress and the
+ * bridging report. train.* overrides are read for [train] and not passed to the run_cases. */
 int fleet_train_create(const char *case_path, int nset, const char *const *sets,
-                       const fleet_rec *rec, FILE *log, fleet_train **out, hb_error *err);
+                       const fleet_rec *rec, fleet_model model, FILE *log, fleet_train **out,
+                       hb_error *err);
 void fleet_train_destroy(fleet_train **t);
 
 /* Simulates sensor `sensor` of the recording from a cold start (uniform field at the first
@@ -244,7 +254,10 @@ int fleet_train_simulate(fleet_train *t, int sensor, const fleet_bearing_params 
 
 /* The [train] sensor of a car type as simulated (no offset) with the bearing friction factor
  * friction_mult over the recording's first n_samples samples (2..fleet_rec_num_samples):
- * every sensor of one type shares the loads and the model, so this is any of them. */
+ * every sensor of one type shares the loads and the model, so this is any of them. The two
+ * car types may be simulated on two threads at once (each has its own case and buffers; the
+ * models are only read), one type on one thread at a time, with BLAS on one thread
+ * (fem_blas_threads). */
 int fleet_train_simulate_type(fleet_train *t, fleet_car_type type, double friction_mult,
                               long n_samples, double *sim_k, hb_error *err);
 
@@ -261,8 +274,16 @@ int fleet_train_has_type(const fleet_train *t, fleet_car_type type);
 const fleet_rec *fleet_train_rec(const fleet_train *t);
 const fleet_train_cfg *fleet_train_config(const fleet_train *t);
 const run_rom *fleet_train_rom(const fleet_train *t);
-/* Basis vectors the sensors are simulated on ([train] rom_tol_k). */
+/* Directions the sensors are simulated on: the sensor model's (fleet_train.c) or, when it is
+ * not within [train] rom_tol_k (or that is 0), the ROM's. */
 int fleet_train_dim(const fleet_train *t);
+/* Whether the sensor model is used, its build or load time and its largest difference from
+ * the ROM's sensor over the recording's first day (K). */
+void fleet_train_sensor_model(const fleet_train *t, int *reduced, double *build_s, double *gap_k);
+/* The sensor model's largest difference from the ROM's sensor over the recording's first day
+ * at the types' present calibration (after a fit: at the fitted values), K; 0 when the ROM
+ * itself is used. */
+int fleet_train_check_sensor_model(fleet_train *t, double *gap_k, hb_error *err);
 /* The run_case of a car type (NULL if absent): for reading its parameters; its calibration is
  * set from the train's at every simulation. */
 run_case *fleet_train_case(fleet_train *t, fleet_car_type type);
@@ -271,8 +292,9 @@ run_case *fleet_train_case(fleet_train *t, fleet_car_type type);
 const double *fleet_train_speed_m_s(const fleet_train *t);
 const double *fleet_train_ambient_k(const fleet_train *t);
 const unsigned char *fleet_train_usable(const fleet_train *t);
-/* Simulations so far and their total wall time. */
-void fleet_train_sim_stats(const fleet_train *t, long *calls, double *seconds);
+/* Simulations so far (fleet_train_simulate, _simulate_type), their total wall time (summed
+ * over threads) and the days they simulated; each may be NULL. */
+void fleet_train_sim_stats(const fleet_train *t, long *calls, double *seconds, double *days);
 
 /* The bridging report: samples filled per channel (in bridged gaps), samples unusable, and
  * every gap (fleet_train_gap, in channel then time order). */

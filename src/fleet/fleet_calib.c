@@ -23,6 +23,7 @@
  * Jacobian's columns for eta and f are forward differences of simulations (step 0.02 in the
  * logarithm); the model's value at each x is one simulation of the training part. */
 #include <math.h>
+#include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -417,6 +418,46 @@ static void split_stats(const double *rec, const double *sim, long a, long b, do
   *rmse = n ? sqrt(ss / (double)n) : NAN, *bias = n ? sum / (double)n : NAN;
 }
 
+typedef struct type_job {
+  fleet_calib *cal;
+  fleet_train *t;
+  fleet_car_type ty;
+  const fleet_calib_opts *o;
+  hb_error err;
+  int rc;
+} type_job;
+
+static void *type_thread(void *arg) {
+  type_job *j = arg;
+  j->rc = fit_type(j->cal, j->t, j->ty, j->o, &j->err);
+  return NULL;
+}
+
+/* The types' fits, independent of each other (own parameters, bearings and simulations): on
+ * a thread each when there are two, BLAS on one thread meanwhile (fleet_train_simulate_type). */
+static int fit_types(fleet_calib *cal, fleet_train *t, const fleet_calib_opts *o, hb_error *err) {
+  type_job job[NTYPE];
+  int nj = 0;
+  for (int k = 0; k < NTYPE; k++)
+    if (fleet_train_has_type(t, (fleet_car_type)k))
+      job[nj++] = (type_job){.cal = cal, .t = t, .ty = (fleet_car_type)k, .o = o};
+  pthread_t th;
+  int nb = fem_blas_threads(1);
+  int threaded = nj == 2 && pthread_create(&th, NULL, type_thread, &job[1]) == 0;
+  type_thread(&job[0]);
+  if (threaded)
+    pthread_join(th, NULL);
+  else if (nj == 2)
+    type_thread(&job[1]);
+  if (nb > 1) fem_blas_threads(nb);
+  for (int k = 0; k < nj; k++)
+    if (job[k].rc < 0) {
+      *err = job[k].err;
+      return job[k].rc;
+    }
+  return HB_OK;
+}
+
 void fleet_calib_destroy(fleet_calib **c) {
   if (!c || !*c) return;
   for (int k = 0; k < NTYPE; k++) free((*c)->corr[k]), free((*c)->pname[k]);
@@ -456,8 +497,7 @@ int fleet_calibrate(fleet_train *t, const fleet_calib_opts *opts, fleet_calib **
     if (!c->corr[k] || !c->pname[k]) rc = HB_ERR_MEM;
   }
   for (long i = 0; rc == HB_OK && i < (long)nsens * n; i++) c->sim_k[i] = NAN;
-  for (int k = 0; rc == HB_OK && k < NTYPE; k++)
-    if (fleet_train_has_type(t, (fleet_car_type)k)) rc = fit_type(c, t, (fleet_car_type)k, &o, err);
+  if (rc == HB_OK) rc = fit_types(c, t, &o, err);
   for (int s = 0; rc == HB_OK && s < nsens; s++) {
     fleet_calib_sensor *R = &c->sens[s];
     const double *r = fleet_rec_temp_k(rec, s), *y = c->sim_k + (size_t)s * (size_t)n;

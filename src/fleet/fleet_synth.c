@@ -27,6 +27,7 @@
 #include <gsl/gsl_randist.h>
 #include <gsl/gsl_rng.h>
 #include <math.h>
+#include <pthread.h>
 #include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
@@ -330,7 +331,6 @@ typedef struct synth {
   fleet_train *train;
   profile_shape shape;
   plan plan;
-  double *sim;
 } synth;
 
 static const fleet_synth_car DEFAULT_CARS[2] = {{"M01", FLEET_MOTOR, 4}, {"T01", FLEET_TRAILER, 4}};
@@ -448,38 +448,82 @@ static void synth_free(synth *y) {
   fleet_train_destroy(&y->train);
   fleet_rec_destroy(&y->rec);
   shape_free(&y->shape);
-  free(y->plan.pt), free(y->sensors), free(y->truth), free(y->sim);
+  free(y->plan.pt), free(y->sensors), free(y->truth);
 }
 
-/* Every sensor through the model, then its noise, quantisation and dropouts. */
-static int simulate_sensors(synth *y, fleet_synth_stats *st, hb_error *err) {
+/* Sensor j through the model into sim, then its noise, quantisation and dropouts, into the
+ * recording's column; *missing counts its dropped samples. */
+static int simulate_sensor(synth *y, int j, double *sim, long *missing, hb_error *err) {
   FILE *log = y->o->log;
-  if (!(y->sim = hb_calloc((size_t)y->n, sizeof *y->sim, err))) return HB_ERR_MEM;
-  double t0 = hb_time_s();
-  for (int j = 0; j < y->ns; j++) {
-    const char *id = y->sensors[j].id;
-    char name[64];
-    snprintf(name, sizeof name, "bearing:%s", id);
-    gsl_rng *rb = stream(y->o->seed, name, err);
-    snprintf(name, sizeof name, "sensor:%s", id);
-    gsl_rng *rn = rb ? stream(y->o->seed, name, err) : NULL;
-    int rc = rb && rn ? HB_OK : HB_ERR_MEM;
+  const char *id = y->sensors[j].id;
+  char name[64];
+  snprintf(name, sizeof name, "bearing:%s", id);
+  gsl_rng *rb = stream(y->o->seed, name, err);
+  snprintf(name, sizeof name, "sensor:%s", id);
+  gsl_rng *rn = rb ? stream(y->o->seed, name, err) : NULL;
+  int rc = rb && rn ? HB_OK : HB_ERR_MEM;
+  if (rc == HB_OK) {
+    bearing_truth(&y->q, rb, &y->truth[j]);
+    double ts = hb_time_s();
+    rc = fleet_train_simulate(y->train, j, &y->truth[j], sim, err);
     if (rc == HB_OK) {
-      bearing_truth(&y->q, rb, &y->truth[j]);
-      double ts = hb_time_s();
-      rc = fleet_train_simulate(y->train, j, &y->truth[j], y->sim, err);
-      if (rc == HB_OK) {
-        st->missing += sensor_effects(&y->q, y->o->days, y->n, rn, y->sim);
-        memcpy(fleet_rec_temp_k_rw(y->rec, j), y->sim, (size_t)y->n * sizeof *y->sim);
-        if (log)
-          fprintf(log, "synth: sensor %d/%d %s: friction x%.4f, offset %+.2f K (%.1f s)\n", j + 1,
-                  y->ns, id, y->truth[j].friction_mult, y->truth[j].offset_k, hb_time_s() - ts);
-      }
+      *missing += sensor_effects(&y->q, y->o->days, y->n, rn, sim);
+      memcpy(fleet_rec_temp_k_rw(y->rec, j), sim, (size_t)y->n * sizeof *sim);
+      if (log)
+        fprintf(log, "synth: sensor %d/%d %s: friction x%.4f, offset %+.2f K (%.1f s)\n", j + 1,
+                y->ns, id, y->truth[j].friction_mult, y->truth[j].offset_k, hb_time_s() - ts);
     }
-    if (rb) gsl_rng_free(rb);
-    if (rn) gsl_rng_free(rn);
-    HB_CALL(rc);
   }
+  if (rb) gsl_rng_free(rb);
+  if (rn) gsl_rng_free(rn);
+  return rc;
+}
+
+typedef struct type_job {
+  synth *y;
+  fleet_car_type ty;
+  double *sim;
+  long missing;
+  hb_error err;
+  int rc;
+} type_job;
+
+/* The sensors of one car type, in order. */
+static void *simulate_type_sensors(void *arg) {
+  type_job *jb = arg;
+  jb->rc = HB_OK;
+  for (int j = 0; jb->rc == HB_OK && j < jb->y->ns; j++)
+    if (jb->y->sensors[j].type == jb->ty)
+      jb->rc = simulate_sensor(jb->y, j, jb->sim, &jb->missing, &jb->err);
+  return NULL;
+}
+
+/* Every sensor: the two car types on a thread each (fleet_train_simulate_type; each sensor's
+ * draws are its own, so the recording does not depend on the order), BLAS on one thread. */
+static int simulate_sensors(synth *y, fleet_synth_stats *st, hb_error *err) {
+  double t0 = hb_time_s();
+  type_job jb[2] = {{.y = y, .ty = FLEET_MOTOR}, {.y = y, .ty = FLEET_TRAILER}};
+  for (int k = 0; k < 2; k++)
+    if (!(jb[k].sim = hb_calloc((size_t)y->n, sizeof(double), err))) {
+      free(jb[0].sim);
+      return HB_ERR_MEM;
+    }
+  int nb = fem_blas_threads(1);
+  pthread_t th;
+  int threaded = pthread_create(&th, NULL, simulate_type_sensors, &jb[1]) == 0;
+  simulate_type_sensors(&jb[0]);
+  if (threaded)
+    pthread_join(th, NULL);
+  else
+    simulate_type_sensors(&jb[1]);
+  if (nb > 1) fem_blas_threads(nb);
+  free(jb[0].sim), free(jb[1].sim);
+  for (int k = 0; k < 2; k++)
+    if (jb[k].rc < 0) {
+      *err = jb[k].err;
+      return jb[k].rc;
+    }
+  st->missing = jb[0].missing + jb[1].missing;
   st->t_simulate_s = hb_time_s() - t0;
   return HB_OK;
 }
@@ -503,7 +547,7 @@ static int run_synth(synth *y, const char *case_path, int nset, const char *cons
             o->seed);
   HB_CALL(inputs(y, case_path, nset, sets, service_day, err));
   double t0 = hb_time_s();
-  HB_CALL(fleet_train_create(case_path, nset, sets, y->rec, o->log, &y->train, err));
+  HB_CALL(fleet_train_create(case_path, nset, sets, y->rec, FLEET_MODEL_ROM, o->log, &y->train, err));
   st->t_train_s = hb_time_s() - t0;
   st->rom_from_cache = run_rom_from_cache(fleet_train_rom(y->train));
   for (int ty = 0; ty < 2; ty++) {

@@ -9,7 +9,9 @@
  * friction power of c's case at the sample's speed v and ambient T_a, scaled by f_s and by c's
  * friction scale, the outside films by c's installation factor. v and T_a come from the
  * recording with their gaps bridged (fleet_bridge); where a gap was too long to bridge T_s is
- * NaN. Symbols: f_s = bp->friction_mult, o_s = bp->offset_k, P = cfg->probe, z = t->probe_k. */
+ * NaN. Symbols: f_s = bp->friction_mult, o_s = bp->offset_k, P = cfg->probe, z = the type's
+ * t->type_probe_k. z comes from the ROM (FLEET_MODEL_ROM) or from the sensor model below
+ * (FLEET_MODEL_SENSOR). */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -197,6 +199,7 @@ const char *const *fleet_train_cfg_sets(const fleet_train_cfg *c, fleet_car_type
   return c->set[type];
 }
 double fleet_train_cfg_max_bridge_s(const fleet_train_cfg *c) { return c->max_bridge_s; }
+double fleet_train_cfg_rom_tol_k(const fleet_train_cfg *c) { return c->rom_tol_k; }
 const char *fleet_train_cfg_service_day(const fleet_train_cfg *c) { return c->service_day; }
 
 void fleet_train_cfg_probe_list(const fleet_train_cfg *c, char *buf, size_t n) {
@@ -263,18 +266,21 @@ struct fleet_train {
   run_case *rc[NTYPE]; /* NULL: type absent from the recording */
   double inst[NTYPE], fscale[NTYPE];
   run_rom *rom;
+  run_rom *sensor_rom; /* the sensor model (NULL: the ROM itself) */
+  double sensor_build_s, sensor_gap_k;
   int nprobe; /* the ROM's observation nodes */
   int probe_idx[FLEET_MAX_SENSOR_PROBES];
-  int dim; /* leading basis vectors integrated ([train] rom_tol_k on the sensor nodes) */
+  int dim; /* the sensor model's directions integrated (0: all of the ROM's) */
   long n;
   double *speed_m_s, *ambient_k; /* bridged */
   unsigned char *usable;
-  double *probe_k; /* n x nprobe, reused */
+  double *probe_k;        /* n x nprobe, for the checks */
+  double *type_probe_k[NTYPE]; /* n x nprobe per type: types simulate on their own threads */
   fleet_gap *gaps;
   int ngaps;
   hb_int gap_cap;
-  long calls;
-  double sim_s;
+  long calls[NTYPE];
+  double sim_s[NTYPE], sim_days[NTYPE];
 };
 
 static const char *type_name(fleet_car_type ty) { return fleet_car_type_name(ty); }
@@ -366,6 +372,214 @@ static int prepare_type(fleet_train *t, fleet_car_type ty, FILE *log, hb_error *
   return rc < 0 ? hb_error_prefix(err, "%s cars", type_name(ty)) : HB_OK;
 }
 
+/* ---- the sensor model: the ROM on a basis of its own trajectories --------------------------
+ * The ROM's basis serves every input, output and film value (hundreds of vectors); a
+ * recording's sensors see few of its directions. The sensor model is the ROM projected on the
+ * principal directions of its own states (fem_rom_pod_basis) over the [train] service day,
+ * for each car type of the recording at its calibration and at the four corners
+ * (installation factor, friction scale) x {0.7, 1.4} (bounded): POD_MAX vectors, stored next
+ * to the ROM. The size used is the smallest of POD_SIZES whose sensor, simulated over the
+ * recording's first POD_CHECK_S, is within [train] rom_tol_k of the ROM's at every usable
+ * sample for every car type (the ROM itself when none is): checked on the recording, not on
+ * the service day it was built from. */
+
+#define POD_MAX 96
+#define NCORNER 5 /* the calibration and the four corners */
+#define POD_VERSION 1
+#define POD_CHECK_S 86400.0
+/* CVODE's tolerance on the sensor model: its error is in the check against the ROM (at the
+ * ROM's 1e-6); on the coarse default's first day 1e-5 adds ~0.003 K and halves the steps. */
+#define SENSOR_RTOL 1e-5
+static const int POD_SIZES[] = {8, 12, 16, 24, 32, 48, 64, 96};
+
+/* The mean of the sensor probes over n samples of z (n x nprobe), NaN where unusable (usable
+ * may be NULL: all). */
+static void sensor_mean(const fleet_train *t, long n, const double *z, const unsigned char *usable,
+                        double *out) {
+  const int np = t->cfg->n_probe;
+  for (long i = 0; i < n; i++) {
+    double sum = 0;
+    for (int j = 0; j < np; j++) sum += z[(size_t)i * (size_t)t->nprobe + t->probe_idx[j]];
+    out[i] = !usable || usable[i] ? sum / np : NAN;
+  }
+}
+
+static void pod_corner(const fleet_train *t, fleet_car_type ty, int p, double *inst, double *fs) {
+  static const double mul[NCORNER][2] = {{1, 1}, {0.7, 0.7}, {0.7, 1.4}, {1.4, 0.7}, {1.4, 1.4}};
+  *inst = fmin(fmax(t->inst[ty] * mul[p][0], HEAT_INSTALLATION_MIN), HEAT_INSTALLATION_MAX);
+  *fs = fmin(fmax(t->fscale[ty] * mul[p][1], HEAT_FRICTION_SCALE_MIN), HEAT_FRICTION_SCALE_MAX);
+}
+
+static uint64_t pod_key(const fleet_train *t, uint64_t day_hash) {
+  int v = POD_VERSION;
+  uint64_t h = hb_fnv1a(day_hash, &v, sizeof v);
+  h = hb_fnv1a(h, run_rom_path(t->rom), strlen(run_rom_path(t->rom)));
+  for (int ty = 0; ty < NTYPE; ty++) {
+    int here = t->rc[ty] != NULL;
+    h = hb_fnv1a(h, &here, sizeof here);
+    if (!here) continue;
+    uint64_t k = run_rom_case_key(t->rc[ty]);
+    h = hb_fnv1a(h, &k, sizeof k);
+    h = hb_fnv1a(h, &t->inst[ty], sizeof t->inst[ty]);
+    h = hb_fnv1a(h, &t->fscale[ty], sizeof t->fscale[ty]);
+  }
+  return h;
+}
+
+/* The service day at 1-minute samples. */
+static int service_day(const fleet_train *t, run_rom_series *ser, double **buf, hb_error *err) {
+  case_profile *p = NULL;
+  HB_CALL(case_profile_read(t->cfg->service_day, &p, err));
+  long n = (long)floor(case_profile_duration_s(p) / 60) + 1;
+  *buf = n >= 2 ? hb_calloc((size_t)n * 3, sizeof **buf, err) : NULL;
+  if (!*buf) {
+    case_profile_destroy(&p);
+    return n >= 2 ? HB_ERR_MEM
+                  : hb_fail(err, HB_ERR_VALUE, "%s: shorter than two minutes", t->cfg->service_day);
+  }
+  double *ts = *buf, *v = ts + n, *ta = v + n;
+  for (long i = 0; i < n; i++) ts[i] = 60.0 * i, case_profile_at(p, ts[i], &v[i], &ta[i]);
+  case_profile_destroy(&p);
+  *ser = (run_rom_series){.n = n, .t_s = ts, .speed_m_s = v, .ambient_k = ta};
+  return HB_OK;
+}
+
+static int pod_build(fleet_train *t, fem_rom **out, FILE *log, hb_error *err) {
+  const fem_rom *rom = run_rom_model(t->rom);
+  int r = fem_rom_dim(rom), q = r < POD_MAX ? r : POD_MAX, ntype = 0;
+  for (int ty = 0; ty < NTYPE; ty++) ntype += t->rc[ty] != NULL;
+  run_rom_series ser;
+  double *day = NULL, *snap = NULL, *v = NULL, *sv = NULL;
+  HB_CALL(service_day(t, &ser, &day, err));
+  size_t per = (size_t)ser.n * r;
+  snap = hb_calloc(per * NCORNER * ntype, sizeof *snap, err);
+  v = hb_calloc((size_t)r * r, sizeof *v, err);
+  sv = hb_calloc((size_t)r, sizeof *sv, err);
+  int rc = snap && v && sv ? HB_OK : HB_ERR_MEM;
+  long k = 0;
+  for (int ty = 0; rc == HB_OK && ty < NTYPE; ty++) {
+    if (!t->rc[ty]) continue;
+    for (int p = 0; rc == HB_OK && p < NCORNER; p++, k++) {
+      double inst, fs;
+      pod_corner(t, (fleet_car_type)ty, p, &inst, &fs);
+      if (log)
+        fprintf(log, "train: sensor model: %s cars' service day at installation %.2f, friction "
+                "%.2f\n", type_name((fleet_car_type)ty), inst, fs);
+      ser.state = snap + per * k;
+      rc = run_case_set_calibration(t->rc[ty], inst, fs, err);
+      if (rc == HB_OK) rc = run_rom_simulate(t->rc[ty], t->rom, &ser, NULL, NULL, NULL, err);
+    }
+    if (rc == HB_OK) rc = run_case_set_calibration(t->rc[ty], t->inst[ty], t->fscale[ty], err);
+  }
+  if (rc == HB_OK) rc = fem_rom_pod_basis(rom, (long)ser.n * k, snap, v, sv, err);
+  if (rc == HB_OK) rc = fem_rom_project(rom, v, q, out, err);
+  if (rc == HB_OK && log)
+    fprintf(log, "train: sensor model: %d of %d directions, singular values %.3g .. %.3g\n", q, r,
+            sv[1], sv[q - 1]);
+  free(day), free(snap), free(v), free(sv);
+  return rc;
+}
+
+/* The largest |sensor(model, dim) - ref| of type ty over n samples. */
+static int sensor_gap(fleet_train *t, fleet_car_type ty, const run_rom *model, int dim, long n,
+                      const double *ref, double *sim, double *gap_k, hb_error *err) {
+  run_rom_series ser = {.n = n,
+                        .t_s = fleet_rec_time_s(t->rec),
+                        .speed_m_s = t->speed_m_s,
+                        .ambient_k = t->ambient_k,
+                        .dim = dim,
+                        .rtol = SENSOR_RTOL};
+  HB_CALL(run_case_set_calibration(t->rc[ty], t->inst[ty], t->fscale[ty], err));
+  HB_CALL(run_rom_simulate(t->rc[ty], model, &ser, t->probe_k, NULL, NULL, err));
+  sensor_mean(t, n, t->probe_k, t->usable, sim);
+  *gap_k = 0;
+  for (long i = 0; i < n; i++)
+    if (!isnan(ref[i])) *gap_k = fmax(*gap_k, fabs(sim[i] - ref[i]));
+  return HB_OK;
+}
+
+/* Samples in the recording's first POD_CHECK_S. */
+static long check_samples(const fleet_train *t) {
+  const double *ts = fleet_rec_time_s(t->rec);
+  long n = 1;
+  while (n < t->n && ts[n] - ts[0] <= POD_CHECK_S) n++;
+  return n < 2 && t->n >= 2 ? 2 : n;
+}
+
+/* The ROM's sensor of type ty over the first n samples at the type's calibration. */
+static int sensor_ref(fleet_train *t, fleet_car_type ty, long n, double *ref, hb_error *err) {
+  run_rom_series ser = {.n = n,
+                        .t_s = fleet_rec_time_s(t->rec),
+                        .speed_m_s = t->speed_m_s,
+                        .ambient_k = t->ambient_k};
+  HB_CALL(run_case_set_calibration(t->rc[ty], t->inst[ty], t->fscale[ty], err));
+  HB_CALL(run_rom_simulate(t->rc[ty], t->rom, &ser, t->probe_k, NULL, NULL, err));
+  sensor_mean(t, n, t->probe_k, t->usable, ref);
+  return HB_OK;
+}
+
+/* The largest sensor_gap over the present types at size dim, refs n x NTYPE. */
+static int types_gap(fleet_train *t, int dim, long n, const double *ref, double *sim,
+                     double *gap_k, hb_error *err) {
+  *gap_k = 0;
+  for (int ty = 0; ty < NTYPE; ty++) {
+    double g = 0;
+    if (t->rc[ty])
+      HB_CALL(sensor_gap(t, (fleet_car_type)ty, t->sensor_rom, dim, n, ref + (size_t)n * ty, sim,
+                         &g, err));
+    *gap_k = fmax(*gap_k, g);
+  }
+  return HB_OK;
+}
+
+/* The ROM's sensors of the present types over n samples into ref (n x NTYPE), sim room for n. */
+static int check_buffers(fleet_train *t, long n, double **ref, double **sim, hb_error *err) {
+  *ref = hb_calloc((size_t)n * NTYPE, sizeof **ref, err);
+  *sim = hb_calloc((size_t)n, sizeof **sim, err);
+  if (!*ref || !*sim) return HB_ERR_MEM;
+  for (int ty = 0; ty < NTYPE; ty++)
+    if (t->rc[ty]) HB_CALL(sensor_ref(t, (fleet_car_type)ty, n, *ref + (size_t)n * ty, err));
+  return HB_OK;
+}
+
+/* The size of the sensor model on the recording's first POD_CHECK_S (t->dim, 0: the ROM). */
+static int pod_size(fleet_train *t, FILE *log, hb_error *err) {
+  long n = check_samples(t);
+  const double *ts = fleet_rec_time_s(t->rec);
+  int q = fem_rom_dim(run_rom_model(t->sensor_rom)), ok = 0;
+  double *ref = NULL, *sim = NULL, g = 0;
+  int rc = check_buffers(t, n, &ref, &sim, err);
+  for (size_t i = 0; rc == HB_OK && !ok && i < sizeof POD_SIZES / sizeof *POD_SIZES; i++) {
+    int d = POD_SIZES[i] < q ? POD_SIZES[i] : q;
+    rc = types_gap(t, d, n, ref, sim, &g, err);
+    if (rc == HB_OK && log)
+      fprintf(log, "train: sensor model: %d directions: within %.3f K of the ROM over the first "
+              "%.1f h\n", d, g, (ts[n - 1] - ts[0]) / 3600);
+    if (rc == HB_OK && g <= t->cfg->rom_tol_k) ok = 1, t->dim = d, t->sensor_gap_k = g;
+    if (d == q) break;
+  }
+  free(ref), free(sim);
+  if (rc == HB_OK && !ok) {
+    if (log)
+      fprintf(log, "train: sensor model: not within [train] rom_tol_k = %.3g K: the ROM itself\n",
+              t->cfg->rom_tol_k);
+    run_rom_destroy(&t->sensor_rom);
+    t->dim = 0;
+  }
+  return rc;
+}
+
+int fleet_train_check_sensor_model(fleet_train *t, double *gap_k, hb_error *err) {
+  *gap_k = 0;
+  if (!t->sensor_rom) return HB_OK;
+  long n = check_samples(t);
+  double *ref = NULL, *sim = NULL;
+  int rc = check_buffers(t, n, &ref, &sim, err);
+  if (rc == HB_OK) rc = types_gap(t, t->dim, n, ref, sim, gap_k, err);
+  free(ref), free(sim);
+  return rc;
+}
+
 /* The smallest leading sub-basis whose error estimate on every sensor node is within
  * [train] rom_tol_k (0: the whole basis): a sensor far from the contacts needs fewer vectors
  * than the model's worst node. */
@@ -384,8 +598,40 @@ static int sensor_dim(fleet_train *t, const run_case *rc, FILE *log, hb_error *e
   return HB_OK;
 }
 
+/* The sensor model, loaded or built, and its size ([train] rom_tol_k 0: the ROM itself). */
+static int sensor_model(fleet_train *t, FILE *log, hb_error *err) {
+  t->dim = 0;
+  if (!(t->cfg->rom_tol_k > 0)) return HB_OK;
+  uint64_t day = 0;
+  HB_CALL(hb_fnv1a_file(&day, t->cfg->service_day, err));
+  uint64_t key = pod_key(t, day);
+  char path[4300] = "";
+  const char *rp = run_rom_path(t->rom);
+  if (rp[0]) snprintf(path, sizeof path, "%.*s_sensor_%016llx.bin", (int)strlen(rp) - 4, rp,
+                      (unsigned long long)key);
+  fem_rom *m = NULL;
+  hb_error e2 = {0};
+  int cached = path[0] && fem_rom_read(path, key, &m, &e2) == HB_OK;
+  double t0 = hb_time_s();
+  if (!cached) {
+    HB_CALL(pod_build(t, &m, log, err));
+    if (path[0] && fem_rom_write(m, path, key, err) < 0) {
+      fem_rom_destroy(&m);
+      return HB_ERR_IO;
+    }
+  }
+  t->sensor_build_s = hb_time_s() - t0;
+  int rc = run_rom_derived(t->rom, &m, path, cached, &t->sensor_rom, err);
+  fem_rom_destroy(&m);
+  if (rc < 0) return rc;
+  if (log)
+    fprintf(log, "train: sensor model %s %s in %.1f s\n", path[0] ? path : "(not stored)",
+            cached ? "loaded" : "built", t->sensor_build_s);
+  return pod_size(t, log, err);
+}
+
 static int build(fleet_train *t, const char *case_path, int nset, const char *const *sets,
-                 FILE *log, hb_error *err) {
+                 fleet_model model, FILE *log, hb_error *err) {
   HB_CALL(fleet_train_cfg_load(case_path, nset, sets, &t->cfg, err));
   int present[NTYPE] = {0, 0};
   for (int i = 0; i < fleet_rec_num_cars(t->rec); i++) {
@@ -406,21 +652,29 @@ static int build(fleet_train *t, const char *case_path, int nset, const char *co
             run_rom_path(t->rom)[0] ? run_rom_path(t->rom) : "(not stored)",
             run_rom_from_cache(t->rom) ? "loaded" : "built", run_rom_time_s(t->rom));
   t->nprobe = run_rom_num_probes(t->rom);
-  HB_CALL(sensor_dim(t, t->rc[rom_type], log, err));
   for (int ty = 0; ty < NTYPE; ty++)
     if (present[ty]) HB_CALL(prepare_type(t, (fleet_car_type)ty, log, err));
-  t->probe_k = hb_calloc((size_t)t->n * (size_t)t->nprobe, sizeof *t->probe_k, err);
-  return t->probe_k ? HB_OK : HB_ERR_MEM;
+  size_t nz = (size_t)t->n * (size_t)t->nprobe;
+  t->probe_k = hb_calloc(nz, sizeof *t->probe_k, err);
+  if (!t->probe_k) return HB_ERR_MEM;
+  for (int ty = 0; ty < NTYPE; ty++)
+    if (present[ty] && !(t->type_probe_k[ty] = hb_calloc(nz, sizeof(double), err))) return HB_ERR_MEM;
+  if (model == FLEET_MODEL_ROM) return sensor_dim(t, t->rc[rom_type], log, err);
+  HB_CALL(sensor_model(t, log, err));
+  return t->sensor_rom ? HB_OK : sensor_dim(t, t->rc[rom_type], log, err);
 }
 
 int fleet_train_create(const char *case_path, int nset, const char *const *sets,
-                       const fleet_rec *rec, FILE *log, fleet_train **out, hb_error *err) {
+                       const fleet_rec *rec, fleet_model model, FILE *log, fleet_train **out,
+                       hb_error *err) {
   *out = NULL;
   fleet_train *t = hb_calloc(1, sizeof *t, err);
   if (!t) return HB_ERR_MEM;
   t->rec = rec;
   t->n = fleet_rec_num_samples(rec);
-  int rc = build(t, case_path, nset, sets, log, err);
+  int rc = model == FLEET_MODEL_ROM || model == FLEET_MODEL_SENSOR
+               ? build(t, case_path, nset, sets, model, log, err)
+               : hb_fail(err, HB_ERR_VALUE, "fleet_train_create: model %d unknown", (int)model);
   if (rc < 0) {
     fleet_train_destroy(&t);
     return rc;
@@ -432,10 +686,12 @@ int fleet_train_create(const char *case_path, int nset, const char *const *sets,
 void fleet_train_destroy(fleet_train **t) {
   if (!t || !*t) return;
   fleet_train *q = *t;
+  run_rom_destroy(&q->sensor_rom);
   run_rom_destroy(&q->rom);
   for (int ty = 0; ty < NTYPE; ty++) run_case_destroy(&q->rc[ty]);
   fleet_train_cfg_destroy(&q->cfg);
   free(q->speed_m_s), free(q->ambient_k), free(q->usable), free(q->probe_k), free(q->gaps);
+  for (int ty = 0; ty < NTYPE; ty++) free(q->type_probe_k[ty]);
   free(q);
   *t = NULL;
 }
@@ -457,17 +713,14 @@ static int simulate_type(fleet_train *t, fleet_car_type ty, double fm, long n, d
                         .speed_m_s = t->speed_m_s,
                         .ambient_k = t->ambient_k,
                         .friction_mult = fm,
-                        .dim = t->dim};
-  HB_CALL(run_rom_simulate(rc, t->rom, &ser, t->probe_k, NULL, NULL, err));
-  const int np = t->cfg->n_probe;
-  for (long i = 0; i < n; i++) {
-    const double *z = t->probe_k + (size_t)i * (size_t)t->nprobe;
-    double sum = 0;
-    for (int j = 0; j < np; j++) sum += z[t->probe_idx[j]];
-    sim_k[i] = t->usable[i] ? sum / np : NAN;
-  }
-  t->calls++;
-  t->sim_s += hb_time_s() - t0;
+                        .dim = t->dim,
+                        .rtol = t->sensor_rom ? SENSOR_RTOL : 0};
+  double *z = t->type_probe_k[ty];
+  HB_CALL(run_rom_simulate(rc, t->sensor_rom ? t->sensor_rom : t->rom, &ser, z, NULL, NULL, err));
+  sensor_mean(t, n, z, t->usable, sim_k);
+  t->calls[ty]++;
+  t->sim_s[ty] += hb_time_s() - t0;
+  t->sim_days[ty] += (ser.t_s[n - 1] - ser.t_s[0]) / 86400;
   return HB_OK;
 }
 
@@ -528,15 +781,19 @@ const run_rom *fleet_train_rom(const fleet_train *t) { return t->rom; }
 int fleet_train_dim(const fleet_train *t) {
   return t->dim ? t->dim : fem_rom_dim(run_rom_model(t->rom));
 }
+void fleet_train_sensor_model(const fleet_train *t, int *reduced, double *build_s, double *gap_k) {
+  *reduced = t->sensor_rom != NULL, *build_s = t->sensor_build_s, *gap_k = t->sensor_gap_k;
+}
 run_case *fleet_train_case(fleet_train *t, fleet_car_type ty) {
   return fleet_train_has_type(t, ty) ? t->rc[ty] : NULL;
 }
 const double *fleet_train_speed_m_s(const fleet_train *t) { return t->speed_m_s; }
 const double *fleet_train_ambient_k(const fleet_train *t) { return t->ambient_k; }
 const unsigned char *fleet_train_usable(const fleet_train *t) { return t->usable; }
-void fleet_train_sim_stats(const fleet_train *t, long *calls, double *seconds) {
-  if (calls) *calls = t->calls;
-  if (seconds) *seconds = t->sim_s;
+void fleet_train_sim_stats(const fleet_train *t, long *calls, double *seconds, double *days) {
+  if (calls) *calls = t->calls[0] + t->calls[1];
+  if (seconds) *seconds = t->sim_s[0] + t->sim_s[1];
+  if (days) *days = t->sim_days[0] + t->sim_days[1];
 }
 
 /* ---- the bridging report ----------------------------------------------------------------- */

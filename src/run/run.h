@@ -213,6 +213,14 @@ int run_rom_get(run_case *rc, const run_opts *o, const run_rom_opts *ro, run_rom
                 hb_error *err);
 void run_rom_destroy(run_rom **rom);
 const fem_rom *run_rom_model(const run_rom *rom);
+/* A model of the same case's inputs and outputs on another basis (fem_rom_project of
+ * parent's model): *model is taken over (NULL after), path the file it is stored in ("" when
+ * not), from_cache whether it was read from there. */
+int run_rom_derived(const run_rom *parent, fem_rom **model, const char *path, int from_cache,
+                    run_rom **out, hb_error *err);
+/* The key of rc's models (the case, its overrides and parameter files, the mesh): for files
+ * derived from its ROM. */
+uint64_t run_rom_case_key(const run_case *rc);
 int run_rom_from_cache(const run_rom *rom);
 double run_rom_time_s(const run_rom *rom); /* build or load */
 const char *run_rom_path(const run_rom *rom);
@@ -234,6 +242,7 @@ typedef struct run_rom_series {
   double friction_mult;
   double rtol; /* CVODE; 0: 1e-6 */
   int dim;     /* leading basis vectors (run_rom_dim_for_probes); 0: all */
+  double *state; /* NULL, or n x (dim or all) doubles: the model's state at every sample */
 } run_rom_series;
 /* From the uniform field at the first ambient: probe_k (n x nprobe, may be NULL) and the
  * friction power (n, may be NULL) at every sample. The integration stops at every sample where

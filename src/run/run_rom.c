@@ -444,6 +444,27 @@ void run_rom_destroy(run_rom **rr) {
 }
 
 const fem_rom *run_rom_model(const run_rom *rr) { return rr->rom; }
+
+int run_rom_derived(const run_rom *parent, fem_rom **model, const char *path, int from_cache,
+                    run_rom **out, hb_error *err) {
+  *out = NULL;
+  if (fem_rom_num_outputs(*model) != parent->nz || fem_rom_num_terms(*model) != parent->nk)
+    return hb_fail(err, HB_ERR_VALUE, "run_rom_derived: %d outputs and %d terms, expected %d and %d",
+                   fem_rom_num_outputs(*model), fem_rom_num_terms(*model), parent->nz, parent->nk);
+  run_rom *rr = hb_calloc(1, sizeof *rr, err);
+  if (!rr) return HB_ERR_MEM;
+  *rr = *parent;
+  rr->rom = *model, *model = NULL;
+  rr->from_cache = from_cache;
+  snprintf(rr->path, sizeof rr->path, "%s", path ? path : "");
+  *out = rr;
+  return HB_OK;
+}
+
+uint64_t run_rom_case_key(const run_case *rc) {
+  run_rom_opts ro = {0};
+  return rom_key(rc, &ro);
+}
 int run_rom_from_cache(const run_rom *rr) { return rr->from_cache; }
 double run_rom_time_s(const run_rom *rr) { return rr->t_build_s; }
 const char *run_rom_path(const run_rom *rr) { return rr->path; }
@@ -586,6 +607,7 @@ int run_rom_simulate(run_case *rc, const run_rom *rr, const run_rom_series *s, d
       r = fem_rom_sim_stop_at(sim, s->t_s[kink], err);
     if (r < 0) break;
     fem_rom_sim_outputs(sim, z);
+    if (s->state) fem_rom_sim_state(sim, s->state + (size_t)i * fem_rom_sim_dim(sim));
     if (probe_k) memcpy(probe_k + (size_t)i * rr->nprobe, z, (size_t)rr->nprobe * sizeof *z);
     if (power_w) {
       r = sim_coef(s->t_s[i], z, th, u, &c, err);

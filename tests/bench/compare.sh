@@ -4,7 +4,8 @@
 # `hotbox compare` (read, ROM load, calibration, analysis, outputs) with the ROM already
 # built (its build timed once, apart): wall time and peak memory, medians of RUNS runs. Then
 # the ROM against the full coupled transient on one service day (loads/profiles/service_day.csv,
-# the same mesh): the speed-up. Not a test. Writes results/bench/compare.md.
+# the same mesh): the speed-up, of the ROM (every node) and of the sensor model (the sensor).
+# Not a test. Writes results/bench/compare.md.
 #   tests/bench/compare.sh                     (LEVEL=coarse DAYS=30 RUNS=3 FULL=1)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -31,6 +32,10 @@ rom_dim=$(jq .dim "$W/rom/summary.json")
 t0=$(now)
 [ -f "$W/rec.csv" ] || "$HB" synth cases/default.ini "${S[@]}" --days "$DAYS" --seed 1 --out "$W/rec.csv" --quiet
 t_synth=$(since "$t0")
+# a first compare builds the sensor model (stored next to the ROM): part of the build, timed apart
+t0=$(now)
+"$HB" compare cases/default.ini "${S[@]}" --recordings "$W/rec.csv" --out "$W/cmp0" --quiet || [ $? -eq 4 ]
+t_first=$(since "$t0")
 for i in $(seq "$RUNS"); do
   /usr/bin/time -f "%e %M" -o "$W/time$i" "$HB" compare cases/default.ini "${S[@]}" \
     --recordings "$W/rec.csv" --out "$W/cmp$i" --quiet || [ $? -eq 4 ]
@@ -60,13 +65,15 @@ mkdir -p results/bench
   echo "| step | seconds |"
   echo "|---|---|"
   echo "| ROM build (once; with the dynamics tables) | $t_build |"
+  echo "| first compare, building the sensor model (once) | $t_first |"
   echo "| synth of the recording (once) | $t_synth |"
   echo "| **compare, ROM loaded: wall, median of $RUNS** | **$wall** ($(tr '\n' ' ' < "$W/wall.times")) |"
   for k in read train_and_rom calibration analysis; do
     echo "| of which $k (run 1) | $(jq ".timings_s.$k" "$j" | xargs printf '%.2f') |"
   done
   echo
-  echo "Peak memory (max RSS, median): $rss MB. ROM: $rom_dim vectors, the sensors on $(jq .rom.dim "$j") of them. Simulations in the calibration:"
+  echo "Peak memory (max RSS, median): $rss MB. ROM: $rom_dim vectors; the sensors on $(jq .rom.dim "$j") directions of the sensor model ($(jq .rom.sensor_model "$j"); within $(jq .rom.sensor_model_gap_start_k "$j" | xargs printf '%.3f') K of the ROM's sensor on day 1 at the start, $(jq .rom.sensor_model_gap_fitted_k "$j" | xargs printf '%.3f') K at the fit; tolerance $(jq .rom.sensor_model_tol_k "$j") K)."
+  echo "$(jq .rom.simulations "$j") simulations, $(jq .rom.simulated_days "$j" | xargs printf '%.0f') simulated days in $(jq .rom.simulation_s "$j" | xargs printf '%.1f') s (summed over the two threads): $(jq '.rom.simulation_s / .rom.simulated_days' "$j" | xargs printf '%.3f') s per simulated day. Simulations per car type in the calibration:"
   echo "motor $(jq .calibration.motor.simulations "$j"), trailer $(jq .calibration.trailer.simulations "$j");"
   echo "mismatches found: $(jq '.mismatches | length' "$j") (null data)."
   echo
@@ -75,10 +82,12 @@ mkdir -p results/bench
   echo "| model | seconds |"
   echo "|---|---|"
   echo "| full coupled transient (\`hotbox transient\`) | $full |"
-  echo "| ROM (\`hotbox rom\`, loaded) | $rom_sim |"
+  echo "| ROM (\`hotbox rom\`, loaded; every node) | $rom_sim |"
+  echo "| sensor model (the sensor only; per simulated day in the compare above) | $(jq '.rom.simulation_s / .rom.simulated_days' "$j" | xargs printf '%.3f') |"
   if [ "$FULL" = 1 ]; then
     echo
-    echo "Speed-up: $(awk -v a="$full" -v b="$rom_sim" 'BEGIN{printf "%.0f", a/b}')x; largest |ROM - full| over the day at any node: $(jq .against_full.max_abs_error_k "$W/romcmp/summary.json" 2>/dev/null || echo n/a) K."
+    sday=$(jq '.rom.simulation_s / .rom.simulated_days' "$j")
+    echo "Speed-up: the ROM $(awk -v a="$full" -v b="$rom_sim" 'BEGIN{printf "%.0f", a/b}')x (every node; largest |ROM - full| over the day at any node: $(jq .against_full.max_abs_error_k "$W/romcmp/summary.json" 2>/dev/null || echo n/a) K); the sensor model $(awk -v a="$full" -v b="$sday" 'BEGIN{printf "%.0f", a/b}')x (the sensor only)."
   fi
 } > "$out"
 echo "wrote $out"
