@@ -406,8 +406,9 @@ static void check_pod(bar *b, const fem_rom *rom) {
   CHECK_OK(fem_rom_steady(few, &th, u, zs, &err), &err);
   CHECK_NEAR(zs[0], TA0, 1e-8, "POD model: steady at no flux = ambient, xmin (K)");
   CHECK_NEAR(zs[1], TA0, 1e-8, "POD model: steady at no flux = ambient, xmax (K)");
-  fem_test_error(fem_rom_project(rom, v, r + 1, &few, &err), &err, "not in [1,");
   fem_rom_destroy(&all), fem_rom_destroy(&few);
+  fem_test_error(fem_rom_project(rom, v, r + 1, &few, &err), &err, "not in [1,");
+  CHECK(few == NULL, "no model on a bad size");
   free(st), free(v), free(sv);
 }
 

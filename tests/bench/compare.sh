@@ -88,6 +88,7 @@ mkdir -p results/bench
     echo
     sday=$(jq '.rom.simulation_s / .rom.simulated_days' "$j")
     echo "Speed-up: the ROM $(awk -v a="$full" -v b="$rom_sim" 'BEGIN{printf "%.0f", a/b}')x (every node; largest |ROM - full| over the day at any node: $(jq .against_full.max_abs_error_k "$W/romcmp/summary.json" 2>/dev/null || echo n/a) K); the sensor model $(awk -v a="$full" -v b="$sday" 'BEGIN{printf "%.0f", a/b}')x (the sensor only)."
+    echo "At the sensor nodes: |ROM - full| up to $(jq .against_full.max_abs_error_by_node_k.r3 "$W/romcmp/summary.json" | xargs printf '%.3f') K (r3), $(jq .against_full.max_abs_error_by_node_k.r13 "$W/romcmp/summary.json" | xargs printf '%.3f') K (r13); worst node $(jq -r .against_full.worst_node "$W/romcmp/summary.json") at t = $(jq .against_full.worst_at_s "$W/romcmp/summary.json") s."
   fi
 } > "$out"
 echo "wrote $out"
