@@ -171,7 +171,8 @@ static const char USAGE_SYNTH[] =
     "  --out REC.csv the recording, written atomically (required)\n"
     "  --truth LIST  the car types' calibration to simulate with, as\n"
     "                <type>:<installation factor>:<friction scale>,... (default: the case's)\n"
-    "  --effect SPEC reserved: injected effects are not implemented yet\n"
+    "  --effect SPEC planted effects, ';'-separated: ID:at=TARGET[,key=value...][,onset_day=D]\n"
+    "                (README \"Candidate mechanisms\"; the truth_effects meta line)\n"
     "  --set, --quiet as for run\n";
 
 static const char USAGE_COMPARE[] =
@@ -1290,11 +1291,29 @@ static int parse_truth(const char *spec, fleet_synth_opts *o, hb_error *err) {
   return HB_OK;
 }
 
+/* Every planted effect on some sensor of the train (ncar 0: synth's default). */
+static int check_effects_on_train(const diag_effect_list *l, int ncar, const fleet_synth_car *cars,
+                                  hb_error *err) {
+  for (int k = 0; k < l->n; k++)
+    if (!l->e[k].mech->implemented)
+      return hb_fail(err, HB_ERR_VALUE, "--effect %s: its route (%s) is not built yet; can be "
+                     "planted: lubricant_degradation, solar_load, sensor_lag, airflow_shielding",
+                     l->e[k].mech->id, l->e[k].mech->route);
+  if (ncar == 0) cars = fleet_synth_default_cars(&ncar);
+  static fleet_sensor s[FLEET_MAX_SENSORS];
+  int n = 0;
+  for (int c = 0; c < ncar; c++)
+    for (int w = 1; w <= cars[c].wheelsets && n < FLEET_MAX_SENSORS; w++)
+      for (int b = 1; b <= 2 && n < FLEET_MAX_SENSORS; b++, n++) {
+        snprintf(s[n].id, sizeof s[n].id, "%.15s:%d:%d", cars[c].id, w, b);
+        snprintf(s[n].car, sizeof s[n].car, "%.15s", cars[c].id);
+        s[n].wheelset = w, s[n].bearing = b, s[n].type = cars[c].type;
+      }
+  return diag_effect_list_check(l, n, s, err);
+}
+
 static int cmd_synth(const cli *a) {
   if (!a->positional) return usage_error("synth needs a CASE file", USAGE_SYNTH);
-  if (a->effect)
-    return usage_error("--effect: injected effects are reserved for a later version of synth; "
-                       "not implemented yet (leave --effect out)", USAGE_SYNTH);
   if (!a->days) return usage_error("synth needs --days N (whole days, 1..3650)", USAGE_SYNTH);
   if (!a->out) return usage_error("synth needs --out REC.csv", USAGE_SYNTH);
   hb_error err = {0};
@@ -1305,6 +1324,13 @@ static int cmd_synth(const cli *a) {
   fleet_synth_opts o = {.days = a->days, .seed = (unsigned long)a->seed, .n_cars = ncar,
                         .cars = cars, .service_day = a->profile, .log = a->quiet ? NULL : stderr};
   if (a->truth && parse_truth(a->truth, &o, &err) < 0) return usage_error(err.msg, USAGE_SYNTH);
+  static diag_effect_list effects;
+  if (a->effect) {
+    if (diag_effect_list_parse(a->effect, &effects, &err) < 0 ||
+        check_effects_on_train(&effects, ncar, cars, &err) < 0)
+      return usage_error(err.msg, USAGE_SYNTH);
+    o.perturb = diag_effects_perturb_cb, o.perturb_user = &effects, o.truth_effects = a->effect;
+  }
   fleet_synth_stats st;
   if (fleet_synth_write(a->positional, a->nset, a->sets, &o, a->out, &st, &err) < 0)
     return fail(&err);

@@ -2,7 +2,8 @@
 # hotbox synth: bad input fails before any model is built (exit non-zero, the problem named,
 # no recording written): --days missing, 0, negative or not a number; --seed negative;
 # malformed --train entries (no type, an unknown type, a bad car id, wheelsets out of range,
-# a car twice); --effect (reserved); a [train] key that is unknown or malformed; a per-type
+# a car twice); --effect (unknown mechanism, out of bounds, wrong scope, unknown key, no
+# target, an onset where there is none, a target off the train, a route not built); a [train] key that is unknown or malformed; a per-type
 # override of the thermal model; no --out. The good path (a recording read back, its physics)
 # is tests/test_fleet_synth.c.
 set -u
@@ -32,8 +33,22 @@ expect_fail "--train empty entry" "--train: entry 2 ''" "rec.csv" \
   "$HOTBOX" synth "$CASE" --days 1 --train M01:motor, "${S[@]}" "${O[@]}"
 expect_fail "--train car twice" "--train: car M01 given twice" "rec.csv" \
   "$HOTBOX" synth "$CASE" --days 1 --train M01:motor,M01:trailer "${S[@]}" "${O[@]}"
-expect_fail "--effect" "--effect: injected effects are reserved" "rec.csv" \
+expect_fail "--effect malformed" "unknown mechanism 'M01'" "rec.csv" \
   "$HOTBOX" synth "$CASE" --days 1 --effect "M01:1:1=friction*1.5" "${S[@]}" "${O[@]}"
+expect_fail "--effect out of bounds" "rate_pct_day=80 %/day: expected 0..50" "rec.csv" \
+  "$HOTBOX" synth "$CASE" --days 1 --effect "lubricant_degradation:at=T01:1:1,rate_pct_day=80" "${S[@]}" "${O[@]}"
+expect_fail "--effect wrong scope" "solar_load acts on a car, side, not on a bearing" "rec.csv" \
+  "$HOTBOX" synth "$CASE" --days 1 --effect "solar_load:at=T01:1:1" "${S[@]}" "${O[@]}"
+expect_fail "--effect unknown key" "sensor_lag has no key 'tau' (keys: at, tau_s)" "rec.csv" \
+  "$HOTBOX" synth "$CASE" --days 1 --effect "sensor_lag:at=T01,tau=60" "${S[@]}" "${O[@]}"
+expect_fail "--effect no target" "at=... missing" "rec.csv" \
+  "$HOTBOX" synth "$CASE" --days 1 --effect "sensor_lag:tau_s=60" "${S[@]}" "${O[@]}"
+expect_fail "--effect onset on a lag" "sensor_lag has no onset" "rec.csv" \
+  "$HOTBOX" synth "$CASE" --days 1 --effect "sensor_lag:at=T01,onset_day=2" "${S[@]}" "${O[@]}"
+expect_fail "--effect off the train" "no sensor of the train in it" "rec.csv" \
+  "$HOTBOX" synth "$CASE" --days 1 --effect "sensor_lag:at=T05" "${S[@]}" "${O[@]}"
+expect_fail "--effect route not built" "wheel_flat: its route (loads through the dynamics module) is not built yet" "rec.csv" \
+  "$HOTBOX" synth "$CASE" --days 1 --effect "wheel_flat:at=T01:2" "${S[@]}" "${O[@]}"
 expect_fail "no --out" "synth needs --out REC.csv" "rec.csv" "$HOTBOX" synth "$CASE" --days 1 "${S[@]}"
 expect_fail "unknown [train] key" "train.sensors: unknown key" "rec.csv" \
   "$HOTBOX" synth "$CASE" --days 1 --set train.sensors=r3 "${S[@]}" "${O[@]}"

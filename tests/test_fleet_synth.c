@@ -18,7 +18,9 @@
  * G_sl ~ F: more friction heat at the same speed); a 5-min speed gap is bridged and a 2-h
  * ambient gap at the end is reported and makes its samples NaN. The sensors run on the sensor
  * model, which agrees with the ROM itself off the nominal calibration within 0.1 K (2 x [train]
- * rom_tol_k; the ROM run here directly). The ROM is stored in
+ * rom_tol_k; the ROM run here directly), and the perturbations (fleet_perturb) equal their
+ * equivalents and add heat linearly; effects planted with --effect change their sensors and
+ * no other. The ROM is stored in
  * $HOTBOX_BUILD/fleet-test-cache and reused by later runs (first run about 3 min: the ROM's
  * build; then about 40 s). */
 #include <stdio.h>
@@ -171,6 +173,56 @@ static void check_physics(const fleet_rec *r, const unsigned char *cruise, long 
   }
 }
 
+/* The perturbations (fleet_perturb) against their equivalents: a constant friction series of
+ * 1.05 is the bearing factor 1.05, a film factor of 1.2 is the type calibrated at 1.2 times its
+ * installation factor (both the same simulation: 1e-9 K); heat into the axle (50 and 100 W
+ * from the start) warms the sensor, twice the heat by more but by less than twice (ratio 1.5
+ * to 2.02): the model is linear in its inputs but the friction falls as the lubricant warms
+ * (the SKF moment's viscosity terms): a negative feedback. */
+static void check_perturb(fleet_train *t, int j, long n, double *a, double *b) {
+  hb_error err = {0};
+  double *fm = hb_calloc((size_t)n, sizeof *fm, &err), *q = hb_calloc((size_t)n, sizeof *q, &err);
+  double *d1 = hb_calloc((size_t)n, sizeof *d1, &err);
+  CHECK_OK(fm && q && d1 ? HB_OK : HB_ERR_MEM, &err);
+  for (long i = 0; i < n; i++) fm[i] = 1.05;
+  fleet_perturb p = {.friction_mult_t = fm};
+  CHECK_OK(fleet_train_simulate_perturbed(t, j, NULL, &p, a, &err), &err);
+  CHECK_OK(fleet_train_simulate(t, j, &(fleet_bearing_params){1.05, 0}, b, &err), &err);
+  double g = 0;
+  for (long i = 0; i < n; i++)
+    if (!isnan(a[i])) g = fmax(g, fabs(a[i] - b[i]));
+  CHECK_NEAR(g, 0, 1e-9, "friction series 1.05 = bearing factor 1.05: max |dT| (K)");
+  fleet_car_type ty = fleet_rec_sensor(fleet_train_rec(t), j)->type;
+  double inst, fs;
+  CHECK_OK(fleet_train_get_type_calibration(t, ty, &inst, &fs), &err);
+  p = (fleet_perturb){.film_factor = 1.2};
+  CHECK_OK(fleet_train_simulate_perturbed(t, j, NULL, &p, a, &err), &err);
+  CHECK_OK(fleet_train_set_type_calibration(t, ty, inst * 1.2, fs, &err), &err);
+  CHECK_OK(fleet_train_simulate(t, j, NULL, b, &err), &err);
+  CHECK_OK(fleet_train_set_type_calibration(t, ty, inst, fs, &err), &err);
+  g = 0;
+  for (long i = 0; i < n; i++)
+    if (!isnan(a[i])) g = fmax(g, fabs(a[i] - b[i]));
+  CHECK_NEAR(g, 0, 1e-9, "film factor 1.2 = installation factor x 1.2: max |dT| (K)");
+  CHECK_OK(fleet_train_simulate(t, j, NULL, b, &err), &err);
+  double rise[2] = {0, 0};
+  for (int k = 0; k < 2; k++) {
+    for (long i = 0; i < n; i++) q[i] = 50.0 * (k + 1);
+    p = (fleet_perturb){.extra_w[RUN_ROM_EXTRA_AXLE] = q};
+    CHECK_OK(fleet_train_simulate_perturbed(t, j, NULL, &p, k ? a : d1, &err), &err);
+  }
+  long m = 0;
+  for (long i = 0; i < n; i++)
+    if (!isnan(a[i]) && !isnan(d1[i])) rise[0] += d1[i] - b[i], rise[1] += a[i] - b[i], m++;
+  rise[0] /= m, rise[1] /= m;
+  printf("     axle heat: 50 W warms the sensor by %.3f K, 100 W by %.3f K (day means)\n", rise[0],
+         rise[1]);
+  CHECK(rise[0] > 0.05, "50 W into the axle warms the sensor (%.3f K)", rise[0]);
+  CHECK(rise[1] / rise[0] >= 1.5 && rise[1] / rise[0] <= 2.02, "twice the heat, more rise but "
+        "less than twice (ratio %.3f)", rise[1] / rise[0]);
+  free(fm), free(q), free(d1);
+}
+
 /* The sensor model (fleet_train.c: the ROM on a POD basis of its service-day states) against
  * the ROM itself, run here directly on the recording's day with the trailer off its nominal
  * calibration (installation 1.3, friction 0.8: inside the corners the basis was built from,
@@ -267,6 +319,7 @@ static void check_train(fleet_rec *r, const double *fm, const double *off,
       dmt > 1 ? "ok  " : "FAIL", dmt);
   CHECK(dmt > 1, "motor - trailer %+.2f K", dmt);
   check_sensor_model(t, n, a, b);
+  check_perturb(t, jt, n, a, b);
   long calls;
   double secs;
   fleet_train_sim_stats(t, &calls, &secs, NULL);
@@ -317,6 +370,47 @@ static void check_same_trailer(const fleet_rec *r, const fleet_rec *q) {
       same && truth && diff == 0 ? "ok  " : "FAIL", diff, 2 * n);
   CHECK(same && truth && diff == 0, "the trailer alone differs (%ld samples, truth %d)", diff,
         truth);
+}
+
+/* Planted effects (--effect): the same seed with lubricant degradation on T01:1:1 (40 %/day
+ * from midnight: its friction about 1.12 times during the morning's trips, 06:30 to 09:30; a
+ * cruise's rise of ~60 K becomes ~+7 K) and a 600 s sensor
+ * lag on car M01. The header carries the spec (truth_effects); T01:1:2, outside both, is the
+ * null recording's to the bit; T01:1:1 runs warmer while cruising (mean > +0.5 K); M01's
+ * sensors read differently (the lag: somewhere > 1 K off during the run-ups). */
+static void check_planted(const char *hotbox, const char *profile, const char *dir,
+                          const fleet_rec *r, const unsigned char *cruise) {
+  const char *spec = "lubricant_degradation:at=T01:1:1,rate_pct_day=40;sensor_lag:at=M01,tau_s=600";
+  char out[4200], extra[512];
+  snprintf(out, sizeof out, "%s/rec_effect.csv", dir);
+  snprintf(extra, sizeof extra, "--quiet --effect '%s'", spec);
+  int rc = run_synth(hotbox, "M01:motor:1,T01:trailer:1", profile, out, extra);
+  CHECK(rc == 0, "hotbox synth --effect exits 0 (status %d)", rc);
+  if (rc != 0) return;
+  hb_error err = {0};
+  fleet_rec *q = NULL;
+  CHECK_OK(fleet_rec_read_for_case(out, CASE, NSET, SETS, stderr, &q, &err), &err);
+  const char *te = fleet_rec_meta(q, "truth_effects");
+  CHECK(te && !strcmp(te, spec), "truth_effects: %s", te ? te : "(none)");
+  long n = fleet_rec_num_samples(r), same = 0, both = 0, nw = 0;
+  double warm = 0, lag = 0;
+  int jt1 = fleet_rec_find_sensor(r, "T01:1:1"), jt2 = fleet_rec_find_sensor(r, "T01:1:2"),
+      jm = fleet_rec_find_sensor(r, "M01:1:1");
+  for (long i = 0; i < n; i++) {
+    double a = fleet_rec_temp_k(r, jt2)[i], b = fleet_rec_temp_k(q, jt2)[i];
+    same += a == b || (isnan(a) && isnan(b));
+    a = fleet_rec_temp_k(r, jt1)[i], b = fleet_rec_temp_k(q, jt1)[i];
+    if (!isnan(a) && !isnan(b) && cruise[i]) warm += b - a, nw++;
+    a = fleet_rec_temp_k(r, jm)[i], b = fleet_rec_temp_k(q, jm)[i];
+    if (!isnan(a) && !isnan(b)) lag = fmax(lag, fabs(b - a)), both++;
+  }
+  warm /= nw > 0 ? nw : 1;
+  printf("     planted: T01:1:1 %+.2f K cruising, M01:1:1 up to %.2f K off\n", warm, lag);
+  CHECK(same == n, "T01:1:2 outside the effects: %ld of %ld samples the same", same, n);
+  CHECK(warm > 0.5, "lubricant degradation warms T01:1:1 (%+.2f K)", warm);
+  CHECK(lag > 1 && both > n / 2, "the sensor lag changes M01:1:1's reading (%.2f K)", lag);
+  fleet_rec_destroy(&q);
+  unlink(out);
 }
 
 int main(void) {
@@ -374,6 +468,7 @@ int main(void) {
     check_same_trailer(r, q);
   }
   fleet_rec_destroy(&q);
+  check_planted(hotbox, path, dir, r, cruise);
   check_train(r, fm, off, cruise);
   free(cruise);
   fleet_rec_destroy(&r);

@@ -3,7 +3,9 @@
  * of the thermal model and an unknown key fail naming file, line and key; the case readers
  * accept the section); the gap bridging (an interior gap filled linearly, edges held, a gap
  * exactly max_bridge_s long bridged, a longer one reported and flagged, an empty channel an
- * error); synth's --train lists (defaults, wheelsets, malformed entries, duplicates). */
+ * error); synth's --train lists (defaults, wheelsets, malformed entries, duplicates); the
+ * sensor lag against the first-order response. */
+#include <math.h>
 #include <stdio.h>
 #include <string.h>
 #include <unistd.h>
@@ -202,10 +204,32 @@ static void check_train_spec(void) {
         "more cars than room: %s", e.msg);
 }
 
+/* fleet_sensor_lag against the first-order sensor's exact response: a ramp x = s t from y(0) =
+ * x(0) gives y = s t - tau s (1 - exp(-t / tau)) at every sample (1e-12 K), uneven steps
+ * included; a constant stays; a NaN is kept and the filter restarts after it. */
+static void check_sensor_lag(void) {
+  enum { N = 200 };
+  double t[N], x[N], tau = 300, s = 0.01;
+  for (int i = 0; i < N; i++) t[i] = 60.0 * i + (i % 3 == 1 ? 17 : 0), x[i] = 300 + s * t[i];
+  fleet_sensor_lag(N, t, tau, x);
+  double worst = 0;
+  for (int i = 0; i < N; i++)
+    worst = fmax(worst, fabs(x[i] - (300 + s * t[i] - tau * s * (1 - exp(-t[i] / tau)))));
+  CHECK_NEAR(worst, 0, 1e-9, "sensor lag: ramp against the exact response (K)");
+  CHECK_NEAR(300 + s * t[N - 1] - x[N - 1], tau * s, 1e-9, "sensor lag: ramp's steady lag tau s (K)");
+  for (int i = 0; i < N; i++) x[i] = 290;
+  x[50] = NAN, x[51] = 320;
+  fleet_sensor_lag(N, t, tau, x);
+  CHECK(x[10] == 290 && isnan(x[50]) && x[51] == 320 && x[52] < 320 && x[52] > 290,
+        "sensor lag: constant kept, NaN kept, restart at the next sample (%g, %g, %g)", x[10],
+        x[51], x[52]);
+}
+
 int main(void) {
   check_defaults();
   check_keys();
   check_bridge();
   check_train_spec();
+  check_sensor_lag();
   return test_summary();
 }

@@ -340,6 +340,64 @@ const unsigned char *diag_compare_regime_mask(const diag_compare *c, int regime)
 long diag_compare_num_tests(const diag_compare *c); /* (group, signature) pairs searched */
 int diag_compare_num_groups(const diag_compare *c);
 
+/* ---- candidate mechanisms (diag_mech.c) ---------------------------------------------------
+ * Physics the base model leaves out, each with an identifier, a description, the scopes it
+ * can act on, its parameters (unit, bounds, a typical value), whether it can start mid-record
+ * and its route into the simulation (fleet_perturb). implemented = 0: described, its route
+ * not built yet (planting or fitting it fails with a message). */
+#define DIAG_MECH_MAX_PARAMS 3
+typedef struct diag_mech_param {
+  const char *key, *unit, *meaning;
+  double lo, hi, def;
+} diag_mech_param;
+typedef struct diag_mech {
+  const char *id, *description;
+  unsigned scopes; /* bits 1 << diag_scope */
+  int n_param;
+  diag_mech_param param[DIAG_MECH_MAX_PARAMS];
+  int onset;
+  const char *route;
+  int implemented;
+} diag_mech;
+int diag_mech_count(void);
+const diag_mech *diag_mech_get(int i);
+const diag_mech *diag_mech_find(const char *id); /* NULL: unknown */
+
+/* An effect: a mechanism on a target with its parameters (in the mechanism's order) and
+ * onset. Written ID:at=TARGET[,key=value...][,onset_day=D], TARGET a bearing (T01:2:1), an
+ * axle (T01:2), a bogie (T01:bogie1: wheelsets 1-2), a car (T01), a car type (motor,
+ * trailer), a side (bearing1, bearing2) or train; parameters not given take their typical
+ * value. Errors name the spec, the key, the bounds or the scopes allowed. */
+typedef struct diag_effect {
+  const diag_mech *mech;
+  diag_scope scope;
+  char car[FLEET_CAR_MAX];
+  int wheelset, bearing, bogie;
+  fleet_car_type type;
+  double value[DIAG_MECH_MAX_PARAMS];
+  double onset_s; /* from time_s 0 */
+} diag_effect;
+int diag_effect_parse(const char *spec, diag_effect *e, hb_error *err);
+int diag_effect_applies(const diag_effect *e, const fleet_sensor *s);
+#define DIAG_MAX_EFFECTS 8
+typedef struct diag_effect_list {
+  int n;
+  diag_effect e[DIAG_MAX_EFFECTS];
+} diag_effect_list;
+/* Effects separated by ';'. */
+int diag_effect_list_parse(const char *specs, diag_effect_list *l, hb_error *err);
+/* HB_ERR_VALUE naming the first effect that applies to none of the n sensors. */
+int diag_effect_list_check(const diag_effect_list *l, int n, const fleet_sensor *s,
+                           hb_error *err);
+/* The perturbation of sensor s by the effects that apply to it (diag_mech.c gives each
+ * mechanism's), series over t_s (n) in buf; HB_ERR_VALUE for one not implemented. */
+int diag_effects_perturb(const diag_effect *e, int ne, const fleet_sensor *s, long n,
+                         const double *t_s, fleet_perturb_buf *buf, fleet_perturb *p,
+                         hb_error *err);
+/* The same as a fleet_perturb_fn, user a diag_effect_list. */
+int diag_effects_perturb_cb(void *user, const fleet_sensor *s, long n, const double *t_s,
+                            fleet_perturb_buf *buf, fleet_perturb *p, hb_error *err);
+
 /* hotbox compare's outputs: DIR/compare.json (the calibration with standard errors and
  * correlation matrices, every sensor's statistics, the mismatches ranked by evidence, the
  * timings), DIR/report.md and its PNGs (recorded against simulated for the worst sensors,

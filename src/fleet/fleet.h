@@ -252,6 +252,35 @@ void fleet_train_destroy(fleet_train **t);
 int fleet_train_simulate(fleet_train *t, int sensor, const fleet_bearing_params *bp, double *sim_k,
                          hb_error *err);
 
+/* Changes to one sensor's simulation, the knobs through which a mechanism the base model
+ * leaves out acts (diagnose.h's candidates; synth's planted effects): heat into the ROM's
+ * extra inputs (RUN_ROM_EXTRA_*: the box exterior, its upper half, the axle at the wheel
+ * side; W per sample, linear between; NULL: none), the bearing's friction factor over time
+ * (multiplying bp->friction_mult; NULL: 1), a factor on the type's installation factor of the
+ * outside films (0: 1; the product within the bounds of run_case_set_calibration) and a
+ * first-order lag of the sensor (tau_s; 0: none). Series have fleet_rec_num_samples values. */
+typedef struct fleet_perturb {
+  const double *extra_w[RUN_ROM_NEXTRA];
+  const double *friction_mult_t;
+  double film_factor;
+  double sensor_tau_s;
+} fleet_perturb;
+/* Room for a perturbation's series (n values each, owned by the caller of a
+ * fleet_perturb_fn), and a function that fills p for sensor s over the samples t_s (using buf
+ * for its series; 0 or 1 where unused): synth's planted effects (diagnose.h). */
+typedef struct fleet_perturb_buf {
+  double *extra_w[RUN_ROM_NEXTRA];
+  double *friction_mult_t;
+} fleet_perturb_buf;
+typedef int (*fleet_perturb_fn)(void *user, const fleet_sensor *s, long n, const double *t_s,
+                                fleet_perturb_buf *buf, fleet_perturb *p, hb_error *err);
+/* fleet_train_simulate with the changes p (NULL: none). */
+int fleet_train_simulate_perturbed(fleet_train *t, int sensor, const fleet_bearing_params *bp,
+                                   const fleet_perturb *p, double *sim_k, hb_error *err);
+/* x (n samples at t_s) read through a sensor of time constant tau_s > 0, tau y' = x - y with x
+ * linear between samples (exact); y = x at the first sample and after a NaN, NaN kept. */
+void fleet_sensor_lag(long n, const double *t_s, double tau_s, double *x);
+
 /* The [train] sensor of a car type as simulated (no offset) with the bearing friction factor
  * friction_mult over the recording's first n_samples samples (2..fleet_rec_num_samples):
  * every sensor of one type shares the loads and the model, so this is any of them. The two
@@ -428,9 +457,18 @@ typedef struct fleet_synth_opts {
   /* the truth per car type (FLEET_MOTOR, FLEET_TRAILER): installation factor and friction
    * scale; 0 = the type's case's */
   double installation_factor[2], friction_scale[2];
+  /* planted effects: each sensor simulated with the perturbation perturb fills (NULL: none;
+   * called from two threads at once, one per car type), and the truth_effects meta line
+   * (NULL: none) */
+  fleet_perturb_fn perturb;
+  void *perturb_user;
+  const char *truth_effects;
   FILE *log;                        /* progress, NULL: quiet */
 } fleet_synth_opts;
 #define FLEET_SYNTH_MAX_DAYS 3650
+
+/* synth's train when opts.n_cars is 0 (M01 motor, T01 trailer, 4 wheelsets each). */
+const fleet_synth_car *fleet_synth_default_cars(int *n);
 
 typedef struct fleet_synth_stats {
   long samples;

@@ -335,6 +335,11 @@ typedef struct synth {
 
 static const fleet_synth_car DEFAULT_CARS[2] = {{"M01", FLEET_MOTOR, 4}, {"T01", FLEET_TRAILER, 4}};
 
+const fleet_synth_car *fleet_synth_default_cars(int *n) {
+  *n = 2;
+  return DEFAULT_CARS;
+}
+
 static int layout(synth *y, hb_error *err) {
   y->ncar = y->o->n_cars > 0 ? y->o->n_cars : 2;
   y->cars = y->o->n_cars > 0 ? y->o->cars : DEFAULT_CARS;
@@ -413,6 +418,7 @@ static int header_meta(synth *y, const char *case_path, hb_error *err) {
   HB_CALL(set_meta(y->rec, "synth_days", err, "%ld", o->days));
   HB_CALL(set_meta(y->rec, "synth_case", err, "%s", case_path));
   const char *rp = run_rom_path(fleet_train_rom(y->train));
+  if (o->truth_effects) HB_CALL(set_meta(y->rec, "truth_effects", err, "%s", o->truth_effects));
   return set_meta(y->rec, "synth_model", err, "%s", rp[0] ? rp : "(not stored)");
 }
 
@@ -451,9 +457,11 @@ static void synth_free(synth *y) {
   free(y->plan.pt), free(y->sensors), free(y->truth);
 }
 
-/* Sensor j through the model into sim, then its noise, quantisation and dropouts, into the
- * recording's column; *missing counts its dropped samples. */
-static int simulate_sensor(synth *y, int j, double *sim, long *missing, hb_error *err) {
+/* Sensor j through the model (with its planted effects, y->o->perturb, series in buf) into
+ * sim, then its noise, quantisation and dropouts, into the recording's column; *missing
+ * counts its dropped samples. */
+static int simulate_sensor(synth *y, int j, double *sim, fleet_perturb_buf *buf, long *missing,
+                           hb_error *err) {
   FILE *log = y->o->log;
   const char *id = y->sensors[j].id;
   char name[64];
@@ -465,7 +473,11 @@ static int simulate_sensor(synth *y, int j, double *sim, long *missing, hb_error
   if (rc == HB_OK) {
     bearing_truth(&y->q, rb, &y->truth[j]);
     double ts = hb_time_s();
-    rc = fleet_train_simulate(y->train, j, &y->truth[j], sim, err);
+    fleet_perturb p = {0};
+    if (y->o->perturb)
+      rc = y->o->perturb(y->o->perturb_user, fleet_rec_sensor(y->rec, j), y->n,
+                         fleet_rec_time_s(y->rec), buf, &p, err);
+    if (rc == HB_OK) rc = fleet_train_simulate_perturbed(y->train, j, &y->truth[j], &p, sim, err);
     if (rc == HB_OK) {
       *missing += sensor_effects(&y->q, y->o->days, y->n, rn, sim);
       memcpy(fleet_rec_temp_k_rw(y->rec, j), sim, (size_t)y->n * sizeof *sim);
@@ -482,7 +494,8 @@ static int simulate_sensor(synth *y, int j, double *sim, long *missing, hb_error
 typedef struct type_job {
   synth *y;
   fleet_car_type ty;
-  double *sim;
+  double *sim; /* n, then the perturbation's series: n each */
+  fleet_perturb_buf buf;
   long missing;
   hb_error err;
   int rc;
@@ -494,7 +507,7 @@ static void *simulate_type_sensors(void *arg) {
   jb->rc = HB_OK;
   for (int j = 0; jb->rc == HB_OK && j < jb->y->ns; j++)
     if (jb->y->sensors[j].type == jb->ty)
-      jb->rc = simulate_sensor(jb->y, j, jb->sim, &jb->missing, &jb->err);
+      jb->rc = simulate_sensor(jb->y, j, jb->sim, &jb->buf, &jb->missing, &jb->err);
   return NULL;
 }
 
@@ -503,11 +516,15 @@ static void *simulate_type_sensors(void *arg) {
 static int simulate_sensors(synth *y, fleet_synth_stats *st, hb_error *err) {
   double t0 = hb_time_s();
   type_job jb[2] = {{.y = y, .ty = FLEET_MOTOR}, {.y = y, .ty = FLEET_TRAILER}};
-  for (int k = 0; k < 2; k++)
-    if (!(jb[k].sim = hb_calloc((size_t)y->n, sizeof(double), err))) {
+  size_t n = (size_t)y->n;
+  for (int k = 0; k < 2; k++) {
+    if (!(jb[k].sim = hb_calloc(n * (2 + RUN_ROM_NEXTRA), sizeof(double), err))) {
       free(jb[0].sim);
       return HB_ERR_MEM;
     }
+    jb[k].buf.friction_mult_t = jb[k].sim + n;
+    for (int e = 0; e < RUN_ROM_NEXTRA; e++) jb[k].buf.extra_w[e] = jb[k].sim + n * (2 + e);
+  }
   int nb = fem_blas_threads(1);
   pthread_t th;
   int threaded = pthread_create(&th, NULL, simulate_type_sensors, &jb[1]) == 0;

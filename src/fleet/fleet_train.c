@@ -703,43 +703,98 @@ static int check_type(const fleet_train *t, fleet_car_type ty, hb_error *err) {
 }
 
 /* The [train] sensor of car type ty over samples 0..n-1 with friction factor fm, no offset. */
-static int simulate_type(fleet_train *t, fleet_car_type ty, double fm, long n, double *sim_k,
-                         hb_error *err) {
+static int simulate_type(fleet_train *t, fleet_car_type ty, double fm, const fleet_perturb *p,
+                         long n, double *sim_k, hb_error *err) {
   run_case *rc = t->rc[ty];
-  HB_CALL(run_case_set_calibration(rc, t->inst[ty], t->fscale[ty], err));
+  double film = p && p->film_factor > 0 ? p->film_factor : 1;
+  HB_CALL(run_case_set_calibration(rc, t->inst[ty] * film, t->fscale[ty], err));
   double t0 = hb_time_s();
   run_rom_series ser = {.n = n,
                         .t_s = fleet_rec_time_s(t->rec),
                         .speed_m_s = t->speed_m_s,
                         .ambient_k = t->ambient_k,
                         .friction_mult = fm,
+                        .friction_mult_t = p ? p->friction_mult_t : NULL,
                         .dim = t->dim,
                         .rtol = t->sensor_rom ? SENSOR_RTOL : 0};
+  for (int j = 0; p && j < RUN_ROM_NEXTRA; j++) ser.extra_w[j] = p->extra_w[j];
   double *z = t->type_probe_k[ty];
-  HB_CALL(run_rom_simulate(rc, t->sensor_rom ? t->sensor_rom : t->rom, &ser, z, NULL, NULL, err));
+  int rc2 = run_rom_simulate(rc, t->sensor_rom ? t->sensor_rom : t->rom, &ser, z, NULL, NULL, err);
+  if (film != 1) run_case_set_calibration(rc, t->inst[ty], t->fscale[ty], NULL);
+  HB_CALL(rc2);
   sensor_mean(t, n, z, t->usable, sim_k);
+  if (p && p->sensor_tau_s > 0) fleet_sensor_lag(n, ser.t_s, p->sensor_tau_s, sim_k);
   t->calls[ty]++;
   t->sim_s[ty] += hb_time_s() - t0;
   t->sim_days[ty] += (ser.t_s[n - 1] - ser.t_s[0]) / 86400;
   return HB_OK;
 }
 
-int fleet_train_simulate(fleet_train *t, int sensor, const fleet_bearing_params *bp, double *sim_k,
-                         hb_error *err) {
+/* tau y' = x - y with x linear between samples, exactly: with e = y - x and s the interval's
+ * slope, e(h) = -tau s + (e(0) + tau s) exp(-h / tau). From y = x at the first sample and
+ * after every NaN. */
+void fleet_sensor_lag(long n, const double *t_s, double tau_s, double *x) {
+  double y = NAN, xp = NAN;
+  for (long i = 0; i < n; i++) {
+    double xi = x[i];
+    if (isnan(xi)) {
+      y = NAN;
+      continue;
+    }
+    if (isnan(y) || i == 0) {
+      y = xi;
+    } else {
+      double h = t_s[i] - t_s[i - 1], sl = (xi - xp) / h, a = exp(-h / tau_s);
+      y = xi - tau_s * sl + (y - xp + tau_s * sl) * a;
+    }
+    xp = xi;
+    x[i] = y;
+  }
+}
+
+static int check_sensor_params(const fleet_train *t, int sensor, const fleet_bearing_params *bp,
+                               const fleet_perturb *p, fleet_bearing_params *b, hb_error *err) {
   if (sensor < 0 || sensor >= fleet_rec_num_sensors(t->rec))
     return hb_fail(err, HB_ERR_VALUE, "fleet_train_simulate: sensor %d of %d", sensor,
                    fleet_rec_num_sensors(t->rec));
   const fleet_sensor *s = fleet_rec_sensor(t->rec, sensor);
-  fleet_bearing_params b = bp ? *bp : (fleet_bearing_params){1, 0};
-  if (!(b.friction_mult >= 0) || !isfinite(b.friction_mult) || !isfinite(b.offset_k))
+  *b = bp ? *bp : (fleet_bearing_params){1, 0};
+  if (!(b->friction_mult >= 0) || !isfinite(b->friction_mult) || !isfinite(b->offset_k))
     return hb_fail(err, HB_ERR_VALUE,
                    "sensor %s: friction factor %g, offset %g K: expected a "
                    "factor >= 0 and a finite offset",
-                   s->id, b.friction_mult, b.offset_k);
-  if (simulate_type(t, s->type, b.friction_mult, t->n, sim_k, err) < 0)
+                   s->id, b->friction_mult, b->offset_k);
+  if (p && (!(p->film_factor >= 0) || !isfinite(p->film_factor) || !(p->sensor_tau_s >= 0) ||
+            !isfinite(p->sensor_tau_s)))
+    return hb_fail(err, HB_ERR_VALUE,
+                   "sensor %s: film factor %g, sensor time constant %g s: expected >= 0", s->id,
+                   p->film_factor, p->sensor_tau_s);
+  for (long i = 0; p && i < t->n; i++) {
+    int bad = p->friction_mult_t && !(p->friction_mult_t[i] >= 0 && isfinite(p->friction_mult_t[i]));
+    for (int j = 0; j < RUN_ROM_NEXTRA; j++) bad |= p->extra_w[j] && !isfinite(p->extra_w[j][i]);
+    if (bad)
+      return hb_fail(err, HB_ERR_VALUE,
+                     "sensor %s: perturbation at sample %ld: expected a finite heat and a "
+                     "friction factor >= 0",
+                     s->id, i + 1);
+  }
+  return HB_OK;
+}
+
+int fleet_train_simulate_perturbed(fleet_train *t, int sensor, const fleet_bearing_params *bp,
+                                   const fleet_perturb *p, double *sim_k, hb_error *err) {
+  fleet_bearing_params b = {1, 0};
+  HB_CALL(check_sensor_params(t, sensor, bp, p, &b, err));
+  const fleet_sensor *s = fleet_rec_sensor(t->rec, sensor);
+  if (simulate_type(t, s->type, b.friction_mult, p, t->n, sim_k, err) < 0)
     return hb_error_prefix(err, "sensor %s", s->id);
   for (long i = 0; i < t->n; i++) sim_k[i] += b.offset_k;
   return HB_OK;
+}
+
+int fleet_train_simulate(fleet_train *t, int sensor, const fleet_bearing_params *bp, double *sim_k,
+                         hb_error *err) {
+  return fleet_train_simulate_perturbed(t, sensor, bp, NULL, sim_k, err);
 }
 
 int fleet_train_simulate_type(fleet_train *t, fleet_car_type type, double friction_mult,
@@ -749,7 +804,7 @@ int fleet_train_simulate_type(fleet_train *t, fleet_car_type type, double fricti
     return hb_fail(err, HB_ERR_VALUE,
                    "fleet_train_simulate_type: %ld samples of %ld, friction factor %g", n_samples,
                    t->n, friction_mult);
-  if (simulate_type(t, type, friction_mult, n_samples, sim_k, err) < 0)
+  if (simulate_type(t, type, friction_mult, NULL, n_samples, sim_k, err) < 0)
     return hb_error_prefix(err, "%s cars", type_name(type));
   return HB_OK;
 }

@@ -234,12 +234,13 @@ int run_rom_dim_for_probes(const run_rom *rom, const run_case *rc, int n, const 
 
 /* A series to simulate: n samples at increasing t_s with speed and ambient (no gaps: the
  * caller bridges them), optional extra heat inputs per sample (NULL: none) and a multiplier
- * of the friction power (0: 1; a bearing's own scale). */
+ * of the friction power (0: 1; a bearing's own scale), optionally varying in time. */
 typedef struct run_rom_series {
   long n;
   const double *t_s, *speed_m_s, *ambient_k;
   const double *extra_w[RUN_ROM_NEXTRA];
   double friction_mult;
+  const double *friction_mult_t; /* NULL, or n factors (linear between) times friction_mult */
   double rtol; /* CVODE; 0: 1e-6 */
   int dim;     /* leading basis vectors (run_rom_dim_for_probes); 0: all */
   double *state; /* NULL, or n x (dim or all) doubles: the model's state at every sample */

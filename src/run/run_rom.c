@@ -526,8 +526,9 @@ typedef struct sim_ctx {
   double power_w;
 } sim_ctx;
 
-/* Speed, ambient and extra inputs at t: linear between samples. */
-static void series_at(sim_ctx *c, double t, double *v, double *ta, double extra[RUN_ROM_NEXTRA]) {
+/* Speed, ambient, extra inputs and the friction factor at t: linear between samples. */
+static void series_at(sim_ctx *c, double t, double *v, double *ta, double extra[RUN_ROM_NEXTRA],
+                      double *mult) {
   const run_rom_series *s = c->s;
   long k = c->k;
   while (k > 0 && t < s->t_s[k]) k--;
@@ -541,22 +542,24 @@ static void series_at(sim_ctx *c, double t, double *v, double *ta, double extra[
   *ta = s->ambient_k[k] + w * (s->ambient_k[k1] - s->ambient_k[k]);
   for (int j = 0; j < RUN_ROM_NEXTRA; j++)
     extra[j] = s->extra_w[j] ? s->extra_w[j][k] + w * (s->extra_w[j][k1] - s->extra_w[j][k]) : 0;
+  const double *fm = s->friction_mult_t;
+  *mult = c->mult * (fm ? fm[k] + w * (fm[k1] - fm[k]) : 1);
 }
 
 static int sim_coef(double t, const double *z, double *th, double *u, void *user, hb_error *err) {
   sim_ctx *c = user;
-  double v, ta, extra[RUN_ROM_NEXTRA];
-  series_at(c, t, &v, &ta, extra);
-  return coeffs_at(c->rc, c->rr, c->tab, v, ta, z, c->mult, extra, th, u, &c->power_w, err);
+  double v, ta, extra[RUN_ROM_NEXTRA], mult;
+  series_at(c, t, &v, &ta, extra, &mult);
+  return coeffs_at(c->rc, c->rr, c->tab, v, ta, z, mult, extra, th, u, &c->power_w, err);
 }
 
 /* 1 when an input changes slope at sample i: the middle value off the chord of its neighbours
  * (beyond rounding). The coefficients have a kink there. */
 static int series_kink(const run_rom_series *s, long i) {
-  const double *x[2 + RUN_ROM_NEXTRA] = {s->speed_m_s, s->ambient_k};
-  for (int j = 0; j < RUN_ROM_NEXTRA; j++) x[2 + j] = s->extra_w[j];
+  const double *x[3 + RUN_ROM_NEXTRA] = {s->speed_m_s, s->ambient_k, s->friction_mult_t};
+  for (int j = 0; j < RUN_ROM_NEXTRA; j++) x[3 + j] = s->extra_w[j];
   double d0 = s->t_s[i] - s->t_s[i - 1], d1 = s->t_s[i + 1] - s->t_s[i];
-  for (int j = 0; j < 2 + RUN_ROM_NEXTRA; j++) {
+  for (int j = 0; j < 3 + RUN_ROM_NEXTRA; j++) {
     if (!x[j]) continue;
     double a = x[j][i - 1], b = x[j][i], c = x[j][i + 1];
     double scale = fmax(fmax(fabs(a), fabs(b)), fmax(fabs(c), 1));

@@ -1,0 +1,308 @@
+/* diagnose/mech — the candidate mechanisms: physics the base model leaves out (diagnose.h).
+ *
+ * Each acts on a sensor's simulation through fleet_perturb (fleet.h). Those whose route
+ * exists today:
+ *  - lubricant_degradation: the bearing's friction factor 1 + r (t - t0) / 1 day for t >= t0
+ *    (grease ageing or starvation; r in %/day);
+ *  - solar_load: heat absorbed on the upper half of the box exterior (RUN_ROM_EXTRA_UPPER),
+ *    q(t) = q_peak max(0, sin(pi (h - 6) / 12)), h the clock hour (time_s modulo a day): a
+ *    clear-sky day from 06:00 to 18:00 peaking at noon (our choice: no seed gives a profile);
+ *  - sensor_lag: a first-order sensor, tau y' = T - y (fleet_sensor_lag);
+ *  - airflow_shielding: a factor on the outside films (the type's installation factor times
+ *    it) for a bogie or a car in the wake of another.
+ * wheel_flat, gear_side_load, brake_heat and seal_friction are described with their
+ * parameters; their routes (the dynamics' flat response and traction loads, braking power,
+ * the seal's moment) are not built yet: planting or fitting them is an error that says so. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "diagnose/diagnose.h"
+
+#define SC(x) (1u << DIAG_SCOPE_##x)
+#define DAY_S 86400.0
+
+static const diag_mech MECH[] = {
+    {"wheel_flat",
+     "a flat on a wheel: impacts on both bearings of the axle (damping dissipation, load "
+     "change), growing with speed as the dynamics' flat response",
+     SC(AXLE), 1, {{"heat_w_300", "W", "extra heat per bearing at 300 km/h", 0, 500, 40}}, 1,
+     "loads through the dynamics module", 0},
+    {"gear_side_load",
+     "the traction transmission loading the gearbox-side bearing (bearing 1) of a motor car, "
+     "rising with the traction effort",
+     SC(CAR), 1, {{"load_fraction", "1/kN", "bearing load added per kN of traction", 0, 0.05,
+                   0.005}}, 0, "loads through the dynamics module", 0},
+    {"lubricant_degradation",
+     "grease ageing or starvation: one bearing's friction rising over days",
+     SC(BEARING), 1, {{"rate_pct_day", "%/day", "friction growth", 0, 50, 2}}, 1,
+     "the bearing's friction factor", 1},
+    {"brake_heat",
+     "heat from axle-mounted brake discs conducted through the axle during braking",
+     SC(CAR) | SC(AXLE), 1, {{"fraction", "1", "fraction of the braking power reaching a bearing",
+                              0, 0.05, 0.005}}, 0, "heat into the axle at the wheel side", 0},
+    {"solar_load", "solar radiation absorbed by the axle-box exterior on the sunny side",
+     SC(SIDE) | SC(CAR), 1, {{"peak_w", "W", "absorbed power at noon", 0, 300, 60}}, 0,
+     "heat on the upper half of the box exterior", 1},
+    {"sensor_lag", "the sensor's thermal mass or mounting resistance delaying the reading",
+     SC(BEARING) | SC(CAR), 1, {{"tau_s", "s", "time constant", 10, 3600, 300}}, 0,
+     "the sensor model", 1},
+    {"seal_friction", "a seal moment larger than modelled, rising with speed",
+     SC(BEARING) | SC(CAR_TYPE), 2,
+     {{"moment_nm_300", "N m", "extra moment at 300 km/h", 0, 5, 0.5},
+      {"exponent", "1", "moment ~ (speed / 300 km/h)^exponent", 0, 2, 1}}, 0,
+     "heat at the seals", 0},
+    {"airflow_shielding",
+     "exterior convection differing by position (leading against trailing bogie, end against "
+     "middle car)",
+     SC(BOGIE) | SC(CAR), 1, {{"film_factor", "1", "factor on the outside films", 0.5, 2, 0.8}},
+     0, "the outside films' coefficient", 1},
+};
+#define NMECH ((int)(sizeof MECH / sizeof *MECH))
+
+int diag_mech_count(void) { return NMECH; }
+const diag_mech *diag_mech_get(int i) { return i >= 0 && i < NMECH ? &MECH[i] : NULL; }
+const diag_mech *diag_mech_find(const char *id) {
+  for (int i = 0; i < NMECH; i++)
+    if (!strcmp(MECH[i].id, id)) return &MECH[i];
+  return NULL;
+}
+
+/* ---- an effect: a mechanism at a target ------------------------------------------------ */
+
+/* The scope of a target written as in diag_effect_parse, its fields into e; 0 if malformed. */
+static int target_scope(const char *at, diag_effect *e) {
+  char car[FLEET_CAR_MAX];
+  int w, b, n = 0;
+  if (!strcmp(at, "train")) return e->scope = DIAG_SCOPE_TRAIN, 1;
+  if (!strcmp(at, "motor") || !strcmp(at, "trailer")) {
+    e->scope = DIAG_SCOPE_CAR_TYPE;
+    e->type = at[0] == 'm' ? FLEET_MOTOR : FLEET_TRAILER;
+    return 1;
+  }
+  if (!strncmp(at, "bearing", 7)) /* a side, not a car of that name */
+    return sscanf(at, "bearing%d%n", &b, &n) == 1 && !at[n] && (b == 1 || b == 2)
+               ? (e->scope = DIAG_SCOPE_SIDE, e->bearing = b, 1)
+               : 0;
+  if (fleet_parse_sensor_id(at, NULL) == HB_OK) {
+    fleet_sensor s;
+    fleet_parse_sensor_id(at, &s);
+    e->scope = DIAG_SCOPE_BEARING;
+    snprintf(e->car, sizeof e->car, "%s", s.car);
+    e->wheelset = s.wheelset, e->bearing = s.bearing;
+    return 1;
+  }
+  const char *c = strchr(at, ':');
+  size_t lc = c ? (size_t)(c - at) : strlen(at);
+  if (lc == 0 || lc >= sizeof car) return 0;
+  memcpy(car, at, lc), car[lc] = 0;
+  char probe[64];
+  snprintf(probe, sizeof probe, "%s:1:1", car);
+  if (fleet_parse_sensor_id(probe, NULL) < 0) return 0;
+  snprintf(e->car, sizeof e->car, "%s", car);
+  if (!c) return e->scope = DIAG_SCOPE_CAR, 1;
+  if (sscanf(c + 1, "bogie%d%n", &b, &n) == 1 && !c[1 + n] && b >= 1 && b <= 4)
+    return e->scope = DIAG_SCOPE_BOGIE, e->bogie = b, 1;
+  if (sscanf(c + 1, "%d%n", &w, &n) == 1 && !c[1 + n] && w >= 1 && w <= 8)
+    return e->scope = DIAG_SCOPE_AXLE, e->wheelset = w, 1;
+  return 0;
+}
+
+static int param_index(const diag_mech *m, const char *key) {
+  for (int k = 0; k < m->n_param; k++)
+    if (!strcmp(m->param[k].key, key)) return k;
+  return -1;
+}
+
+static void scopes_list(const diag_mech *m, char *buf, size_t n) {
+  buf[0] = 0;
+  for (int s = 0; s < DIAG_NSCOPE; s++)
+    if (m->scopes & (1u << s))
+      snprintf(buf + strlen(buf), n - strlen(buf), "%s%s", buf[0] ? ", " : "",
+               diag_scope_name((diag_scope)s));
+}
+
+/* key=value of one item into e. */
+static int parse_item(const char *spec, const char *item, diag_effect *e, int *have_at,
+                      hb_error *err) {
+  const diag_mech *m = e->mech;
+  const char *eq = strchr(item, '=');
+  if (!eq || eq == item || !eq[1])
+    return hb_fail(err, HB_ERR_PARSE, "--effect '%s': '%s': expected key=value", spec, item);
+  char key[64];
+  size_t lk = (size_t)(eq - item);
+  if (lk >= sizeof key)
+    return hb_fail(err, HB_ERR_PARSE, "--effect '%s': key too long in '%s'", spec, item);
+  memcpy(key, item, lk), key[lk] = 0;
+  const char *val = eq + 1;
+  if (!strcmp(key, "at")) {
+    if (!target_scope(val, e))
+      return hb_fail(err, HB_ERR_PARSE,
+                     "--effect '%s': at=%s: expected a bearing (T01:2:1), an axle (T01:2), a "
+                     "bogie (T01:bogie1), a car (T01), a car type (motor, trailer), a side "
+                     "(bearing1, bearing2) or train",
+                     spec, val);
+    *have_at = 1;
+    return HB_OK;
+  }
+  char *end;
+  double x = strtod(val, &end);
+  if (*end || !isfinite(x))
+    return hb_fail(err, HB_ERR_PARSE, "--effect '%s': %s=%s: expected a number", spec, key, val);
+  if (!strcmp(key, "onset_day")) {
+    if (!m->onset)
+      return hb_fail(err, HB_ERR_VALUE, "--effect '%s': %s has no onset (it acts from the start)",
+                     spec, m->id);
+    if (!(x >= 0))
+      return hb_fail(err, HB_ERR_VALUE, "--effect '%s': onset_day=%g: expected >= 0", spec, x);
+    e->onset_s = x * DAY_S;
+    return HB_OK;
+  }
+  int k = param_index(m, key);
+  if (k < 0) {
+    char keys[256] = "at";
+    for (int j = 0; j < m->n_param; j++)
+      snprintf(keys + strlen(keys), sizeof keys - strlen(keys), ", %s", m->param[j].key);
+    if (m->onset) snprintf(keys + strlen(keys), sizeof keys - strlen(keys), ", onset_day");
+    return hb_fail(err, HB_ERR_PARSE, "--effect '%s': %s has no key '%s' (keys: %s)", spec, m->id,
+                   key, keys);
+  }
+  const diag_mech_param *p = &m->param[k];
+  if (x < p->lo || x > p->hi)
+    return hb_fail(err, HB_ERR_VALUE, "--effect '%s': %s=%g %s: expected %g..%g", spec, key, x,
+                   p->unit, p->lo, p->hi);
+  e->value[k] = x;
+  return HB_OK;
+}
+
+int diag_effect_parse(const char *spec, diag_effect *e, hb_error *err) {
+  memset(e, 0, sizeof *e);
+  const char *colon = strchr(spec, ':');
+  char id[64];
+  size_t li = colon ? (size_t)(colon - spec) : strlen(spec);
+  if (li == 0 || li >= sizeof id)
+    return hb_fail(err, HB_ERR_PARSE, "--effect '%s': expected ID:key=value,...", spec);
+  memcpy(id, spec, li), id[li] = 0;
+  if (!(e->mech = diag_mech_find(id))) {
+    char ids[512] = "";
+    for (int i = 0; i < NMECH; i++)
+      snprintf(ids + strlen(ids), sizeof ids - strlen(ids), "%s%s", i ? ", " : "", MECH[i].id);
+    return hb_fail(err, HB_ERR_PARSE, "--effect '%s': unknown mechanism '%s' (known: %s)", spec,
+                   id, ids);
+  }
+  for (int k = 0; k < e->mech->n_param; k++) e->value[k] = e->mech->param[k].def;
+  int have_at = 0;
+  for (const char *p = colon ? colon + 1 : ""; *p;) {
+    size_t n = strcspn(p, ",");
+    char item[256];
+    if (n >= sizeof item)
+      return hb_fail(err, HB_ERR_PARSE, "--effect '%s': an item is too long", spec);
+    memcpy(item, p, n), item[n] = 0;
+    HB_CALL(parse_item(spec, item, e, &have_at, err));
+    p += n + (p[n] == ',');
+  }
+  char sc[160];
+  scopes_list(e->mech, sc, sizeof sc);
+  if (!have_at)
+    return hb_fail(err, HB_ERR_PARSE, "--effect '%s': at=... missing (%s acts on a %s)", spec,
+                   e->mech->id, sc);
+  if (!(e->mech->scopes & (1u << e->scope)))
+    return hb_fail(err, HB_ERR_VALUE, "--effect '%s': %s acts on a %s, not on a %s", spec,
+                   e->mech->id, sc, diag_scope_name(e->scope));
+  return HB_OK;
+}
+
+int diag_effect_applies(const diag_effect *e, const fleet_sensor *s) {
+  switch (e->scope) {
+  case DIAG_SCOPE_BEARING:
+    return !strcmp(e->car, s->car) && e->wheelset == s->wheelset && e->bearing == s->bearing;
+  case DIAG_SCOPE_AXLE: return !strcmp(e->car, s->car) && e->wheelset == s->wheelset;
+  case DIAG_SCOPE_BOGIE: return !strcmp(e->car, s->car) && e->bogie == (s->wheelset + 1) / 2;
+  case DIAG_SCOPE_CAR: return !strcmp(e->car, s->car);
+  case DIAG_SCOPE_CAR_TYPE: return e->type == s->type;
+  case DIAG_SCOPE_SIDE: return e->bearing == s->bearing;
+  default: return 1;
+  }
+}
+
+/* Clear-sky sun on the box: 0 at night, sin(pi (h - 6) / 12) from 06:00 to 18:00. */
+static double sun(double t_s) {
+  double h = fmod(t_s, DAY_S) / 3600;
+  if (h < 0) h += 24;
+  return h > 6 && h < 18 ? sin(HB_PI * (h - 6) / 12) : 0;
+}
+
+int diag_effects_perturb(const diag_effect *e, int ne, const fleet_sensor *s, long n,
+                         const double *t_s, fleet_perturb_buf *buf, fleet_perturb *p,
+                         hb_error *err) {
+  memset(p, 0, sizeof *p);
+  int friction = 0, upper = 0;
+  for (int k = 0; k < ne; k++) {
+    const diag_effect *x = &e[k];
+    if (!diag_effect_applies(x, s)) continue;
+    const char *id = x->mech->id;
+    if (!x->mech->implemented)
+      return hb_fail(err, HB_ERR_VALUE,
+                     "%s on %s: its route (%s) is not built yet; implemented: "
+                     "lubricant_degradation, solar_load, sensor_lag, airflow_shielding",
+                     id, s->id, x->mech->route);
+    if (!strcmp(id, "lubricant_degradation")) {
+      if (!friction) {
+        for (long i = 0; i < n; i++) buf->friction_mult_t[i] = 1;
+        p->friction_mult_t = buf->friction_mult_t, friction = 1;
+      }
+      for (long i = 0; i < n; i++)
+        buf->friction_mult_t[i] *= 1 + x->value[0] / 100 * fmax(0, t_s[i] - x->onset_s) / DAY_S;
+    } else if (!strcmp(id, "solar_load")) {
+      double *q = buf->extra_w[RUN_ROM_EXTRA_UPPER];
+      if (!upper) {
+        memset(q, 0, (size_t)n * sizeof *q);
+        p->extra_w[RUN_ROM_EXTRA_UPPER] = q, upper = 1;
+      }
+      for (long i = 0; i < n; i++) q[i] += x->value[0] * sun(t_s[i]);
+    } else if (!strcmp(id, "sensor_lag")) {
+      if (p->sensor_tau_s > 0)
+        return hb_fail(err, HB_ERR_VALUE, "%s: two sensor_lag effects on one sensor", s->id);
+      p->sensor_tau_s = x->value[0];
+    } else if (!strcmp(id, "airflow_shielding")) {
+      p->film_factor = (p->film_factor > 0 ? p->film_factor : 1) * x->value[0];
+    }
+  }
+  return HB_OK;
+}
+
+int diag_effects_perturb_cb(void *user, const fleet_sensor *s, long n, const double *t_s,
+                            fleet_perturb_buf *buf, fleet_perturb *p, hb_error *err) {
+  const diag_effect_list *l = user;
+  return diag_effects_perturb(l->e, l->n, s, n, t_s, buf, p, err);
+}
+
+int diag_effect_list_parse(const char *specs, diag_effect_list *l, hb_error *err) {
+  l->n = 0;
+  for (const char *p = specs; *p;) {
+    size_t n = strcspn(p, ";");
+    char one[512];
+    if (n >= sizeof one) return hb_fail(err, HB_ERR_PARSE, "--effect: an effect is too long");
+    memcpy(one, p, n), one[n] = 0;
+    p += n + (p[n] == ';');
+    if (!one[0]) continue;
+    if (l->n == DIAG_MAX_EFFECTS)
+      return hb_fail(err, HB_ERR_PARSE, "--effect: more than %d effects", DIAG_MAX_EFFECTS);
+    HB_CALL(diag_effect_parse(one, &l->e[l->n++], err));
+  }
+  if (!l->n) return hb_fail(err, HB_ERR_PARSE, "--effect: no effect given");
+  return HB_OK;
+}
+
+int diag_effect_list_check(const diag_effect_list *l, int n, const fleet_sensor *s,
+                           hb_error *err) {
+  for (int k = 0; k < l->n; k++) {
+    int hit = 0;
+    for (int j = 0; j < n && !hit; j++) hit = diag_effect_applies(&l->e[k], &s[j]);
+    if (!hit)
+      return hb_fail(err, HB_ERR_VALUE, "effect %d (%s, %s scope): no sensor of the train in it",
+                     k + 1, l->e[k].mech->id, diag_scope_name(l->e[k].scope));
+  }
+  return HB_OK;
+}

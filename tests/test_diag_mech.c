@@ -1,0 +1,182 @@
+/* diagnose/mech without the model: the candidate mechanisms of issue 12's table (the eight
+ * identifiers, each with the scopes the table gives, parameters with a unit and lo <= typical
+ * <= hi); effect specs (targets of every scope, defaults, onset; unknown ids and keys, bounds,
+ * scopes not allowed, malformed targets rejected with the reason); which sensors an effect
+ * applies to; the perturbations against their definitions: lubricant degradation's friction
+ * factor 1 + r (t - t0) / day exactly, solar load 0 at night, the peak at noon and half of it
+ * at 08:00 (sin(pi/6)), the sensor lag's time constant, airflow factors multiplying, two lags
+ * on one sensor and an unbuilt route refused. */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "diagnose/diagnose.h"
+#include "testutil.h"
+
+#define DAY 86400.0
+
+static void check_table(void) {
+  static const struct {
+    const char *id;
+    unsigned scopes;
+  } want[] = {
+      {"wheel_flat", 1u << DIAG_SCOPE_AXLE},
+      {"gear_side_load", 1u << DIAG_SCOPE_CAR},
+      {"lubricant_degradation", 1u << DIAG_SCOPE_BEARING},
+      {"brake_heat", (1u << DIAG_SCOPE_CAR) | (1u << DIAG_SCOPE_AXLE)},
+      {"solar_load", (1u << DIAG_SCOPE_SIDE) | (1u << DIAG_SCOPE_CAR)},
+      {"sensor_lag", (1u << DIAG_SCOPE_BEARING) | (1u << DIAG_SCOPE_CAR)},
+      {"seal_friction", (1u << DIAG_SCOPE_BEARING) | (1u << DIAG_SCOPE_CAR_TYPE)},
+      {"airflow_shielding", (1u << DIAG_SCOPE_BOGIE) | (1u << DIAG_SCOPE_CAR)},
+  };
+  CHECK(diag_mech_count() >= 8, "at least the 8 mechanisms (%d)", diag_mech_count());
+  for (size_t i = 0; i < sizeof want / sizeof *want; i++) {
+    const diag_mech *m = diag_mech_find(want[i].id);
+    CHECK(m && m->scopes == want[i].scopes, "%s with the issue's scopes", want[i].id);
+  }
+  for (int i = 0; i < diag_mech_count(); i++) {
+    const diag_mech *m = diag_mech_get(i);
+    CHECK(m->description[0] && m->route[0] && m->n_param >= 1, "%s described", m->id);
+    for (int k = 0; k < m->n_param; k++) {
+      const diag_mech_param *p = &m->param[k];
+      CHECK(p->unit[0] && p->lo <= p->def && p->def <= p->hi && p->lo < p->hi,
+            "%s.%s: %s, %g <= %g <= %g", m->id, p->key, p->unit, p->lo, p->def, p->hi);
+    }
+  }
+  CHECK(diag_mech_find("nope") == NULL && diag_mech_get(-1) == NULL, "unknown: NULL");
+}
+
+static fleet_sensor sensor(const char *id, fleet_car_type ty) {
+  fleet_sensor s = {0};
+  fleet_parse_sensor_id(id, &s);
+  s.type = ty;
+  return s;
+}
+
+static void check_parse(void) {
+  hb_error err = {0};
+  diag_effect e;
+  static const struct {
+    const char *spec;
+    diag_scope scope;
+  } good[] = {
+      {"lubricant_degradation:at=T01:2:1,rate_pct_day=3,onset_day=5", DIAG_SCOPE_BEARING},
+      {"wheel_flat:at=T02:3", DIAG_SCOPE_AXLE},
+      {"airflow_shielding:at=M01:bogie2,film_factor=0.7", DIAG_SCOPE_BOGIE},
+      {"sensor_lag:at=M01", DIAG_SCOPE_CAR},
+      {"seal_friction:at=trailer", DIAG_SCOPE_CAR_TYPE},
+      {"solar_load:at=bearing2,peak_w=80", DIAG_SCOPE_SIDE},
+  };
+  for (size_t i = 0; i < sizeof good / sizeof *good; i++) {
+    CHECK_OK(diag_effect_parse(good[i].spec, &e, &err), &err);
+    CHECK(e.scope == good[i].scope, "%s: scope %s", good[i].spec, diag_scope_name(e.scope));
+  }
+  CHECK_OK(diag_effect_parse(good[0].spec, &e, &err), &err);
+  CHECK(e.value[0] == 3 && e.onset_s == 5 * DAY && e.wheelset == 2 && e.bearing == 1 &&
+            !strcmp(e.car, "T01"),
+        "lubricant: rate 3, onset day 5, T01:2:1");
+  CHECK_OK(diag_effect_parse("sensor_lag:at=M01", &e, &err), &err);
+  CHECK(e.value[0] == diag_mech_find("sensor_lag")->param[0].def, "a default parameter");
+  static const struct {
+    const char *spec, *frag;
+  } bad[] = {
+      {"bogus:at=T01", "unknown mechanism 'bogus'"},
+      {"sensor_lag", "at=... missing"},
+      {"sensor_lag:at=T01,tau_s=5", "tau_s=5 s: expected 10..3600"},
+      {"sensor_lag:at=T01,tau=5", "has no key 'tau'"},
+      {"sensor_lag:at=T01,tau_s=abc", "expected a number"},
+      {"sensor_lag:at=T01,onset_day=1", "has no onset"},
+      {"lubricant_degradation:at=T01:2:1,onset_day=-1", "onset_day=-1: expected >= 0"},
+      {"lubricant_degradation:at=T01", "acts on a bearing, not on a car"},
+      {"wheel_flat:at=T01:9", "at=T01:9: expected a bearing"},
+      {"wheel_flat:at=T01:bogie7", "expected a bearing"},
+      {"solar_load:at=bearing3", "expected a bearing"},
+      {"solar_load:at=T01,peak_w", "expected key=value"},
+  };
+  for (size_t i = 0; i < sizeof bad / sizeof *bad; i++) {
+    int rc = diag_effect_parse(bad[i].spec, &e, &err);
+    CHECK(rc < 0 && strstr(err.msg, bad[i].frag), "'%s' rejected: %s", bad[i].spec, err.msg);
+  }
+  diag_effect_list l;
+  CHECK_OK(diag_effect_list_parse("sensor_lag:at=M01;solar_load:at=bearing1", &l, &err), &err);
+  CHECK(l.n == 2, "two effects ';'-separated");
+  CHECK(diag_effect_list_parse(";", &l, &err) < 0, "no effect: %s", err.msg);
+  fleet_sensor s[2] = {sensor("M01:1:1", FLEET_MOTOR), sensor("T01:1:2", FLEET_TRAILER)};
+  CHECK_OK(diag_effect_list_check(&l, 2, s, &err), &err);
+  CHECK_OK(diag_effect_list_parse("sensor_lag:at=T07", &l, &err), &err);
+  CHECK(diag_effect_list_check(&l, 2, s, &err) < 0 && strstr(err.msg, "no sensor of the train"),
+        "an effect off the train: %s", err.msg);
+}
+
+static void check_applies(void) {
+  hb_error err = {0};
+  diag_effect e;
+  fleet_sensor a = sensor("T01:3:2", FLEET_TRAILER), b = sensor("M02:1:1", FLEET_MOTOR);
+  static const struct {
+    const char *spec;
+    int on_a, on_b;
+  } c[] = {
+      {"lubricant_degradation:at=T01:3:2", 1, 0}, {"lubricant_degradation:at=T01:3:1", 0, 0},
+      {"wheel_flat:at=T01:3", 1, 0},              {"airflow_shielding:at=T01:bogie2", 1, 0},
+      {"airflow_shielding:at=T01:bogie1", 0, 0},  {"sensor_lag:at=M02", 0, 1},
+      {"seal_friction:at=motor", 0, 1},           {"solar_load:at=bearing2", 1, 0},
+      {"solar_load:at=bearing1", 0, 1},
+  };
+  for (size_t i = 0; i < sizeof c / sizeof *c; i++) {
+    CHECK_OK(diag_effect_parse(c[i].spec, &e, &err), &err);
+    CHECK(diag_effect_applies(&e, &a) == c[i].on_a && diag_effect_applies(&e, &b) == c[i].on_b,
+          "%s applies to T01:3:2 %d, M02:1:1 %d", c[i].spec, c[i].on_a, c[i].on_b);
+  }
+}
+
+static void check_perturb(void) {
+  enum { N = 4 * 1440 };
+  static double t[N], fm[N], ex[RUN_ROM_NEXTRA][N];
+  for (int i = 0; i < N; i++) t[i] = 60.0 * i;
+  fleet_perturb_buf buf = {.friction_mult_t = fm};
+  for (int j = 0; j < RUN_ROM_NEXTRA; j++) buf.extra_w[j] = ex[j];
+  hb_error err = {0};
+  diag_effect_list l;
+  fleet_perturb p;
+  fleet_sensor s = sensor("T01:2:1", FLEET_TRAILER), other = sensor("T01:2:2", FLEET_TRAILER);
+  CHECK_OK(diag_effect_list_parse("lubricant_degradation:at=T01:2:1,rate_pct_day=4,onset_day=1;"
+                                  "solar_load:at=bearing1,peak_w=100;"
+                                  "sensor_lag:at=T01,tau_s=600;"
+                                  "airflow_shielding:at=T01,film_factor=0.8;"
+                                  "airflow_shielding:at=T01:bogie1,film_factor=0.9",
+                                  &l, &err),
+           &err);
+  CHECK_OK(diag_effects_perturb(l.e, l.n, &s, N, t, &buf, &p, &err), &err);
+  double worst = 0;
+  for (int i = 0; i < N; i++) worst = fmax(worst, fabs(fm[i] - (1 + 0.04 * fmax(0, t[i] - DAY) / DAY)));
+  CHECK(p.friction_mult_t == fm, "lubricant: the friction series set");
+  CHECK_NEAR(worst, 0, 1e-12, "lubricant: 1 + 4 %/day from day 1, max deviation");
+  CHECK_NEAR(fm[N - 1], 1 + 0.04 * (t[N - 1] - DAY) / DAY, 1e-12, "lubricant at the end");
+  const double *q = p.extra_w[RUN_ROM_EXTRA_UPPER];
+  CHECK(q == ex[RUN_ROM_EXTRA_UPPER] && !p.extra_w[RUN_ROM_EXTRA_AXLE], "solar on the upper half");
+  CHECK_NEAR(q[3 * 60], 0, 0, "solar at 03:00 (W)");
+  CHECK_NEAR(q[12 * 60], 100, 1e-9, "solar at noon = peak (W)");
+  CHECK_NEAR(q[8 * 60], 50, 1e-9, "solar at 08:00 = peak sin(pi/6) (W)");
+  CHECK_NEAR(q[1440 + 12 * 60], 100, 1e-9, "solar at noon of day 2 (W)");
+  CHECK_NEAR(p.sensor_tau_s, 600, 0, "sensor lag (s)");
+  CHECK_NEAR(p.film_factor, 0.72, 1e-12, "airflow: car 0.8 x bogie 0.9");
+  CHECK_OK(diag_effects_perturb(l.e, l.n, &other, N, t, &buf, &p, &err), &err);
+  CHECK(!p.friction_mult_t && !p.extra_w[RUN_ROM_EXTRA_UPPER] && p.sensor_tau_s == 600,
+        "T01:2:2: no lubricant, not the sunny side, the car's lag");
+  CHECK_OK(diag_effect_list_parse("sensor_lag:at=T01;sensor_lag:at=T01:2:1", &l, &err), &err);
+  CHECK(diag_effects_perturb(l.e, l.n, &s, N, t, &buf, &p, &err) < 0 &&
+            strstr(err.msg, "two sensor_lag"),
+        "two lags on one sensor: %s", err.msg);
+  CHECK_OK(diag_effect_list_parse("brake_heat:at=T01", &l, &err), &err);
+  CHECK(diag_effects_perturb(l.e, l.n, &s, N, t, &buf, &p, &err) < 0 &&
+            strstr(err.msg, "not built yet"),
+        "an unbuilt route: %s", err.msg);
+}
+
+int main(void) {
+  check_table();
+  check_parse();
+  check_applies();
+  check_perturb();
+  return test_summary();
+}
