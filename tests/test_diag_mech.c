@@ -4,8 +4,9 @@
  * scopes not allowed, malformed targets rejected with the reason); which sensors an effect
  * applies to; the perturbations against their definitions: lubricant degradation's friction
  * factor 1 + r (t - t0) / day exactly, solar load 0 at night, the peak at noon and half of it
- * at 08:00 (sin(pi/6)), the sensor lag's time constant, airflow factors multiplying, two lags
- * on one sensor and an unbuilt route refused. */
+ * at 08:00 (sin(pi/6)), the sensor lag's time constant, airflow factors multiplying, brake
+ * heat only while braking and its energy over a stop the fraction of the axle's kinetic
+ * energy, two lags on one sensor and an unbuilt route refused. */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -131,8 +132,10 @@ static void check_applies(void) {
 
 static void check_perturb(void) {
   enum { N = 4 * 1440 };
-  static double t[N], fm[N], ex[RUN_ROM_NEXTRA][N];
-  for (int i = 0; i < N; i++) t[i] = 60.0 * i;
+  static double t[N], v[N], fm[N], ex[RUN_ROM_NEXTRA][N];
+  /* 300 km/h until 10:00, braking at 0.5 m/s^2 to rest (about 167 s), then standing */
+  for (int i = 0; i < N; i++)
+    t[i] = 60.0 * i, v[i] = fmax(0, fmin(300 / 3.6, 300 / 3.6 - 0.5 * (t[i] - 36000)));
   fleet_perturb_buf buf = {.friction_mult_t = fm};
   for (int j = 0; j < RUN_ROM_NEXTRA; j++) buf.extra_w[j] = ex[j];
   hb_error err = {0};
@@ -146,7 +149,8 @@ static void check_perturb(void) {
                                   "airflow_shielding:at=T01:bogie1,film_factor=0.9",
                                   &l, &err),
            &err);
-  CHECK_OK(diag_effects_perturb(l.e, l.n, &s, N, t, &buf, &p, &err), &err);
+  fleet_perturb_in in = {.sensor = &s, .n = N, .t_s = t, .speed_m_s = v, .axle_mass_kg = 12000};
+  CHECK_OK(diag_effects_perturb(l.e, l.n, &in, &buf, &p, &err), &err);
   double worst = 0;
   for (int i = 0; i < N; i++) worst = fmax(worst, fabs(fm[i] - (1 + 0.04 * fmax(0, t[i] - DAY) / DAY)));
   CHECK(p.friction_mult_t == fm, "lubricant: the friction series set");
@@ -160,15 +164,28 @@ static void check_perturb(void) {
   CHECK_NEAR(q[1440 + 12 * 60], 100, 1e-9, "solar at noon of day 2 (W)");
   CHECK_NEAR(p.sensor_tau_s, 600, 0, "sensor lag (s)");
   CHECK_NEAR(p.film_factor, 0.72, 1e-12, "airflow: car 0.8 x bogie 0.9");
-  CHECK_OK(diag_effects_perturb(l.e, l.n, &other, N, t, &buf, &p, &err), &err);
+  in.sensor = &other;
+  CHECK_OK(diag_effects_perturb(l.e, l.n, &in, &buf, &p, &err), &err);
+  in.sensor = &s;
   CHECK(!p.friction_mult_t && !p.extra_w[RUN_ROM_EXTRA_UPPER] && p.sensor_tau_s == 600,
         "T01:2:2: no lubricant, not the sunny side, the car's lag");
   CHECK_OK(diag_effect_list_parse("sensor_lag:at=T01;sensor_lag:at=T01:2:1", &l, &err), &err);
-  CHECK(diag_effects_perturb(l.e, l.n, &s, N, t, &buf, &p, &err) < 0 &&
+  CHECK(diag_effects_perturb(l.e, l.n, &in, &buf, &p, &err) < 0 &&
             strstr(err.msg, "two sensor_lag"),
         "two lags on one sensor: %s", err.msg);
-  CHECK_OK(diag_effect_list_parse("brake_heat:at=T01", &l, &err), &err);
-  CHECK(diag_effects_perturb(l.e, l.n, &s, N, t, &buf, &p, &err) < 0 &&
+  /* brake heat: fraction x m a v while braking; its energy over the stop is fraction x the
+   * axle's kinetic energy m v^2 / 2 (the trapezoid of the minute samples of m a v, a by central
+   * differences, over the 167 s stop: within 2 %), nothing while cruising or standing */
+  CHECK_OK(diag_effect_list_parse("brake_heat:at=T01,fraction=0.001", &l, &err), &err);
+  CHECK_OK(diag_effects_perturb(l.e, l.n, &in, &buf, &p, &err), &err);
+  const double *qa = p.extra_w[RUN_ROM_EXTRA_AXLE];
+  double energy = 0;
+  for (int i = 1; i < N; i++) energy += 0.5 * (qa[i] + qa[i - 1]) * (t[i] - t[i - 1]);
+  double ke = 0.001 * 0.5 * 12000 * (300 / 3.6) * (300 / 3.6);
+  CHECK(qa && qa[500] == 0 && qa[1000] == 0 && qa[601] > 0, "brake heat only while braking");
+  CHECK_NEAR(energy / ke, 1, 0.02, "brake heat over the stop / (fraction x m v^2 / 2)");
+  CHECK_OK(diag_effect_list_parse("wheel_flat:at=T01:2", &l, &err), &err);
+  CHECK(diag_effects_perturb(l.e, l.n, &in, &buf, &p, &err) < 0 &&
             strstr(err.msg, "not built yet"),
         "an unbuilt route: %s", err.msg);
 }

@@ -9,8 +9,12 @@
  *    clear-sky day from 06:00 to 18:00 peaking at noon (our choice: no seed gives a profile);
  *  - sensor_lag: a first-order sensor, tau y' = T - y (fleet_sensor_lag);
  *  - airflow_shielding: a factor on the outside films (the type's installation factor times
- *    it) for a bogie or a car in the wake of another.
- * wheel_flat, gear_side_load, brake_heat and seal_friction are described with their
+ *    it) for a bogie or a car in the wake of another;
+ *  - brake_heat: a fraction of the axle's braking power m_axle max(0, -dv/dt) v into the axle
+ *    at the wheel side (RUN_ROM_EXTRA_AXLE), m_axle the car's mass per axle (body, bogies,
+ *    wheelsets, boxes); the running resistance's share of the deceleration is not removed,
+ *    so this is what brakes would dissipate without it (an upper bound; our choice).
+ * wheel_flat, gear_side_load and seal_friction are described with their
  * parameters; their routes (the dynamics' flat response and traction loads, braking power,
  * the seal's moment) are not built yet: planting or fitting them is an error that says so. */
 #include <math.h>
@@ -40,8 +44,9 @@ static const diag_mech MECH[] = {
      "the bearing's friction factor", 1},
     {"brake_heat",
      "heat from axle-mounted brake discs conducted through the axle during braking",
-     SC(CAR) | SC(AXLE), 1, {{"fraction", "1", "fraction of the braking power reaching a bearing",
-                              0, 0.05, 0.005}}, 0, "heat into the axle at the wheel side", 0},
+     SC(CAR) | SC(AXLE), 1, {{"fraction", "1", "fraction of the axle's braking power reaching a "
+                              "bearing", 0, 0.01, 5e-4}}, 0, "heat into the axle at the wheel side",
+     1},
     {"solar_load", "solar radiation absorbed by the axle-box exterior on the sunny side",
      SC(SIDE) | SC(CAR), 1, {{"peak_w", "W", "absorbed power at noon", 0, 300, 60}}, 0,
      "heat on the upper half of the box exterior", 1},
@@ -233,11 +238,22 @@ static double sun(double t_s) {
   return h > 6 && h < 18 ? sin(HB_PI * (h - 6) / 12) : 0;
 }
 
-int diag_effects_perturb(const diag_effect *e, int ne, const fleet_sensor *s, long n,
-                         const double *t_s, fleet_perturb_buf *buf, fleet_perturb *p,
-                         hb_error *err) {
+/* Braking power of an axle at sample i, W: m max(0, -dv/dt) v, dv/dt by central differences
+ * (one-sided at the ends; as diag_compare's braking regressor). */
+static double braking_w(const fleet_perturb_in *in, long i) {
+  long a = i > 0 ? i - 1 : i, b = i + 1 < in->n ? i + 1 : i;
+  if (a == b) return 0;
+  double dv = (in->speed_m_s[b] - in->speed_m_s[a]) / (in->t_s[b] - in->t_s[a]);
+  return in->axle_mass_kg * fmax(0, -dv) * in->speed_m_s[i];
+}
+
+int diag_effects_perturb(const diag_effect *e, int ne, const fleet_perturb_in *in,
+                         fleet_perturb_buf *buf, fleet_perturb *p, hb_error *err) {
   memset(p, 0, sizeof *p);
-  int friction = 0, upper = 0;
+  const fleet_sensor *s = in->sensor;
+  long n = in->n;
+  const double *t_s = in->t_s;
+  int friction = 0, upper = 0, axle = 0;
   for (int k = 0; k < ne; k++) {
     const diag_effect *x = &e[k];
     if (!diag_effect_applies(x, s)) continue;
@@ -245,7 +261,8 @@ int diag_effects_perturb(const diag_effect *e, int ne, const fleet_sensor *s, lo
     if (!x->mech->implemented)
       return hb_fail(err, HB_ERR_VALUE,
                      "%s on %s: its route (%s) is not built yet; implemented: "
-                     "lubricant_degradation, solar_load, sensor_lag, airflow_shielding",
+                     "lubricant_degradation, brake_heat, solar_load, sensor_lag, "
+                     "airflow_shielding",
                      id, s->id, x->mech->route);
     if (!strcmp(id, "lubricant_degradation")) {
       if (!friction) {
@@ -261,6 +278,13 @@ int diag_effects_perturb(const diag_effect *e, int ne, const fleet_sensor *s, lo
         p->extra_w[RUN_ROM_EXTRA_UPPER] = q, upper = 1;
       }
       for (long i = 0; i < n; i++) q[i] += x->value[0] * sun(t_s[i]);
+    } else if (!strcmp(id, "brake_heat")) {
+      double *q = buf->extra_w[RUN_ROM_EXTRA_AXLE];
+      if (!axle) {
+        memset(q, 0, (size_t)n * sizeof *q);
+        p->extra_w[RUN_ROM_EXTRA_AXLE] = q, axle = 1;
+      }
+      for (long i = 0; i < n; i++) q[i] += x->value[0] * braking_w(in, i);
     } else if (!strcmp(id, "sensor_lag")) {
       if (p->sensor_tau_s > 0)
         return hb_fail(err, HB_ERR_VALUE, "%s: two sensor_lag effects on one sensor", s->id);
@@ -272,10 +296,10 @@ int diag_effects_perturb(const diag_effect *e, int ne, const fleet_sensor *s, lo
   return HB_OK;
 }
 
-int diag_effects_perturb_cb(void *user, const fleet_sensor *s, long n, const double *t_s,
-                            fleet_perturb_buf *buf, fleet_perturb *p, hb_error *err) {
+int diag_effects_perturb_cb(void *user, const fleet_perturb_in *in, fleet_perturb_buf *buf,
+                            fleet_perturb *p, hb_error *err) {
   const diag_effect_list *l = user;
-  return diag_effects_perturb(l->e, l->n, s, n, t_s, buf, p, err);
+  return diag_effects_perturb(l->e, l->n, in, buf, p, err);
 }
 
 int diag_effect_list_parse(const char *specs, diag_effect_list *l, hb_error *err) {

@@ -391,12 +391,11 @@ int diag_effect_list_check(const diag_effect_list *l, int n, const fleet_sensor 
                            hb_error *err);
 /* The perturbation of sensor s by the effects that apply to it (diag_mech.c gives each
  * mechanism's), series over t_s (n) in buf; HB_ERR_VALUE for one not implemented. */
-int diag_effects_perturb(const diag_effect *e, int ne, const fleet_sensor *s, long n,
-                         const double *t_s, fleet_perturb_buf *buf, fleet_perturb *p,
-                         hb_error *err);
+int diag_effects_perturb(const diag_effect *e, int ne, const fleet_perturb_in *in,
+                         fleet_perturb_buf *buf, fleet_perturb *p, hb_error *err);
 /* The same as a fleet_perturb_fn, user a diag_effect_list. */
-int diag_effects_perturb_cb(void *user, const fleet_sensor *s, long n, const double *t_s,
-                            fleet_perturb_buf *buf, fleet_perturb *p, hb_error *err);
+int diag_effects_perturb_cb(void *user, const fleet_perturb_in *in, fleet_perturb_buf *buf,
+                            fleet_perturb *p, hb_error *err);
 
 /* hotbox compare's outputs: DIR/compare.json (the calibration with standard errors and
  * correlation matrices, every sensor's statistics, the mismatches ranked by evidence, the

@@ -266,14 +266,20 @@ typedef struct fleet_perturb {
   double sensor_tau_s;
 } fleet_perturb;
 /* Room for a perturbation's series (n values each, owned by the caller of a
- * fleet_perturb_fn), and a function that fills p for sensor s over the samples t_s (using buf
- * for its series; 0 or 1 where unused): synth's planted effects (diagnose.h). */
+ * fleet_perturb_fn), what a perturbation may depend on, and a function that fills p for a
+ * sensor (its series in buf): synth's planted effects (diagnose.h). */
 typedef struct fleet_perturb_buf {
   double *extra_w[RUN_ROM_NEXTRA];
   double *friction_mult_t;
 } fleet_perturb_buf;
-typedef int (*fleet_perturb_fn)(void *user, const fleet_sensor *s, long n, const double *t_s,
-                                fleet_perturb_buf *buf, fleet_perturb *p, hb_error *err);
+typedef struct fleet_perturb_in {
+  const fleet_sensor *sensor;
+  long n;
+  const double *t_s, *speed_m_s; /* the samples, speed as simulated */
+  double axle_mass_kg;           /* of the sensor's car type (run_case_axle_mass_kg) */
+} fleet_perturb_in;
+typedef int (*fleet_perturb_fn)(void *user, const fleet_perturb_in *in, fleet_perturb_buf *buf,
+                                fleet_perturb *p, hb_error *err);
 /* fleet_train_simulate with the changes p (NULL: none). */
 int fleet_train_simulate_perturbed(fleet_train *t, int sensor, const fleet_bearing_params *bp,
                                    const fleet_perturb *p, double *sim_k, hb_error *err);

@@ -474,9 +474,15 @@ static int simulate_sensor(synth *y, int j, double *sim, fleet_perturb_buf *buf,
     bearing_truth(&y->q, rb, &y->truth[j]);
     double ts = hb_time_s();
     fleet_perturb p = {0};
-    if (y->o->perturb)
-      rc = y->o->perturb(y->o->perturb_user, fleet_rec_sensor(y->rec, j), y->n,
-                         fleet_rec_time_s(y->rec), buf, &p, err);
+    if (y->o->perturb) {
+      const fleet_sensor *s = fleet_rec_sensor(y->rec, j);
+      fleet_perturb_in in = {.sensor = s,
+                             .n = y->n,
+                             .t_s = fleet_rec_time_s(y->rec),
+                             .speed_m_s = fleet_train_speed_m_s(y->train),
+                             .axle_mass_kg = run_case_axle_mass_kg(fleet_train_case(y->train, s->type))};
+      rc = y->o->perturb(y->o->perturb_user, &in, buf, &p, err);
+    }
     if (rc == HB_OK) rc = fleet_train_simulate_perturbed(y->train, j, &y->truth[j], &p, sim, err);
     if (rc == HB_OK) {
       *missing += sensor_effects(&y->q, y->o->days, y->n, rn, sim);

@@ -65,6 +65,8 @@ double run_case_ambient_k(const run_case *rc);
  * the SKF moment ([friction] friction_scale, in [0.5, 2]); out of range is an error. */
 int run_case_set_calibration(run_case *rc, double installation_factor, double friction_scale,
                              hb_error *err);
+/* The mass an axle carries and is: (car body + 2 bogies + 4 wheelsets + 8 boxes) / 4, kg. */
+double run_case_axle_mass_kg(const run_case *rc);
 void run_case_get_calibration(const run_case *rc, double *installation_factor,
                               double *friction_scale);
 /* Temperature (K) of the named observation node of the case in a field, NaN if absent. */
