@@ -1298,7 +1298,7 @@ static int check_effects_on_train(const diag_effect_list *l, int ncar, const fle
     if (!l->e[k].mech->implemented)
       return hb_fail(err, HB_ERR_VALUE, "--effect %s: its route (%s) is not built yet; can be "
                      "planted: lubricant_degradation, brake_heat, solar_load, sensor_lag, "
-                     "airflow_shielding",
+                     "seal_friction, airflow_shielding",
                      l->e[k].mech->id, l->e[k].mech->route);
   if (ncar == 0) cars = fleet_synth_default_cars(&ncar);
   static fleet_sensor s[FLEET_MAX_SENSORS];

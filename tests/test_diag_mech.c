@@ -6,7 +6,8 @@
  * factor 1 + r (t - t0) / day exactly, solar load 0 at night, the peak at noon and half of it
  * at 08:00 (sin(pi/6)), the sensor lag's time constant, airflow factors multiplying, brake
  * heat only while braking and its energy over a stop the fraction of the axle's kinetic
- * energy, two lags on one sensor and an unbuilt route refused. */
+ * energy, seal friction's heat M (v / 300 km/h)^n omega, two lags on one sensor and an
+ * unbuilt route refused. */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -132,11 +133,11 @@ static void check_applies(void) {
 
 static void check_perturb(void) {
   enum { N = 4 * 1440 };
-  static double t[N], v[N], fm[N], ex[RUN_ROM_NEXTRA][N];
+  static double t[N], v[N], fm[N], sw[N], ex[RUN_ROM_NEXTRA][N];
   /* 300 km/h until 10:00, braking at 0.5 m/s^2 to rest (about 167 s), then standing */
   for (int i = 0; i < N; i++)
     t[i] = 60.0 * i, v[i] = fmax(0, fmin(300 / 3.6, 300 / 3.6 - 0.5 * (t[i] - 36000)));
-  fleet_perturb_buf buf = {.friction_mult_t = fm};
+  fleet_perturb_buf buf = {.friction_mult_t = fm, .seal_w = sw};
   for (int j = 0; j < RUN_ROM_NEXTRA; j++) buf.extra_w[j] = ex[j];
   hb_error err = {0};
   diag_effect_list l;
@@ -149,7 +150,8 @@ static void check_perturb(void) {
                                   "airflow_shielding:at=T01:bogie1,film_factor=0.9",
                                   &l, &err),
            &err);
-  fleet_perturb_in in = {.sensor = &s, .n = N, .t_s = t, .speed_m_s = v, .axle_mass_kg = 12000};
+  fleet_perturb_in in = {.sensor = &s, .n = N, .t_s = t, .speed_m_s = v, .axle_mass_kg = 12000,
+                         .wheel_radius_m = 0.43};
   CHECK_OK(diag_effects_perturb(l.e, l.n, &in, &buf, &p, &err), &err);
   double worst = 0;
   for (int i = 0; i < N; i++) worst = fmax(worst, fabs(fm[i] - (1 + 0.04 * fmax(0, t[i] - DAY) / DAY)));
@@ -184,6 +186,17 @@ static void check_perturb(void) {
   double ke = 0.001 * 0.5 * 12000 * (300 / 3.6) * (300 / 3.6);
   CHECK(qa && qa[500] == 0 && qa[1000] == 0 && qa[601] > 0, "brake heat only while braking");
   CHECK_NEAR(energy / ke, 1, 0.02, "brake heat over the stop / (fraction x m v^2 / 2)");
+  /* seal friction: M (v / 300 km/h)^n v / r at the seals */
+  CHECK_OK(diag_effect_list_parse("seal_friction:at=trailer,moment_nm_300=0.5,exponent=2", &l,
+                                  &err),
+           &err);
+  CHECK_OK(diag_effects_perturb(l.e, l.n, &in, &buf, &p, &err), &err);
+  CHECK(p.seal_w == sw, "seal friction: the seal series set");
+  CHECK_NEAR(sw[100], 0.5 * (300 / 3.6) / 0.43, 1e-9, "seal heat at 300 km/h = M omega (W)");
+  double v6 = v[601]; /* braking, below 300 km/h */
+  CHECK_NEAR(sw[601], 0.5 * pow(v6 / (300 / 3.6), 2) * v6 / 0.43, 1e-9,
+             "seal heat while braking = M (v/300)^2 omega (W)");
+  CHECK_NEAR(sw[1000], 0, 0, "no seal heat standing (W)");
   CHECK_OK(diag_effect_list_parse("wheel_flat:at=T01:2", &l, &err), &err);
   CHECK(diag_effects_perturb(l.e, l.n, &in, &buf, &p, &err) < 0 &&
             strstr(err.msg, "not built yet"),

@@ -178,7 +178,7 @@ static void check_physics(const fleet_rec *r, const unsigned char *cruise, long 
  * installation factor (both the same simulation: 1e-9 K); heat into the axle (50 and 100 W
  * from the start) warms the sensor, twice the heat by more but by less than twice (ratio 1.5
  * to 2.02): the model is linear in its inputs but the friction falls as the lubricant warms
- * (the SKF moment's viscosity terms): a negative feedback. */
+ * (the SKF moment's viscosity terms): a negative feedback; 50 W at the seals warms it too. */
 static void check_perturb(fleet_train *t, int j, long n, double *a, double *b) {
   hb_error err = {0};
   double *fm = hb_calloc((size_t)n, sizeof *fm, &err), *q = hb_calloc((size_t)n, sizeof *q, &err);
@@ -218,6 +218,16 @@ static void check_perturb(fleet_train *t, int j, long n, double *a, double *b) {
   printf("     axle heat: 50 W warms the sensor by %.3f K, 100 W by %.3f K (day means)\n", rise[0],
          rise[1]);
   CHECK(rise[0] > 0.05, "50 W into the axle warms the sensor (%.3f K)", rise[0]);
+  for (long i = 0; i < n; i++) q[i] = 50;
+  p = (fleet_perturb){.seal_w = q};
+  CHECK_OK(fleet_train_simulate_perturbed(t, j, NULL, &p, d1, &err), &err);
+  double seal = 0;
+  m = 0;
+  for (long i = 0; i < n; i++)
+    if (!isnan(d1[i])) seal += d1[i] - b[i], m++;
+  seal /= m;
+  printf("     seal heat: 50 W warms the sensor by %.3f K (day mean)\n", seal);
+  CHECK(seal > 0.05, "50 W at the seals warms the sensor (%.3f K)", seal);
   CHECK(rise[1] / rise[0] >= 1.5 && rise[1] / rise[0] <= 2.02, "twice the heat, more rise but "
         "less than twice (ratio %.3f)", rise[1] / rise[0]);
   free(fm), free(q), free(d1);

@@ -14,7 +14,10 @@
  *    at the wheel side (RUN_ROM_EXTRA_AXLE), m_axle the car's mass per axle (body, bogies,
  *    wheelsets, boxes); the running resistance's share of the deceleration is not removed,
  *    so this is what brakes would dissipate without it (an upper bound; our choice).
- * wheel_flat, gear_side_load and seal_friction are described with their
+ *  - seal_friction: an extra seal moment M(v) = M_300 (v / 300 km/h)^n, its heat M(v) v / r
+ *    (r the wheels' rolling radius: the axle's angular speed) at the seals (run_rom_series
+ *    seal_w: half per row, lip and counterface as the model's own seal heat).
+ * wheel_flat and gear_side_load are described with their
  * parameters; their routes (the dynamics' flat response and traction loads, braking power,
  * the seal's moment) are not built yet: planting or fitting them is an error that says so. */
 #include <math.h>
@@ -26,6 +29,7 @@
 
 #define SC(x) (1u << DIAG_SCOPE_##x)
 #define DAY_S 86400.0
+#define V300 (300 / 3.6) /* m/s */
 
 static const diag_mech MECH[] = {
     {"wheel_flat",
@@ -57,7 +61,7 @@ static const diag_mech MECH[] = {
      SC(BEARING) | SC(CAR_TYPE), 2,
      {{"moment_nm_300", "N m", "extra moment at 300 km/h", 0, 5, 0.5},
       {"exponent", "1", "moment ~ (speed / 300 km/h)^exponent", 0, 2, 1}}, 0,
-     "heat at the seals", 0},
+     "heat at the seals", 1},
     {"airflow_shielding",
      "exterior convection differing by position (leading against trailing bogie, end against "
      "middle car)",
@@ -253,7 +257,7 @@ int diag_effects_perturb(const diag_effect *e, int ne, const fleet_perturb_in *i
   const fleet_sensor *s = in->sensor;
   long n = in->n;
   const double *t_s = in->t_s;
-  int friction = 0, upper = 0, axle = 0;
+  int friction = 0, upper = 0, axle = 0, seal = 0;
   for (int k = 0; k < ne; k++) {
     const diag_effect *x = &e[k];
     if (!diag_effect_applies(x, s)) continue;
@@ -262,7 +266,7 @@ int diag_effects_perturb(const diag_effect *e, int ne, const fleet_perturb_in *i
       return hb_fail(err, HB_ERR_VALUE,
                      "%s on %s: its route (%s) is not built yet; implemented: "
                      "lubricant_degradation, brake_heat, solar_load, sensor_lag, "
-                     "airflow_shielding",
+                     "seal_friction, airflow_shielding",
                      id, s->id, x->mech->route);
     if (!strcmp(id, "lubricant_degradation")) {
       if (!friction) {
@@ -285,6 +289,15 @@ int diag_effects_perturb(const diag_effect *e, int ne, const fleet_perturb_in *i
         p->extra_w[RUN_ROM_EXTRA_AXLE] = q, axle = 1;
       }
       for (long i = 0; i < n; i++) q[i] += x->value[0] * braking_w(in, i);
+    } else if (!strcmp(id, "seal_friction")) {
+      if (!seal) {
+        memset(buf->seal_w, 0, (size_t)n * sizeof *buf->seal_w);
+        p->seal_w = buf->seal_w, seal = 1;
+      }
+      for (long i = 0; i < n; i++) {
+        double v = fmax(in->speed_m_s[i], 0);
+        buf->seal_w[i] += x->value[0] * pow(v / V300, x->value[1]) * v / in->wheel_radius_m;
+      }
     } else if (!strcmp(id, "sensor_lag")) {
       if (p->sensor_tau_s > 0)
         return hb_fail(err, HB_ERR_VALUE, "%s: two sensor_lag effects on one sensor", s->id);

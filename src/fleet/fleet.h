@@ -257,10 +257,12 @@ int fleet_train_simulate(fleet_train *t, int sensor, const fleet_bearing_params 
  * extra inputs (RUN_ROM_EXTRA_*: the box exterior, its upper half, the axle at the wheel
  * side; W per sample, linear between; NULL: none), the bearing's friction factor over time
  * (multiplying bp->friction_mult; NULL: 1), a factor on the type's installation factor of the
- * outside films (0: 1; the product within the bounds of run_case_set_calibration) and a
+ * outside films (0: 1; the product within the bounds of run_case_set_calibration), extra
+ * friction heat at the seals (W per sample; NULL: none) and a
  * first-order lag of the sensor (tau_s; 0: none). Series have fleet_rec_num_samples values. */
 typedef struct fleet_perturb {
   const double *extra_w[RUN_ROM_NEXTRA];
+  const double *seal_w; /* extra seal friction, W (run_rom_series.seal_w) */
   const double *friction_mult_t;
   double film_factor;
   double sensor_tau_s;
@@ -270,6 +272,7 @@ typedef struct fleet_perturb {
  * sensor (its series in buf): synth's planted effects (diagnose.h). */
 typedef struct fleet_perturb_buf {
   double *extra_w[RUN_ROM_NEXTRA];
+  double *seal_w;
   double *friction_mult_t;
 } fleet_perturb_buf;
 typedef struct fleet_perturb_in {
@@ -277,6 +280,7 @@ typedef struct fleet_perturb_in {
   long n;
   const double *t_s, *speed_m_s; /* the samples, speed as simulated */
   double axle_mass_kg;           /* of the sensor's car type (run_case_axle_mass_kg) */
+  double wheel_radius_m;         /* its wheels' rolling radius (the axle's speed v / r) */
 } fleet_perturb_in;
 typedef int (*fleet_perturb_fn)(void *user, const fleet_perturb_in *in, fleet_perturb_buf *buf,
                                 fleet_perturb *p, hb_error *err);

@@ -480,7 +480,8 @@ static int simulate_sensor(synth *y, int j, double *sim, fleet_perturb_buf *buf,
                              .n = y->n,
                              .t_s = fleet_rec_time_s(y->rec),
                              .speed_m_s = fleet_train_speed_m_s(y->train),
-                             .axle_mass_kg = run_case_axle_mass_kg(fleet_train_case(y->train, s->type))};
+                             .axle_mass_kg = run_case_axle_mass_kg(fleet_train_case(y->train, s->type)),
+                             .wheel_radius_m = run_case_wheel_radius_m(fleet_train_case(y->train, s->type))};
       rc = y->o->perturb(y->o->perturb_user, &in, buf, &p, err);
     }
     if (rc == HB_OK) rc = fleet_train_simulate_perturbed(y->train, j, &y->truth[j], &p, sim, err);
@@ -524,11 +525,12 @@ static int simulate_sensors(synth *y, fleet_synth_stats *st, hb_error *err) {
   type_job jb[2] = {{.y = y, .ty = FLEET_MOTOR}, {.y = y, .ty = FLEET_TRAILER}};
   size_t n = (size_t)y->n;
   for (int k = 0; k < 2; k++) {
-    if (!(jb[k].sim = hb_calloc(n * (2 + RUN_ROM_NEXTRA), sizeof(double), err))) {
+    if (!(jb[k].sim = hb_calloc(n * (3 + RUN_ROM_NEXTRA), sizeof(double), err))) {
       free(jb[0].sim);
       return HB_ERR_MEM;
     }
     jb[k].buf.friction_mult_t = jb[k].sim + n;
+    jb[k].buf.seal_w = jb[k].sim + n * (2 + RUN_ROM_NEXTRA);
     for (int e = 0; e < RUN_ROM_NEXTRA; e++) jb[k].buf.extra_w[e] = jb[k].sim + n * (2 + e);
   }
   int nb = fem_blas_threads(1);

@@ -715,6 +715,7 @@ static int simulate_type(fleet_train *t, fleet_car_type ty, double fm, const fle
                         .ambient_k = t->ambient_k,
                         .friction_mult = fm,
                         .friction_mult_t = p ? p->friction_mult_t : NULL,
+                        .seal_w = p ? p->seal_w : NULL,
                         .dim = t->dim,
                         .rtol = t->sensor_rom ? SENSOR_RTOL : 0};
   for (int j = 0; p && j < RUN_ROM_NEXTRA; j++) ser.extra_w[j] = p->extra_w[j];
@@ -772,6 +773,7 @@ static int check_sensor_params(const fleet_train *t, int sensor, const fleet_bea
   for (long i = 0; p && i < t->n; i++) {
     int bad = p->friction_mult_t && !(p->friction_mult_t[i] >= 0 && isfinite(p->friction_mult_t[i]));
     for (int j = 0; j < RUN_ROM_NEXTRA; j++) bad |= p->extra_w[j] && !isfinite(p->extra_w[j][i]);
+    bad |= p->seal_w && !isfinite(p->seal_w[i]);
     if (bad)
       return hb_fail(err, HB_ERR_VALUE,
                      "sensor %s: perturbation at sample %ld: expected a finite heat and a "

@@ -67,6 +67,7 @@ int run_case_set_calibration(run_case *rc, double installation_factor, double fr
                              hb_error *err);
 /* The mass an axle carries and is: (car body + 2 bogies + 4 wheelsets + 8 boxes) / 4, kg. */
 double run_case_axle_mass_kg(const run_case *rc);
+double run_case_wheel_radius_m(const run_case *rc); /* [vehicle] wheel_radius_m */
 void run_case_get_calibration(const run_case *rc, double *installation_factor,
                               double *friction_scale);
 /* Temperature (K) of the named observation node of the case in a field, NaN if absent. */
@@ -243,6 +244,8 @@ typedef struct run_rom_series {
   const double *extra_w[RUN_ROM_NEXTRA];
   double friction_mult;
   const double *friction_mult_t; /* NULL, or n factors (linear between) times friction_mult */
+  const double *seal_w; /* NULL, or n W of extra seal friction: half per row's seal, split
+                           between lip and counterface as the model's seal heat */
   double rtol; /* CVODE; 0: 1e-6 */
   int dim;     /* leading basis vectors (run_rom_dim_for_probes); 0: all */
   double *state; /* NULL, or n x (dim or all) doubles: the model's state at every sample */

@@ -295,6 +295,7 @@ const char *run_case_output_dir(const run_case *rc) { return case_output_dir(rc-
 const case_def *run_case_thermal(const run_case *rc) { return rc->thermal; }
 double run_case_speed_m_s(const run_case *rc) { return rc->dyn.speed_m_s; }
 double run_case_ambient_k(const run_case *rc) { return rc->heat.ambient_k; }
+double run_case_wheel_radius_m(const run_case *rc) { return rc->dyn.model.vehicle.wheel_radius_m; }
 double run_case_axle_mass_kg(const run_case *rc) {
   const dyn_vehicle_params *v = &rc->dyn.model.vehicle;
   return (v->car_mass_kg + 2 * v->bogie_mass_kg + 4 * v->wheelset_mass_kg +

@@ -70,8 +70,8 @@ static void temps_from_outputs(const run_rom *rr, const double *z, run_model_tem
 /* theta and u from the coupled model's coefficients (radiation as a film at the exterior's
  * mean temperature: h_r = eps sigma (T^2 + T_a^2)(T + T_a), exact for a uniform exterior). */
 static void theta_u(const run_case *rc, const run_rom *rr, const run_coeffs *co, double ta,
-                    double t_ext, double friction_mult, const double *extra, double *th,
-                    double *u) {
+                    double t_ext, double friction_mult, const double *extra, double seal_w,
+                    double *th, double *u) {
   double h_rad = rc->heat.emissivity_exterior > 0
                      ? heat_radiation_h(rc->heat.emissivity_exterior, t_ext, ta) : 0;
   th[T_EXT] = co->h_ext + h_rad, th[T_AXLE] = co->h_axle, th[T_CUT] = co->h_cut;
@@ -89,6 +89,14 @@ static void theta_u(const run_case *rc, const run_rom *rr, const run_coeffs *co,
     u[U_RACEPAT0 + 2 * r] = by_load ? p_out * co->az_mix[r][1] : 0;
     u[U_RACEPAT0 + 2 * r + 1] = by_load ? p_out * co->az_mix[r][2] : 0;
   }
+  /* extra seal friction: half per row's seal, split between lip and counterface as the
+   * model's own seal heat (halves when it has none) */
+  for (int r = 0; seal_w != 0 && r < RUN_ROWS; r++) {
+    double lip = co->flux_w[r][SINK_SEAL_LIP], face = co->flux_w[r][SINK_SEAL_FACE];
+    double f = lip + face > 0 ? lip / (lip + face) : 0.5;
+    u[U_FLUX0 + r * NSINK + SINK_SEAL_LIP] += 0.5 * seal_w * f;
+    u[U_FLUX0 + r * NSINK + SINK_SEAL_FACE] += 0.5 * seal_w * (1 - f);
+  }
   for (int k = 0; k < 4; k++) u[U_SINK0 + k] = th[T_EXT + k] * ta;
   for (int k = 0; k < RUN_ROM_NEXTRA; k++) u[U_EXTRA0 + k] = extra ? extra[k] : 0;
 }
@@ -96,14 +104,14 @@ static void theta_u(const run_case *rc, const run_rom *rr, const run_coeffs *co,
 /* The coefficients at speed v, ambient ta and the temperatures of outputs z. */
 static int coeffs_at(run_case *rc, const run_rom *rr, const run_speed_table *tab, double v,
                      double ta, const double *z, double friction_mult, const double *extra,
-                     double *th, double *u, double *power_w, hb_error *err) {
+                     double seal_w, double *th, double *u, double *power_w, hb_error *err) {
   run_model_temps t;
   run_steady_result res;
   run_coeffs co;
   temps_from_outputs(rr, z, &t);
   run_speed_table_apply(rc, tab, v);
   HB_CALL(run_model_coeffs(rc, v, ta, &t, &res, &co, err));
-  theta_u(rc, rr, &co, ta, t.ext_k, friction_mult, extra, th, u);
+  theta_u(rc, rr, &co, ta, t.ext_k, friction_mult, extra, seal_w, th, u);
   if (power_w) *power_w = friction_mult * res.power_w;
   return HB_OK;
 }
@@ -337,10 +345,10 @@ static int sample_points(run_case *rc, run_rom *rr, const run_speed_table *tab, 
   double ta = rc->heat.ambient_k;
   for (int i = 0; i < rr->nz && zc; i++) zc[i] = ta;
   for (int i = 0; r == HB_OK && i < nt; i++)
-    r = coeffs_at(rc, rr, tab, train_kmh[i] / 3.6, ta, train_cold[i] ? zc : z_ref, 1, NULL,
+    r = coeffs_at(rc, rr, tab, train_kmh[i] / 3.6, ta, train_cold[i] ? zc : z_ref, 1, NULL, 0,
                   *train + (size_t)i * nk, u, NULL, err);
   for (int i = 0; r == HB_OK && i < nc; i++)
-    r = coeffs_at(rc, rr, tab, check_kmh[i] / 3.6, ta, check_cold[i] ? zc : z_ref, 1, NULL,
+    r = coeffs_at(rc, rr, tab, check_kmh[i] / 3.6, ta, check_cold[i] ? zc : z_ref, 1, NULL, 0,
                   *check + (size_t)i * nk, u, NULL, err);
   free(u), free(zc);
   *ns = nt, *nv = nc;
@@ -528,7 +536,7 @@ typedef struct sim_ctx {
 
 /* Speed, ambient, extra inputs and the friction factor at t: linear between samples. */
 static void series_at(sim_ctx *c, double t, double *v, double *ta, double extra[RUN_ROM_NEXTRA],
-                      double *mult) {
+                      double *mult, double *seal_w) {
   const run_rom_series *s = c->s;
   long k = c->k;
   while (k > 0 && t < s->t_s[k]) k--;
@@ -544,22 +552,25 @@ static void series_at(sim_ctx *c, double t, double *v, double *ta, double extra[
     extra[j] = s->extra_w[j] ? s->extra_w[j][k] + w * (s->extra_w[j][k1] - s->extra_w[j][k]) : 0;
   const double *fm = s->friction_mult_t;
   *mult = c->mult * (fm ? fm[k] + w * (fm[k1] - fm[k]) : 1);
+  const double *sw = s->seal_w;
+  *seal_w = sw ? sw[k] + w * (sw[k1] - sw[k]) : 0;
 }
 
 static int sim_coef(double t, const double *z, double *th, double *u, void *user, hb_error *err) {
   sim_ctx *c = user;
-  double v, ta, extra[RUN_ROM_NEXTRA], mult;
-  series_at(c, t, &v, &ta, extra, &mult);
-  return coeffs_at(c->rc, c->rr, c->tab, v, ta, z, mult, extra, th, u, &c->power_w, err);
+  double v, ta, extra[RUN_ROM_NEXTRA], mult, seal;
+  series_at(c, t, &v, &ta, extra, &mult, &seal);
+  return coeffs_at(c->rc, c->rr, c->tab, v, ta, z, mult, extra, seal, th, u, &c->power_w, err);
 }
 
 /* 1 when an input changes slope at sample i: the middle value off the chord of its neighbours
  * (beyond rounding). The coefficients have a kink there. */
 static int series_kink(const run_rom_series *s, long i) {
-  const double *x[3 + RUN_ROM_NEXTRA] = {s->speed_m_s, s->ambient_k, s->friction_mult_t};
-  for (int j = 0; j < RUN_ROM_NEXTRA; j++) x[3 + j] = s->extra_w[j];
+  const double *x[4 + RUN_ROM_NEXTRA] = {s->speed_m_s, s->ambient_k, s->friction_mult_t,
+                                         s->seal_w};
+  for (int j = 0; j < RUN_ROM_NEXTRA; j++) x[4 + j] = s->extra_w[j];
   double d0 = s->t_s[i] - s->t_s[i - 1], d1 = s->t_s[i + 1] - s->t_s[i];
-  for (int j = 0; j < 3 + RUN_ROM_NEXTRA; j++) {
+  for (int j = 0; j < 4 + RUN_ROM_NEXTRA; j++) {
     if (!x[j]) continue;
     double a = x[j][i - 1], b = x[j][i], c = x[j][i + 1];
     double scale = fmax(fmax(fabs(a), fabs(b)), fmax(fabs(c), 1));
@@ -577,6 +588,13 @@ static long next_kink(const run_rom_series *s, long i) {
 int run_rom_simulate(run_case *rc, const run_rom *rr, const run_rom_series *s, double *probe_k,
                      double *power_w, fem_rom_sim_stats *st, hb_error *err) {
   if (s->n < 1) return hb_fail(err, HB_ERR_VALUE, "run_rom_simulate: no samples");
+  if (s->seal_w) {
+    if (!rc->model_built) HB_CALL(run_model_build(rc, err));
+    for (int r = 0; r < RUN_ROWS; r++)
+      if (rc->model.flux[r][SINK_SEAL_LIP] < 0 || rc->model.flux[r][SINK_SEAL_FACE] < 0)
+        return hb_fail(err, HB_ERR_VALUE, "run_rom_simulate: extra seal heat, but row %d of the "
+                       "mesh has no seal lip or counterface to put it on", r);
+  }
   for (long i = 1; i < s->n; i++)
     if (!(s->t_s[i] > s->t_s[i - 1]))
       return hb_fail(err, HB_ERR_VALUE, "run_rom_simulate: times must increase (sample %ld)", i);
