@@ -85,7 +85,7 @@ foreach(src ${HOTBOX_TESTS})
 endforeach()
 # The fleet tests share the ROM stored in fleet-test-cache: built by the first, loaded by the rest
 set_tests_properties(test_fleet_synth test_fleet_compare PROPERTIES RESOURCE_LOCK fleet_cache)
-# seven calibrations of 15-35 ROM simulations each (about 10 min; 13 on a loaded machine)
+# seven calibrations of 15-35 sensor-model simulations each (about 2 min; the first run builds the ROM)
 set_tests_properties(test_fleet_compare PROPERTIES TIMEOUT 1800)
 # Shell-level tests of the command-line program: tests/cli_*.sh
 file(GLOB HOTBOX_CLI_TESTS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/cli_*.sh)
