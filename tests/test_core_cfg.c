@@ -1,4 +1,6 @@
-/* core/cfg: INI reading, --set overrides, typed getters and their error messages. */
+/* core/cfg: INI reading, --set overrides, typed getters and their error messages; and
+ * hb_run_pair: both halves run, each once, the second on its own thread. */
+#include <pthread.h>
 #include <string.h>
 
 #include "core/core.h"
@@ -10,7 +12,27 @@ static void expect_error(int rc, const hb_error *err, const char *needle) {
   CHECK(ok, "expected an error containing '%s'", needle);
 }
 
+typedef struct half {
+  int runs;
+  pthread_t who;
+} half;
+
+static void *mark(void *arg) {
+  half *h = arg;
+  h->runs++, h->who = pthread_self();
+  return NULL;
+}
+
+static void check_run_pair(void) {
+  half a = {0}, b = {0};
+  hb_run_pair(mark, &a, &b);
+  CHECK(a.runs == 1 && b.runs == 1, "hb_run_pair: each half once (%d, %d)", a.runs, b.runs);
+  CHECK(pthread_equal(a.who, pthread_self()) && !pthread_equal(b.who, pthread_self()),
+        "hb_run_pair: the first here, the second on another thread");
+}
+
 int main(void) {
+  check_run_pair();
   hb_error err;
   hb_cfg *c = NULL;
   const char *text = "top = 1\n[case]\nname = demo ; comment\n\n[patch:x]\nh_w_m2k = 12.5\n"

@@ -2,6 +2,7 @@
 #include "core.h"
 
 #include <errno.h>
+#include <pthread.h>
 #include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
@@ -148,4 +149,14 @@ long hb_peak_rss_bytes(void) {
   struct rusage ru;
   if (getrusage(RUSAGE_SELF, &ru) != 0) return 0;
   return ru.ru_maxrss * 1024L;
+}
+
+void hb_run_pair(void *(*fn)(void *), void *a, void *b) {
+  pthread_t th;
+  int threaded = pthread_create(&th, NULL, fn, b) == 0;
+  fn(a);
+  if (threaded)
+    pthread_join(th, NULL);
+  else
+    fn(b);
 }

@@ -81,6 +81,10 @@ int hb_fnv1a_file(uint64_t *h, const char *path, hb_error *err);
 /* Wall-clock seconds (monotonic). */
 double hb_time_s(void);
 
+/* fn(a) and fn(b) side by side, b on a second thread (both on this one, in turn, when a
+ * thread cannot be made); returns when both are done. */
+void hb_run_pair(void *(*fn)(void *), void *a, void *b);
+
 /* Peak resident set size of this process in bytes (0 if unknown). */
 long hb_peak_rss_bytes(void);
 

@@ -23,7 +23,6 @@
  * Jacobian's columns for eta and f are forward differences of simulations (step 0.02 in the
  * logarithm); the model's value at each x is one simulation of the training part. */
 #include <math.h>
-#include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -441,14 +440,12 @@ static int fit_types(fleet_calib *cal, fleet_train *t, const fleet_calib_opts *o
   for (int k = 0; k < NTYPE; k++)
     if (fleet_train_has_type(t, (fleet_car_type)k))
       job[nj++] = (type_job){.cal = cal, .t = t, .ty = (fleet_car_type)k, .o = o};
-  pthread_t th;
+  if (nj == 0) return HB_OK;
   int nb = fem_blas_threads(1);
-  int threaded = nj == 2 && pthread_create(&th, NULL, type_thread, &job[1]) == 0;
-  type_thread(&job[0]);
-  if (threaded)
-    pthread_join(th, NULL);
-  else if (nj == 2)
-    type_thread(&job[1]);
+  if (nj == 2)
+    hb_run_pair(type_thread, &job[0], &job[1]);
+  else
+    type_thread(&job[0]);
   if (nb > 1) fem_blas_threads(nb);
   for (int k = 0; k < nj; k++)
     if (job[k].rc < 0) {

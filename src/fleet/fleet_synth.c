@@ -27,7 +27,6 @@
 #include <gsl/gsl_randist.h>
 #include <gsl/gsl_rng.h>
 #include <math.h>
-#include <pthread.h>
 #include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
@@ -534,13 +533,7 @@ static int simulate_sensors(synth *y, fleet_synth_stats *st, hb_error *err) {
     for (int e = 0; e < RUN_ROM_NEXTRA; e++) jb[k].buf.extra_w[e] = jb[k].sim + n * (2 + e);
   }
   int nb = fem_blas_threads(1);
-  pthread_t th;
-  int threaded = pthread_create(&th, NULL, simulate_type_sensors, &jb[1]) == 0;
-  simulate_type_sensors(&jb[0]);
-  if (threaded)
-    pthread_join(th, NULL);
-  else
-    simulate_type_sensors(&jb[1]);
+  hb_run_pair(simulate_type_sensors, &jb[0], &jb[1]);
   if (nb > 1) fem_blas_threads(nb);
   free(jb[0].sim), free(jb[1].sim);
   for (int k = 0; k < 2; k++)
