@@ -7,7 +7,7 @@
  * at 08:00 (sin(pi/6)), the sensor lag's time constant, airflow factors multiplying, brake
  * heat only while braking and its energy over a stop the fraction of the axle's kinetic
  * energy, seal friction's heat M (v / 300 km/h)^n omega, two lags on one sensor and an
- * unbuilt route refused. */
+ * unbuilt route refused; the concealment measure on recordings made here. */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -203,8 +203,58 @@ static void check_perturb(void) {
         "an unbuilt route: %s", err.msg);
 }
 
+/* Concealment on recordings made here: 4 sensors (M01 motor 5 K warmer than T01 trailer), 5
+ * days of hourly samples, each day's maximum offset by 0, +2, -2, +1, -1 K (the daily maxima's
+ * sd is sqrt(10 / 4) = 1.581 K exactly); an effect of 0.5 K on T01:1:1 from day 3 is concealed
+ * (below 1.581 K and the 5 K type difference), one of 3 K is not; the worst sensor named; a
+ * recording of another length refused. */
+static fleet_rec *make_rec(double step_k, int steps_sensor) {
+  static const char *ids[4] = {"M01:1:1", "M01:1:2", "T01:1:1", "T01:1:2"};
+  fleet_sensor s[4];
+  for (int j = 0; j < 4; j++) s[j] = sensor(ids[j], j < 2 ? FLEET_MOTOR : FLEET_TRAILER);
+  hb_error err = {0};
+  fleet_rec *r = NULL;
+  CHECK_OK(fleet_rec_create(5 * 24, 4, s, &r, &err), &err);
+  static const double day_off[5] = {0, 2, -2, 1, -1};
+  for (long i = 0; i < 5 * 24; i++) {
+    double t = 3600.0 * i, h = fmod(t, DAY) / 3600, shape = sin(HB_PI * h / 24);
+    fleet_rec_time_s_rw(r)[i] = t;
+    fleet_rec_speed_m_s_rw(r)[i] = 0, fleet_rec_ambient_k_rw(r)[i] = 288;
+    for (int j = 0; j < 4; j++) {
+      double x = 300 + (j < 2 ? 5 : 0) + (30 + day_off[i / 24]) * shape;
+      if (j == steps_sensor && t >= 3 * DAY) x += step_k;
+      fleet_rec_temp_k_rw(r, j)[i] = x;
+    }
+  }
+  return r;
+}
+
+static void check_concealment(void) {
+  hb_error err = {0};
+  fleet_rec *a = make_rec(0, -1), *b = make_rec(0.5, 2), *c = make_rec(3, 2);
+  diag_concealment k;
+  CHECK_OK(diag_concealment_of(a, b, &k, &err), &err);
+  CHECK(k.touched == 1 && k.sensor == 2 && k.concealed, "0.5 K on T01:1:1: concealed (%d)",
+        k.concealed);
+  CHECK_NEAR(k.peak_k, 0.5, 1e-9, "concealment: the effect's peak (K)");
+  CHECK_NEAR(k.spread_k, sqrt(10.0 / 4), 1e-9, "concealment: sd of the daily maxima (K)");
+  CHECK_NEAR(k.type_gap_k, 5, 1e-9, "concealment: motor - trailer (K)");
+  CHECK_OK(diag_concealment_of(a, c, &k, &err), &err);
+  CHECK(!k.concealed && k.sensor == 2 && fabs(k.peak_k - 3) < 1e-9, "3 K: seen (peak %.2f K)",
+        k.peak_k);
+  CHECK_OK(diag_concealment_of(a, a, &k, &err), &err);
+  CHECK(k.touched == 0 && !k.concealed && k.sensor == -1, "no effect: nothing touched");
+  fleet_rec_destroy(&c);
+  fleet_sensor one = sensor("M01:1:1", FLEET_MOTOR);
+  CHECK_OK(fleet_rec_create(10, 1, &one, &c, &err), &err);
+  CHECK(diag_concealment_of(a, c, &k, &err) < 0 && strstr(err.msg, "recordings of"),
+        "another layout refused: %s", err.msg);
+  fleet_rec_destroy(&a), fleet_rec_destroy(&b), fleet_rec_destroy(&c);
+}
+
 int main(void) {
   check_table();
+  check_concealment();
   check_parse();
   check_applies();
   check_perturb();

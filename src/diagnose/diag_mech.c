@@ -343,3 +343,76 @@ int diag_effect_list_check(const diag_effect_list *l, int n, const fleet_sensor 
   }
   return HB_OK;
 }
+
+/* ---- concealment -------------------------------------------------------------------------- */
+
+/* The standard deviation of the daily maxima of x (days from time 0), NaN with < 2 days. */
+static double daily_max_sd(long n, const double *t_s, const double *x) {
+  double sum = 0, sum2 = 0, mx = -INFINITY;
+  long day = -1, nd = 0;
+  for (long i = 0; i <= n; i++) {
+    long d = i < n ? (long)floor(t_s[i] / DAY_S) : -2;
+    if (d != day) {
+      if (day >= 0 && isfinite(mx)) sum += mx, sum2 += mx * mx, nd++;
+      day = d, mx = -INFINITY;
+    }
+    if (i < n && !isnan(x[i])) mx = fmax(mx, x[i]);
+  }
+  if (nd < 2) return NAN;
+  double m = sum / (double)nd;
+  return sqrt(fmax(sum2 / (double)nd - m * m, 0) * (double)nd / (double)(nd - 1));
+}
+
+/* |mean motor - mean trailer| over the samples where both types have one, 0 with one type. */
+static double type_gap(const fleet_rec *r) {
+  long n = fleet_rec_num_samples(r), k = 0;
+  double sum = 0;
+  for (long i = 0; i < n; i++) {
+    double s[2] = {0, 0};
+    int c[2] = {0, 0};
+    for (int j = 0; j < fleet_rec_num_sensors(r); j++) {
+      double x = fleet_rec_temp_k(r, j)[i];
+      int ty = fleet_rec_sensor(r, j)->type == FLEET_MOTOR;
+      if (!isnan(x)) s[ty] += x, c[ty]++;
+    }
+    if (c[0] && c[1]) sum += s[1] / c[1] - s[0] / c[0], k++;
+  }
+  return k ? fabs(sum / (double)k) : 0;
+}
+
+int diag_concealment_of(const fleet_rec *without, const fleet_rec *with, diag_concealment *c,
+                        hb_error *err) {
+  memset(c, 0, sizeof *c);
+  c->sensor = -1;
+  long n = fleet_rec_num_samples(without);
+  int ns = fleet_rec_num_sensors(without);
+  if (fleet_rec_num_samples(with) != n || fleet_rec_num_sensors(with) != ns)
+    return hb_fail(err, HB_ERR_VALUE, "concealment: recordings of %ld x %d and %ld x %d samples",
+                   n, ns, fleet_rec_num_samples(with), fleet_rec_num_sensors(with));
+  const double *t = fleet_rec_time_s(without);
+  for (long i = 0; i < n; i++)
+    if (t[i] != fleet_rec_time_s(with)[i])
+      return hb_fail(err, HB_ERR_VALUE, "concealment: the recordings' times differ at sample %ld",
+                     i + 1);
+  c->type_gap_k = type_gap(without);
+  int both = 0, ty0 = fleet_rec_sensor(without, 0)->type;
+  for (int j = 1; j < ns; j++) both |= (int)fleet_rec_sensor(without, j)->type != ty0;
+  double worst = -1;
+  c->concealed = 1;
+  for (int j = 0; j < ns; j++) {
+    if (strcmp(fleet_rec_sensor(without, j)->id, fleet_rec_sensor(with, j)->id))
+      return hb_fail(err, HB_ERR_VALUE, "concealment: sensor %d is %s in one and %s in the other",
+                     j + 1, fleet_rec_sensor(without, j)->id, fleet_rec_sensor(with, j)->id);
+    const double *a = fleet_rec_temp_k(without, j), *b = fleet_rec_temp_k(with, j);
+    double peak = 0;
+    for (long i = 0; i < n; i++)
+      if (!isnan(a[i]) && !isnan(b[i])) peak = fmax(peak, fabs(b[i] - a[i]));
+    if (peak == 0) continue;
+    double spread = daily_max_sd(n, t, a), ratio = peak / spread;
+    c->touched++;
+    if (!(peak < spread) || (both && !(peak < c->type_gap_k))) c->concealed = 0;
+    if (!(ratio <= worst)) worst = ratio, c->sensor = j, c->peak_k = peak, c->spread_k = spread;
+  }
+  if (!c->touched) c->concealed = 0;
+  return HB_OK;
+}

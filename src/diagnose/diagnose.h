@@ -397,6 +397,22 @@ int diag_effects_perturb(const diag_effect *e, int ne, const fleet_perturb_in *i
 int diag_effects_perturb_cb(void *user, const fleet_perturb_in *in, fleet_perturb_buf *buf,
                             fleet_perturb *p, hb_error *err);
 
+/* How concealed an effect is (issue 12's proof: no one sees it by eye), from a recording
+ * without it and the same recording with it (same seed: their difference is the effect):
+ * per sensor the effect's peak max |with - without|, the sensor's day-to-day spread (the
+ * standard deviation of its daily maxima, days with a sample, without the effect) and the
+ * motor-trailer difference |mean of the motor sensors - mean of the trailer sensors| over
+ * the samples (0 with one type). Concealed when on every sensor the effect touches its peak
+ * is below its spread and (with both types) below the type difference. Reported: the sensor
+ * with the largest peak / spread ratio. Our definitions: the issue gives none. */
+typedef struct diag_concealment {
+  int sensor; /* worst, -1 when the effect touches no sensor */
+  double peak_k, spread_k, type_gap_k;
+  int touched, concealed;
+} diag_concealment;
+int diag_concealment_of(const fleet_rec *without, const fleet_rec *with, diag_concealment *c,
+                        hb_error *err);
+
 /* hotbox compare's outputs: DIR/compare.json (the calibration with standard errors and
  * correlation matrices, every sensor's statistics, the mismatches ranked by evidence, the
  * timings), DIR/report.md and its PNGs (recorded against simulated for the worst sensors,
