@@ -1291,25 +1291,12 @@ static int parse_truth(const char *spec, fleet_synth_opts *o, hb_error *err) {
   return HB_OK;
 }
 
-/* Every planted effect on some sensor of the train (ncar 0: synth's default). */
+/* Every planted effect plantable and on some sensor of synth's train. */
 static int check_effects_on_train(const diag_effect_list *l, int ncar, const fleet_synth_car *cars,
                                   hb_error *err) {
-  for (int k = 0; k < l->n; k++)
-    if (!l->e[k].mech->implemented)
-      return hb_fail(err, HB_ERR_VALUE, "--effect %s: its route (%s) is not built yet; can be "
-                     "planted: lubricant_degradation, brake_heat, solar_load, sensor_lag, "
-                     "seal_friction, airflow_shielding",
-                     l->e[k].mech->id, l->e[k].mech->route);
-  if (ncar == 0) cars = fleet_synth_default_cars(&ncar);
   static fleet_sensor s[FLEET_MAX_SENSORS];
   int n = 0;
-  for (int c = 0; c < ncar; c++)
-    for (int w = 1; w <= cars[c].wheelsets && n < FLEET_MAX_SENSORS; w++)
-      for (int b = 1; b <= 2 && n < FLEET_MAX_SENSORS; b++, n++) {
-        snprintf(s[n].id, sizeof s[n].id, "%.15s:%d:%d", cars[c].id, w, b);
-        snprintf(s[n].car, sizeof s[n].car, "%.15s", cars[c].id);
-        s[n].wheelset = w, s[n].bearing = b, s[n].type = cars[c].type;
-      }
+  HB_CALL(fleet_synth_sensors(ncar, cars, s, FLEET_MAX_SENSORS, &n, err));
   return diag_effect_list_check(l, n, s, err);
 }
 
@@ -1432,6 +1419,7 @@ static int cmd_compare(const cli *a) {
                              .sensor_gap_start_k = sm_gap,
                              .sensor_gap_fitted_k = gap_fit,
                              .sensor_tol_k = tol_k,
+                             .sensor_build_s = sm_build,
                              .time_name = {"read", "train_and_rom", "calibration", "analysis",
                                            "rom_build_or_load"},
                              .time_s = {tr - t0, tt - tr, tc - tt, ta - tc, run_rom_time_s(rom)}};

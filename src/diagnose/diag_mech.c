@@ -222,6 +222,17 @@ int diag_effect_parse(const char *spec, diag_effect *e, hb_error *err) {
   return HB_OK;
 }
 
+/* HB_ERR_VALUE: what (the effect) acts through m's route, not built; the ones that are. */
+static int refuse_unbuilt(const diag_mech *m, const char *what, hb_error *err) {
+  char built[512] = "";
+  for (int i = 0; i < NMECH; i++)
+    if (MECH[i].implemented)
+      snprintf(built + strlen(built), sizeof built - strlen(built), "%s%s", built[0] ? ", " : "",
+               MECH[i].id);
+  return hb_fail(err, HB_ERR_VALUE, "%s: its route (%s) is not built yet; can be planted: %s",
+                 what, m->route, built);
+}
+
 int diag_effect_applies(const diag_effect *e, const fleet_sensor *s) {
   switch (e->scope) {
   case DIAG_SCOPE_BEARING:
@@ -262,12 +273,11 @@ int diag_effects_perturb(const diag_effect *e, int ne, const fleet_perturb_in *i
     const diag_effect *x = &e[k];
     if (!diag_effect_applies(x, s)) continue;
     const char *id = x->mech->id;
-    if (!x->mech->implemented)
-      return hb_fail(err, HB_ERR_VALUE,
-                     "%s on %s: its route (%s) is not built yet; implemented: "
-                     "lubricant_degradation, brake_heat, solar_load, sensor_lag, "
-                     "seal_friction, airflow_shielding",
-                     id, s->id, x->mech->route);
+    if (!x->mech->implemented) {
+      char what[128];
+      snprintf(what, sizeof what, "%s on %s", id, s->id);
+      return refuse_unbuilt(x->mech, what, err);
+    }
     if (!strcmp(id, "lubricant_degradation")) {
       if (!friction) {
         for (long i = 0; i < n; i++) buf->friction_mult_t[i] = 1;
@@ -335,6 +345,11 @@ int diag_effect_list_parse(const char *specs, diag_effect_list *l, hb_error *err
 int diag_effect_list_check(const diag_effect_list *l, int n, const fleet_sensor *s,
                            hb_error *err) {
   for (int k = 0; k < l->n; k++) {
+    if (!l->e[k].mech->implemented) {
+      char what[128];
+      snprintf(what, sizeof what, "--effect %s", l->e[k].mech->id);
+      return refuse_unbuilt(l->e[k].mech, what, err);
+    }
     int hit = 0;
     for (int j = 0; j < n && !hit; j++) hit = diag_effect_applies(&l->e[k], &s[j]);
     if (!hit)

@@ -168,6 +168,7 @@ static int write_json(const char *path, const diag_compare_result *res, hb_error
   rep_json_number(j, "sensor_model_gap_start_k", res->sensor_gap_start_k);
   rep_json_number(j, "sensor_model_gap_fitted_k", res->sensor_gap_fitted_k);
   rep_json_number(j, "sensor_model_tol_k", res->sensor_tol_k);
+  rep_json_number(j, "sensor_model_build_or_load_s", res->sensor_build_s);
   rep_json_int(j, "simulations", res->sims);
   rep_json_number(j, "simulated_days", res->sim_days);
   rep_json_number(j, "simulation_s", res->sim_s);

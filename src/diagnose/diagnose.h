@@ -386,7 +386,8 @@ typedef struct diag_effect_list {
 } diag_effect_list;
 /* Effects separated by ';'. */
 int diag_effect_list_parse(const char *specs, diag_effect_list *l, hb_error *err);
-/* HB_ERR_VALUE naming the first effect that applies to none of the n sensors. */
+/* HB_ERR_VALUE naming the first effect whose route is not built, or that applies to none of
+ * the n sensors. */
 int diag_effect_list_check(const diag_effect_list *l, int n, const fleet_sensor *s,
                            hb_error *err);
 /* The perturbation of sensor s by the effects that apply to it (diag_mech.c gives each
@@ -429,9 +430,9 @@ typedef struct diag_compare_result {
   int rom_dim, rom_from_cache;
   /* the sensor model (fleet_train_sensor_model): used, its difference from the ROM over the
    * first day at the start and at the fitted calibration (K), the tolerance ([train]
-   * rom_tol_k); the simulations: count, seconds, simulated days */
+   * rom_tol_k), its build or load time; the simulations: count, seconds, simulated days */
   int sensor_model;
-  double sensor_gap_start_k, sensor_gap_fitted_k, sensor_tol_k;
+  double sensor_gap_start_k, sensor_gap_fitted_k, sensor_tol_k, sensor_build_s;
   long sims;
   double sim_s, sim_days;
   const char *time_name[DIAG_REPORT_NTIMES]; /* NULL: unused slot */

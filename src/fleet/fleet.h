@@ -432,6 +432,11 @@ typedef struct fleet_synth_car {
  * HB_ERR_PARSE naming the entry and what was expected (ids as in a sensor id, distinct). */
 int fleet_synth_parse_train(const char *spec, fleet_synth_car *cars, int max, int *n,
                             hb_error *err);
+/* The sensors of synth's train (n_cars 0: M01 motor and T01 trailer, 4 wheelsets each), car by
+ * car, wheelset by wheelset, bearing 1 then 2, into out (at most max; id, car, wheelset,
+ * bearing, type): HB_ERR_VALUE for a bad car id or wheelset count, or more than max. */
+int fleet_synth_sensors(int n_cars, const fleet_synth_car *cars, fleet_sensor *out, int max,
+                        int *n, hb_error *err);
 
 typedef struct fleet_synth_params {
   /* service */
@@ -477,8 +482,6 @@ typedef struct fleet_synth_opts {
 } fleet_synth_opts;
 #define FLEET_SYNTH_MAX_DAYS 3650
 
-/* synth's train when opts.n_cars is 0 (M01 motor, T01 trailer, 4 wheelsets each). */
-const fleet_synth_car *fleet_synth_default_cars(int *n);
 
 typedef struct fleet_synth_stats {
   long samples;

@@ -334,35 +334,39 @@ typedef struct synth {
 
 static const fleet_synth_car DEFAULT_CARS[2] = {{"M01", FLEET_MOTOR, 4}, {"T01", FLEET_TRAILER, 4}};
 
-const fleet_synth_car *fleet_synth_default_cars(int *n) {
-  *n = 2;
-  return DEFAULT_CARS;
+int fleet_synth_sensors(int n_cars, const fleet_synth_car *cars, fleet_sensor *out, int max,
+                        int *n, hb_error *err) {
+  if (n_cars <= 0) n_cars = 2, cars = DEFAULT_CARS;
+  int ns = 0;
+  for (int c = 0; c < n_cars; c++) {
+    if (!car_id_ok(cars[c].id) || cars[c].wheelsets < 1 || cars[c].wheelsets > 8)
+      return hb_fail(err, HB_ERR_VALUE,
+                     "car %d '%s': %d wheelsets, expected an id as in a sensor "
+                     "id and 1..8 wheelsets",
+                     c + 1, cars[c].id, cars[c].wheelsets);
+    ns += 2 * cars[c].wheelsets;
+  }
+  if (ns > max) return hb_fail(err, HB_ERR_VALUE, "%d sensors, at most %d", ns, max);
+  *n = 0;
+  for (int c = 0; c < n_cars; c++)
+    for (int w = 1; w <= cars[c].wheelsets; w++)
+      for (int b = 1; b <= 2; b++) {
+        fleet_sensor *s = &out[(*n)++];
+        snprintf(s->id, sizeof s->id, "%.15s:%d:%d", cars[c].id, w, b);
+        snprintf(s->car, sizeof s->car, "%.15s", cars[c].id);
+        s->wheelset = w, s->bearing = b, s->type = cars[c].type;
+      }
+  return HB_OK;
 }
 
 static int layout(synth *y, hb_error *err) {
   y->ncar = y->o->n_cars > 0 ? y->o->n_cars : 2;
   y->cars = y->o->n_cars > 0 ? y->o->cars : DEFAULT_CARS;
-  for (int c = 0; c < y->ncar; c++) {
-    if (!car_id_ok(y->cars[c].id) || y->cars[c].wheelsets < 1 || y->cars[c].wheelsets > 8)
-      return hb_fail(err, HB_ERR_VALUE,
-                     "car %d '%s': %d wheelsets, expected an id as in a sensor "
-                     "id and 1..8 wheelsets",
-                     c + 1, y->cars[c].id, y->cars[c].wheelsets);
-    y->ns += 2 * y->cars[c].wheelsets;
-  }
-  if (y->ns > FLEET_MAX_SENSORS)
-    return hb_fail(err, HB_ERR_VALUE, "%d sensors, at most %d", y->ns, FLEET_MAX_SENSORS);
-  y->sensors = hb_calloc((size_t)y->ns, sizeof *y->sensors, err);
+  y->sensors = hb_calloc(FLEET_MAX_SENSORS, sizeof *y->sensors, err);
+  if (!y->sensors) return HB_ERR_MEM;
+  HB_CALL(fleet_synth_sensors(y->ncar, y->cars, y->sensors, FLEET_MAX_SENSORS, &y->ns, err));
   y->truth = hb_calloc((size_t)y->ns, sizeof *y->truth, err);
-  if (!y->sensors || !y->truth) return HB_ERR_MEM;
-  int j = 0;
-  for (int c = 0; c < y->ncar; c++)
-    for (int w = 1; w <= y->cars[c].wheelsets; w++)
-      for (int b = 1; b <= 2; b++, j++) {
-        snprintf(y->sensors[j].id, sizeof y->sensors[j].id, "%s:%d:%d", y->cars[c].id, w, b);
-        y->sensors[j].type = y->cars[c].type;
-      }
-  return HB_OK;
+  return y->truth ? HB_OK : HB_ERR_MEM;
 }
 
 /* Time, speed and ambient of the recording. */

@@ -480,18 +480,38 @@ static int pod_build(fleet_train *t, fem_rom **out, FILE *log, hb_error *err) {
   return rc;
 }
 
-/* The largest |sensor(model, dim) - ref| of type ty over n samples. */
-static int sensor_gap(fleet_train *t, fleet_car_type ty, const run_rom *model, int dim, long n,
-                      const double *ref, double *sim, double *gap_k, hb_error *err) {
+/* The sensor of type ty over the first n samples on model (dim directions, CVODE rtol; 0:
+ * all, 1e-6) at the type's calibration, with the bearing friction factor fm and the
+ * perturbation p (NULL: none; its film factor applied for this run only), the observation
+ * nodes into z (n x nprobe). */
+static int run_sensor(fleet_train *t, fleet_car_type ty, const run_rom *model, int dim,
+                      double rtol, double fm, const fleet_perturb *p, long n, double *z,
+                      double *out, hb_error *err) {
+  run_case *rc = t->rc[ty];
+  double film = p && p->film_factor > 0 ? p->film_factor : 1;
+  HB_CALL(run_case_set_calibration(rc, t->inst[ty] * film, t->fscale[ty], err));
   run_rom_series ser = {.n = n,
                         .t_s = fleet_rec_time_s(t->rec),
                         .speed_m_s = t->speed_m_s,
                         .ambient_k = t->ambient_k,
+                        .friction_mult = fm,
+                        .friction_mult_t = p ? p->friction_mult_t : NULL,
+                        .seal_w = p ? p->seal_w : NULL,
                         .dim = dim,
-                        .rtol = SENSOR_RTOL};
-  HB_CALL(run_case_set_calibration(t->rc[ty], t->inst[ty], t->fscale[ty], err));
-  HB_CALL(run_rom_simulate(t->rc[ty], model, &ser, t->probe_k, NULL, NULL, err));
-  sensor_mean(t, n, t->probe_k, t->usable, sim);
+                        .rtol = rtol};
+  for (int j = 0; p && j < RUN_ROM_NEXTRA; j++) ser.extra_w[j] = p->extra_w[j];
+  int rc2 = run_rom_simulate(rc, model, &ser, z, NULL, NULL, err);
+  if (film != 1) run_case_set_calibration(rc, t->inst[ty], t->fscale[ty], NULL);
+  HB_CALL(rc2);
+  sensor_mean(t, n, z, t->usable, out);
+  if (p && p->sensor_tau_s > 0) fleet_sensor_lag(n, ser.t_s, p->sensor_tau_s, out);
+  return HB_OK;
+}
+
+/* The largest |sensor(model, dim) - ref| of type ty over n samples. */
+static int sensor_gap(fleet_train *t, fleet_car_type ty, const run_rom *model, int dim, long n,
+                      const double *ref, double *sim, double *gap_k, hb_error *err) {
+  HB_CALL(run_sensor(t, ty, model, dim, SENSOR_RTOL, 1, NULL, n, t->probe_k, sim, err));
   *gap_k = 0;
   for (long i = 0; i < n; i++)
     if (!isnan(ref[i])) *gap_k = fmax(*gap_k, fabs(sim[i] - ref[i]));
@@ -508,14 +528,7 @@ static long check_samples(const fleet_train *t) {
 
 /* The ROM's sensor of type ty over the first n samples at the type's calibration. */
 static int sensor_ref(fleet_train *t, fleet_car_type ty, long n, double *ref, hb_error *err) {
-  run_rom_series ser = {.n = n,
-                        .t_s = fleet_rec_time_s(t->rec),
-                        .speed_m_s = t->speed_m_s,
-                        .ambient_k = t->ambient_k};
-  HB_CALL(run_case_set_calibration(t->rc[ty], t->inst[ty], t->fscale[ty], err));
-  HB_CALL(run_rom_simulate(t->rc[ty], t->rom, &ser, t->probe_k, NULL, NULL, err));
-  sensor_mean(t, n, t->probe_k, t->usable, ref);
-  return HB_OK;
+  return run_sensor(t, ty, t->rom, 0, 0, 1, NULL, n, t->probe_k, ref, err);
 }
 
 /* The largest sensor_gap over the present types at size dim, refs n x NTYPE. */
@@ -611,8 +624,8 @@ static int sensor_model(fleet_train *t, FILE *log, hb_error *err) {
                       (unsigned long long)key);
   fem_rom *m = NULL;
   hb_error e2 = {0};
-  int cached = path[0] && fem_rom_read(path, key, &m, &e2) == HB_OK;
   double t0 = hb_time_s();
+  int cached = path[0] && fem_rom_read(path, key, &m, &e2) == HB_OK;
   if (!cached) {
     HB_CALL(pod_build(t, &m, log, err));
     if (path[0] && fem_rom_write(m, path, key, err) < 0) {
@@ -705,29 +718,14 @@ static int check_type(const fleet_train *t, fleet_car_type ty, hb_error *err) {
 /* The [train] sensor of car type ty over samples 0..n-1 with friction factor fm, no offset. */
 static int simulate_type(fleet_train *t, fleet_car_type ty, double fm, const fleet_perturb *p,
                          long n, double *sim_k, hb_error *err) {
-  run_case *rc = t->rc[ty];
-  double film = p && p->film_factor > 0 ? p->film_factor : 1;
-  HB_CALL(run_case_set_calibration(rc, t->inst[ty] * film, t->fscale[ty], err));
   double t0 = hb_time_s();
-  run_rom_series ser = {.n = n,
-                        .t_s = fleet_rec_time_s(t->rec),
-                        .speed_m_s = t->speed_m_s,
-                        .ambient_k = t->ambient_k,
-                        .friction_mult = fm,
-                        .friction_mult_t = p ? p->friction_mult_t : NULL,
-                        .seal_w = p ? p->seal_w : NULL,
-                        .dim = t->dim,
-                        .rtol = t->sensor_rom ? SENSOR_RTOL : 0};
-  for (int j = 0; p && j < RUN_ROM_NEXTRA; j++) ser.extra_w[j] = p->extra_w[j];
-  double *z = t->type_probe_k[ty];
-  int rc2 = run_rom_simulate(rc, t->sensor_rom ? t->sensor_rom : t->rom, &ser, z, NULL, NULL, err);
-  if (film != 1) run_case_set_calibration(rc, t->inst[ty], t->fscale[ty], NULL);
-  HB_CALL(rc2);
-  sensor_mean(t, n, z, t->usable, sim_k);
-  if (p && p->sensor_tau_s > 0) fleet_sensor_lag(n, ser.t_s, p->sensor_tau_s, sim_k);
+  const run_rom *model = t->sensor_rom ? t->sensor_rom : t->rom;
+  HB_CALL(run_sensor(t, ty, model, t->dim, t->sensor_rom ? SENSOR_RTOL : 0, fm, p, n,
+                     t->type_probe_k[ty], sim_k, err));
+  const double *ts = fleet_rec_time_s(t->rec);
   t->calls[ty]++;
   t->sim_s[ty] += hb_time_s() - t0;
-  t->sim_days[ty] += (ser.t_s[n - 1] - ser.t_s[0]) / 86400;
+  t->sim_days[ty] += (ts[n - 1] - ts[0]) / 86400;
   return HB_OK;
 }
 

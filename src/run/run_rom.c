@@ -588,13 +588,11 @@ static long next_kink(const run_rom_series *s, long i) {
 int run_rom_simulate(run_case *rc, const run_rom *rr, const run_rom_series *s, double *probe_k,
                      double *power_w, fem_rom_sim_stats *st, hb_error *err) {
   if (s->n < 1) return hb_fail(err, HB_ERR_VALUE, "run_rom_simulate: no samples");
-  if (s->seal_w) {
-    if (!rc->model_built) HB_CALL(run_model_build(rc, err));
+  if (s->seal_w) /* the model is built at run_case_load */
     for (int r = 0; r < RUN_ROWS; r++)
       if (rc->model.flux[r][SINK_SEAL_LIP] < 0 || rc->model.flux[r][SINK_SEAL_FACE] < 0)
         return hb_fail(err, HB_ERR_VALUE, "run_rom_simulate: extra seal heat, but row %d of the "
                        "mesh has no seal lip or counterface to put it on", r);
-  }
   for (long i = 1; i < s->n; i++)
     if (!(s->t_s[i] > s->t_s[i - 1]))
       return hb_fail(err, HB_ERR_VALUE, "run_rom_simulate: times must increase (sample %ld)", i);
