@@ -73,6 +73,8 @@ static const char USAGE[] =
     "  synth CASE        a synthetic train recording from the case's reduced-order model\n"
     "  compare CASE      a train's recordings against the case: every sensor simulated,\n"
     "                    calibrated, the residuals analysed, mismatches located\n"
+    "  diagnose CASE     what physics the model left out: candidate mechanisms fitted to the\n"
+    "                    located mismatches, accepted on four tests, the fit shown improving\n"
     "  rom CASE          the case's reduced-order model (built once, stored) over a profile,\n"
     "                    against a full transient's history with --compare\n"
     "  mesh              generate the axle-box bearing mesh (or a block), or import a mesh;\n"
@@ -194,6 +196,25 @@ static const char USAGE_COMPARE[] =
     "  --set, --quiet        as for run\n"
     "exit status: 0 no mismatch, 4 mismatches found (results written), 1 error, 2 usage\n";
 
+static const char USAGE_DIAGNOSE[] =
+    "usage: hotbox diagnose CASE --recordings REC.csv [--train-days D] [--out DIR]\n"
+    "                       [--set section.key=value ...] [--quiet]\n"
+    "\n"
+    "What physics the model left out: compare's calibration and located mismatches, then for\n"
+    "each mismatch the candidate mechanisms (README \"Candidate mechanisms\") whose scope\n"
+    "covers it, ranked by how much of the residual each explains, the best fitted by\n"
+    "non-linear least squares with the affected bearings' own parameters, and accepted only\n"
+    "on four tests (ΔBIC <= -10 at the effective sample size, held-out RMSE down >= 20 %,\n"
+    "identifiable parameters, residual whiteness no worse); repeated on the new residuals\n"
+    "until nothing is accepted (README \"Diagnose\"). Writes, each atomically:\n"
+    "DIR/diagnosis.json, DIR/report.md, DIR/report.html (self-contained) and the PNG plots.\n"
+    "options:\n"
+    "  --recordings REC.csv  the recording (required)\n"
+    "  --train-days D        days fitted from the start (default: half the record, 1 to 7)\n"
+    "  --out DIR             default <[case] output, else results/<case>>/diagnose\n"
+    "  --set, --quiet        as for run\n"
+    "exit status: 0 adequate, 4 missing physics named (results written), 1 error, 2 usage\n";
+
 static const char USAGE_CCX[] =
     "usage: hotbox export-ccx CASE [--set section.key=value ...] --out DIR\n"
     "                        [--solver spooles|iterative-cholesky]\n"
@@ -292,6 +313,7 @@ static const char *usage_of(const char *cmd) {
   if (!strcmp(cmd, "study")) return USAGE_STUDY;
   if (!strcmp(cmd, "synth")) return USAGE_SYNTH;
   if (!strcmp(cmd, "compare")) return USAGE_COMPARE;
+  if (!strcmp(cmd, "diagnose")) return USAGE_DIAGNOSE;
   return NULL;
 }
 
@@ -308,6 +330,8 @@ static const char *set_shorthand(const char *s, int k) {
     }
   return s;
 }
+
+static int recordings_cmd(const char *c) { return !strcmp(c, "compare") || !strcmp(c, "diagnose"); }
 
 static int parse_args(int argc, char **argv, cli *a) {
   const char *usage = usage_of(a->command);
@@ -387,10 +411,11 @@ static int parse_args(int argc, char **argv, cli *a) {
     else if (!strcmp(s, "--bonded")) value = &a->bonded;
     else if (!strcmp(s, "--params")) value = &a->params;
     else if (!strcmp(s, "--level")) value = &a->level;
-    else if (!strcmp(s, "--profile") && strcmp(a->command, "compare")) value = &a->profile;
+    else if (!strcmp(s, "--profile") && strcmp(a->command, "compare") && strcmp(a->command, "diagnose"))
+      value = &a->profile;
     else if (!strcmp(s, "--compare") && !strcmp(a->command, "rom")) value = &a->compare;
-    else if (!strcmp(s, "--recordings") && !strcmp(a->command, "compare")) value = &a->recordings;
-    else if (!strcmp(s, "--train-days") && !strcmp(a->command, "compare")) value = &a->train_days;
+    else if (!strcmp(s, "--recordings") && recordings_cmd(a->command)) value = &a->recordings;
+    else if (!strcmp(s, "--train-days") && recordings_cmd(a->command)) value = &a->train_days;
     else if (!strcmp(s, "--train") && !strcmp(a->command, "synth")) value = &a->train;
     else if (!strcmp(s, "--effect") && !strcmp(a->command, "synth")) value = &a->effect;
     else if (!strcmp(s, "--truth") && !strcmp(a->command, "synth")) value = &a->truth;
@@ -1348,97 +1373,218 @@ static void compare_print(const fleet_rec *rec, const diag_compare *cmp) {
   (void)rec;
 }
 
-static int cmd_compare(const cli *a) {
-  if (!a->positional) return usage_error("compare needs a CASE file", USAGE_COMPARE);
-  if (!a->recordings) return usage_error("compare needs --recordings REC.csv", USAGE_COMPARE);
+/* What compare and diagnose share: the recording read for the case, the train and its
+ * model, the calibration (types left at the estimates), the sensor model checked at the fit. */
+typedef struct fit_session {
+  fleet_rec *rec;
+  fleet_train *t;
+  fleet_calib *cal;
+  int sm;
+  double sm_build, sm_gap, gap_fit, tol_k;
+  double t_read, t_train, t_calib; /* seconds */
+} fit_session;
+
+static void fit_session_close(fit_session *f) {
+  fleet_calib_destroy(&f->cal);
+  fleet_train_destroy(&f->t);
+  fleet_rec_destroy(&f->rec);
+}
+
+/* 0, or the exit status (2 usage, 1 error with err set). */
+typedef int (*rec_check_fn)(const fleet_rec *r, const char *path, double train_days,
+                            hb_error *err);
+
+static int fit_session_open(const cli *a, const char *usage, long min_samples, rec_check_fn check,
+                            fit_session *f, hb_error *err) {
+  memset(f, 0, sizeof *f);
+  if (!a->positional) {
+    char msg[64];
+    snprintf(msg, sizeof msg, "%s needs a CASE file", a->command);
+    return usage_error(msg, usage);
+  }
+  if (!a->recordings) {
+    char msg[64];
+    snprintf(msg, sizeof msg, "%s needs --recordings REC.csv", a->command);
+    return usage_error(msg, usage);
+  }
   fleet_calib_opts co = fleet_calib_opts_default();
   if (a->train_days) {
     char *end;
     co.train_days = strtod(a->train_days, &end);
     if (*end || end == a->train_days || !(co.train_days > 0))
-      return usage_error("--train-days: expected a positive number of days", USAGE_COMPARE);
+      return usage_error("--train-days: expected a positive number of days", usage);
   }
-  co.log = a->quiet ? NULL : stderr;
+  FILE *log = a->quiet ? NULL : stderr;
+  co.log = log;
+  double t0 = hb_time_s();
+  if (fleet_rec_read_for_case(a->recordings, a->positional, a->nset, a->sets, log, &f->rec, err) < 0)
+    return 1;
+  if (fleet_rec_num_samples(f->rec) < min_samples) {
+    hb_fail(err, HB_ERR_VALUE, "%s: %ld samples, expected at least %ld (the shortest effect "
+            "searched and as much before it)", a->recordings, fleet_rec_num_samples(f->rec),
+            min_samples);
+    return 1;
+  }
+  if (check && check(f->rec, a->recordings, co.train_days, err) < 0) return 1;
+  double tr = hb_time_s();
+  f->t_read = tr - t0;
+  if (fleet_train_create(a->positional, a->nset, a->sets, f->rec, FLEET_MODEL_SENSOR, log, &f->t,
+                         err) < 0)
+    return 1;
+  double tt = hb_time_s();
+  f->t_train = tt - tr;
+  if (fleet_calibrate(f->t, &co, &f->cal, err) < 0) return 1;
+  f->tol_k = fleet_train_cfg_rom_tol_k(fleet_train_config(f->t));
+  fleet_train_sensor_model(f->t, &f->sm, &f->sm_build, &f->sm_gap);
+  if (fleet_train_check_sensor_model(f->t, &f->gap_fit, err) < 0) return 1;
+  if (log && f->sm)
+    fprintf(log, "train: sensor model at the fitted calibration: within %.3f K of the ROM over "
+            "the first day%s\n", f->gap_fit, f->gap_fit > f->tol_k ? " (more than [train] "
+            "rom_tol_k: the fit may be off by as much)" : "");
+  f->t_calib = hb_time_s() - tt;
+  return 0;
+}
+
+/* DIR: --out, else <the case's output>/<sub>. */
+static void session_dir(const cli *a, fit_session *f, const char *sub, char *dir, size_t n) {
+  fleet_car_type ty = fleet_train_has_type(f->t, FLEET_TRAILER) ? FLEET_TRAILER : FLEET_MOTOR;
+  snprintf(dir, n, "%s/%s", run_case_output_dir(fleet_train_case(f->t, ty)), sub);
+  if (a->out) snprintf(dir, n, "%s", a->out);
+}
+
+static int cmd_compare(const cli *a) {
   hb_error err = {0};
-  fleet_rec *rec = NULL;
-  fleet_train *t = NULL;
-  fleet_calib *cal = NULL;
+  fit_session f;
   diag_compare *cmp = NULL;
   double **sim = NULL;
-  int status = 1;
-  double t0 = hb_time_s(), tr, tt, tc, ta;
-  FILE *log = a->quiet ? NULL : stderr;
-  if (fleet_rec_read_for_case(a->recordings, a->positional, a->nset, a->sets, log, &rec, &err) < 0)
-    goto done;
   diag_compare_opts dopt;
   diag_compare_opts_default(&dopt);
-  if (fleet_rec_num_samples(rec) < 2 * dopt.min_post_samples) {
-    hb_fail(&err, HB_ERR_VALUE, "%s: %ld samples, expected at least %ld (the shortest effect "
-            "searched and as much before it)", a->recordings, fleet_rec_num_samples(rec),
-            (long)(2 * dopt.min_post_samples));
-    goto done;
-  }
-  tr = hb_time_s();
-  if (fleet_train_create(a->positional, a->nset, a->sets, rec, FLEET_MODEL_SENSOR, log, &t, &err) < 0) goto done;
-  tt = hb_time_s();
-  if (fleet_calibrate(t, &co, &cal, &err) < 0) goto done;
-  double gap_fit = 0, sm_build, sm_gap, tol_k = fleet_train_cfg_rom_tol_k(fleet_train_config(t));
-  int sm;
-  fleet_train_sensor_model(t, &sm, &sm_build, &sm_gap);
-  if (fleet_train_check_sensor_model(t, &gap_fit, &err) < 0) goto done;
-  if (log && sm)
-    fprintf(log, "train: sensor model at the fitted calibration: within %.3f K of the ROM over "
-            "the first day%s\n", gap_fit, gap_fit > tol_k ? " (more than [train] rom_tol_k: "
-            "the fit may be off by as much)" : "");
-  tc = hb_time_s();
-  int ns = fleet_rec_num_sensors(rec);
+  int status = fit_session_open(a, USAGE_COMPARE, 2 * dopt.min_post_samples, NULL, &f, &err);
+  if (status) goto done;
+  status = 1;
+  double tc = hb_time_s(), ta;
+  int ns = fleet_rec_num_sensors(f.rec);
   if (!(sim = hb_calloc((size_t)ns, sizeof *sim, &err))) goto done;
-  for (int s = 0; s < ns; s++) sim[s] = (double *)fleet_calib_sim_k(cal, s);
-  diag_compare_input in = {.rec = rec,
+  for (int s = 0; s < ns; s++) sim[s] = (double *)fleet_calib_sim_k(f.cal, s);
+  diag_compare_input in = {.rec = f.rec,
                            .sim_k = (const double *const *)sim,
-                           .speed_m_s = fleet_train_speed_m_s(t),
-                           .ambient_k = fleet_train_ambient_k(t),
-                           .n_train = fleet_calib_num_train_samples(cal)};
+                           .speed_m_s = fleet_train_speed_m_s(f.t),
+                           .ambient_k = fleet_train_ambient_k(f.t),
+                           .n_train = fleet_calib_num_train_samples(f.cal)};
   if (diag_compare_run(&in, &dopt, &cmp, &err) < 0) goto done;
   ta = hb_time_s();
   char dir[4200];
-  fleet_car_type ty = fleet_train_has_type(t, FLEET_TRAILER) ? FLEET_TRAILER : FLEET_MOTOR;
-  snprintf(dir, sizeof dir, "%s/compare", run_case_output_dir(fleet_train_case(t, ty)));
-  if (a->out) snprintf(dir, sizeof dir, "%s", a->out);
-  const run_rom *rom = fleet_train_rom(t);
+  session_dir(a, &f, "compare", dir, sizeof dir);
+  const run_rom *rom = fleet_train_rom(f.t);
   diag_compare_result res = {.case_path = a->positional,
                              .rec_path = a->recordings,
-                             .rec = rec,
-                             .calib = cal,
+                             .rec = f.rec,
+                             .calib = f.cal,
                              .cmp = cmp,
-                             .speed_m_s = fleet_train_speed_m_s(t),
+                             .speed_m_s = fleet_train_speed_m_s(f.t),
                              .rom_path = run_rom_path(rom),
-                             .rom_dim = fleet_train_dim(t),
+                             .rom_dim = fleet_train_dim(f.t),
                              .rom_from_cache = run_rom_from_cache(rom),
-                             .sensor_model = sm,
-                             .sensor_gap_start_k = sm_gap,
-                             .sensor_gap_fitted_k = gap_fit,
-                             .sensor_tol_k = tol_k,
-                             .sensor_build_s = sm_build,
+                             .sensor_model = f.sm,
+                             .sensor_gap_start_k = f.sm_gap,
+                             .sensor_gap_fitted_k = f.gap_fit,
+                             .sensor_tol_k = f.tol_k,
+                             .sensor_build_s = f.sm_build,
                              .time_name = {"read", "train_and_rom", "calibration", "analysis",
                                            "rom_build_or_load"},
-                             .time_s = {tr - t0, tt - tr, tc - tt, ta - tc, run_rom_time_s(rom)}};
-  fleet_train_sim_stats(t, &res.sims, &res.sim_s, &res.sim_days);
+                             .time_s = {f.t_read, f.t_train, f.t_calib, ta - tc, run_rom_time_s(rom)}};
+  fleet_train_sim_stats(f.t, &res.sims, &res.sim_s, &res.sim_days);
   if (diag_compare_write(dir, &res, &err) < 0) goto done;
   if (!a->quiet) {
-    compare_print(rec, cmp);
+    compare_print(f.rec, cmp);
     printf("  read %.1f s, train and model %.1f s, calibration %.1f s, analysis %.1f s\n"
            "  wrote %s/{compare.json,report.md,*.png}\n",
-           tr - t0, tt - tr, tc - tt, ta - tc, dir);
+           f.t_read, f.t_train, f.t_calib, ta - tc, dir);
   }
   status = diag_compare_num_mismatches(cmp) ? 4 : 0;
 done:
   if (status == 1) fail(&err);
   free(sim);
   diag_compare_destroy(&cmp);
-  fleet_calib_destroy(&cal);
-  fleet_train_destroy(&t);
-  fleet_rec_destroy(&rec);
+  fit_session_close(&f);
+  return status;
+}
+
+/* ---- diagnose ------------------------------------------------------------------------ */
+
+static void diagnose_print(const diag_diagnosis *d) {
+  int ne = diag_diagnosis_num_effects(d);
+  printf("diagnose: %s", ne ? "missing physics" : "adequate");
+  printf(ne ? " (%d effect%s)\n" : "\n", ne, ne == 1 ? "" : "s");
+  for (int k = 0; k < ne; k++) {
+    const diag_candidate *c = diag_diagnosis_effect(d, k);
+    const diag_mech *m = c->effect.mech;
+    printf("  %d. %s at %s: %s = %.4g +- %.2g %s", k + 1, m->id, c->target, m->param[0].key,
+           c->effect.value[0], c->se[0], m->param[0].unit);
+    if (m->onset) printf(", from day %.2f", c->effect.onset_s / 86400);
+    printf("; held-out RMSE %.2f -> %.2f °C, ΔBIC %+.0f\n", c->rmse_held_before_k,
+           c->rmse_held_after_k, c->delta_bic);
+  }
+}
+
+/* What a diagnosis needs of a recording before any model is built: two sensors with samples
+ * (a mismatch is located against a sensor's peers) and a held-out part of at least a day
+ * after the training days (a candidate is accepted on data it was not fitted to). */
+static int diagnose_check(const fleet_rec *r, const char *path, double train_days, hb_error *err) {
+  int ns = fleet_rec_num_sensors(r), live = ns - fleet_rec_num_empty_sensors(r);
+  if (live < 2)
+    return hb_fail(err, HB_ERR_VALUE, "%s: %d of %d sensor%s %s samples; diagnose needs at "
+                   "least two (a mismatch is located against a sensor's peers)", path, live, ns,
+                   ns == 1 ? "" : "s", live == 1 ? "has" : "have");
+  long n = fleet_rec_num_samples(r);
+  const double *t = fleet_rec_time_s(r);
+  /* as fleet_calibrate: half the record in whole days, 1 to 7 */
+  double days = (t[n - 1] - t[0]) / 86400,
+         fit = train_days > 0 ? train_days : fmin(7.0, fmax(1.0, floor(days / 2)));
+  if (days < fit + 1)
+    return hb_fail(err, HB_ERR_VALUE, "%s: %.2f days of samples; diagnose fits on the first %.1f "
+                   "days and tests every candidate on the rest, so it needs at least %.1f days",
+                   path, days, fit, fit + 1);
+  return HB_OK;
+}
+
+static int cmd_diagnose(const cli *a) {
+  hb_error err = {0};
+  fit_session f;
+  diag_diagnosis *d = NULL;
+  diag_fit_opts o;
+  diag_fit_opts_default(&o);
+  double t0 = hb_time_s();
+  int status = fit_session_open(a, USAGE_DIAGNOSE, 2 * o.compare.min_post_samples, diagnose_check,
+                                &f, &err);
+  if (status) goto done;
+  status = 1;
+  o.log = a->quiet ? NULL : stderr;
+  double td = hb_time_s();
+  if (diag_diagnose(f.t, f.cal, &o, &d, &err) < 0) goto done;
+  char dir[4200];
+  session_dir(a, &f, "diagnose", dir, sizeof dir);
+  diag_diagnosis_result res = {.case_path = a->positional,
+                               .rec_path = a->recordings,
+                               .rec = f.rec,
+                               .calib = f.cal,
+                               .diag = d,
+                               .speed_m_s = fleet_train_speed_m_s(f.t),
+                               .time_s = {f.t_read + f.t_train, f.t_calib, hb_time_s() - td,
+                                          hb_time_s() - t0},
+                               .rom_s = run_rom_time_s(fleet_train_rom(f.t))};
+  if (diag_diagnosis_write(dir, &res, &err) < 0) goto done;
+  if (!a->quiet) {
+    diagnose_print(d);
+    printf("  read and model %.1f s, calibration %.1f s, diagnosis %.1f s\n"
+           "  wrote %s/{diagnosis.json,report.md,report.html,*.png}\n",
+           res.time_s[0], res.time_s[1], res.time_s[2], dir);
+  }
+  status = diag_diagnosis_num_effects(d) ? 4 : 0;
+done:
+  if (status == 1) fail(&err);
+  diag_diagnosis_destroy(&d);
+  fit_session_close(&f);
   return status;
 }
 
@@ -1469,5 +1615,6 @@ int main(int argc, char **argv) {
   if (!strcmp(a.command, "rom")) return cmd_rom(&a);
   if (!strcmp(a.command, "synth")) return cmd_synth(&a);
   if (!strcmp(a.command, "compare")) return cmd_compare(&a);
+  if (!strcmp(a.command, "diagnose")) return cmd_diagnose(&a);
   return cmd_mesh(&a);
 }

@@ -47,8 +47,8 @@ expect_fail "--effect onset on a lag" "sensor_lag has no onset" "rec.csv" \
   "$HOTBOX" synth "$CASE" --days 1 --effect "sensor_lag:at=T01,onset_day=2" "${S[@]}" "${O[@]}"
 expect_fail "--effect off the train" "no sensor of the train in it" "rec.csv" \
   "$HOTBOX" synth "$CASE" --days 1 --effect "sensor_lag:at=T05" "${S[@]}" "${O[@]}"
-expect_fail "--effect route not built" "wheel_flat: its route (loads through the dynamics module) is not built yet" "rec.csv" \
-  "$HOTBOX" synth "$CASE" --days 1 --effect "wheel_flat:at=T01:2" "${S[@]}" "${O[@]}"
+expect_fail "--effect gear side on a trailer" "no sensor of the train in it" "rec.csv" \
+  "$HOTBOX" synth "$CASE" --days 1 --effect "gear_side_load:at=T01" "${S[@]}" "${O[@]}"
 expect_fail "no --out" "synth needs --out REC.csv" "rec.csv" "$HOTBOX" synth "$CASE" --days 1 "${S[@]}"
 expect_fail "unknown [train] key" "train.sensors: unknown key" "rec.csv" \
   "$HOTBOX" synth "$CASE" --days 1 --set train.sensors=r3 "${S[@]}" "${O[@]}"

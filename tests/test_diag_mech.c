@@ -122,7 +122,8 @@ static void check_applies(void) {
       {"wheel_flat:at=T01:3", 1, 0},              {"airflow_shielding:at=T01:bogie2", 1, 0},
       {"airflow_shielding:at=T01:bogie1", 0, 0},  {"sensor_lag:at=M02", 0, 1},
       {"seal_friction:at=motor", 0, 1},           {"solar_load:at=bearing2", 1, 0},
-      {"solar_load:at=bearing1", 0, 1},
+      {"solar_load:at=bearing1", 0, 1},           {"gear_side_load:at=M02", 0, 1},
+      {"gear_side_load:at=T01", 0, 0}, /* a trailer has no gearbox */
   };
   for (size_t i = 0; i < sizeof c / sizeof *c; i++) {
     CHECK_OK(diag_effect_parse(c[i].spec, &e, &err), &err);
@@ -133,11 +134,11 @@ static void check_applies(void) {
 
 static void check_perturb(void) {
   enum { N = 4 * 1440 };
-  static double t[N], v[N], fm[N], sw[N], ex[RUN_ROM_NEXTRA][N];
+  static double t[N], v[N], fm[N], sw[N], bw[N], ex[RUN_ROM_NEXTRA][N];
   /* 300 km/h until 10:00, braking at 0.5 m/s^2 to rest (about 167 s), then standing */
   for (int i = 0; i < N; i++)
     t[i] = 60.0 * i, v[i] = fmax(0, fmin(300 / 3.6, 300 / 3.6 - 0.5 * (t[i] - 36000)));
-  fleet_perturb_buf buf = {.friction_mult_t = fm, .seal_w = sw};
+  fleet_perturb_buf buf = {.friction_mult_t = fm, .seal_w = sw, .bearing_w = bw};
   for (int j = 0; j < RUN_ROM_NEXTRA; j++) buf.extra_w[j] = ex[j];
   hb_error err = {0};
   diag_effect_list l;
@@ -197,10 +198,38 @@ static void check_perturb(void) {
   CHECK_NEAR(sw[601], 0.5 * pow(v6 / (300 / 3.6), 2) * v6 / 0.43, 1e-9,
              "seal heat while braking = M (v/300)^2 omega (W)");
   CHECK_NEAR(sw[1000], 0, 0, "no seal heat standing (W)");
-  CHECK_OK(diag_effect_list_parse("wheel_flat:at=T01:2", &l, &err), &err);
-  CHECK(diag_effects_perturb(l.e, l.n, &in, &buf, &p, &err) < 0 &&
-            strstr(err.msg, "not built yet"),
-        "an unbuilt route: %s", err.msg);
+  /* wheel flat: Q_300 s(v) from the onset, s the study's damping over speed per unit at
+   * 300 km/h (0.69 / 0.80 at 150 km/h) */
+  CHECK_OK(diag_effect_list_parse("wheel_flat:at=T01:2,heat_w_300=40,onset_day=0.1", &l, &err), &err);
+  CHECK_OK(diag_effects_perturb(l.e, l.n, &in, &buf, &p, &err), &err);
+  CHECK(p.bearing_w == bw && !p.friction_mult_t, "wheel flat: the bearing heat series set");
+  CHECK_NEAR(bw[100], 0, 0, "no flat heat before the onset (W)");
+  CHECK_NEAR(bw[500], 40, 1e-9, "flat heat at 300 km/h after the onset (W)");
+  int i150 = -1;
+  for (int i = 600; i < 800 && i150 < 0; i++) if (v[i] < 150 / 3.6) i150 = i;
+  double sh = 0.69 / 0.8 * v[i150] * 3.6 / 150; /* between 50 and 150 km/h: linear from 0 at 50 */
+  if (v[i150] * 3.6 > 50) sh = 0.69 / 0.8 * (v[i150] * 3.6 - 50) / 100;
+  CHECK_NEAR(bw[i150], 40 * sh, 1e-9, "flat heat below 150 km/h: the shape (W)");
+  CHECK_NEAR(bw[1000], 0, 0, "no flat heat standing (W)");
+  CHECK_NEAR(diag_flat_length_mm(0.74), 30, 1e-12, "flat length of 0.74 W: 30 mm (study §1)");
+  CHECK_NEAR(diag_flat_length_mm(0.445), 25, 1e-12, "0.445 W: 25 mm (linear between)");
+  CHECK(isnan(diag_flat_length_mm(40)), "40 W per bearing: beyond any flat studied");
+  /* gear-side load: bearing 1 of a motor car, 1 + k |m_car (a + r(v))| / 1 kN; at 300 km/h
+   * cruising r = 0.2 N/kg, so with m_axle = 12 t: 1 + k 9.6 */
+  fleet_sensor m1 = sensor("M02:1:1", FLEET_MOTOR), m2 = sensor("M02:1:2", FLEET_MOTOR);
+  CHECK_OK(diag_effect_list_parse("gear_side_load:at=M02,friction_per_kn=0.002", &l, &err), &err);
+  in.sensor = &m1;
+  CHECK_OK(diag_effects_perturb(l.e, l.n, &in, &buf, &p, &err), &err);
+  CHECK(p.friction_mult_t == fm, "gear side: bearing 1's friction series set");
+  CHECK_NEAR(fm[100], 1 + 0.002 * 4 * 12000 * 0.2 / 1e3, 1e-12, "gear side at 300 km/h cruising");
+  CHECK_NEAR(fm[1000], 1, 0, "gear side standing: no traction");
+  double a = (v[602] - v[600]) / 120, f = 4 * 12000 * (a + 0.01 + 0.19 * pow(v[601] / (300 / 3.6), 2)) / 1e3;
+  CHECK(f < 0, "braking: the effort is negative (%g kN)", f);
+  CHECK_NEAR(fm[601], 1 + 0.002 * fabs(f), 1e-9, "gear side braking: |effort|");
+  in.sensor = &m2;
+  CHECK_OK(diag_effects_perturb(l.e, l.n, &in, &buf, &p, &err), &err);
+  CHECK(!p.friction_mult_t, "gear side: not on bearing 2");
+  in.sensor = &s;
 }
 
 /* Concealment on recordings made here: 4 sensors (M01 motor 5 K warmer than T01 trailer), 5

@@ -17,9 +17,19 @@
  *  - seal_friction: an extra seal moment M(v) = M_300 (v / 300 km/h)^n, its heat M(v) v / r
  *    (r the wheels' rolling radius: the axle's angular speed) at the seals (run_rom_series
  *    seal_w: half per row, lip and counterface as the model's own seal heat).
- * wheel_flat and gear_side_load are described with their
- * parameters; their routes (the dynamics' flat response and traction loads, braking power,
- * the seal's moment) are not built yet: planting or fitting them is an error that says so. */
+ *  - wheel_flat: extra heat at the rolling contacts of both bearings of the axle (spread as
+ *    the friction, run_rom_series bearing_w), Q(v) = Q_300 s(v), s the shape over speed of
+ *    the dynamics' flat response: the bearing damping dissipation with a 30 mm flat in
+ *    results/validation/studies.md §2 (0, 0.69, 0.80, 0.78 W at 50, 150, 300, 350 km/h),
+ *    normalised at 300 km/h. diag_flat_length_mm gives the flat length the chain implies;
+ *  - gear_side_load: bearing 1 of a motor car, its friction factor 1 + k |F(t)| / 1 kN with
+ *    F = m_car (dv/dt + r(v)) the car's traction effort (its own mass accelerated and its
+ *    share of the running resistance; braking, regenerative on a motor car, loads the gears
+ *    too). r(v) = r_0 + r_2 (v / 300 km/h)^2 the specific running resistance, a Davis curve
+ *    without its linear term: r_0 = 0.01 N/kg (rolling, 1 per mille of g), r_0 + r_2 =
+ *    0.2 N/kg at 300 km/h (our estimate: a 450 t train needs about 9 MW at 300 km/h, F = P / v
+ *    = 108 kN). The motor car of issue 13 replaces this with the gear reactions through the
+ *    dynamics; until then the friction's response to the load is in k. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -36,12 +46,13 @@ static const diag_mech MECH[] = {
      "a flat on a wheel: impacts on both bearings of the axle (damping dissipation, load "
      "change), growing with speed as the dynamics' flat response",
      SC(AXLE), 1, {{"heat_w_300", "W", "extra heat per bearing at 300 km/h", 0, 500, 40}}, 1,
-     "loads through the dynamics module", 0},
+     "heat at the rolling contacts, shaped over speed by the dynamics' flat response", 1},
     {"gear_side_load",
      "the traction transmission loading the gearbox-side bearing (bearing 1) of a motor car, "
      "rising with the traction effort",
-     SC(CAR), 1, {{"load_fraction", "1/kN", "bearing load added per kN of traction", 0, 0.05,
-                   0.005}}, 0, "loads through the dynamics module", 0},
+     SC(CAR), 1, {{"friction_per_kn", "1/kN", "bearing-1 friction increase per kN of the "
+                   "car's traction effort", 0, 0.05, 0.002}}, 0,
+     "bearing 1's friction factor, by the traction effort", 1},
     {"lubricant_degradation",
      "grease ageing or starvation: one bearing's friction rising over days",
      SC(BEARING), 1, {{"rate_pct_day", "%/day", "friction growth", 0, 50, 2}}, 1,
@@ -234,6 +245,8 @@ static int refuse_unbuilt(const diag_mech *m, const char *what, hb_error *err) {
 }
 
 int diag_effect_applies(const diag_effect *e, const fleet_sensor *s) {
+  if (!strcmp(e->mech->id, "gear_side_load") && (s->type != FLEET_MOTOR || s->bearing != 1))
+    return 0; /* the gearbox side of a motor car only */
   switch (e->scope) {
   case DIAG_SCOPE_BEARING:
     return !strcmp(e->car, s->car) && e->wheelset == s->wheelset && e->bearing == s->bearing;
@@ -246,6 +259,36 @@ int diag_effect_applies(const diag_effect *e, const fleet_sensor *s) {
   }
 }
 
+/* The dynamics' flat response over speed (results/validation/studies.md §2, 30 mm flat,
+ * `instant`: bearing damping 0.00, 0.69, 0.80, 0.78 W at 50, 150, 300, 350 km/h), per unit at
+ * 300 km/h, linear between and held beyond. */
+static double flat_shape(double v_m_s) {
+  static const double kmh[] = {0, 50, 150, 300, 350}, s[] = {0, 0, 0.69 / 0.8, 1, 0.78 / 0.8};
+  double x = v_m_s * 3.6;
+  if (x <= 0) return 0;
+  for (int i = 1; i < 5; i++)
+    if (x <= kmh[i]) return s[i - 1] + (s[i] - s[i - 1]) * (x - kmh[i - 1]) / (kmh[i] - kmh[i - 1]);
+  return s[4];
+}
+
+/* The flat length whose extra heat per bearing at 300 km/h is q_w: the friction and damping
+ * increase over the flat-free bearing in results/validation/studies.md §1 (`instant`, 300
+ * km/h), linear between; beyond the largest flat studied (60 mm, 3.9 W) it returns NaN. */
+double diag_flat_length_mm(double q_w) {
+  static const double mm[] = {0, 20, 30, 40, 50, 60}, w[] = {0, 0.15, 0.74, 2.55, 3.29, 3.93};
+  if (!(q_w >= 0)) return NAN;
+  for (int i = 1; i < 6; i++)
+    if (q_w <= w[i]) return mm[i - 1] + (mm[i] - mm[i - 1]) * (q_w - w[i - 1]) / (w[i] - w[i - 1]);
+  return NAN;
+}
+double diag_flat_max_heat_w(void) { return 3.93; }
+
+/* The specific running resistance r(v), N/kg (see the head of this file). */
+static double resistance_n_kg(double v_m_s) {
+  double x = v_m_s / V300;
+  return v_m_s > 0 ? 0.01 + 0.19 * x * x : 0;
+}
+
 /* Clear-sky sun on the box: 0 at night, sin(pi (h - 6) / 12) from 06:00 to 18:00. */
 static double sun(double t_s) {
   double h = fmod(t_s, DAY_S) / 3600;
@@ -255,11 +298,13 @@ static double sun(double t_s) {
 
 /* Braking power of an axle at sample i, W: m max(0, -dv/dt) v, dv/dt by central differences
  * (one-sided at the ends; as diag_compare's braking regressor). */
-static double braking_w(const fleet_perturb_in *in, long i) {
+static double accel(const fleet_perturb_in *in, long i) {
   long a = i > 0 ? i - 1 : i, b = i + 1 < in->n ? i + 1 : i;
   if (a == b) return 0;
-  double dv = (in->speed_m_s[b] - in->speed_m_s[a]) / (in->t_s[b] - in->t_s[a]);
-  return in->axle_mass_kg * fmax(0, -dv) * in->speed_m_s[i];
+  return (in->speed_m_s[b] - in->speed_m_s[a]) / (in->t_s[b] - in->t_s[a]);
+}
+static double braking_w(const fleet_perturb_in *in, long i) {
+  return in->axle_mass_kg * fmax(0, -accel(in, i)) * in->speed_m_s[i];
 }
 
 int diag_effects_perturb(const diag_effect *e, int ne, const fleet_perturb_in *in,
@@ -268,7 +313,7 @@ int diag_effects_perturb(const diag_effect *e, int ne, const fleet_perturb_in *i
   const fleet_sensor *s = in->sensor;
   long n = in->n;
   const double *t_s = in->t_s;
-  int friction = 0, upper = 0, axle = 0, seal = 0;
+  int friction = 0, upper = 0, axle = 0, seal = 0, bearing = 0;
   for (int k = 0; k < ne; k++) {
     const diag_effect *x = &e[k];
     if (!diag_effect_applies(x, s)) continue;
@@ -285,6 +330,22 @@ int diag_effects_perturb(const diag_effect *e, int ne, const fleet_perturb_in *i
       }
       for (long i = 0; i < n; i++)
         buf->friction_mult_t[i] *= 1 + x->value[0] / 100 * fmax(0, t_s[i] - x->onset_s) / DAY_S;
+    } else if (!strcmp(id, "gear_side_load")) {
+      if (!friction) {
+        for (long i = 0; i < n; i++) buf->friction_mult_t[i] = 1;
+        p->friction_mult_t = buf->friction_mult_t, friction = 1;
+      }
+      for (long i = 0; i < n; i++) {
+        double f_kn = 4 * in->axle_mass_kg * (accel(in, i) + resistance_n_kg(in->speed_m_s[i])) / 1e3;
+        buf->friction_mult_t[i] *= 1 + x->value[0] * fabs(f_kn);
+      }
+    } else if (!strcmp(id, "wheel_flat")) {
+      if (!bearing) {
+        memset(buf->bearing_w, 0, (size_t)n * sizeof *buf->bearing_w);
+        p->bearing_w = buf->bearing_w, bearing = 1;
+      }
+      for (long i = 0; i < n; i++)
+        if (t_s[i] >= x->onset_s) buf->bearing_w[i] += x->value[0] * flat_shape(in->speed_m_s[i]);
     } else if (!strcmp(id, "solar_load")) {
       double *q = buf->extra_w[RUN_ROM_EXTRA_UPPER];
       if (!upper) {

@@ -5,6 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "diagnose/diag_impl.h"
 #include "diagnose/diagnose.h"
 #include "report/report.h"
 
@@ -12,8 +13,7 @@
 
 static const char *sensor_id(const fleet_rec *r, int s) { return fleet_rec_sensor(r, s)->id; }
 
-/* "M01:2:1" -> "M01-2-1" (a file name). */
-static void file_id(const char *id, char *out, size_t n) {
+void diag_file_id(const char *id, char *out, size_t n) {
   snprintf(out, n, "%s", id);
   for (char *p = out; *p; p++)
     if (*p == ':') *p = '-';
@@ -115,7 +115,7 @@ static void json_sensor(rep_json *j, const diag_compare_result *res, int s) {
   rep_json_end(j);
 }
 
-static void json_mismatch(rep_json *j, const fleet_rec *rec, const diag_mismatch *m, int rank) {
+void diag_json_mismatch(rep_json *j, const fleet_rec *rec, const diag_mismatch *m, int rank) {
   rep_json_object(j, NULL);
   rep_json_int(j, "rank", rank);
   rep_json_array(j, "sensors");
@@ -182,7 +182,7 @@ static int write_json(const char *path, const diag_compare_result *res, hb_error
   rep_json_end(j);
   rep_json_array(j, "mismatches");
   for (int k = 0; k < diag_compare_num_mismatches(res->cmp); k++)
-    json_mismatch(j, rec, diag_compare_mismatch(res->cmp, k), k + 1);
+    diag_json_mismatch(j, rec, diag_compare_mismatch(res->cmp, k), k + 1);
   rep_json_end(j);
   rep_json_object(j, "search");
   rep_json_int(j, "groups", diag_compare_num_groups(res->cmp));
@@ -223,7 +223,7 @@ static int plot_sensor(const char *dir, const diag_compare_result *res, int s, c
   const fleet_rec *rec = res->rec;
   long n = fleet_rec_num_samples(rec);
   char fid[40], path[4200], title[160];
-  file_id(sensor_id(rec, s), fid, sizeof fid);
+  diag_file_id(sensor_id(rec, s), fid, sizeof fid);
   snprintf(name, nn, "sensor_%s.png", fid);
   snprintf(path, sizeof path, "%s/%s", dir, name);
   snprintf(title, sizeof title, "%s: recorded and simulated", sensor_id(rec, s));
@@ -238,8 +238,9 @@ static int plot_sensor(const char *dir, const diag_compare_result *res, int s, c
   return rc;
 }
 
-static int plot_regimes(const char *dir, const diag_compare_result *res, int s, hb_error *err) {
-  const diag_sensor_report *R = diag_compare_sensor(res->cmp, s);
+int diag_plot_regimes(const char *path, const fleet_rec *rec, const diag_compare *cmp, int s,
+                      hb_error *err) {
+  const diag_sensor_report *R = diag_compare_sensor(cmp, s);
   const char *labels[DIAG_NREGIME];
   double v[DIAG_NREGIME], e[DIAG_NREGIME];
   for (int k = 0; k < DIAG_NREGIME; k++) {
@@ -247,10 +248,9 @@ static int plot_regimes(const char *dir, const diag_compare_result *res, int s, 
     v[k] = R->regime_ok[k] ? R->regime[k].estimate : NAN;
     e[k] = R->regime_ok[k] ? 1.96 * R->regime[k].se : NAN;
   }
-  char path[4200], title[160];
-  snprintf(path, sizeof path, "%s/residual_by_regime.png", dir);
+  char title[160];
   snprintf(title, sizeof title, "%s: residual in each regime minus the rest (95 %% interval)",
-           sensor_id(res->rec, s));
+           sensor_id(rec, s));
   return rep_plot_value_bars(path, title, "recorded - simulated, K", DIAG_NREGIME, labels, v, e,
                              e, NULL, err);
 }
@@ -398,7 +398,8 @@ int diag_compare_write(const char *dir, const diag_compare_result *res, hb_error
     png[npng] = names[npng], npng++;
   }
   if (nw > 0) {
-    HB_CALL(plot_regimes(dir, res, worst[0], err));
+    snprintf(path, sizeof path, "%s/residual_by_regime.png", dir);
+    HB_CALL(diag_plot_regimes(path, res->rec, res->cmp, worst[0], err));
     snprintf(names[npng], sizeof names[0], "residual_by_regime.png");
     png[npng] = names[npng], npng++;
   }

@@ -398,6 +398,13 @@ int diag_effects_perturb(const diag_effect *e, int ne, const fleet_perturb_in *i
 int diag_effects_perturb_cb(void *user, const fleet_perturb_in *in, fleet_perturb_buf *buf,
                             fleet_perturb *p, hb_error *err);
 
+/* wheel_flat: the flat length (mm) whose impacts make q_w of extra heat per bearing at
+ * 300 km/h in hotbox's own chain (dynamics, SKF friction and bearing damping: the flat-length
+ * study, results/validation/studies.md §1), NaN beyond the largest flat studied (60 mm), whose
+ * heat diag_flat_max_heat_w gives: more than that is more than impacts can make. */
+double diag_flat_length_mm(double q_w);
+double diag_flat_max_heat_w(void);
+
 /* How concealed an effect is (issue 12's proof: no one sees it by eye), from a recording
  * without it and the same recording with it (same seed: their difference is the effect):
  * per sensor the effect's peak max |with - without|, the sensor's day-to-day spread (the
@@ -439,5 +446,80 @@ typedef struct diag_compare_result {
   double time_s[DIAG_REPORT_NTIMES];
 } diag_compare_result;
 int diag_compare_write(const char *dir, const diag_compare_result *res, hb_error *err);
+
+/* ---- naming the physics left out (diag_fit.c, hotbox diagnose) -----------------------------
+ * Forward selection of candidate mechanisms for the mismatches diag_compare_run locates; the
+ * method and the four acceptance tests are at the head of diag_fit.c. */
+typedef struct diag_fit_opts {
+  double dbic_max;       /* accept at ΔBIC <= this (-10) */
+  double held_gain_min;  /* held-out RMSE of the affected sensors lower by this share (0.2) */
+  double se_rel_max;     /* a parameter's standard error below this share of its value (0.5) */
+  double corr_max;       /* no correlation above this with another parameter (0.95) */
+  double onset_se_max_s; /* an onset's standard error below this (1 day) */
+  double whiteness_tol;  /* Ljung-Box Q at most this share above the model without (0.05) */
+  int max_steps;         /* effects accepted at most (4, <= DIAG_MAX_EFFECTS) */
+  int max_mismatches;    /* mismatches examined per step, by evidence (2) */
+  int max_fits;          /* candidates fitted per mismatch, by rank (3) */
+  double peer_reference_k; /* a car type's common-mode misfit (RMS, K) above which its sensors
+                              are referenced to their peers (1 K; diag_fit.c) */
+  diag_compare_opts compare;
+  FILE *log; /* progress, NULL: quiet */
+} diag_fit_opts;
+void diag_fit_opts_default(diag_fit_opts *o);
+
+typedef struct diag_candidate {
+  diag_effect effect;  /* the mechanism at its target; the fitted values and onset */
+  char target[48];     /* as in at= ("T01:2") */
+  int step, mismatch;  /* forward step and the rank of the mismatch it was tried for (0..) */
+  int n_sensors;       /* the sensors it acts on */
+  int sensor[DIAG_MISMATCH_MAX_SENSORS];
+  double score;        /* ranking: share of those sensors' training residual explained */
+  int fitted, iterations;
+  double se[DIAG_MECH_MAX_PARAMS]; /* standard errors of the values */
+  double onset_se_s;               /* NaN: no onset fitted */
+  double max_corr;                 /* largest |correlation| of a mechanism parameter */
+  char max_corr_with[48];          /* with which parameter */
+  int at_bound;
+  double delta_bic, n_eff;
+  long n_obs; /* training samples of the affected sensors */
+  double rmse_train_before_k, rmse_train_after_k, rmse_held_before_k, rmse_held_after_k;
+  double lb_before, lb_after; /* Ljung-Box Q summed over the affected sensors (training) */
+  double flat_mm;             /* wheel_flat: the flat length implied (NaN: beyond the study) */
+  int accepted;
+  char failed[200]; /* the first test it failed ("" when accepted) */
+} diag_candidate;
+
+typedef struct diag_diagnosis diag_diagnosis;
+/* On t's recording with the calibration cal (fleet_calibrate on t, which leaves the type
+ * calibrations at the estimates). t is used (simulations) and must outlive the result. */
+int diag_diagnose(fleet_train *t, const fleet_calib *cal, const diag_fit_opts *o,
+                  diag_diagnosis **out, hb_error *err);
+void diag_diagnosis_destroy(diag_diagnosis **d);
+int diag_diagnosis_num_effects(const diag_diagnosis *d); /* accepted, in order */
+const diag_candidate *diag_diagnosis_effect(const diag_diagnosis *d, int i);
+int diag_diagnosis_num_tried(const diag_diagnosis *d); /* every candidate ranked */
+const diag_candidate *diag_diagnosis_tried(const diag_diagnosis *d, int i);
+/* The located mismatches before any effect (final 0) and after the accepted ones (1). */
+const diag_compare *diag_diagnosis_compare(const diag_diagnosis *d, int final);
+/* A sensor's simulation before (final 0: the calibration's) and with the accepted effects. */
+const double *diag_diagnosis_sim_k(const diag_diagnosis *d, int sensor, int final);
+long diag_diagnosis_num_train(const diag_diagnosis *d);
+/* Whether type ty's sensors were referenced to their peers; the RMS of its common-mode misfit
+ * over the training part into *rms_k (may be NULL). */
+int diag_diagnosis_peer_reference(const diag_diagnosis *d, fleet_car_type ty, double *rms_k);
+void diag_diagnosis_sim_stats(const diag_diagnosis *d, long *sims, double *seconds);
+
+/* hotbox diagnose's outputs: DIR/diagnosis.json, DIR/report.md, DIR/report.html (one file,
+ * its plots embedded) and the PNGs, each written atomically. */
+typedef struct diag_diagnosis_result {
+  const char *case_path, *rec_path;
+  const fleet_rec *rec;
+  const fleet_calib *calib;
+  const diag_diagnosis *diag;
+  const double *speed_m_s;
+  double time_s[4]; /* read + model, calibration, diagnosis, total */
+  double rom_s;     /* the ROM's build or load */
+} diag_diagnosis_result;
+int diag_diagnosis_write(const char *dir, const diag_diagnosis_result *res, hb_error *err);
 
 #endif

@@ -262,7 +262,8 @@ int fleet_train_simulate(fleet_train *t, int sensor, const fleet_bearing_params 
  * first-order lag of the sensor (tau_s; 0: none). Series have fleet_rec_num_samples values. */
 typedef struct fleet_perturb {
   const double *extra_w[RUN_ROM_NEXTRA];
-  const double *seal_w; /* extra seal friction, W (run_rom_series.seal_w) */
+  const double *seal_w;    /* extra seal friction, W (run_rom_series.seal_w) */
+  const double *bearing_w; /* extra heat spread as the friction, W (run_rom_series.bearing_w) */
   const double *friction_mult_t;
   double film_factor;
   double sensor_tau_s;
@@ -272,9 +273,12 @@ typedef struct fleet_perturb {
  * sensor (its series in buf): synth's planted effects (diagnose.h). */
 typedef struct fleet_perturb_buf {
   double *extra_w[RUN_ROM_NEXTRA];
-  double *seal_w;
+  double *seal_w, *bearing_w;
   double *friction_mult_t;
 } fleet_perturb_buf;
+/* Every series of buf in one block of n values each (free with fleet_perturb_buf_free). */
+int fleet_perturb_buf_alloc(long n, fleet_perturb_buf *buf, hb_error *err);
+void fleet_perturb_buf_free(fleet_perturb_buf *buf);
 typedef struct fleet_perturb_in {
   const fleet_sensor *sensor;
   long n;
@@ -299,6 +303,10 @@ void fleet_sensor_lag(long n, const double *t_s, double tau_s, double *x);
  * (fem_blas_threads). */
 int fleet_train_simulate_type(fleet_train *t, fleet_car_type type, double friction_mult,
                               long n_samples, double *sim_k, hb_error *err);
+/* The same with the changes p (NULL: none), p's series of fleet_rec_num_samples values. */
+int fleet_train_simulate_type_perturbed(fleet_train *t, fleet_car_type type, double friction_mult,
+                                        const fleet_perturb *p, long n_samples, double *sim_k,
+                                        hb_error *err);
 
 /* A car type's calibration (bounds as run_case_set_calibration's; HB_ERR_VALUE for a type the
  * recording does not have). The initial one is the type's case's own ([films]

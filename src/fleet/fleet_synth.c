@@ -527,19 +527,16 @@ static int simulate_sensors(synth *y, fleet_synth_stats *st, hb_error *err) {
   double t0 = hb_time_s();
   type_job jb[2] = {{.y = y, .ty = FLEET_MOTOR}, {.y = y, .ty = FLEET_TRAILER}};
   size_t n = (size_t)y->n;
-  for (int k = 0; k < 2; k++) {
-    if (!(jb[k].sim = hb_calloc(n * (3 + RUN_ROM_NEXTRA), sizeof(double), err))) {
-      free(jb[0].sim);
+  for (int k = 0; k < 2; k++)
+    if (!(jb[k].sim = hb_calloc(n, sizeof(double), err)) ||
+        fleet_perturb_buf_alloc((long)n, &jb[k].buf, err) < 0) {
+      for (int j = 0; j <= k; j++) free(jb[j].sim), fleet_perturb_buf_free(&jb[j].buf);
       return HB_ERR_MEM;
     }
-    jb[k].buf.friction_mult_t = jb[k].sim + n;
-    jb[k].buf.seal_w = jb[k].sim + n * (2 + RUN_ROM_NEXTRA);
-    for (int e = 0; e < RUN_ROM_NEXTRA; e++) jb[k].buf.extra_w[e] = jb[k].sim + n * (2 + e);
-  }
   int nb = fem_blas_threads(1);
   hb_run_pair(simulate_type_sensors, &jb[0], &jb[1]);
   if (nb > 1) fem_blas_threads(nb);
-  free(jb[0].sim), free(jb[1].sim);
+  for (int k = 0; k < 2; k++) free(jb[k].sim), fleet_perturb_buf_free(&jb[k].buf);
   for (int k = 0; k < 2; k++)
     if (jb[k].rc < 0) {
       *err = jb[k].err;

@@ -497,6 +497,7 @@ static int run_sensor(fleet_train *t, fleet_car_type ty, const run_rom *model, i
                         .friction_mult = fm,
                         .friction_mult_t = p ? p->friction_mult_t : NULL,
                         .seal_w = p ? p->seal_w : NULL,
+                        .bearing_w = p ? p->bearing_w : NULL,
                         .dim = dim,
                         .rtol = rtol};
   for (int j = 0; p && j < RUN_ROM_NEXTRA; j++) ser.extra_w[j] = p->extra_w[j];
@@ -729,6 +730,22 @@ static int simulate_type(fleet_train *t, fleet_car_type ty, double fm, const fle
   return HB_OK;
 }
 
+enum { PERTURB_SERIES = 3 + RUN_ROM_NEXTRA };
+int fleet_perturb_buf_alloc(long n, fleet_perturb_buf *buf, hb_error *err) {
+  memset(buf, 0, sizeof *buf);
+  double *b = hb_calloc((size_t)n * PERTURB_SERIES, sizeof *b, err);
+  if (!b) return HB_ERR_MEM;
+  buf->friction_mult_t = b;
+  buf->seal_w = b + n;
+  buf->bearing_w = b + 2 * n;
+  for (int e = 0; e < RUN_ROM_NEXTRA; e++) buf->extra_w[e] = b + n * (3 + e);
+  return HB_OK;
+}
+void fleet_perturb_buf_free(fleet_perturb_buf *buf) {
+  free(buf->friction_mult_t);
+  memset(buf, 0, sizeof *buf);
+}
+
 /* tau y' = x - y with x linear between samples, exactly: with e = y - x and s the interval's
  * slope, e(h) = -tau s + (e(0) + tau s) exp(-h / tau). From y = x at the first sample and
  * after every NaN. */
@@ -772,6 +789,7 @@ static int check_sensor_params(const fleet_train *t, int sensor, const fleet_bea
     int bad = p->friction_mult_t && !(p->friction_mult_t[i] >= 0 && isfinite(p->friction_mult_t[i]));
     for (int j = 0; j < RUN_ROM_NEXTRA; j++) bad |= p->extra_w[j] && !isfinite(p->extra_w[j][i]);
     bad |= p->seal_w && !isfinite(p->seal_w[i]);
+    bad |= p->bearing_w && !isfinite(p->bearing_w[i]);
     if (bad)
       return hb_fail(err, HB_ERR_VALUE,
                      "sensor %s: perturbation at sample %ld: expected a finite heat and a "
@@ -797,16 +815,22 @@ int fleet_train_simulate(fleet_train *t, int sensor, const fleet_bearing_params 
   return fleet_train_simulate_perturbed(t, sensor, bp, NULL, sim_k, err);
 }
 
-int fleet_train_simulate_type(fleet_train *t, fleet_car_type type, double friction_mult,
-                              long n_samples, double *sim_k, hb_error *err) {
+int fleet_train_simulate_type_perturbed(fleet_train *t, fleet_car_type type, double friction_mult,
+                                        const fleet_perturb *p, long n_samples, double *sim_k,
+                                        hb_error *err) {
   HB_CALL(check_type(t, type, err));
   if (n_samples < 2 || n_samples > t->n || !(friction_mult >= 0) || !isfinite(friction_mult))
     return hb_fail(err, HB_ERR_VALUE,
                    "fleet_train_simulate_type: %ld samples of %ld, friction factor %g", n_samples,
                    t->n, friction_mult);
-  if (simulate_type(t, type, friction_mult, NULL, n_samples, sim_k, err) < 0)
+  if (simulate_type(t, type, friction_mult, p, n_samples, sim_k, err) < 0)
     return hb_error_prefix(err, "%s cars", type_name(type));
   return HB_OK;
+}
+
+int fleet_train_simulate_type(fleet_train *t, fleet_car_type type, double friction_mult,
+                              long n_samples, double *sim_k, hb_error *err) {
+  return fleet_train_simulate_type_perturbed(t, type, friction_mult, NULL, n_samples, sim_k, err);
 }
 
 

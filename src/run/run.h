@@ -246,6 +246,9 @@ typedef struct run_rom_series {
   const double *friction_mult_t; /* NULL, or n factors (linear between) times friction_mult */
   const double *seal_w; /* NULL, or n W of extra seal friction: half per row's seal, split
                            between lip and counterface as the model's seal heat */
+  const double *bearing_w; /* NULL, or n W of extra heat in the bearing distributed as its
+                              friction power (rows, faces, azimuth): dissipation at the rolling
+                              contacts, e.g. a wheel flat's impacts; none at standstill */
   double rtol; /* CVODE; 0: 1e-6 */
   int dim;     /* leading basis vectors (run_rom_dim_for_probes); 0: all */
   double *state; /* NULL, or n x (dim or all) doubles: the model's state at every sample */

@@ -104,13 +104,16 @@ static void theta_u(const run_case *rc, const run_rom *rr, const run_coeffs *co,
 /* The coefficients at speed v, ambient ta and the temperatures of outputs z. */
 static int coeffs_at(run_case *rc, const run_rom *rr, const run_speed_table *tab, double v,
                      double ta, const double *z, double friction_mult, const double *extra,
-                     double seal_w, double *th, double *u, double *power_w, hb_error *err) {
+                     double seal_w, double bearing_w, double *th, double *u, double *power_w,
+                     hb_error *err) {
   run_model_temps t;
   run_steady_result res;
   run_coeffs co;
   temps_from_outputs(rr, z, &t);
   run_speed_table_apply(rc, tab, v);
   HB_CALL(run_model_coeffs(rc, v, ta, &t, &res, &co, err));
+  /* extra bearing heat spread as the friction power: its share raises the factor */
+  if (bearing_w != 0 && res.power_w > 1e-9) friction_mult += bearing_w / res.power_w;
   theta_u(rc, rr, &co, ta, t.ext_k, friction_mult, extra, seal_w, th, u);
   if (power_w) *power_w = friction_mult * res.power_w;
   return HB_OK;
@@ -345,10 +348,10 @@ static int sample_points(run_case *rc, run_rom *rr, const run_speed_table *tab, 
   double ta = rc->heat.ambient_k;
   for (int i = 0; i < rr->nz && zc; i++) zc[i] = ta;
   for (int i = 0; r == HB_OK && i < nt; i++)
-    r = coeffs_at(rc, rr, tab, train_kmh[i] / 3.6, ta, train_cold[i] ? zc : z_ref, 1, NULL, 0,
+    r = coeffs_at(rc, rr, tab, train_kmh[i] / 3.6, ta, train_cold[i] ? zc : z_ref, 1, NULL, 0, 0,
                   *train + (size_t)i * nk, u, NULL, err);
   for (int i = 0; r == HB_OK && i < nc; i++)
-    r = coeffs_at(rc, rr, tab, check_kmh[i] / 3.6, ta, check_cold[i] ? zc : z_ref, 1, NULL, 0,
+    r = coeffs_at(rc, rr, tab, check_kmh[i] / 3.6, ta, check_cold[i] ? zc : z_ref, 1, NULL, 0, 0,
                   *check + (size_t)i * nk, u, NULL, err);
   free(u), free(zc);
   *ns = nt, *nv = nc;
@@ -536,7 +539,7 @@ typedef struct sim_ctx {
 
 /* Speed, ambient, extra inputs and the friction factor at t: linear between samples. */
 static void series_at(sim_ctx *c, double t, double *v, double *ta, double extra[RUN_ROM_NEXTRA],
-                      double *mult, double *seal_w) {
+                      double *mult, double *seal_w, double *bearing_w) {
   const run_rom_series *s = c->s;
   long k = c->k;
   while (k > 0 && t < s->t_s[k]) k--;
@@ -554,23 +557,26 @@ static void series_at(sim_ctx *c, double t, double *v, double *ta, double extra[
   *mult = c->mult * (fm ? fm[k] + w * (fm[k1] - fm[k]) : 1);
   const double *sw = s->seal_w;
   *seal_w = sw ? sw[k] + w * (sw[k1] - sw[k]) : 0;
+  const double *bw = s->bearing_w;
+  *bearing_w = bw ? bw[k] + w * (bw[k1] - bw[k]) : 0;
 }
 
 static int sim_coef(double t, const double *z, double *th, double *u, void *user, hb_error *err) {
   sim_ctx *c = user;
-  double v, ta, extra[RUN_ROM_NEXTRA], mult, seal;
-  series_at(c, t, &v, &ta, extra, &mult, &seal);
-  return coeffs_at(c->rc, c->rr, c->tab, v, ta, z, mult, extra, seal, th, u, &c->power_w, err);
+  double v, ta, extra[RUN_ROM_NEXTRA], mult, seal, bear;
+  series_at(c, t, &v, &ta, extra, &mult, &seal, &bear);
+  return coeffs_at(c->rc, c->rr, c->tab, v, ta, z, mult, extra, seal, bear, th, u, &c->power_w,
+                   err);
 }
 
 /* 1 when an input changes slope at sample i: the middle value off the chord of its neighbours
  * (beyond rounding). The coefficients have a kink there. */
 static int series_kink(const run_rom_series *s, long i) {
-  const double *x[4 + RUN_ROM_NEXTRA] = {s->speed_m_s, s->ambient_k, s->friction_mult_t,
-                                         s->seal_w};
-  for (int j = 0; j < RUN_ROM_NEXTRA; j++) x[4 + j] = s->extra_w[j];
+  const double *x[5 + RUN_ROM_NEXTRA] = {s->speed_m_s, s->ambient_k, s->friction_mult_t,
+                                         s->seal_w, s->bearing_w};
+  for (int j = 0; j < RUN_ROM_NEXTRA; j++) x[5 + j] = s->extra_w[j];
   double d0 = s->t_s[i] - s->t_s[i - 1], d1 = s->t_s[i + 1] - s->t_s[i];
-  for (int j = 0; j < 4 + RUN_ROM_NEXTRA; j++) {
+  for (int j = 0; j < 5 + RUN_ROM_NEXTRA; j++) {
     if (!x[j]) continue;
     double a = x[j][i - 1], b = x[j][i], c = x[j][i + 1];
     double scale = fmax(fmax(fabs(a), fabs(b)), fmax(fabs(c), 1));

@@ -1,0 +1,1259 @@
+/* diagnose/fit — naming the physics the model left out (diagnose.h, hotbox diagnose).
+ *
+ * Forward selection, one effect per step:
+ *  1. the residuals recorded - simulated of every sensor go through diag_compare_run, which
+ *     locates the mismatches (groups of sensors whose residual changed at an onset);
+ *  2. candidates: for each of the first max_mismatches mismatches, every implemented
+ *     mechanism at every scope it allows that covers the mismatch's sensors (the target: the
+ *     smallest group of that scope holding them all); the same for each sensor standing out
+ *     from its type's peers that no mismatch holds (suspects()); and a scan of the mechanisms
+ *     acting from the start at every target of the train (candidates_scan). Each is ranked
+ *     by a linearised fit on the training days: the residuals of the target's sensors
+ *     regressed on the mechanism's response at its start values (one amplitude for the
+ *     target, an offset per sensor; onsets at the mismatch's start and every whole training
+ *     day). The score is the share of their sum of squares it explains; a candidate whose
+ *     response has the wrong sign (a bounded amplitude fitted below its bound) scores 0;
+ *  3. the best max_fits candidates of each mismatch are fitted by GSL non-linear least
+ *     squares (trust region, Levenberg-Marquardt) on the training days: the mechanism's
+ *     parameters and onset, refitted with each affected sensor's own base parameters (a
+ *     mounting offset and a friction factor, with the calibration's priors as penalties);
+ *  4. each fitted candidate is then simulated over the whole record and tested: ΔBIC <=
+ *     dbic_max, held-out RMSE of the affected sensors lower by >= held_gain_min (over the
+ *     samples where the mechanism's response exceeds a tenth of its peak), every new
+ *     parameter identifiable (standard error < se_rel_max of its value, onset's < one day; no
+ *     correlation above corr_max with another parameter; not at a bound), residual whiteness
+ *     (Ljung-Box Q, 60 lags, summed over the affected sensors) no worse than whiteness_tol
+ *     above the model without it. Of the candidates that pass all four, the one with the
+ *     lowest ΔBIC is accepted; its sensors' simulations take it in, and the next step starts.
+ *
+ * A sensor's simulation with an effect is its simulation without it plus the effect's
+ * response: the difference it makes to its car type's sensor at the type's calibration (every
+ * sensor of a type shares loads and model; the bearing's own friction factor changes the
+ * response only at second order). sensor_lag filters the sensor's own simulation instead.
+ * The friction factor's column is the type's sensitivity d sim / d friction_mult, as in the
+ * calibration (fleet_calib.c).
+ *
+ * A car type whose sensors all misfit alike by more than peer_reference_k (RMS of their
+ * median residual) is referenced to its peers first (common_mode()).
+ *
+ * BIC with the effective sample size: the residuals of minute data are strongly
+ * autocorrelated, so n_eff = sum over the affected sensors of n_s (1 - phi_s) / (1 + phi_s),
+ * phi_s the lag-1 autocorrelation of the candidate's training residuals, and
+ *   ΔBIC = n_eff ln(SSR_with / SSR_without) + k ln(n_eff),
+ * k the mechanism's fitted parameters (onset included), both sums of squares over the same
+ * training samples, the model without the effect refitted on the same base parameters. The
+ * standard errors come from the Jacobian with rows weighted by sqrt((1 - phi) / (1 + phi)) /
+ * sigma (the same effective count). */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <gsl/gsl_blas.h>
+#include <gsl/gsl_multifit_nlinear.h>
+
+#include "diagnose/diagnose.h"
+
+#define DAY_S 86400.0
+#define NTY 2
+#define MAXP (DIAG_MECH_MAX_PARAMS + 1 + 2 * DIAG_MISMATCH_MAX_SENSORS)
+#define LB_LAGS 60
+#define PHI_MAX 0.999
+#define FRICTION_PRIOR_SD 0.03 /* as fleet_calib_opts_default */
+#define OFFSET_PRIOR_SD_K 0.5
+#define FIT_MAX_ITER 25
+#define DIAG_MAX_SUSPECTS 4
+
+void diag_fit_opts_default(diag_fit_opts *o) {
+  memset(o, 0, sizeof *o);
+  o->dbic_max = -10;
+  o->held_gain_min = 0.20;
+  o->se_rel_max = 0.5;
+  o->corr_max = 0.95;
+  o->onset_se_max_s = DAY_S;
+  o->whiteness_tol = 0.05;
+  o->max_steps = 4;
+  o->max_mismatches = 2;
+  o->max_fits = 3;
+  o->peer_reference_k = 1.0;
+  diag_compare_opts_default(&o->compare);
+}
+
+/* Responses already simulated: every sensor of a car type shares one (response()). */
+#define RCACHE 48
+typedef struct rcache {
+  const diag_mech *m;
+  double v[DIAG_MECH_MAX_PARAMS], onset_s;
+  int ty;
+  long n, used;
+  double *r;
+} rcache;
+
+struct diag_diagnosis {
+  rcache rc[RCACHE];
+  long rc_tick;
+  diag_candidate *cand; /* MAX_CAND, one step's */
+  fleet_train *t;
+  const fleet_rec *rec;
+  long n, n_train;
+  int ns;
+  double **sim0, **sim; /* per sensor: the calibration's, the current model's */
+  diag_compare *cmp0, *cmp;
+  diag_candidate *tried;
+  hb_int ntried, cap;
+  diag_candidate eff[DIAG_MAX_EFFECTS];
+  int neff;
+  double *base[NTY], *sens[NTY]; /* type sensor at the calibration; d / d friction_mult */
+  fleet_perturb_buf buf;
+  double *work[NTY];
+  long sims;
+  double sim_s;
+  double cm_rms_k[NTY]; /* RMS of the type's common-mode residual over the training part */
+  int peer_ref[NTY];    /* 1: the type's sensors are referenced to their peers */
+  const diag_fit_opts *o;
+};
+
+/* ---- the effect's response ------------------------------------------------------------ */
+
+typedef enum { KIND_LIN = 0, KIND_FILM, KIND_LAG } mech_kind;
+
+static mech_kind kind_of(const diag_mech *m) {
+  if (!strcmp(m->id, "sensor_lag")) return KIND_LAG;
+  if (!strcmp(m->id, "airflow_shielding")) return KIND_FILM;
+  return KIND_LIN; /* the first parameter an amplitude the response is proportional to */
+}
+
+static int first_of_type(const diag_diagnosis *d, const diag_effect *e, fleet_car_type ty) {
+  for (int s = 0; s < d->ns; s++) {
+    const fleet_sensor *se = fleet_rec_sensor(d->rec, s);
+    if (se->type == ty && diag_effect_applies(e, se)) return s;
+  }
+  return -1;
+}
+
+/* resp[ty] over samples 0..n-1: the type's sensor with effect e minus without, for the types
+ * with a sensor in e (the others untouched). */
+static int response(diag_diagnosis *d, const diag_effect *e, long n, double *const resp[NTY],
+                    hb_error *err) {
+  double t0 = hb_time_s();
+  for (int ty = 0; ty < NTY; ty++) {
+    int s = first_of_type(d, e, (fleet_car_type)ty);
+    if (s < 0 || !resp[ty]) continue;
+    const fleet_sensor *se = fleet_rec_sensor(d->rec, s);
+    run_case *rc = fleet_train_case(d->t, se->type);
+    fleet_perturb_in in = {.sensor = se,
+                           .n = d->n,
+                           .t_s = fleet_rec_time_s(d->rec),
+                           .speed_m_s = fleet_train_speed_m_s(d->t),
+                           .axle_mass_kg = run_case_axle_mass_kg(rc),
+                           .wheel_radius_m = run_case_wheel_radius_m(rc)};
+    rcache *hit = NULL, *old = &d->rc[0];
+    for (int k = 0; k < RCACHE && !hit; k++) {
+      rcache *c = &d->rc[k];
+      if (c->r && c->m == e->mech && c->ty == ty && c->n == n && c->onset_s == e->onset_s &&
+          !memcmp(c->v, e->value, sizeof c->v))
+        hit = c;
+      if (c->used < old->used) old = c;
+    }
+    d->rc_tick++;
+    if (hit) {
+      memcpy(resp[ty], hit->r, (size_t)n * sizeof(double));
+      hit->used = d->rc_tick;
+      continue;
+    }
+    fleet_perturb p;
+    HB_CALL(diag_effects_perturb(e, 1, &in, &d->buf, &p, err));
+    HB_CALL(fleet_train_simulate_type_perturbed(d->t, se->type, 1, &p, n, resp[ty], err));
+    for (long i = 0; i < n; i++) resp[ty][i] -= d->base[ty][i];
+    d->sims++;
+    if (old->n != n) {
+      free(old->r);
+      old->r = NULL;
+    }
+    if (!old->r && !(old->r = hb_calloc((size_t)n, sizeof(double), err))) return HB_ERR_MEM;
+    memcpy(old->r, resp[ty], (size_t)n * sizeof(double));
+    old->m = e->mech, old->ty = ty, old->n = n, old->onset_s = e->onset_s, old->used = d->rc_tick;
+    memcpy(old->v, e->value, sizeof old->v);
+  }
+  d->sim_s += hb_time_s() - t0;
+  return HB_OK;
+}
+
+/* ---- one candidate's fit ---------------------------------------------------------------- */
+
+/* Responses at two shapes (the point and a finite-difference neighbour): no re-simulation
+ * when the fit returns to a shape it has. */
+typedef struct slot {
+  double *R[NTY];
+  double key[DIAG_MECH_MAX_PARAMS + 1];
+  int valid;
+  long used;
+} slot;
+
+typedef struct fitc {
+  diag_diagnosis *d;
+  diag_effect e; /* the template: mechanism, target */
+  mech_kind kind;
+  int nA, A[DIAG_MISMATCH_MAX_SENSORS]; /* affected sensors */
+  int nm, has_onset, np;                /* mechanism parameters, onset, all parameters */
+  long nt;                              /* samples fitted (the training part) */
+  slot sl[2];
+  long tick;
+  double amp_ref; /* KIND_LIN: the amplitude the responses are computed at */
+  double *pred;   /* nt */
+  long nrow;
+  int *row_q;
+  long *row_i;
+  double w[DIAG_MISMATCH_MAX_SENSORS]; /* row weight per affected sensor */
+  int failed;
+  hb_error *err;
+} fitc;
+
+static double clampd(double x, double lo, double hi) { return x < lo ? lo : (x > hi ? hi : x); }
+
+/* x -> the effect's values (clamped to the bounds) and onset (x in days). */
+static void x_to_effect(const fitc *c, const double *x, diag_effect *e) {
+  *e = c->e;
+  for (int k = 0; k < c->nm; k++)
+    e->value[k] = clampd(x[k], e->mech->param[k].lo, e->mech->param[k].hi);
+  if (c->has_onset) {
+    const double *ts = fleet_rec_time_s(c->d->rec);
+    e->onset_s = clampd(x[c->nm] * DAY_S, ts[0], ts[c->nt - 1]);
+  }
+}
+
+/* The values the response depends on (a LIN amplitude scales it and is not among them). */
+static void key_of(const fitc *c, const diag_effect *e, double *key) {
+  memset(key, 0, sizeof(double) * (DIAG_MECH_MAX_PARAMS + 1));
+  for (int k = 0; k < c->nm; k++) key[k] = (k == 0 && c->kind == KIND_LIN) ? 0 : e->value[k];
+  key[DIAG_MECH_MAX_PARAMS] = c->has_onset ? e->onset_s : 0;
+}
+
+/* The response at e's shape, from a slot or simulated into the least recently used one. */
+static int response_at(fitc *c, const diag_effect *e, slot **out) {
+  double key[DIAG_MECH_MAX_PARAMS + 1];
+  key_of(c, e, key);
+  c->tick++;
+  for (int k = 0; k < 2; k++)
+    if (c->sl[k].valid && !memcmp(key, c->sl[k].key, sizeof key)) {
+      c->sl[k].used = c->tick;
+      *out = &c->sl[k];
+      return HB_OK;
+    }
+  slot *s = c->sl[0].used <= c->sl[1].used ? &c->sl[0] : &c->sl[1];
+  diag_effect er = *e;
+  if (c->kind == KIND_LIN) er.value[0] = c->amp_ref;
+  s->valid = 0;
+  if (c->kind != KIND_LAG) HB_CALL(response(c->d, &er, c->nt, s->R, c->err));
+  memcpy(s->key, key, sizeof key);
+  s->valid = 1, s->used = c->tick;
+  *out = s;
+  return HB_OK;
+}
+
+static double base_param(const fitc *c, const double *x, int q, int which) {
+  return x[c->nm + c->has_onset + 2 * q + which];
+}
+
+/* Sensor q's prediction at its first nt samples with values e (response R), base x. */
+static void predict(const fitc *c, const diag_effect *e, const slot *R, const double *x, int q,
+                    double *pred) {
+  const diag_diagnosis *d = c->d;
+  int s = c->A[q], ty = fleet_rec_sensor(d->rec, s)->type;
+  double doff = base_param(c, x, q, 0), dfr = base_param(c, x, q, 1);
+  const double *sim = d->sim[s], *sens = d->sens[ty];
+  if (c->kind == KIND_LAG) {
+    for (long i = 0; i < c->nt; i++) pred[i] = sim[i] + dfr * sens[i];
+    fleet_sensor_lag(c->nt, fleet_rec_time_s(d->rec), e->value[0], pred);
+    for (long i = 0; i < c->nt; i++) pred[i] += doff;
+    return;
+  }
+  double a = c->kind == KIND_LIN ? e->value[0] / c->amp_ref : 1;
+  const double *r = R->R[ty];
+  for (long i = 0; i < c->nt; i++) pred[i] = sim[i] + a * r[i] + doff + dfr * sens[i];
+}
+
+/* The weighted residuals of every row at x into f (with the priors' rows after them). */
+static int residuals_at(fitc *c, const double *x, gsl_vector *f) {
+  diag_effect e;
+  x_to_effect(c, x, &e);
+  slot *R;
+  if (response_at(c, &e, &R) < 0) return c->failed = 1, GSL_EFAILED;
+  int qprev = -1;
+  const double *y = NULL;
+  for (long r = 0; r < c->nrow; r++) {
+    int q = c->row_q[r];
+    if (q != qprev) {
+      predict(c, &e, R, x, q, c->pred), qprev = q;
+      y = fleet_rec_temp_k(c->d->rec, c->A[q]);
+    }
+    long i = c->row_i[r];
+    gsl_vector_set(f, (size_t)r, c->w[q] * (y[i] - c->pred[i]));
+  }
+  size_t b = (size_t)c->nrow;
+  for (int q = 0; q < c->nA; q++) {
+    gsl_vector_set(f, b + 2 * (size_t)q, base_param(c, x, q, 0) / OFFSET_PRIOR_SD_K);
+    gsl_vector_set(f, b + 2 * (size_t)q + 1, base_param(c, x, q, 1) / FRICTION_PRIOR_SD);
+  }
+  return GSL_SUCCESS;
+}
+
+static int fit_f(const gsl_vector *xv, void *user, gsl_vector *f) {
+  return residuals_at(user, xv->data, f);
+}
+
+/* Finite-difference step of mechanism parameter k (k == nm: the onset, in days). */
+static double fd_step(const fitc *c, int k, double x) {
+  if (k == c->nm) return 1.0 / 24; /* an hour */
+  const diag_mech_param *p = &c->e.mech->param[k];
+  double h = 0.02 * fmax(fabs(x), 0.05 * (p->hi - p->lo));
+  return x + h > p->hi ? -h : h;
+}
+
+static int fit_df(const gsl_vector *xv, void *user, gsl_matrix *J) {
+  fitc *c = user;
+  gsl_matrix_set_zero(J);
+  diag_effect e;
+  x_to_effect(c, xv->data, &e);
+  slot *R;
+  if (response_at(c, &e, &R) < 0) return c->failed = 1, GSL_EFAILED;
+  /* base parameters: offset (1) and friction factor (the type's sensitivity); a LIN
+   * amplitude: its response per unit */
+  for (long r = 0; r < c->nrow; r++) {
+    int q = c->row_q[r], ty = fleet_rec_sensor(c->d->rec, c->A[q])->type;
+    long i = c->row_i[r];
+    size_t jb = (size_t)(c->nm + c->has_onset + 2 * q);
+    gsl_matrix_set(J, (size_t)r, jb, -c->w[q]);
+    gsl_matrix_set(J, (size_t)r, jb + 1, -c->w[q] * c->d->sens[ty][i]);
+    if (c->kind == KIND_LIN) gsl_matrix_set(J, (size_t)r, 0, -c->w[q] * R->R[ty][i] / c->amp_ref);
+  }
+  size_t b = (size_t)c->nrow;
+  for (int q = 0; q < c->nA; q++) {
+    size_t jb = (size_t)(c->nm + c->has_onset + 2 * q);
+    gsl_matrix_set(J, b + 2 * (size_t)q, jb, 1 / OFFSET_PRIOR_SD_K);
+    gsl_matrix_set(J, b + 2 * (size_t)q + 1, jb + 1, 1 / FRICTION_PRIOR_SD);
+  }
+  /* the other mechanism parameters and the onset: forward differences */
+  gsl_vector *f0 = gsl_vector_alloc(J->size1), *f1 = gsl_vector_alloc(J->size1);
+  double xh[MAXP];
+  int rc = f0 && f1 ? residuals_at(c, xv->data, f0) : GSL_ENOMEM;
+  for (int k = c->kind == KIND_LIN ? 1 : 0; rc == GSL_SUCCESS && k < c->nm + c->has_onset; k++) {
+    memcpy(xh, xv->data, (size_t)c->np * sizeof *xh);
+    double h = fd_step(c, k, xh[k]);
+    xh[k] += h;
+    rc = residuals_at(c, xh, f1);
+    for (long r = 0; rc == GSL_SUCCESS && r < c->nrow; r++)
+      gsl_matrix_set(J, (size_t)r, (size_t)k,
+                     (gsl_vector_get(f1, (size_t)r) - gsl_vector_get(f0, (size_t)r)) / h);
+  }
+  if (f0) gsl_vector_free(f0);
+  if (f1) gsl_vector_free(f1);
+  if (rc == GSL_ENOMEM) c->failed = 1;
+  return rc;
+}
+
+static void fitc_free(fitc *c) {
+  for (int k = 0; k < 2; k++)
+    for (int ty = 0; ty < NTY; ty++) free(c->sl[k].R[ty]);
+  free(c->pred), free(c->row_q), free(c->row_i);
+  memset(c, 0, sizeof *c);
+}
+
+/* The candidate e (values and onset its start) on the diagnosis's current model. */
+static int fitc_init(fitc *c, diag_diagnosis *d, const diag_effect *e, hb_error *err) {
+  memset(c, 0, sizeof *c);
+  c->d = d, c->e = *e, c->err = err;
+  c->kind = kind_of(e->mech);
+  c->nm = e->mech->n_param, c->has_onset = e->mech->onset;
+  c->nt = d->n_train;
+  for (int s = 0; s < d->ns && c->nA < DIAG_MISMATCH_MAX_SENSORS; s++)
+    if (diag_effect_applies(e, fleet_rec_sensor(d->rec, s))) c->A[c->nA++] = s;
+  c->np = c->nm + c->has_onset + 2 * c->nA;
+  c->amp_ref = e->value[0] > 0 ? e->value[0] : e->mech->param[0].def;
+  int need[NTY] = {0, 0};
+  for (int q = 0; q < c->nA; q++) need[fleet_rec_sensor(d->rec, c->A[q])->type] = 1;
+  for (int k = 0; k < 2; k++)
+    for (int ty = 0; ty < NTY; ty++)
+      if (need[ty] && c->kind != KIND_LAG &&
+          !(c->sl[k].R[ty] = hb_calloc((size_t)c->nt, sizeof(double), err)))
+        return HB_ERR_MEM;
+  c->pred = hb_calloc((size_t)c->nt, sizeof *c->pred, err);
+  c->row_q = hb_calloc((size_t)c->nt * (size_t)(c->nA ? c->nA : 1), sizeof *c->row_q, err);
+  c->row_i = hb_calloc((size_t)c->nt * (size_t)(c->nA ? c->nA : 1), sizeof *c->row_i, err);
+  if (!c->pred || !c->row_q || !c->row_i) return HB_ERR_MEM;
+  for (int q = 0; q < c->nA; q++) {
+    const double *y = fleet_rec_temp_k(d->rec, c->A[q]), *sim = d->sim[c->A[q]];
+    for (long i = 0; i < c->nt; i++)
+      if (isfinite(y[i]) && isfinite(sim[i])) c->row_q[c->nrow] = q, c->row_i[c->nrow++] = i;
+    c->w[q] = 1;
+  }
+  return HB_OK;
+}
+
+/* sd and lag-1 autocorrelation of the demeaned y - pred (pred NULL: 0) over the valid
+ * samples 0..n-1. */
+static void resid_stats(long n, const double *y, const double *pred, double *sd, double *phi,
+                        long *nv) {
+  double s = 0, s2 = 0, sp = 0, sq = 0;
+  long k = 0;
+  for (long i = 0; i < n; i++) {
+    double r = y[i] - (pred ? pred[i] : 0);
+    if (isfinite(r)) s += r, k++;
+  }
+  double m = k ? s / (double)k : 0, prev = NAN;
+  for (long i = 0; i < n; i++) {
+    double r = y[i] - (pred ? pred[i] : 0) - m;
+    if (!isfinite(r)) {
+      prev = NAN;
+      continue;
+    }
+    s2 += r * r;
+    if (isfinite(prev)) sp += r * prev, sq += prev * prev;
+    prev = r;
+  }
+  *sd = k > 1 ? sqrt(s2 / (double)(k - 1)) : NAN;
+  *phi = sq > 0 ? clampd(sp / sq, 0, PHI_MAX) : 0;
+  *nv = k;
+}
+
+/* (1 - phi) / (1 + phi): samples per effective sample. */
+static double eff_frac(double phi) { return (1 - phi) / (1 + phi); }
+
+/* Least squares of y on a shared coefficient of x plus an offset per sensor (rows grouped by
+ * sensor q): the coefficient, and the explained and total (demeaned) sums of squares. */
+static double shared_slope(const fitc *c, const double *const *y, const double *const *x,
+                           double *explained, double *total) {
+  double sxy = 0, sxx = 0, syy = 0;
+  for (int q = 0; q < c->nA; q++) {
+    double my = 0, mx = 0;
+    long k = 0;
+    for (long r = 0; r < c->nrow; r++)
+      if (c->row_q[r] == q) my += y[q][c->row_i[r]], mx += x[q][c->row_i[r]], k++;
+    if (!k) continue;
+    my /= (double)k, mx /= (double)k;
+    for (long r = 0; r < c->nrow; r++)
+      if (c->row_q[r] == q) {
+        double dy = y[q][c->row_i[r]] - my, dx = x[q][c->row_i[r]] - mx;
+        sxy += dx * dy, sxx += dx * dx, syy += dy * dy;
+      }
+  }
+  double b = sxx > 0 ? sxy / sxx : 0;
+  *explained = sxx > 0 ? b * sxy : 0, *total = syy;
+  return b;
+}
+
+/* The linearised ranking fit (head of this file): the start values into c->e, the score, and
+ * the row weights from its residuals. 0 when the response has the wrong sign. */
+static int screen(fitc *c, double *score, int *responds, hb_error *err) {
+  *responds = 0;
+  diag_diagnosis *d = c->d;
+  const double *y[DIAG_MISMATCH_MAX_SENSORS], *x[DIAG_MISMATCH_MAX_SENSORS];
+  double *buf = hb_calloc((size_t)c->nt * (size_t)(2 * c->nA + 1), sizeof *buf, err);
+  if (!buf) return HB_ERR_MEM;
+  double *yr = buf, *xr = buf + (size_t)c->nt * (size_t)c->nA;
+  for (int q = 0; q < c->nA; q++) {
+    const double *rec = fleet_rec_temp_k(d->rec, c->A[q]), *sim = d->sim[c->A[q]];
+    for (long i = 0; i < c->nt; i++) yr[(size_t)q * (size_t)c->nt + (size_t)i] = rec[i] - sim[i];
+    y[q] = yr + (size_t)q * (size_t)c->nt;
+    x[q] = xr + (size_t)q * (size_t)c->nt;
+  }
+  /* trial values: a LIN amplitude at its start, a film factor and a time constant on a
+   * grid; an onset at the mismatch's start when inside the training part, and at every
+   * whole day of it (a change the calibration partly absorbed is located late) */
+  static const double films[] = {0.8, 1.25}, taus[] = {120, 600, 1800};
+  const double *grid = c->kind == KIND_FILM ? films : (c->kind == KIND_LAG ? taus : NULL);
+  int ng = c->kind == KIND_FILM ? 2 : (c->kind == KIND_LAG ? 3 : 1);
+  const double *ts = fleet_rec_time_s(d->rec);
+  double onsets[16];
+  int no = 0;
+  if (c->has_onset) {
+    if (c->e.onset_s < ts[c->nt - 1] - 6 * 3600) onsets[no++] = c->e.onset_s;
+    for (double t = ts[0] + DAY_S; t < ts[c->nt - 1] - 6 * 3600 && no < 16; t += DAY_S) onsets[no++] = t;
+  }
+  if (!no) onsets[no++] = c->has_onset ? ts[0] : c->e.onset_s;
+  double best = -1, best_b = 0, best_v = c->e.value[0], best_on = onsets[0], tot = 0;
+  int rc = HB_OK;
+  for (int g = 0; g < ng * no && rc == HB_OK; g++) {
+    diag_effect e = c->e;
+    if (grid) e.value[0] = grid[g % ng];
+    e.onset_s = onsets[g / ng];
+    slot *R = NULL;
+    rc = response_at(c, &e, &R);
+    if (rc < 0) break;
+    double x0[MAXP] = {0};
+    for (int q = 0; q < c->nA; q++) {
+      double *xq = xr + (size_t)q * (size_t)c->nt;
+      predict(c, &e, R, x0, q, xq);
+      const double *sim = d->sim[c->A[q]];
+      for (long i = 0; i < c->nt; i++) xq[i] -= sim[i];
+    }
+    double ex, b = shared_slope(c, y, x, &ex, &tot);
+    for (int q = 0; q < c->nA && !*responds; q++)
+      for (long i = 0; i < c->nt && !*responds; i++) *responds = fabs(x[q][i]) > 1e-3;
+    if (b > 0 && ex > best) best = ex, best_b = b, best_v = e.value[0], best_on = e.onset_s;
+  }
+  c->e.onset_s = best_on;
+  if (rc == HB_OK && best > 0 && (c->kind != KIND_LIN || no > 1)) {
+    /* the best trial's fitted response again, for the row weights below */
+    diag_effect e = c->e;
+    e.value[0] = best_v;
+    slot *R = NULL;
+    rc = response_at(c, &e, &R);
+    double x0[MAXP] = {0};
+    for (int q = 0; rc == HB_OK && q < c->nA; q++) {
+      double *xq = xr + (size_t)q * (size_t)c->nt;
+      predict(c, &e, R, x0, q, xq);
+      const double *sim = d->sim[c->A[q]];
+      for (long i = 0; i < c->nt; i++) xq[i] -= sim[i];
+    }
+  }
+  if (rc == HB_OK) {
+    const diag_mech_param *p = &c->e.mech->param[0];
+    double v = c->kind == KIND_LIN   ? best_b * best_v
+               : c->kind == KIND_FILM ? 1 + best_b * (best_v - 1)
+                                      : best_v;
+    double span = p->hi - p->lo;
+    c->e.value[0] = clampd(v, p->lo + 0.01 * span, p->hi - 0.01 * span);
+    if (c->kind == KIND_LIN) { /* the reference amplitude moves: the responses scale with it */
+      double f = c->e.value[0] / c->amp_ref;
+      for (int k = 0; k < 2; k++)
+        for (int ty = 0; ty < NTY && c->sl[k].valid; ty++)
+          for (long i = 0; c->sl[k].R[ty] && i < c->nt; i++) c->sl[k].R[ty][i] *= f;
+      c->amp_ref = c->e.value[0];
+    }
+    *score = best > 0 && tot > 0 ? best / tot : 0;
+    /* row weights from the residuals of the ranking fit: sqrt((1 - phi) / (1 + phi)) / sd */
+    for (int q = 0; q < c->nA; q++) {
+      double *fit = xr + (size_t)q * (size_t)c->nt, sd, phi;
+      long nv;
+      for (long i = 0; i < c->nt; i++) fit[i] = best > 0 ? best_b * fit[i] : 0;
+      resid_stats(c->nt, y[q], fit, &sd, &phi, &nv);
+      c->w[q] = sd > 0 ? sqrt(eff_frac(phi)) / sd : 1;
+    }
+  }
+  free(buf);
+  return rc;
+}
+
+/* ---- the fit and the tests ---------------------------------------------------------------- */
+
+static int run_nls(fitc *c, double *x, gsl_matrix *cov, int *iters) {
+  size_t N = (size_t)c->nrow + 2 * (size_t)c->nA, p = (size_t)c->np;
+  gsl_multifit_nlinear_fdf fdf = {.f = fit_f, .df = fit_df, .n = N, .p = p, .params = c};
+  gsl_multifit_nlinear_parameters par = gsl_multifit_nlinear_default_parameters();
+  gsl_multifit_nlinear_workspace *w =
+      gsl_multifit_nlinear_alloc(gsl_multifit_nlinear_trust, &par, N, p);
+  if (!w) return hb_fail(c->err, HB_ERR_MEM, "diagnose: no memory for a %zu x %zu fit", N, p);
+  gsl_vector_view xv = gsl_vector_view_array(x, p);
+  int st = gsl_multifit_nlinear_init(&xv.vector, &fdf, w), it = 0, info;
+  for (; st == GSL_SUCCESS && it < FIT_MAX_ITER; it++) {
+    st = gsl_multifit_nlinear_iterate(w);
+    if (st == GSL_ENOPROG) {
+      st = GSL_SUCCESS;
+      break;
+    }
+    if (st == GSL_SUCCESS && gsl_multifit_nlinear_test(1e-5, 1e-8, 0, &info, w) == GSL_SUCCESS) {
+      it++;
+      break;
+    }
+  }
+  int rc = HB_OK;
+  if (c->failed)
+    rc = c->err->code < 0 ? c->err->code : HB_ERR_NUMERIC;
+  else if (st != GSL_SUCCESS)
+    rc = hb_fail(c->err, HB_ERR_NUMERIC, "diagnose: fit of %s: %s", c->e.mech->id, gsl_strerror(st));
+  if (rc == HB_OK) {
+    memcpy(x, gsl_multifit_nlinear_position(w)->data, p * sizeof *x);
+    gsl_multifit_nlinear_covar(gsl_multifit_nlinear_jac(w), 1e-12, cov);
+    *iters = it;
+  }
+  gsl_multifit_nlinear_free(w);
+  return rc;
+}
+
+/* The base model refitted on the affected sensors (offset and friction factor each, with the
+ * priors: two linear equations per sensor): its training residuals into res (nA x nt). */
+static void base_refit(const fitc *c, double *res) {
+  const diag_diagnosis *d = c->d;
+  for (int q = 0; q < c->nA; q++) {
+    int s = c->A[q], ty = fleet_rec_sensor(d->rec, s)->type;
+    const double *y = fleet_rec_temp_k(d->rec, s), *sim = d->sim[s], *g = d->sens[ty];
+    double a11 = 1 / (OFFSET_PRIOR_SD_K * OFFSET_PRIOR_SD_K), a12 = 0,
+           a22 = 1 / (FRICTION_PRIOR_SD * FRICTION_PRIOR_SD), b1 = 0, b2 = 0;
+    double w2 = c->w[q] * c->w[q];
+    for (long i = 0; i < c->nt; i++) {
+      double r = y[i] - sim[i];
+      if (!isfinite(r)) continue;
+      a11 += w2, a12 += w2 * g[i], a22 += w2 * g[i] * g[i], b1 += w2 * r, b2 += w2 * g[i] * r;
+    }
+    double det = a11 * a22 - a12 * a12, off = (a22 * b1 - a12 * b2) / det,
+           fr = (a11 * b2 - a12 * b1) / det;
+    for (long i = 0; i < c->nt; i++)
+      res[(size_t)q * (size_t)c->nt + (size_t)i] = y[i] - sim[i] - off - fr * g[i];
+  }
+}
+
+static double sumsq(long n, const double *r, long *k) {
+  double s = 0;
+  for (long i = 0; i < n; i++)
+    if (isfinite(r[i])) s += r[i] * r[i], (*k)++;
+  return s;
+}
+
+static double ljung_box_q(long n, const double *r) {
+  diag_whiteness w;
+  hb_error e = {0};
+  return diag_ljung_box(r, n, LB_LAGS, 0, &w, &e) == HB_OK ? w.stat : NAN;
+}
+
+/* Full-record predictions of the affected sensors at x into full (nA x n). */
+static int predict_full(fitc *c, const double *x, double *full, hb_error *err) {
+  diag_diagnosis *d = c->d;
+  diag_effect e;
+  x_to_effect(c, x, &e);
+  double *R[NTY] = {NULL, NULL};
+  int rc = HB_OK;
+  if (c->kind != KIND_LAG) {
+    for (int ty = 0; ty < NTY && rc == HB_OK; ty++)
+      if (c->sl[0].R[ty] && !(R[ty] = hb_calloc((size_t)d->n, sizeof(double), err))) rc = HB_ERR_MEM;
+    if (rc == HB_OK) rc = response(d, &e, d->n, R, err);
+  }
+  for (int q = 0; rc == HB_OK && q < c->nA; q++) {
+    int s = c->A[q], ty = fleet_rec_sensor(d->rec, s)->type;
+    double *p = full + (size_t)q * (size_t)d->n, doff = base_param(c, x, q, 0),
+           dfr = base_param(c, x, q, 1);
+    for (long i = 0; i < d->n; i++) p[i] = d->sim[s][i] + dfr * d->sens[ty][i];
+    if (c->kind == KIND_LAG) fleet_sensor_lag(d->n, fleet_rec_time_s(d->rec), e.value[0], p);
+    for (long i = 0; i < d->n; i++) p[i] += doff + (R[ty] ? R[ty][i] : 0);
+  }
+  free(R[0]), free(R[1]);
+  return rc;
+}
+
+static void param_name(const fitc *c, int k, char *buf, size_t n) {
+  if (k < c->nm) snprintf(buf, n, "%s", c->e.mech->param[k].key);
+  else if (k == c->nm && c->has_onset) snprintf(buf, n, "onset");
+  else {
+    int j = k - c->nm - c->has_onset;
+    snprintf(buf, n, "%s %s", fleet_rec_sensor(c->d->rec, c->A[j / 2])->id,
+             j % 2 ? "friction" : "offset");
+  }
+}
+
+/* Sums for the RMSE of y - p over samples a..b-1 where both are finite and the effect acts:
+ * |eff| above a tenth of its largest value on the sensor (the held-out error is measured
+ * where the mechanism acts: a sun at noon, brakes while braking, a flat after its onset;
+ * nights at standstill would dilute any effect into the sensor noise). */
+static void rmse_where(const double *y, const double *p, const double *eff, long a, long b,
+                       double *ss, long *k) {
+  double mx = 0;
+  for (long i = a; i < b; i++)
+    if (isfinite(eff[i])) mx = fmax(mx, fabs(eff[i]));
+  for (long i = a; i < b; i++) {
+    double r = y[i] - p[i];
+    if (isfinite(r) && fabs(eff[i]) > 0.1 * mx) *ss += r * r, (*k)++;
+  }
+}
+
+/* The identifiability test: standard errors, correlations, bounds. "" when it passes. */
+static void identifiable(const fitc *c, const double *x, const gsl_matrix *cov, double scale,
+                         diag_candidate *out, char *why, size_t nw) {
+  const diag_fit_opts *o = c->d->o;
+  why[0] = 0;
+  out->max_corr = 0, out->max_corr_with[0] = 0;
+  for (int k = 0; k < c->nm + c->has_onset; k++) {
+    double se = sqrt(fmax(gsl_matrix_get(cov, (size_t)k, (size_t)k), 0) * scale);
+    for (int j = 0; j < c->np; j++) {
+      if (j == k) continue;
+      double cj = gsl_matrix_get(cov, (size_t)j, (size_t)j), ck = gsl_matrix_get(cov, (size_t)k, (size_t)k);
+      double r = cj > 0 && ck > 0 ? gsl_matrix_get(cov, (size_t)k, (size_t)j) / sqrt(cj * ck) : 0;
+      if (fabs(r) > out->max_corr) {
+        out->max_corr = fabs(r);
+        param_name(c, j, out->max_corr_with, sizeof out->max_corr_with);
+      }
+    }
+    char name[64];
+    param_name(c, k, name, sizeof name);
+    if (k < c->nm) {
+      const diag_mech_param *p = &c->e.mech->param[k];
+      double v = out->effect.value[k];
+      out->se[k] = se;
+      double tol = 1e-3 * (p->hi - p->lo);
+      if (!why[0] && (x[k] <= p->lo + tol || x[k] >= p->hi - tol))
+        snprintf(why, nw, "identifiability: %s = %.4g %s at its bound", name, v, p->unit), out->at_bound = 1;
+      if (!why[0] && !(se < o->se_rel_max * fabs(v)))
+        snprintf(why, nw, "identifiability: %s = %.4g +- %.2g %s (standard error %.0f %% of the value, "
+                 "limit %.0f %%)", name, v, se, p->unit, 100 * se / fabs(v), 100 * o->se_rel_max);
+    } else {
+      out->onset_se_s = se * DAY_S;
+      if (!why[0] && !(out->onset_se_s < o->onset_se_max_s))
+        snprintf(why, nw, "identifiability: onset +- %.2g days (limit %.2g)", se, o->onset_se_max_s / DAY_S);
+    }
+  }
+  if (!why[0] && out->max_corr > o->corr_max)
+    snprintf(why, nw, "identifiability: correlation %.3f with %s (limit %.2f)", out->max_corr,
+             out->max_corr_with, o->corr_max);
+}
+
+/* The tests of the head of this file on the fit x (covariance cov of the weighted problem),
+ * the full-record predictions into full (nA x n); the outcome into out. */
+static int evaluate(fitc *c, const double *x, const gsl_matrix *cov, double *full,
+                    diag_candidate *out, hb_error *err) {
+  diag_diagnosis *d = c->d;
+  const diag_fit_opts *o = d->o;
+  x_to_effect(c, x, &out->effect);
+  HB_CALL(predict_full(c, x, full, err));
+  size_t nt = (size_t)c->nt;
+  double *res0 = hb_calloc(nt * (size_t)c->nA * 2 + (size_t)d->n, sizeof *res0, err);
+  if (!res0) return HB_ERR_MEM;
+  double *res1 = res0 + nt * (size_t)c->nA, *eff = res1 + nt * (size_t)c->nA;
+  base_refit(c, res0);
+  double ss0 = 0, ss1 = 0, neff = 0, sh0 = 0, sh1 = 0, chi2 = 0;
+  long kt = 0, kh = 0;
+  out->lb_before = out->lb_after = 0;
+  for (int q = 0; q < c->nA; q++) {
+    int s = c->A[q];
+    const double *y = fleet_rec_temp_k(d->rec, s), *p = full + (size_t)q * (size_t)d->n;
+    double *r1 = res1 + (size_t)q * nt, *r0 = res0 + (size_t)q * nt;
+    for (size_t i = 0; i < nt; i++) {
+      r1[i] = y[i] - p[i];
+      if (!isfinite(r1[i]) || !isfinite(r0[i])) r0[i] = r1[i] = NAN;
+    }
+    long k = 0, k1 = 0;
+    ss0 += sumsq(c->nt, r0, &k), ss1 += sumsq(c->nt, r1, &k1);
+    kt += k;
+    double sd, phi;
+    long nv;
+    resid_stats(c->nt, r1, NULL, &sd, &phi, &nv);
+    neff += (double)nv * eff_frac(phi);
+    chi2 += c->w[q] * c->w[q] * sumsq(c->nt, r1, &k1);
+    out->lb_before += ljung_box_q(c->nt, r0);
+    out->lb_after += ljung_box_q(c->nt, r1);
+    /* the mechanism's own part of the prediction: without the refitted base parameters */
+    int ty = fleet_rec_sensor(d->rec, s)->type;
+    double doff = base_param(c, x, q, 0), dfr = base_param(c, x, q, 1);
+    for (long i = 0; i < d->n; i++) eff[i] = p[i] - d->sim[s][i] - doff - dfr * d->sens[ty][i];
+    long kb = 0, ka = 0;
+    rmse_where(y, d->sim[s], eff, c->nt, d->n, &sh0, &kb);
+    rmse_where(y, p, eff, c->nt, d->n, &sh1, &ka);
+    kh += kb;
+  }
+  free(res0);
+  int kpar = c->nm + c->has_onset;
+  out->n_obs = kt;
+  out->n_eff = neff;
+  out->rmse_train_before_k = kt ? sqrt(ss0 / (double)kt) : NAN;
+  out->rmse_train_after_k = kt ? sqrt(ss1 / (double)kt) : NAN;
+  out->rmse_held_before_k = kh ? sqrt(sh0 / (double)kh) : NAN;
+  out->rmse_held_after_k = kh ? sqrt(sh1 / (double)kh) : NAN; /* the same samples */
+  out->delta_bic = neff > 1 && ss0 > 0 && ss1 > 0 ? neff * log(ss1 / ss0) + kpar * log(neff) : NAN;
+  if (c->e.mech->id[0] == 'w') out->flat_mm = diag_flat_length_mm(out->effect.value[0]);
+  /* the covariance of the weighted problem, scaled by chi2 / (n_eff - p) */
+  double dof = neff - c->np, scale = dof > 1 ? chi2 / dof : 1;
+  char why[200] = "";
+  if (!(out->delta_bic <= o->dbic_max))
+    snprintf(why, sizeof why, "model selection: ΔBIC %+.1f (needs <= %g; n_eff %.0f)",
+             out->delta_bic, o->dbic_max, neff);
+  else if (kh == 0)
+    snprintf(why, sizeof why, "held-out data: none for these sensors");
+  else if (!(out->rmse_held_after_k <= (1 - o->held_gain_min) * out->rmse_held_before_k))
+    snprintf(why, sizeof why, "held-out RMSE %.3f -> %.3f K (needs a %.0f %% fall)",
+             out->rmse_held_before_k, out->rmse_held_after_k, 100 * o->held_gain_min);
+  char idw[200];
+  identifiable(c, x, cov, scale, out, idw, sizeof idw);
+  if (!why[0] && idw[0]) snprintf(why, sizeof why, "%s", idw);
+  if (!why[0] && !(out->lb_after <= (1 + o->whiteness_tol) * out->lb_before))
+    snprintf(why, sizeof why, "whiteness: Ljung-Box Q %.0f -> %.0f (may rise by %.0f %%)",
+             out->lb_before, out->lb_after, 100 * o->whiteness_tol);
+  snprintf(out->failed, sizeof out->failed, "%s", why);
+  out->accepted = !why[0];
+  return HB_OK;
+}
+
+/* ---- candidates ------------------------------------------------------------------------- */
+
+/* The target of scope sc holding every sensor of m into e (and its at= name); 0 when none. */
+static int target_for(diag_scope sc, const diag_mismatch *m, const fleet_rec *rec, diag_effect *e,
+                      char *name, size_t nn) {
+  const fleet_sensor *a = fleet_rec_sensor(rec, m->sensor[0]);
+  int same_car = 1, same_ws = 1, same_bogie = 1, same_type = 1, same_side = 1;
+  for (int q = 1; q < m->n_sensors; q++) {
+    const fleet_sensor *b = fleet_rec_sensor(rec, m->sensor[q]);
+    int car = !strcmp(a->car, b->car);
+    same_car &= car, same_ws &= car && a->wheelset == b->wheelset;
+    same_bogie &= car && (a->wheelset + 1) / 2 == (b->wheelset + 1) / 2;
+    same_type &= a->type == b->type, same_side &= a->bearing == b->bearing;
+  }
+  e->scope = sc;
+  snprintf(e->car, sizeof e->car, "%s", a->car);
+  e->wheelset = a->wheelset, e->bearing = a->bearing, e->bogie = (a->wheelset + 1) / 2;
+  e->type = a->type;
+  switch (sc) {
+  case DIAG_SCOPE_BEARING:
+    return m->n_sensors == 1 ? (snprintf(name, nn, "%s", a->id), 1) : 0;
+  case DIAG_SCOPE_AXLE: return same_ws ? (snprintf(name, nn, "%s:%d", a->car, a->wheelset), 1) : 0;
+  case DIAG_SCOPE_BOGIE: return same_bogie ? (snprintf(name, nn, "%s:bogie%d", a->car, e->bogie), 1) : 0;
+  case DIAG_SCOPE_CAR: return same_car ? (snprintf(name, nn, "%s", a->car), 1) : 0;
+  case DIAG_SCOPE_CAR_TYPE:
+    return same_type ? (snprintf(name, nn, "%s", fleet_car_type_name(a->type)), 1) : 0;
+  case DIAG_SCOPE_SIDE: return same_side ? (snprintf(name, nn, "bearing%d", a->bearing), 1) : 0;
+  default: return snprintf(name, nn, "train"), 1;
+  }
+}
+
+static int same_candidate(const diag_candidate *a, const diag_effect *e, const char *target) {
+  return a->effect.mech == e->mech && !strcmp(a->target, target);
+}
+
+static int push_tried(diag_diagnosis *d, const diag_candidate *c, hb_error *err) {
+  HB_CALL(hb_grow((void **)&d->tried, &d->cap, d->ntried + 1, sizeof *d->tried, err));
+  d->tried[d->ntried++] = *c;
+  return HB_OK;
+}
+
+/* Fits candidate c (ranked, its start in f->e) and tests it; full (nA x n) the predictions. */
+static int fit_candidate(fitc *f, diag_candidate *c, double *full, hb_error *err) {
+  double x[MAXP] = {0};
+  for (int k = 0; k < f->nm; k++) x[k] = f->e.value[k];
+  if (f->has_onset) x[f->nm] = f->e.onset_s / DAY_S;
+  gsl_matrix *cov = gsl_matrix_alloc((size_t)f->np, (size_t)f->np);
+  if (!cov) return hb_fail(err, HB_ERR_MEM, "diagnose: no memory");
+  int rc = run_nls(f, x, cov, &c->iterations);
+  if (rc == HB_ERR_NUMERIC) { /* a fit that fails is a rejection, not an error */
+    snprintf(c->failed, sizeof c->failed, "fit: %.190s", err->msg);
+    err->code = 0, err->msg[0] = 0;
+    gsl_matrix_free(cov);
+    return HB_OK;
+  }
+  if (rc == HB_OK) {
+    c->fitted = 1;
+    rc = evaluate(f, x, cov, full, c, err);
+  }
+  gsl_matrix_free(cov);
+  return rc;
+}
+
+static void log_candidate(const diag_diagnosis *d, const diag_candidate *c) {
+  if (!d->o->log) return;
+  char where[32] = "scan";
+  if (c->mismatch >= 0) snprintf(where, sizeof where, "mismatch %d", c->mismatch + 1);
+  fprintf(d->o->log, "diagnose: step %d, %s: %s at %s: score %.3f", c->step + 1, where,
+          c->effect.mech->id, c->target, c->score);
+  if (c->fitted) {
+    fprintf(d->o->log, ", %s = %.4g +- %.2g %s", c->effect.mech->param[0].key,
+            c->effect.value[0], c->se[0], c->effect.mech->param[0].unit);
+    if (c->effect.mech->onset) fprintf(d->o->log, ", onset day %.2f", c->effect.onset_s / DAY_S);
+    fprintf(d->o->log, ", ΔBIC %+.1f, held-out RMSE %.3f -> %.3f K", c->delta_bic,
+            c->rmse_held_before_k, c->rmse_held_after_k);
+  }
+  fprintf(d->o->log, ": %s\n", c->accepted ? "ACCEPTED" : c->failed);
+}
+
+static int by_score(const void *a, const void *b) {
+  double x = ((const diag_candidate *)a)->score, y = ((const diag_candidate *)b)->score;
+  return x < y ? 1 : (x > y ? -1 : 0);
+}
+
+/* The candidates for mismatch mi of the current compare: ranked, the best fitted and tested;
+ * every one appended to d->tried; the best accepted (lowest ΔBIC) so far in *best with its
+ * predictions in best_full (nA x n). */
+/* Is (mechanism, target) new in this step and not accepted before? */
+static int fresh(const diag_diagnosis *d, int step, const diag_candidate *cand, int nc,
+                 const diag_candidate *c) {
+  for (int j = 0; j < d->neff; j++)
+    if (same_candidate(&d->eff[j], &c->effect, c->target)) return 0;
+  for (int j = 0; j < nc; j++)
+    if (same_candidate(&cand[j], &c->effect, c->target)) return 0;
+  for (hb_int j = 0; j < d->ntried; j++)
+    if (d->tried[j].step == step && same_candidate(&d->tried[j], &c->effect, c->target)) return 0;
+  return 1;
+}
+
+static diag_candidate new_candidate(const diag_mech *me, int step, int mi) {
+  diag_candidate c = {.step = step, .mismatch = mi, .onset_se_s = NAN, .flat_mm = NAN};
+  c.effect.mech = me;
+  for (int j = 0; j < me->n_param; j++) c.effect.value[j] = me->param[j].def;
+  return c;
+}
+
+#define MAX_CAND 160
+/* The candidates for mismatch m (index mi): every implemented mechanism at every scope it
+ * allows whose target holds all of m's sensors, its onset at m's start. */
+static int candidates_for(const diag_diagnosis *d, int step, int mi, const diag_mismatch *m,
+                          diag_candidate *cand) {
+  int nc = 0;
+  for (int k = 0; k < diag_mech_count(); k++) {
+    const diag_mech *me = diag_mech_get(k);
+    if (!me->implemented) continue;
+    for (int sc = 0; sc < DIAG_NSCOPE && nc < MAX_CAND; sc++) {
+      if (!(me->scopes & (1u << sc))) continue;
+      diag_candidate c = new_candidate(me, step, mi);
+      if (!target_for((diag_scope)sc, m, d->rec, &c.effect, c.target, sizeof c.target)) continue;
+      c.effect.onset_s = me->onset ? fmax(m->start_s, fleet_rec_time_s(d->rec)[0]) : 0;
+      if (fresh(d, step, cand, nc, &c)) cand[nc++] = c;
+    }
+  }
+  return nc;
+}
+
+/* The scan (mi = -1): every mechanism acting from the start at every target of the train
+ * (a target per sensor and scope: its bearing, axle, bogie, car, type, side). Such effects
+ * have no onset for compare's localisation to find; every sensor of a type shares the
+ * response, so the scan costs a few simulations per mechanism. */
+static int candidates_scan(const diag_diagnosis *d, int step, diag_candidate *cand) {
+  int nc = 0;
+  for (int k = 0; k < diag_mech_count(); k++) {
+    const diag_mech *me = diag_mech_get(k);
+    if (!me->implemented || me->onset) continue;
+    for (int sc = 0; sc < DIAG_NSCOPE; sc++) {
+      if (!(me->scopes & (1u << sc))) continue;
+      for (int s = 0; s < d->ns && nc < MAX_CAND; s++) {
+        diag_mismatch one = {.n_sensors = 1};
+        one.sensor[0] = s;
+        diag_candidate c = new_candidate(me, step, -1);
+        if (!target_for((diag_scope)sc, &one, d->rec, &c.effect, c.target, sizeof c.target)) continue;
+        if (fresh(d, step, cand, nc, &c)) cand[nc++] = c;
+      }
+    }
+  }
+  return nc;
+}
+
+/* Ranks the nc candidates (for mismatch mi, -1: the scan), fits and tests the best, appends
+ * every one to d->tried; the best accepted (lowest ΔBIC) so far in *best with its
+ * predictions in best_full (nA x n). */
+static int try_candidates(diag_diagnosis *d, diag_candidate *cand, int nc, diag_candidate *best,
+                          double *best_full, double *full, hb_error *err) {
+  /* rank */
+  for (int i = 0; i < nc; i++) {
+    int responds = 1;
+    fitc f;
+    int rc = fitc_init(&f, d, &cand[i].effect, err);
+    if (rc == HB_OK && f.nA == 0) rc = HB_OK, cand[i].score = -1;
+    else if (rc == HB_OK) rc = screen(&f, &cand[i].score, &responds, err);
+    cand[i].n_sensors = f.nA;
+    memcpy(cand[i].sensor, f.A, sizeof f.A);
+    if (rc == HB_OK) cand[i].effect = f.e;
+    if (rc == HB_OK && !responds) cand[i].score = -2;
+    fitc_free(&f);
+    HB_CALL(rc);
+  }
+  qsort(cand, (size_t)nc, sizeof *cand, by_score);
+  for (int i = 0; i < nc; i++) {
+    diag_candidate *c = &cand[i];
+    if (c->score == -1)
+      snprintf(c->failed, sizeof c->failed, "signature: acts on none of the recording's sensors");
+    else if (c->score < 0)
+      snprintf(c->failed, sizeof c->failed, "signature: no response in the training part (the "
+               "first %.1f days; a later onset needs a longer --train-days)",
+               (fleet_rec_time_s(d->rec)[d->n_train - 1] - fleet_rec_time_s(d->rec)[0]) / DAY_S);
+    else if (c->score == 0)
+      snprintf(c->failed, sizeof c->failed, "signature: the residual moves against this effect's sign");
+    else if (i >= d->o->max_fits)
+      snprintf(c->failed, sizeof c->failed, "ranking: %d. by the share of the residual it explains "
+               "(%.3f); only the best %d are fitted", i + 1, c->score, d->o->max_fits);
+    else {
+      fitc f;
+      int rc = fitc_init(&f, d, &c->effect, err);
+      if (rc == HB_OK) { /* the ranking's start values and row weights */
+        double sc;
+        int rs;
+        rc = screen(&f, &sc, &rs, err);
+      }
+      if (rc == HB_OK) rc = fit_candidate(&f, c, full, err);
+      fitc_free(&f);
+      HB_CALL(rc);
+      if (c->accepted && (!best->accepted || c->delta_bic < best->delta_bic)) {
+        *best = *c;
+        memcpy(best_full, full, (size_t)c->n_sensors * (size_t)d->n * sizeof *full);
+      }
+    }
+    log_candidate(d, c);
+    HB_CALL(push_tried(d, c, err));
+  }
+  return HB_OK;
+}
+
+static int cmp_double(const void *a, const void *b) {
+  double x = *(const double *)a, y = *(const double *)b;
+  return x < y ? -1 : (x > y);
+}
+
+/* Is sensor s in one of the first max_mismatches mismatches of cmp? */
+static int in_mismatch(const diag_diagnosis *d, const diag_compare *cmp, int s) {
+  for (int k = 0; k < diag_compare_num_mismatches(cmp) && k < d->o->max_mismatches; k++) {
+    const diag_mismatch *m = diag_compare_mismatch(cmp, k);
+    for (int q = 0; q < m->n_sensors; q++)
+      if (m->sensor[q] == s) return 1;
+  }
+  return 0;
+}
+
+/* Sensors whose residual stands out from their car type's: RMSE over the whole record more
+ * than SUSPECT_Z robust standard deviations (1.4826 MAD) above the type's median and more than
+ * SUSPECT_RATIO times it, not in an examined mismatch. Two of an axle make an axle group, the
+ * others stay single; the onset of each group is the CUSUM change point of its mean residual
+ * (diag_cp_cusum). Compare's localisation searches changes at an onset with p-values that
+ * stay valid under the residuals' autocorrelation; this catches what stands out across the
+ * train without a clear onset (a bearing warm from the start, or a change the calibration
+ * partly absorbed). Candidates for them face the same four tests. */
+#define SUSPECT_Z 3.0
+#define SUSPECT_RATIO 1.5
+static int suspects(diag_diagnosis *d, const diag_compare *cmp, diag_mismatch *out, int *nout,
+                    hb_error *err) {
+  *nout = 0;
+  double rm[FLEET_MAX_SENSORS], v[FLEET_MAX_SENSORS];
+  int flag[FLEET_MAX_SENSORS] = {0};
+  for (int s = 0; s < d->ns && s < FLEET_MAX_SENSORS; s++) {
+    const diag_sensor_report *R = diag_compare_sensor(cmp, s);
+    rm[s] = R->ok_all ? R->all.rmse : NAN;
+  }
+  for (int ty = 0; ty < NTY; ty++) {
+    int m = 0;
+    for (int s = 0; s < d->ns; s++)
+      if ((int)fleet_rec_sensor(d->rec, s)->type == ty && isfinite(rm[s])) v[m++] = rm[s];
+    if (m < 4) continue;
+    qsort(v, (size_t)m, sizeof *v, cmp_double);
+    double med = m % 2 ? v[m / 2] : 0.5 * (v[m / 2 - 1] + v[m / 2]);
+    for (int k = 0; k < m; k++) v[k] = fabs(v[k] - med);
+    qsort(v, (size_t)m, sizeof *v, cmp_double);
+    double mad = 1.4826 * (m % 2 ? v[m / 2] : 0.5 * (v[m / 2 - 1] + v[m / 2]));
+    for (int s = 0; s < d->ns; s++)
+      if ((int)fleet_rec_sensor(d->rec, s)->type == ty && isfinite(rm[s]) &&
+          rm[s] > med + SUSPECT_Z * mad && rm[s] > SUSPECT_RATIO * med && !in_mismatch(d, cmp, s))
+        flag[s] = 1;
+  }
+  double *mean = hb_calloc((size_t)d->n, sizeof *mean, err);
+  if (!mean) return HB_ERR_MEM;
+  for (int s = 0; s < d->ns && *nout < DIAG_MAX_SUSPECTS; s++) {
+    if (!flag[s]) continue;
+    const fleet_sensor *a = fleet_rec_sensor(d->rec, s);
+    diag_mismatch *m = &out[*nout];
+    memset(m, 0, sizeof *m);
+    m->sensor[m->n_sensors++] = s;
+    flag[s] = 0;
+    for (int j = s + 1; j < d->ns; j++) {
+      const fleet_sensor *b = fleet_rec_sensor(d->rec, j);
+      if (flag[j] && !strcmp(a->car, b->car) && a->wheelset == b->wheelset)
+        m->sensor[m->n_sensors++] = j, flag[j] = 0;
+    }
+    m->scope = m->n_sensors > 1 ? DIAG_SCOPE_AXLE : DIAG_SCOPE_BEARING;
+    if (m->n_sensors > 1) snprintf(m->group, sizeof m->group, "%s:%d", a->car, a->wheelset);
+    else snprintf(m->group, sizeof m->group, "%s", a->id);
+    snprintf(m->signature, sizeof m->signature, "peer");
+    snprintf(m->regime, sizeof m->regime, "all");
+    for (long i = 0; i < d->n; i++) {
+      double sum = 0;
+      int k = 0;
+      for (int q = 0; q < m->n_sensors; q++) {
+        double r = diag_compare_residual_k(cmp, m->sensor[q])[i];
+        if (isfinite(r)) sum += r, k++;
+      }
+      mean[i] = k ? sum / k : NAN;
+    }
+    diag_cusum cu;
+    hb_error e2 = {0};
+    const double *ts = fleet_rec_time_s(d->rec);
+    m->start_s = diag_cp_cusum(mean, d->n, NULL, &cu, &e2) == HB_OK && cu.pos > 0 && cu.pos < d->n
+                     ? ts[cu.pos] : ts[0];
+    m->start_min_s = m->start_max_s = m->start_s, m->end_s = ts[d->n - 1];
+    if (d->o->log)
+      fprintf(d->o->log, "diagnose: %s stands out from its peers (RMSE %.2f K), from day %.2f\n",
+              m->group, rm[s], m->start_s / DAY_S);
+    (*nout)++;
+  }
+  free(mean);
+  return HB_OK;
+}
+
+static int run_compare(diag_diagnosis *d, diag_compare **out, hb_error *err) {
+  diag_compare_input in = {.rec = d->rec,
+                           .sim_k = (const double *const *)d->sim,
+                           .speed_m_s = fleet_train_speed_m_s(d->t),
+                           .ambient_k = fleet_train_ambient_k(d->t),
+                           .n_train = d->n_train};
+  return diag_compare_run(&in, &d->o->compare, out, err);
+}
+
+/* The type sensors at the calibration and their friction sensitivity. */
+static int type_bases(diag_diagnosis *d, hb_error *err) {
+  double t0 = hb_time_s();
+  for (int ty = 0; ty < NTY; ty++) {
+    if (!fleet_train_has_type(d->t, (fleet_car_type)ty)) continue;
+    d->base[ty] = hb_calloc((size_t)d->n, sizeof(double), err);
+    d->sens[ty] = hb_calloc((size_t)d->n, sizeof(double), err);
+    if (!d->base[ty] || !d->sens[ty]) return HB_ERR_MEM;
+    HB_CALL(fleet_train_simulate_type(d->t, (fleet_car_type)ty, 1, d->n, d->base[ty], err));
+    HB_CALL(fleet_train_simulate_type(d->t, (fleet_car_type)ty, 1.01, d->n, d->sens[ty], err));
+    for (long i = 0; i < d->n; i++) d->sens[ty][i] = (d->sens[ty][i] - d->base[ty][i]) / 0.01;
+    d->sims += 2;
+  }
+  d->sim_s += hb_time_s() - t0;
+  return HB_OK;
+}
+
+static int setup(diag_diagnosis *d, fleet_train *t, const fleet_calib *cal, hb_error *err) {
+  d->t = t, d->rec = fleet_train_rec(t);
+  d->n = fleet_rec_num_samples(d->rec), d->ns = fleet_rec_num_sensors(d->rec);
+  d->n_train = fleet_calib_num_train_samples(cal);
+  d->sim0 = hb_calloc((size_t)d->ns, sizeof *d->sim0, err);
+  d->sim = hb_calloc((size_t)d->ns, sizeof *d->sim, err);
+  if (!d->sim0 || !d->sim) return HB_ERR_MEM;
+  for (int s = 0; s < d->ns; s++) {
+    d->sim0[s] = hb_calloc((size_t)d->n, sizeof(double), err);
+    d->sim[s] = hb_calloc((size_t)d->n, sizeof(double), err);
+    if (!d->sim0[s] || !d->sim[s]) return HB_ERR_MEM;
+    memcpy(d->sim0[s], fleet_calib_sim_k(cal, s), (size_t)d->n * sizeof(double));
+    memcpy(d->sim[s], d->sim0[s], (size_t)d->n * sizeof(double));
+  }
+  HB_CALL(fleet_perturb_buf_alloc(d->n, &d->buf, err));
+  if (!(d->cand = hb_calloc(MAX_CAND, sizeof *d->cand, err))) return HB_ERR_MEM;
+  return type_bases(d, err);
+}
+
+/* The common mode of each car type: at every sample the median over the type's sensors of
+ * recorded - simulated (>= 3 sensors with a sample). When its RMS over the training part is
+ * above o->peer_reference_k the base model misfits every sensor of the type alike (its
+ * structure, not a bearing): the sensors are then referenced to their peers, the common mode
+ * added to each simulation, and only effects local to a part of the type stay visible. */
+static int common_mode(diag_diagnosis *d, hb_error *err) {
+  double *v = hb_calloc((size_t)d->ns, sizeof *v, err), *cm = hb_calloc((size_t)d->n, sizeof *cm, err);
+  int rc = v && cm ? HB_OK : HB_ERR_MEM;
+  for (int ty = 0; rc == HB_OK && ty < NTY; ty++) {
+    double ss = 0;
+    long k = 0;
+    for (long i = 0; i < d->n; i++) {
+      int m = 0;
+      for (int s = 0; s < d->ns; s++) {
+        if ((int)fleet_rec_sensor(d->rec, s)->type != ty) continue;
+        double r = fleet_rec_temp_k(d->rec, s)[i] - d->sim[s][i];
+        if (isfinite(r)) v[m++] = r;
+      }
+      cm[i] = NAN;
+      if (m < 3) continue;
+      qsort(v, (size_t)m, sizeof *v, cmp_double);
+      cm[i] = m % 2 ? v[m / 2] : 0.5 * (v[m / 2 - 1] + v[m / 2]);
+      if (i < d->n_train) ss += cm[i] * cm[i], k++;
+    }
+    d->cm_rms_k[ty] = k ? sqrt(ss / (double)k) : 0;
+    if (!(k && d->cm_rms_k[ty] > d->o->peer_reference_k)) continue;
+    d->peer_ref[ty] = 1;
+    for (int s = 0; s < d->ns; s++)
+      if ((int)fleet_rec_sensor(d->rec, s)->type == ty)
+        for (long i = 0; i < d->n; i++)
+          if (isfinite(cm[i])) d->sim[s][i] += cm[i];
+    if (d->o->log)
+      fprintf(d->o->log, "diagnose: the %s cars' sensors share a misfit of %.2f K RMS (more than "
+              "%.2g K): the base model does not fit them; referenced to their peers, only effects "
+              "on part of them can be named\n", fleet_car_type_name((fleet_car_type)ty),
+              d->cm_rms_k[ty], d->o->peer_reference_k);
+  }
+  free(v), free(cm);
+  return rc;
+}
+
+static int diagnose_steps(diag_diagnosis *d, hb_error *err) {
+  size_t big = (size_t)DIAG_MISMATCH_MAX_SENSORS * (size_t)d->n;
+  double *full = hb_calloc(big * 2, sizeof *full, err);
+  if (!full) return HB_ERR_MEM;
+  double *best_full = full + big;
+  int rc = run_compare(d, &d->cmp0, err), steps = d->o->max_steps;
+  if (steps > DIAG_MAX_EFFECTS) steps = DIAG_MAX_EFFECTS;
+  const diag_compare *cur = d->cmp0;
+  for (int step = 0; rc == HB_OK && step < steps; step++) {
+    int nm = diag_compare_num_mismatches(cur);
+    if (d->o->log)
+      fprintf(d->o->log, "diagnose: step %d: %d mismatch%s\n", step + 1, nm, nm == 1 ? "" : "es");
+    diag_candidate best = {0};
+    d->cmp = (diag_compare *)cur;
+    diag_candidate *cand = d->cand;
+    for (int mi = 0; rc == HB_OK && mi < nm && mi < d->o->max_mismatches; mi++)
+      rc = try_candidates(d, cand, candidates_for(d, step, mi, diag_compare_mismatch(cur, mi), cand),
+                          &best, best_full, full, err);
+    /* sensors standing out from their peers that no examined mismatch holds */
+    diag_mismatch sus[DIAG_MAX_SUSPECTS];
+    int nsus = 0;
+    if (rc == HB_OK) rc = suspects(d, cur, sus, &nsus, err);
+    for (int k = 0; rc == HB_OK && k < nsus; k++)
+      rc = try_candidates(d, cand, candidates_for(d, step, nm + k, &sus[k], cand), &best,
+                          best_full, full, err);
+    if (rc == HB_OK)
+      rc = try_candidates(d, cand, candidates_scan(d, step, cand), &best, best_full, full, err);
+    if (rc < 0 || !best.accepted) break;
+    d->eff[d->neff++] = best;
+    for (int q = 0; q < best.n_sensors; q++)
+      memcpy(d->sim[best.sensor[q]], best_full + (size_t)q * (size_t)d->n, (size_t)d->n * sizeof(double));
+    diag_compare *next = NULL;
+    rc = run_compare(d, &next, err);
+    if (rc == HB_OK) {
+      if (cur != d->cmp0) diag_compare_destroy((diag_compare **)&cur);
+      cur = next;
+    }
+  }
+  d->cmp = (diag_compare *)cur;
+  free(full);
+  return rc;
+}
+
+int diag_diagnose(fleet_train *t, const fleet_calib *cal, const diag_fit_opts *o,
+                  diag_diagnosis **out, hb_error *err) {
+  *out = NULL;
+  diag_diagnosis *d = hb_calloc(1, sizeof *d, err);
+  if (!d) return HB_ERR_MEM;
+  diag_fit_opts local;
+  if (!o) diag_fit_opts_default(&local), o = &local;
+  d->o = o;
+  int rc = setup(d, t, cal, err);
+  if (rc == HB_OK) rc = common_mode(d, err);
+  if (rc == HB_OK) rc = diagnose_steps(d, err);
+  d->o = NULL;
+  if (rc < 0) {
+    diag_diagnosis_destroy(&d);
+    return rc;
+  }
+  *out = d;
+  return HB_OK;
+}
+
+void diag_diagnosis_destroy(diag_diagnosis **dp) {
+  if (!dp || !*dp) return;
+  diag_diagnosis *d = *dp;
+  for (int s = 0; s < d->ns; s++) {
+    if (d->sim0) free(d->sim0[s]);
+    if (d->sim) free(d->sim[s]);
+  }
+  free(d->sim0), free(d->sim);
+  if (d->cmp != d->cmp0) diag_compare_destroy(&d->cmp);
+  diag_compare_destroy(&d->cmp0);
+  for (int ty = 0; ty < NTY; ty++) free(d->base[ty]), free(d->sens[ty]);
+  fleet_perturb_buf_free(&d->buf);
+  for (int k = 0; k < RCACHE; k++) free(d->rc[k].r);
+  free(d->cand);
+  free(d->tried);
+  free(d);
+  *dp = NULL;
+}
+
+int diag_diagnosis_num_effects(const diag_diagnosis *d) { return d->neff; }
+const diag_candidate *diag_diagnosis_effect(const diag_diagnosis *d, int i) {
+  return i >= 0 && i < d->neff ? &d->eff[i] : NULL;
+}
+int diag_diagnosis_num_tried(const diag_diagnosis *d) { return (int)d->ntried; }
+const diag_candidate *diag_diagnosis_tried(const diag_diagnosis *d, int i) {
+  return i >= 0 && i < d->ntried ? &d->tried[i] : NULL;
+}
+const diag_compare *diag_diagnosis_compare(const diag_diagnosis *d, int final) {
+  return final && d->cmp ? d->cmp : d->cmp0;
+}
+const double *diag_diagnosis_sim_k(const diag_diagnosis *d, int sensor, int final) {
+  return sensor >= 0 && sensor < d->ns ? (final ? d->sim[sensor] : d->sim0[sensor]) : NULL;
+}
+long diag_diagnosis_num_train(const diag_diagnosis *d) { return d->n_train; }
+int diag_diagnosis_peer_reference(const diag_diagnosis *d, fleet_car_type ty, double *rms_k) {
+  if (rms_k) *rms_k = d->cm_rms_k[ty];
+  return d->peer_ref[ty];
+}
+void diag_diagnosis_sim_stats(const diag_diagnosis *d, long *sims, double *seconds) {
+  if (sims) *sims = d->sims;
+  if (seconds) *seconds = d->sim_s;
+}
