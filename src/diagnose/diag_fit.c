@@ -509,10 +509,11 @@ static int screen(fitc *c, double *score, int *responds, hb_error *err) {
   }
   if (rc == HB_OK) {
     const diag_mech_param *p = &c->e.mech->param[0];
-    double v = c->kind == KIND_LIN   ? best_b * best_v
-               : c->kind == KIND_FILM ? 1 + best_b * (best_v - 1)
-                                      : best_v;
+    /* the value the ranking fit implies: a LIN amplitude and a short lag (tau T' for tau
+     * small against the heating's time scale) scale with the slope */
+    double v = c->kind == KIND_FILM ? 1 + best_b * (best_v - 1) : best_b * best_v;
     double span = p->hi - p->lo;
+    if (best > 0 && !(v >= p->lo)) best = -3; /* below the mechanism's smallest value */
     c->e.value[0] = clampd(v, p->lo + 0.01 * span, p->hi - 0.01 * span);
     if (c->kind == KIND_LIN) { /* the reference amplitude moves: the responses scale with it */
       double f = c->e.value[0] / c->amp_ref;
@@ -521,7 +522,7 @@ static int screen(fitc *c, double *score, int *responds, hb_error *err) {
           for (long i = 0; c->sl[k].R[ty] && i < c->nt; i++) c->sl[k].R[ty][i] *= f;
       c->amp_ref = c->e.value[0];
     }
-    *score = best > 0 && tot > 0 ? best / tot : 0;
+    *score = best == -3 ? -3 : (best > 0 && tot > 0 ? best / tot : 0);
     /* row weights from the residuals of the ranking fit: sqrt((1 - phi) / (1 + phi)) / sd */
     for (int q = 0; q < c->nA; q++) {
       double *fit = xr + (size_t)q * (size_t)c->nt, sd, phi;
@@ -943,6 +944,10 @@ static int try_candidates(diag_diagnosis *d, diag_candidate *cand, int nc, diag_
     diag_candidate *c = &cand[i];
     if (c->score == -1)
       snprintf(c->failed, sizeof c->failed, "signature: acts on none of the recording's sensors");
+    else if (c->score == -3)
+      snprintf(c->failed, sizeof c->failed, "signature: the residual asks for less than %s's "
+               "smallest %s (%g %s)", c->effect.mech->id, c->effect.mech->param[0].key,
+               c->effect.mech->param[0].lo, c->effect.mech->param[0].unit);
     else if (c->score < 0)
       snprintf(c->failed, sizeof c->failed, "signature: no response in the training part (the "
                "first %.1f days; a later onset needs a longer --train-days)",

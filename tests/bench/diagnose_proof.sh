@@ -55,12 +55,16 @@ for d in "${DATASETS[@]}"; do
 done
 out=results/validation/diagnose.md
 mkdir -p results/validation
+# the hand-written findings between the markers survive a rerun
+findings=""
+[ -f "$out" ] && findings=$(sed -n '/^<!-- findings -->$/,/^<!-- end findings -->$/p' "$out")
 {
   echo "# hotbox diagnose: the proof on concealed effects"
   echo
   echo "Machine: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //'), $(nproc) cores; $(date -u +%Y-%m-%d); commit $(git rev-parse --short HEAD)."
   echo "Command: \`WORK=$W tests/bench/diagnose_proof.sh\` (recordings: \`hotbox synth cases/default.ini --set case.mesh_level=coarse --days 14 --seed 20 --effect ...\`; 7 days fitted, 7 held out)."
   echo
+  if [ -n "$findings" ]; then echo "$findings"; echo; fi
   echo "Truth and acceptance: the planted effect must be accepted first, at its target, its parameter within ±30 % of the truth, and the held-out RMSE of its sensors (where it acts) must fall by >= 30 %. Concealment against the same seed without the effect: peak |with - without| on the worst sensor against that sensor's sd of daily maxima and the motor-trailer difference."
   echo
   echo "| scenario | truth | concealed (peak / spread / type gap, K) | verdict | accepted effects (value ± se) | first effect's parameter vs truth | held-out RMSE before → after, °C (fall) | run s |"
