@@ -18,6 +18,7 @@ S=(--set "case.mesh_level=$LEVEL" --set "heat.cache_dir=${CACHE:-$W/cache}")
 median() { sort -g | awk '{a[NR]=$1} END{print (NR%2 ? a[(NR+1)/2] : (a[NR/2]+a[NR/2+1])/2)}'; }
 now() { date +%s.%N; }
 since() { awk -v a="$1" -v b="$(now)" 'BEGIN{printf "%.2f", b-a}'; }
+if [ "${REPORT_ONLY:-0}" != 1 ]; then # REPORT_ONLY=1: rewrite the report from WORK's timings
 t0=$(now)
 "$HB" rom cases/default.ini "${S[@]}" --profile loads/profiles/service_day.csv --out "$W/rom" --quiet
 t_rom=$(since "$t0")
@@ -31,9 +32,13 @@ rm -f "$W/wall.times" "$W/rss.mb"
 for i in $(seq "$RUNS"); do
   /usr/bin/time -f "%e %M" -o "$W/time$i" "$HB" diagnose cases/default.ini "${S[@]}" \
     --recordings "$REC" --out "$W/dg$i" --quiet || [ $? -eq 4 ]
-  cut -d' ' -f1 "$W/time$i" >> "$W/wall.times"
-  awk '{printf "%.0f\n", $2/1024}' "$W/time$i" >> "$W/rss.mb"
+  # GNU time writes "Command exited with non-zero status 4" first when diagnose finds effects
+  tail -1 "$W/time$i" | cut -d' ' -f1 >> "$W/wall.times"
+  tail -1 "$W/time$i" | awk '{printf "%.0f\n", $2/1024}' >> "$W/rss.mb"
 done
+echo "$t_rom" > "$W/t_rom"; echo "$t_first" > "$W/t_first"
+fi
+t_rom=$(cat "$W/t_rom"); t_first=$(cat "$W/t_first")
 wall=$(median < "$W/wall.times"); rss=$(median < "$W/rss.mb")
 j="$W/dg1/diagnosis.json"
 out=results/bench/diagnose.md

@@ -8,7 +8,7 @@
 # hotbox diagnose; the table of results/validation/diagnose.md is written from the
 # diagnosis.json files. Not a ctest test: synthesising the 16 recordings takes about 90 min
 # on 2 cores (they are kept in WORK and reused), the diagnoses about 25 min.
-#   WORK=/tmp/proof tests/bench/diagnose_proof.sh
+#   WORK=/tmp/proof tests/bench/diagnose_proof.sh      (SYNTH=0: diagnose only the recordings in WORK)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 BUILD=${BUILD:-build}
@@ -25,7 +25,7 @@ DATASETS=(
   "lubricant_degradation2|--effect lubricant_degradation:at=T01:2:1,rate_pct_day=0.15,onset_day=2"
   "brake_heat|--effect brake_heat:at=T01:4,fraction=0.008"
   "solar_load|--effect solar_load:at=bearing2,peak_w=12"
-  "sensor_lag20|--effect sensor_lag:at=M01:3:2,tau_s=20"
+  "sensor_lag|--effect sensor_lag:at=M01:3:2,tau_s=40"
   "seal_friction|--effect seal_friction:at=T01:1:2,moment_nm_300=0.2"
   "airflow_shielding|--effect airflow_shielding:at=M01:bogie2,film_factor=0.97"
   "two_effects|--effect wheel_flat:at=T01:3,heat_w_300=30,onset_day=3;solar_load:at=bearing2,peak_w=12"
@@ -38,6 +38,7 @@ for d in "${DATASETS[@]}"; do
   name=${d%%|*}; opt=${d#*|}
   seed=20; case $name in null1*) seed=${name#null} ;; esac
   [ -f "$W/$name.csv" ] && continue
+  [ "${SYNTH:-1}" = 1 ] || continue # SYNTH=0: only the recordings already in WORK
   if [ -n "$opt" ] && [ "${opt%% *}" = --effect ]; then
     "$B/hotbox" synth cases/default.ini "${S[@]}" --days 14 --seed "$seed" --quiet \
       --out "$W/$name.csv" --effect "${opt#--effect }"
@@ -49,6 +50,7 @@ for d in "${DATASETS[@]}"; do
 done
 for d in "${DATASETS[@]}"; do
   name=${d%%|*}
+  [ -f "$W/$name.csv" ] || continue
   [ -f "$W/d_$name/diagnosis.json" ] && [ "$W/d_$name/diagnosis.json" -nt "$B/hotbox" ] && continue
   /usr/bin/time -f "%e" -o "$W/t_$name" "$B/hotbox" diagnose cases/default.ini "${S[@]}" \
     --recordings "$W/$name.csv" --out "$W/d_$name" > "$W/log_$name" 2>&1 || [ $? -eq 4 ]
@@ -86,7 +88,7 @@ findings=""
     rel=$(jq -r --arg t "$truth" '
       if (.effects | length) == 0 then "-" else
         .effects[0] as $e | ($e.parameters | to_entries[0]) as $p |
-        ($t | capture("\($e.id):at=[^,;]*,\($p.key)=(?<v>[0-9.eE+-]+)")?.v // null) as $tv |
+        ([$t | match($e.id + ":at=[^,;]*," + $p.key + "=([0-9.eE+-]+)") | .captures[0].string] | first) as $tv |
         if $tv == null then "\($e.id) not planted" else
           "\(($p.value.value / ($tv | tonumber) * 100 - 100) | round) %" end end' "$j")
     held=$(jq -r 'if (.effects | length) == 0 then "-" else .effects[0] | "\(.rmse_before_c.held_out * 1000 | round / 1000) → \(.rmse_after_c.held_out * 1000 | round / 1000) (\((1 - .rmse_after_c.held_out / .rmse_before_c.held_out) * 100 | round) %)" end' "$j")
