@@ -39,19 +39,21 @@ static void who(const diag_candidate *c, char *buf, size_t n) {
   }
 }
 
-/* The effect's largest contribution over its sensors (final minus before the effect's step
- * is not kept; final minus initial holds every accepted effect, so per effect the response
- * is measured on the sensors only it touches when possible), signed. */
-static double peak_of(const out_ctx *o, const diag_candidate *c) {
+/* The largest change, signed, the accepted effects made to c's sensors (final minus initial:
+ * every accepted effect, so on a sensor two effects share it counts both), its sensor into
+ * *sensor (may be NULL; -1 when c has none). */
+static double largest_change(const out_ctx *o, const diag_candidate *c, int *sensor) {
   double pk = 0;
+  int best = c->n_sensors ? c->sensor[0] : -1;
   for (int q = 0; q < c->n_sensors; q++) {
     const double *a = diag_diagnosis_sim_k(o->d, c->sensor[q], 0),
                  *b = diag_diagnosis_sim_k(o->d, c->sensor[q], 1);
     for (long i = 0; i < o->n; i++) {
       double x = b[i] - a[i];
-      if (isfinite(x) && fabs(x) > fabs(pk)) pk = x;
+      if (isfinite(x) && fabs(x) > fabs(pk)) pk = x, best = c->sensor[q];
     }
   }
+  if (sensor) *sensor = best;
   return pk;
 }
 
@@ -59,7 +61,7 @@ static void summary_effect(const out_ctx *o, const diag_candidate *c, char *buf,
   const diag_mech *m = c->effect.mech;
   char w[160];
   who(c, w, sizeof w);
-  double pk = peak_of(o, c);
+  double pk = largest_change(o, c, NULL);
   int one = c->effect.scope == DIAG_SCOPE_BEARING;
   size_t k = !strcmp(m->id, "sensor_lag")
                  ? (size_t)snprintf(buf, n, "%s read%s up to %.1f °C behind the model when the "
@@ -196,15 +198,9 @@ static int write_json(const char *path, const out_ctx *o, const char *summary, h
 
 /* The sensor of c with the largest |final - initial|. */
 static int worst_of(const out_ctx *o, const diag_candidate *c) {
-  int best = c->n_sensors ? c->sensor[0] : -1;
-  double bv = -1;
-  for (int q = 0; q < c->n_sensors; q++) {
-    const double *a = diag_diagnosis_sim_k(o->d, c->sensor[q], 0),
-                 *b = diag_diagnosis_sim_k(o->d, c->sensor[q], 1);
-    for (long i = 0; i < o->n; i++)
-      if (isfinite(b[i] - a[i]) && fabs(b[i] - a[i]) > bv) bv = fabs(b[i] - a[i]), best = c->sensor[q];
-  }
-  return best;
+  int s;
+  largest_change(o, c, &s);
+  return s;
 }
 
 static int plot_before_after(const char *dir, const out_ctx *o, int s, char *name, size_t nn,
@@ -316,7 +312,7 @@ static int doc_img(doc *d, const char *name, const char *caption, hb_error *err)
   return HB_OK;
 }
 
-static void cand_row(doc *dc, const out_ctx *o, const diag_candidate *c) {
+static void cand_row(doc *dc, const diag_candidate *c) {
   char par[160] = "", dbic[32] = "", held[48] = "", score[16];
   const diag_mech *m = c->effect.mech;
   if (c->fitted) {
@@ -334,7 +330,6 @@ static void cand_row(doc *dc, const out_ctx *o, const diag_candidate *c) {
   else snprintf(step, sizeof step, "%d / scan", c->step + 1);
   const char *cells[8] = {step, m->id, c->target, score, par, dbic, held,
                           c->accepted ? "accepted" : c->failed};
-  (void)o;
   doc_row(dc, 0, 8, cells);
 }
 
@@ -388,7 +383,7 @@ static int write_docs(doc *dc, const out_ctx *o, const char *summary, char png[]
             "the outcome: accepted, or the first test it failed.");
   const char *hd[8] = {"step", "mechanism", "target", "score", "parameters", "ΔBIC", "held-out RMSE", "outcome"};
   doc_row(dc, 1, 8, hd);
-  for (int k = 0; k < diag_diagnosis_num_tried(d); k++) cand_row(dc, o, diag_diagnosis_tried(d, k));
+  for (int k = 0; k < diag_diagnosis_num_tried(d); k++) cand_row(dc, diag_diagnosis_tried(d, k));
   doc_table_end(dc);
   doc_p(dc, "Acceptance needs all of: ΔBIC <= -10 with the effective sample size of the "
             "autocorrelated residuals, the held-out RMSE of the affected sensors down by at "

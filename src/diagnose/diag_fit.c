@@ -442,6 +442,21 @@ static double shared_slope(const fitc *c, const double *const *y, const double *
   return b;
 }
 
+/* Each affected sensor's response to e (its prediction at zero base changes minus its
+ * simulation) over the training part into xr (nA x nt). */
+static int response_columns(fitc *c, const diag_effect *e, double *xr) {
+  slot *R = NULL;
+  if (response_at(c, e, &R) < 0) return c->err->code < 0 ? c->err->code : HB_ERR_NUMERIC;
+  double x0[MAXP] = {0};
+  for (int q = 0; q < c->nA; q++) {
+    double *xq = xr + (size_t)q * (size_t)c->nt;
+    predict(c, e, R, x0, q, xq);
+    const double *sim = c->d->sim[c->A[q]];
+    for (long i = 0; i < c->nt; i++) xq[i] -= sim[i];
+  }
+  return HB_OK;
+}
+
 /* The linearised ranking fit (head of this file): the start values into c->e, the score, and
  * the row weights from its residuals. 0 when the response has the wrong sign. */
 static int screen(fitc *c, double *score, int *responds, hb_error *err) {
@@ -477,16 +492,8 @@ static int screen(fitc *c, double *score, int *responds, hb_error *err) {
     diag_effect e = c->e;
     if (grid) e.value[0] = grid[g % ng];
     e.onset_s = onsets[g / ng];
-    slot *R = NULL;
-    rc = response_at(c, &e, &R);
+    rc = response_columns(c, &e, xr);
     if (rc < 0) break;
-    double x0[MAXP] = {0};
-    for (int q = 0; q < c->nA; q++) {
-      double *xq = xr + (size_t)q * (size_t)c->nt;
-      predict(c, &e, R, x0, q, xq);
-      const double *sim = d->sim[c->A[q]];
-      for (long i = 0; i < c->nt; i++) xq[i] -= sim[i];
-    }
     double ex, b = shared_slope(c, y, x, &ex, &tot);
     for (int q = 0; q < c->nA && !*responds; q++)
       for (long i = 0; i < c->nt && !*responds; i++) *responds = fabs(x[q][i]) > 1e-3;
@@ -497,15 +504,7 @@ static int screen(fitc *c, double *score, int *responds, hb_error *err) {
     /* the best trial's fitted response again, for the row weights below */
     diag_effect e = c->e;
     e.value[0] = best_v;
-    slot *R = NULL;
-    rc = response_at(c, &e, &R);
-    double x0[MAXP] = {0};
-    for (int q = 0; rc == HB_OK && q < c->nA; q++) {
-      double *xq = xr + (size_t)q * (size_t)c->nt;
-      predict(c, &e, R, x0, q, xq);
-      const double *sim = d->sim[c->A[q]];
-      for (long i = 0; i < c->nt; i++) xq[i] -= sim[i];
-    }
+    rc = response_columns(c, &e, xr);
   }
   if (rc == HB_OK) {
     const diag_mech_param *p = &c->e.mech->param[0];
