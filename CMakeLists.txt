@@ -84,7 +84,8 @@ foreach(src ${HOTBOX_TESTS})
     ENVIRONMENT "HOTBOX=$<TARGET_FILE:hotbox>;HOTBOX_SRC=${CMAKE_SOURCE_DIR};HOTBOX_BUILD=${CMAKE_BINARY_DIR}")
 endforeach()
 # The fleet tests share the ROM stored in fleet-test-cache: built by the first, loaded by the rest
-set_tests_properties(test_fleet_synth test_fleet_compare test_diag_indep PROPERTIES RESOURCE_LOCK fleet_cache)
+set_tests_properties(test_fleet_synth test_fleet_compare test_diag_indep test_run_rom
+  PROPERTIES RESOURCE_LOCK fleet_cache)
 # seven calibrations of 15-35 sensor-model simulations each (about 2 min; the first run builds the ROM)
 set_tests_properties(test_fleet_compare PROPERTIES TIMEOUT 1800)
 # two diagnoses of 16 sensors x 8 days of an independent model (about 5 min; the calibration

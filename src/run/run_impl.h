@@ -88,6 +88,14 @@ typedef struct run_model_temps {
   double int_surf_k[RUN_MAX_FILMS]; /* interior_* surfaces */
 } run_model_temps;
 
+/* A contact's conductance over azimuth as a mix of RUN_GPAT patterns of the roller loads q per
+ * bin, each summing to 1: 1[q > 0] (a standing contact, hardly load-dependent), sqrt(q) and q
+ * (rolling contacts). The mix follows speed and temperature where a single frozen pattern
+ * does not. All uniform when no bin is loaded. */
+#define RUN_GPAT 3
+void run_contact_patterns(const double q[HEAT_AZIMUTH_BINS],
+                          double p[RUN_GPAT][HEAT_AZIMUTH_BINS]);
+
 /* Every coefficient the run sets on the FE problem (run_model_apply). */
 typedef struct run_coeffs {
   double flux_w[RUN_ROWS][NSINK];
@@ -99,6 +107,9 @@ typedef struct run_coeffs {
   double g_w_k[RUN_ROWS][NCONTACT];
   int g_by_load[RUN_ROWS][NCONTACT];
   double g_bins[RUN_ROWS][NCONTACT][HEAT_AZIMUTH_BINS];
+  /* g_w_k's shares in the load patterns (run_contact_patterns; >= 0, sum 1; (1, 0, 0) where
+   * the contact is uniform): a reduced model's term per pattern */
+  double g_mix[RUN_ROWS][NCONTACT][RUN_GPAT];
   double h_role[NROLE];            /* cavity films by role */
   double h_cav[RUN_MAX_FILMS], h_int[RUN_MAX_FILMS];
   double h_ext, h_axle, h_cut, h_bore; /* W/m2K; radiation is separate */
@@ -159,9 +170,19 @@ struct run_case {
 #define RUN_CT_NV 41
 #define RUN_CT_NT 61
 typedef struct run_contact_table {
-  double v0_m_s, dv_m_s, t0_k, dt_k;
-  double g[RUN_CT_NV][RUN_CT_NT][RUN_ROWS][NCONTACT];
+  double vmax_m_s, t0_k, dt_k; /* speeds v_i = vmax (i / (NV - 1))^2: fine near standstill,
+                                * where a rolling contact's conductance falls steeply to the
+                                * standing one (heat_contact.c) */
+  double g[RUN_CT_NV][RUN_CT_NT][RUN_ROWS][NCONTACT][RUN_GPAT]; /* W/K in each pattern */
 } run_contact_table;
+
+/* run_transient.c: the times after t to stop an integration at: every row k dt (and dur) and
+ * every point of the profile, where speed or ambient changes slope; is_row[k] marks the rows.
+ * A step across such a kink smooths it: at a stop the rolling contacts' conductance falls
+ * ~25-fold within the last km/h, and the full transient stepping over it had the rollers
+ * 1.3 K off 30 s later, at any rtol (results/validation/rom.md §2a). The caller frees both. */
+int run_profile_times(const case_profile *prof, double t, double dt, double dur, double **tout,
+                      unsigned char **is_row, long *n, hb_error *err);
 
 /* run_model.c */
 int run_model_build(run_case *rc, hb_error *err);

@@ -1,21 +1,24 @@
 /* run_rom — the reduced-order model of a case's coupled transient (run.h): the FE matrices
  * of every coefficient the coupled model sets (films by surface or role, contact pairs by
- * their reference pattern), the input vectors of every heat source (friction per row and
- * face, the films' sinks, heat on the box exterior and into the axle), the outputs the heat
- * model reads and the observation nodes; fem_rom builds the basis; the coefficients come
- * from run_model_coeffs at each step, from the reduced model's own outputs. */
+ * pattern of load, run_contact_patterns), the input vectors of every heat source (friction
+ * per row and face, the films' sinks, heat on the box exterior and into the axle), the
+ * outputs the heat model reads and the observation nodes; fem_rom builds the basis; the
+ * coefficients come from run_model_coeffs at each step, from the reduced model's own
+ * outputs. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "run/run_impl.h"
 
-#define ROM_VERSION 3
+#define ROM_VERSION 4
 
 /* Terms (coefficients theta): the films to fixed sinks, the cavity films by role, the
- * interior films by surface, the contact pairs by row and contact. */
+ * interior films by surface, the contact pairs by row, contact and load pattern (a contact
+ * whose conductance is uniform in azimuth uses the first only). */
 enum { T_EXT, T_AXLE, T_CUT, T_BORE, T_ROLE0, T_INT0 = T_ROLE0 + NROLE };
 #define T_CONTACT0(n_int) (T_INT0 + (n_int))
+#define T_CONTACT(n_int, r, c, k) (T_CONTACT0(n_int) + ((r) * NCONTACT + (c)) * RUN_GPAT + (k))
 /* Inputs: friction by row and face, the sinks of the four films, the extra heat inputs. */
 /* The outer raceway's friction in three azimuth patterns (run_coeffs.az_mix): the flux input
  * uniform, then q^e and q at the reference loads per row. */
@@ -34,7 +37,7 @@ struct run_rom {
   char path[4200];
 };
 
-static int num_terms(int n_int) { return T_CONTACT0(n_int) + RUN_ROWS * NCONTACT; }
+static int num_terms(int n_int) { return T_CONTACT0(n_int) + RUN_ROWS * NCONTACT * RUN_GPAT; }
 
 /* ---- the key ----------------------------------------------------------------------------- */
 
@@ -80,7 +83,8 @@ static void theta_u(const run_case *rc, const run_rom *rr, const run_coeffs *co,
   for (int i = 0; i < rr->n_int; i++) th[T_INT0 + i] = co->h_int[i];
   for (int r = 0; r < RUN_ROWS; r++)
     for (int c = 0; c < NCONTACT; c++)
-      th[T_CONTACT0(rr->n_int) + r * NCONTACT + c] = co->g_w_k[r][c];
+      for (int k = 0; k < RUN_GPAT; k++)
+        th[T_CONTACT(rr->n_int, r, c, k)] = co->g_w_k[r][c] * co->g_mix[r][c][k];
   for (int r = 0; r < RUN_ROWS; r++) {
     for (int k = 0; k < NSINK; k++) u[U_FLUX0 + r * NSINK + k] = friction_mult * co->flux_w[r][k];
     double p_out = friction_mult * co->flux_w[r][SINK_RACE_OUT];
@@ -179,7 +183,9 @@ static void zero_coeffs(const run_coeffs *ref, run_coeffs *z) {
   z->h_ext = z->h_axle = z->h_cut = z->h_bore = 0;
 }
 
-/* Term i's unit coefficient in co (a zeroed copy of the reference). */
+/* Term i's unit coefficient in co (a zeroed copy of the reference): a contact pair's 1 W/K in
+ * its load pattern at the reference loads; none for the second and third pattern of a contact
+ * uniform in azimuth (its K_i is zero, of rank 0 in the factored form: no cost). */
 static void unit_term(const run_case *rc, const run_coeffs *ref, int i, run_coeffs *co) {
   const run_model *md = &rc->model;
   int n_int = md->n_int;
@@ -193,8 +199,16 @@ static void unit_term(const run_case *rc, const run_coeffs *ref, int i, run_coef
   } else if (i < T_CONTACT0(n_int)) {
     co->h_int[i - T_INT0] = 1;
   } else {
-    int j = i - T_CONTACT0(n_int), r = j / NCONTACT, c = j % NCONTACT;
-    co->g_w_k[r][c] = ref->g_w_k[r][c];
+    int j = i - T_CONTACT0(n_int), k = j % RUN_GPAT, r = j / RUN_GPAT / NCONTACT;
+    int c = j / RUN_GPAT % NCONTACT;
+    if (k > 0 && !ref->g_by_load[r][c]) return; /* a uniform contact: the term is zero */
+    co->g_w_k[r][c] = 1;
+    co->g_by_load[r][c] = ref->g_by_load[r][c];
+    if (co->g_by_load[r][c]) {
+      double pat[RUN_GPAT][HEAT_AZIMUTH_BINS];
+      run_contact_patterns(rc->rows[r].bins, pat);
+      memcpy(co->g_bins[r][c], pat[k], sizeof pat[k]);
+    }
   }
 }
 
@@ -207,13 +221,7 @@ static int term_matrices(run_case *rc, const run_coeffs *ref, const double *t_re
     co = z;
     unit_term(rc, ref, i, &co);
     HB_CALL(tangent_with(rc, &co, rc->heat.ambient_k, 0, t_ref, &o->k[i], err));
-    double scale = 1; /* a contact pair per W/K of its total, in the reference pattern */
-    if (i >= T_CONTACT0(rc->model.n_int)) {
-      int j = i - T_CONTACT0(rc->model.n_int);
-      double g = ref->g_w_k[j / NCONTACT][j % NCONTACT];
-      scale = g > 0 ? 1 / g : 0;
-    }
-    for (hb_int p = 0; p < o->nnz; p++) o->k[i][p] = scale * (o->k[i][p] - o->k0[p]);
+    for (hb_int p = 0; p < o->nnz; p++) o->k[i][p] -= o->k0[p];
   }
   return HB_OK;
 }
@@ -510,18 +518,21 @@ int run_rom_dim_for_probes(const run_rom *rr, const run_case *rc, int n, const c
 
 static int contact_table(run_case *rc, const run_speed_table *tab, run_contact_table *ct,
                          hb_error *err) {
-  ct->v0_m_s = 0, ct->dv_m_s = 10 / 3.6, ct->t0_k = 233.15, ct->dt_k = 5;
+  ct->vmax_m_s = 400 / 3.6, ct->t0_k = 233.15, ct->dt_k = 5;
   run_model_temps t;
   run_steady_result res;
   run_coeffs co;
   for (int i = 0; i < RUN_CT_NV; i++) {
-    double v = ct->v0_m_s + i * ct->dv_m_s;
+    double x = (double)i / (RUN_CT_NV - 1), v = ct->vmax_m_s * x * x;
     run_speed_table_apply(rc, tab, v);
     for (int j = 0; j < RUN_CT_NT; j++) {
       double tk = ct->t0_k + j * ct->dt_k, *f = (double *)&t;
       for (size_t k = 0; k < sizeof t / sizeof(double); k++) f[k] = tk;
       HB_CALL(run_model_coeffs(rc, v, 293.15, &t, &res, &co, err));
-      memcpy(ct->g[i][j], co.g_w_k, sizeof ct->g[i][j]);
+      for (int r = 0; r < RUN_ROWS; r++)
+        for (int c = 0; c < NCONTACT; c++)
+          for (int k = 0; k < RUN_GPAT; k++)
+            ct->g[i][j][r][c][k] = co.g_w_k[r][c] * co.g_mix[r][c][k];
     }
   }
   return HB_OK;

@@ -153,24 +153,32 @@ static int write_summary(const char *dir, const run_rom *rom, const fem_rom_sim_
 
 int run_rom_profile(run_case *rc, const run_rom *rom, const case_profile *prof, double step_s,
                     const char *dir, const char *full_history, double *max_err_k, hb_error *err) {
-  double dur = case_profile_duration_s(prof);
-  long n = (long)floor(dur / step_s + 1e-9) + 1;
+  double dur = case_profile_duration_s(prof), *t = NULL;
+  unsigned char *is_row = NULL;
+  long n = 0;
+  /* the rows at step_s and the profile's own points (its kinks: samples of its speed only at
+   * the rows would move a stop to the next row) */
+  int r = run_profile_times(prof, -step_s, step_s, dur, &t, &is_row, &n, err);
   int np = run_rom_num_probes(rom);
   const case_def *cd = rc->thermal;
-  double *t = hb_calloc((size_t)n, sizeof *t, err), *v = hb_calloc((size_t)n, sizeof *v, err),
-         *ta = hb_calloc((size_t)n, sizeof *ta, err), *pw = hb_calloc((size_t)n, sizeof *pw, err),
-         *pk = hb_calloc((size_t)n * np, sizeof *pk, err), *me = hb_calloc((size_t)np, sizeof *me, err),
-         *at = hb_calloc((size_t)np, sizeof *at, err);
-  int r = t && v && ta && pw && pk && me && at ? HB_OK : HB_ERR_MEM;
-  for (long k = 0; r == HB_OK && k < n; k++) {
-    t[k] = fmin(k * step_s, dur);
-    case_profile_at(prof, t[k], &v[k], &ta[k]);
-  }
+  double *v = hb_calloc((size_t)n, sizeof *v, err), *ta = hb_calloc((size_t)n, sizeof *ta, err),
+         *pw = hb_calloc((size_t)n, sizeof *pw, err), *pk = hb_calloc((size_t)n * np, sizeof *pk, err),
+         *me = hb_calloc((size_t)np, sizeof *me, err), *at = hb_calloc((size_t)np, sizeof *at, err);
+  if (r == HB_OK && !(v && ta && pw && pk && me && at)) r = HB_ERR_MEM;
+  for (long k = 0; r == HB_OK && k < n; k++) case_profile_at(prof, t[k], &v[k], &ta[k]);
   run_rom_series s = {.n = n, .t_s = t, .speed_m_s = v, .ambient_k = ta};
   fem_rom_sim_stats st = {0};
   double t0 = hb_time_s();
   if (r == HB_OK) r = run_rom_simulate(rc, rom, &s, pk, pw, &st, err);
   double t_sim = hb_time_s() - t0;
+  long rows = 0; /* keep the rows only */
+  for (long k = 0; r == HB_OK && k < n; k++) {
+    if (!is_row[k]) continue;
+    t[rows] = t[k], v[rows] = v[k], ta[rows] = ta[k], pw[rows] = pw[k];
+    memmove(pk + (size_t)rows * np, pk + (size_t)k * np, (size_t)np * sizeof *pk);
+    rows++;
+  }
+  n = rows;
   char path[4200];
   long matched = 0;
   if (r == HB_OK) r = hb_mkdir_p(dir, err);
@@ -184,6 +192,6 @@ int run_rom_profile(run_case *rc, const run_rom *rom, const case_profile *prof, 
     *max_err_k = 0;
     for (int i = 0; i < np; i++) *max_err_k = fmax(*max_err_k, me[i]);
   }
-  free(t), free(v), free(ta), free(pw), free(pk), free(me), free(at);
+  free(t), free(is_row), free(v), free(ta), free(pw), free(pk), free(me), free(at);
   return r;
 }

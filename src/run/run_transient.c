@@ -76,6 +76,8 @@ typedef struct out_ctx {
   double snapshot_every_s, duration_s, next_snapshot_s;
   int snapshots;
   fem_transient *tr;
+  const unsigned char *is_row; /* per output time: a history row (else a profile kink) */
+  long k_out;
 } out_ctx;
 
 static void csv_header(FILE *f, const case_def *cd) {
@@ -132,6 +134,7 @@ static int on_output(double t_s, const double *temp_k, const fem_transient_stats
                      void *user, hb_error *err) {
   (void)st;
   out_ctx *x = user;
+  if (x->is_row && !x->is_row[x->k_out++]) return HB_OK;
   const case_def *cd = x->c->rc->thermal;
   const mesh *m = case_mesh(cd);
   double v, ta;
@@ -314,6 +317,30 @@ static int finish(out_ctx *x, const fem_transient_stats *st, int interrupted, do
   return plot_history(x, err);
 }
 
+int run_profile_times(const case_profile *prof, double t, double dt, double dur, double **tout,
+                      unsigned char **is_row, long *n, hb_error *err) {
+  long k0 = (long)floor(t / dt + 1e-9) + 1, k1 = (long)ceil(dur / dt - 1e-9);
+  long nrow = k1 - k0 + 1 > 0 ? k1 - k0 + 1 : 0, np = case_profile_num_points(prof);
+  *n = 0;
+  *tout = hb_calloc((size_t)(nrow + np + 1), sizeof **tout, err);
+  *is_row = hb_calloc((size_t)(nrow + np + 1), 1, err);
+  if (!*tout || !*is_row) return HB_ERR_MEM;
+  long k = k0;
+  for (int i = 0; i <= np; i++) {
+    double tp = dur, vp, tap;
+    if (i < np) case_profile_point(prof, i, &tp, &vp, &tap);
+    if (!(tp > t + 1e-9 * dt) || tp > dur) continue;
+    for (; k <= k1 && fmin(k * dt, dur) <= tp + 1e-9 * dt; k++) {
+      double tr = fmin(k * dt, dur);
+      if (*n > 0 && tr <= (*tout)[*n - 1] + 1e-9 * dt) continue;
+      (*tout)[*n] = tr, (*is_row)[(*n)++] = 1;
+    }
+    if (*n > 0 && tp <= (*tout)[*n - 1] + 1e-9 * dt) continue;
+    (*tout)[*n] = tp, (*is_row)[(*n)++] = 0;
+  }
+  return HB_OK;
+}
+
 int run_transient(run_case *rc, const case_profile *prof, const run_transient_opts *to,
                   fem_transient_stats *st, hb_error *err) {
   double t0 = hb_time_s();
@@ -349,13 +376,11 @@ int run_transient(run_case *rc, const case_profile *prof, const run_transient_op
   if (r == HB_OK) csv_header(x.f, rc->thermal);
   if (r == HB_OK && to->resume) r = resume(&x, tr, err);
   long n_out = 0;
-  if (r == HB_OK) {
-    double dt = rc->tr.history_every_s, t = fem_transient_time(tr);
-    long k0 = (long)floor(t / dt + 1e-9) + 1, k1 = (long)ceil(x.duration_s / dt - 1e-9);
-    tout = hb_calloc((size_t)(k1 - k0 + 2 > 1 ? k1 - k0 + 2 : 1), sizeof *tout, err);
-    if (!tout) r = HB_ERR_MEM;
-    for (long k = k0; r == HB_OK && k <= k1; k++) tout[n_out++] = fmin(k * dt, x.duration_s);
-  }
+  unsigned char *is_row = NULL;
+  if (r == HB_OK)
+    r = run_profile_times(prof, fem_transient_time(tr), rc->tr.history_every_s, x.duration_s,
+                          &tout, &is_row, &n_out, err);
+  x.is_row = is_row;
   if (r == HB_OK && n_out > 0) r = fem_transient_run(tr, tout, (int)n_out, on_output, &x, err);
   if (r == HB_ERR_INTERRUPT) {
     interrupted = 1;
@@ -372,6 +397,6 @@ int run_transient(run_case *rc, const case_profile *prof, const run_transient_op
   fem_transient_destroy(&tr);
   hist_free(&x.h);
   run_speed_table_free(&c.table);
-  free(t_init), free(probe), free(tout);
+  free(t_init), free(probe), free(tout), free(is_row);
   return r;
 }

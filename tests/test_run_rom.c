@@ -1,0 +1,100 @@
+/* The case's reduced-order model (run_rom.c) against the full coupled transient it reduces
+ * (issue 11, "Tests: the ROM against the full FE"), on the coarse mesh of cases/default.ini
+ * over a short profile with every regime where the coefficients move: 5 min standing, a
+ * run-up to 300 km/h in 10 min, 20 min cruising, braking to standstill in 5 min and 10 min
+ * standing (15 C). Both from the same cold start, compared at every minute:
+ * - at the sensor's nodes (r3, r13, the top of the box: what compare and diagnose fit) within
+ *   0.2 K;
+ * - at every one of the 36 observation nodes within 0.8 K (measured 0.63 K, at the rollers at
+ *   the instant the bearing stops; 1.5-1.9 K before the contacts had their load patterns).
+ * The issue's goal, 0.1 K at every node, is not met: the largest errors are the rollers' fast
+ * response (seconds) when the rolling contacts' conductance collapses ~25-fold to the standing
+ * contact's within the last km/h (heat_contact.c), or the friction falls at the start of
+ * braking, sampled at that instant: the basis resolves periods of minutes, not seconds. At
+ * standstill the exterior radiation, linearised on the exterior's mean, adds ~0.25 K
+ * (results/validation/rom.md). The ROM is stored in $HOTBOX_BUILD/fleet-test-cache (first
+ * run: its build, about 2 min; the full transient about 1.5 min). */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "case/case.h"
+#include "core/core.h"
+#include "run/run.h"
+#include "testutil.h"
+
+static const char *PROFILE = "time_s,speed_kmh,ambient_c\n"
+                             "0,0,15\n300,0,15\n900,300,15\n2100,300,15\n2400,0,15\n3000,0,15\n";
+
+/* The largest |ROM - full| of node name in run_rom_profile's summary.json (NAN: not there). */
+static double node_error(const char *path, const char *name) {
+  static char text[1 << 16];
+  FILE *f = fopen(path, "r");
+  size_t n = f ? fread(text, 1, sizeof text - 1, f) : 0;
+  if (f) fclose(f);
+  text[n] = 0;
+  char key[64];
+  snprintf(key, sizeof key, "\"%s\":", name);
+  const char *by = strstr(text, "\"max_abs_error_by_node_k\"");
+  const char *at = by ? strstr(by, key) : NULL;
+  return at ? strtod(at + strlen(key), NULL) : NAN;
+}
+
+int main(void) {
+  char cache_set[4300], prof_path[64], dir_full[64] = "/tmp/hb_romfull_XXXXXX",
+       dir_rom[64] = "/tmp/hb_romred_XXXXXX", hist[128];
+  const char *build = getenv("HOTBOX_BUILD");
+  snprintf(cache_set, sizeof cache_set, "heat.cache_dir=%s/fleet-test-cache",
+           build ? build : "/tmp");
+  const char *sets[4] = {"case.mesh_level=coarse", "run.distance_m=30", "run.run_in_m=10",
+                         cache_set};
+  hb_error err = {0};
+  run_case *rc = NULL;
+  CHECK_OK(run_case_load("../cases/default.ini", 4, sets, &rc, &err), &err);
+  case_profile *prof = NULL;
+  CHECK_OK(case_profile_read(test_write_tmp(prof_path, sizeof prof_path, "romprof", PROFILE),
+                             &prof, &err),
+           &err);
+  if (!mkdtemp(dir_full) || !mkdtemp(dir_rom)) {
+    perror("mkdtemp");
+    return 1;
+  }
+  run_rom *rom = NULL;
+  CHECK_OK(run_rom_get(rc, NULL, NULL, &rom, &err), &err);
+  printf("ROM %s: %d basis vectors, %d terms (%s in %.1f s)\n", run_rom_path(rom),
+         fem_rom_dim(run_rom_model(rom)), fem_rom_num_terms(run_rom_model(rom)),
+         run_rom_from_cache(rom) ? "loaded" : "built", run_rom_time_s(rom));
+
+  double t0 = hb_time_s();
+  fem_transient_stats st;
+  run_transient_opts to = {.dir = dir_full};
+  CHECK_OK(run_transient(rc, prof, &to, &st, &err), &err);
+  printf("full transient: %.1f s\n", hb_time_s() - t0);
+
+  snprintf(hist, sizeof hist, "%s/history.csv", dir_full);
+  double max_err_k = -1;
+  t0 = hb_time_s();
+  CHECK_OK(run_rom_profile(rc, rom, prof, 60, dir_rom, hist, &max_err_k, &err), &err);
+  printf("ROM over the profile: %.2f s\n", hb_time_s() - t0);
+  CHECK(max_err_k >= 0, "the ROM and the full history share no time (max error %g)", max_err_k);
+  CHECK_NEAR(max_err_k, 0, 0.8, "max |ROM - full| at any observation node (K)");
+  char sum_path[128];
+  snprintf(sum_path, sizeof sum_path, "%s/summary.json", dir_rom);
+  static const char *const sensor[2] = {"r3", "r13"};
+  for (int k = 0; k < 2; k++) {
+    char what[80];
+    snprintf(what, sizeof what, "max |ROM - full| at the sensor node %s (K)", sensor[k]);
+    CHECK_NEAR(node_error(sum_path, sensor[k]), 0, 0.2, what);
+  }
+
+  run_rom_destroy(&rom);
+  case_profile_destroy(&prof);
+  run_case_destroy(&rc);
+  unlink(prof_path);
+  char cmd[256];
+  snprintf(cmd, sizeof cmd, "rm -rf %s %s", dir_full, dir_rom);
+  if (system(cmd) != 0) fprintf(stderr, "could not remove %s, %s\n", dir_full, dir_rom);
+  return test_summary();
+}
