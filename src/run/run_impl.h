@@ -167,12 +167,13 @@ struct run_case {
 
 /* Contact conductance totals (W/K) of each row's contacts on a grid of speed x contact
  * temperature, bilinear in between (run_rom.c). */
-#define RUN_CT_NV 41
+#define RUN_CT_NV 61
 #define RUN_CT_NT 61
 typedef struct run_contact_table {
-  double vmax_m_s, t0_k, dt_k; /* speeds v_i = vmax (i / (NV - 1))^2: fine near standstill,
-                                * where a rolling contact's conductance falls steeply to the
-                                * standing one (heat_contact.c) */
+  /* speeds 0, then vmin r^(i-1) up to vmax (r = (vmax / vmin)^(1 / (NV - 2))): a rolling
+   * contact's conductance falls to the standing one logarithmically in the speed, from ~4 km/h
+   * down to the floor of Jaeger's Peclet number at ~0.004 km/h (heat_contact.c) */
+  double vmin_m_s, log_ratio, t0_k, dt_k;
   double g[RUN_CT_NV][RUN_CT_NT][RUN_ROWS][NCONTACT][RUN_GPAT]; /* W/K in each pattern */
 } run_contact_table;
 

@@ -258,7 +258,8 @@ double run_model_contact_temp(const run_case *rc, int r, const double *t) {
  * uniformly on the rotating cone and rib, as the friction power ([heat] distribution). */
 /* Bilinear in the table (pattern k), clamped at its edges. */
 static double table_g(const run_contact_table *t, double v, double tk, int r, int c, int k) {
-  double x = sqrt(fmax(v, 0) / t->vmax_m_s) * (RUN_CT_NV - 1), y = (tk - t->t0_k) / t->dt_k;
+  double x = v < t->vmin_m_s ? fmax(v, 0) / t->vmin_m_s : 1 + log(v / t->vmin_m_s) / t->log_ratio;
+  double y = (tk - t->t0_k) / t->dt_k;
   x = x < 0 ? 0 : (x > RUN_CT_NV - 1 ? RUN_CT_NV - 1 : x);
   y = y < 0 ? 0 : (y > RUN_CT_NT - 1 ? RUN_CT_NT - 1 : y);
   int i = x >= RUN_CT_NV - 1 ? RUN_CT_NV - 2 : (int)x, j = y >= RUN_CT_NT - 1 ? RUN_CT_NT - 2 : (int)y;

@@ -518,12 +518,13 @@ int run_rom_dim_for_probes(const run_rom *rr, const run_case *rc, int n, const c
 
 static int contact_table(run_case *rc, const run_speed_table *tab, run_contact_table *ct,
                          hb_error *err) {
-  ct->vmax_m_s = 400 / 3.6, ct->t0_k = 233.15, ct->dt_k = 5;
+  ct->vmin_m_s = 0.001 / 3.6, ct->t0_k = 233.15, ct->dt_k = 5;
+  ct->log_ratio = log(400 / 3.6 / ct->vmin_m_s) / (RUN_CT_NV - 2);
   run_model_temps t;
   run_steady_result res;
   run_coeffs co;
   for (int i = 0; i < RUN_CT_NV; i++) {
-    double x = (double)i / (RUN_CT_NV - 1), v = ct->vmax_m_s * x * x;
+    double v = i ? ct->vmin_m_s * exp((i - 1) * ct->log_ratio) : 0;
     run_speed_table_apply(rc, tab, v);
     for (int j = 0; j < RUN_CT_NT; j++) {
       double tk = ct->t0_k + j * ct->dt_k, *f = (double *)&t;
