@@ -141,6 +141,29 @@ static void test_contact(void) {
   mesh_destroy(&m), mesh_destroy(&a), mesh_destroy(&b);
 }
 
+/* The outer surface in 4 azimuth sectors x 3 axial bands (heat_map_surface_zones): the zones'
+ * areas add up to the surface's; each zone's weights sum to 1; on T = 310 + 50 z the top and
+ * bottom sectors' means lie symmetrically about 310 (the ring is symmetric in z), the top
+ * above; the area-weighted mean of the zone means is the surface mean. */
+static void zones_check(const heat_map *hm, const mesh *m, int so, const double *t, double area) {
+  enum { NAZ = 4, NAX = 3, NZ = NAZ * NAX };
+  hb_int nn = mesh_num_nodes(m);
+  double *w[NZ], a[NZ], total = 0, mean[NZ], wmean = 0;
+  for (int z = 0; z < NZ; z++) w[z] = calloc((size_t)nn, sizeof **w);
+  CHECK(heat_map_surface_zones(hm, so, NAZ, NAX, w, a) == 0, "zones of the outer surface");
+  for (int z = 0; z < NZ; z++) {
+    double ws = 0, tm = 0;
+    for (hb_int i = 0; i < nn; i++) ws += w[z][i], tm += w[z][i] * t[i];
+    if (a[z] > 0) CHECK_NEAR(ws, 1, 1e-12, "a zone's weights sum to 1");
+    total += a[z], mean[z] = tm, wmean += a[z] * tm;
+  }
+  CHECK_NEAR(total / area, 1, 1e-12, "zones: areas add up to the surface's");
+  CHECK_NEAR(wmean / total, 310, 1e-9, "zones: area-weighted mean of the zone means");
+  CHECK_NEAR(mean[0] - 310, 310 - mean[(NAZ - 1) * NAX], 1e-9, "top and bottom sector symmetric");
+  CHECK(mean[0] > 310, "the top sector is the warm one on 310 + 50 z (%g)", mean[0]);
+  for (int z = 0; z < NZ; z++) free(w[z]);
+}
+
 int main(void) {
   hb_error err = {0};
   double up[3] = {0, 0, 1}, side[3] = {0, 1, 0}, down[3] = {0, 0, -1};
@@ -192,6 +215,7 @@ int main(void) {
   double area;
   CHECK_NEAR(heat_map_surface_mean(hm, so, t, &area), 310, 1e-12, "mean of 310 + 50 z");
   CHECK_NEAR(heat_map_surface_mean_radius(hm, so), 0.1, 1e-12, "mean radius of outer");
+  zones_check(hm, m, so, t, area);
   free(q), free(t);
   heat_map_destroy(&hm);
   fem_problem_destroy(&p);

@@ -5,15 +5,15 @@
  * standing (15 C). Both from the same cold start, compared at every minute:
  * - at the sensor's nodes (r3, r13, the top of the box: what compare and diagnose fit) within
  *   0.2 K;
- * - at every one of the 36 observation nodes within 0.8 K (measured 0.63 K, at the rollers at
+ * - at every one of the 36 observation nodes within 0.8 K (measured 0.61 K, at the rollers at
  *   the instant the bearing stops; 1.5-1.9 K before the contacts had their load patterns).
- * The issue's goal, 0.1 K at every node, is not met: the largest errors are the rollers' fast
- * response (seconds) when the rolling contacts' conductance collapses ~25-fold to the standing
- * contact's within the last km/h (heat_contact.c), or the friction falls at the start of
- * braking, sampled at that instant: the basis resolves periods of minutes, not seconds. At
- * standstill the exterior radiation, linearised on the exterior's mean, adds ~0.25 K
- * (results/validation/rom.md). The ROM is stored in $HOTBOX_BUILD/fleet-test-cache (first
- * run: its build, about 2 min; the full transient about 1.5 min). */
+ * The issue's goal, 0.1 K at every node, is not met. The largest error is the rollers' fast
+ * response (seconds) when the rolling contacts' conductance collapses ~25-fold to the
+ * standing contact's within the last km/h (heat_contact.c), sampled at that instant; a
+ * larger, faster basis did not change it. At standstill the box exterior and the sensor run
+ * ~0.2 K warm, from the radiation's distribution over the exterior (results/validation/rom.md
+ * section 2a). The ROM is stored in $HOTBOX_BUILD/fleet-test-cache (first run: its build,
+ * about 3 min; the full transient about 1.5 min). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>

@@ -503,6 +503,14 @@ double heat_map_surface_mean_half(const heat_map *hm, int surface, const double 
  * (half) surface has no area. */
 int heat_map_surface_weights(const heat_map *hm, int surface, int half, double scale, double *w);
 double heat_map_surface_mean_radius(const heat_map *hm, int surface);
+/* Zones of a surface, for a piecewise treatment of a nonlinear film (the reduced model's
+ * radiation): n_az sectors of |azimuth| from the top (0..pi) times n_ax equal bands of x over
+ * the range of the faces' centroids; a face's zone z = sector * n_ax + band, by its centroid.
+ * area_m2[z] gets each zone's area (0: no face); with w (n_az n_ax vectors of one entry per
+ * mesh node, zeroed by the caller) also each zone's mean weights, as heat_map_surface_weights.
+ * -1 when the surface has no face. */
+int heat_map_surface_zones(const heat_map *hm, int surface, int n_az, int n_ax, double **w,
+                           double *area_m2);
 /* Flux of every mapped load at each cell's face centres, averaged per cell over its mapped
  * faces (W/m^2; 0 for cells without one): for the VTU. flux_w_m2: num_cells values. */
 int heat_map_cell_flux(const heat_map *hm, double *flux_w_m2, hb_error *err);

@@ -295,6 +295,36 @@ int heat_map_surface_weights(const heat_map *hm, int surface, int half, double s
   return 0;
 }
 
+int heat_map_surface_zones(const heat_map *hm, int surface, int n_az, int n_ax, double **w,
+                           double *area_m2) {
+  hb_int n, node[4];
+  const hb_int *cells;
+  const int *faces;
+  double p[4][3], xc[3], x0 = INFINITY, x1 = -INFINITY;
+  int nz = n_az * n_ax;
+  mesh_surface_faces(hm->m, surface, &n, &cells, &faces);
+  for (hb_int i = 0; i < n; i++) {
+    face_geom(hm->m, cells, faces, i, p, node);
+    face_centre(p, xc);
+    x0 = fmin(x0, xc[0]), x1 = fmax(x1, xc[0]);
+  }
+  for (int z = 0; z < nz; z++) area_m2[z] = 0;
+  if (n == 0) return -1;
+  for (int pass = 0; pass < (w ? 2 : 1); pass++)
+    for (hb_int i = 0; i < n; i++) {
+      double a = face_geom(hm->m, cells, faces, i, p, node);
+      face_centre(p, xc);
+      double psi = heat_map_azimuth(xc); /* 0..2 pi from the top: folded to 0..pi */
+      int ia = (int)((psi > HB_PI ? 2 * HB_PI - psi : psi) / HB_PI * n_az);
+      int ix = x1 > x0 ? (int)((xc[0] - x0) / (x1 - x0) * n_ax) : 0;
+      int z = (ia < n_az ? ia : n_az - 1) * n_ax + (ix < n_ax ? ix : n_ax - 1);
+      if (pass == 0) area_m2[z] += a;
+      else
+        for (int k = 0; k < 4; k++) w[z][node[k]] += 0.25 * a / area_m2[z];
+    }
+  return 0;
+}
+
 double heat_map_surface_mean_radius(const heat_map *hm, int surface) {
   return surface_average(hm, surface, NULL, -1, NULL);
 }

@@ -190,14 +190,16 @@ int run_freeze_problem(run_case *rc, const double *temp_k, int bond_gaps, fem_pr
 
 /* ---- reduced-order model of the case (run_rom.c) ---------------------------------------
  * The case's coupled transient as fem_rom (fem.h) over the FE matrices of the case at its
- * reference steady field (the case's speed and ambient): terms (coefficients) the exterior
- * film plus linearised radiation, the exposed axle, the cut, the bore, the cavity films by
- * role, the interior films by surface, each contact pair per W/K in three azimuth patterns
- * of the roller loads (run_contact_patterns); inputs the friction power by row and face (the
- * outer raceway in three azimuth patterns), the four films' sinks, and RUN_ROM_NEXTRA extra
- * heat inputs; outputs the case's observation nodes and the temperatures the heat model reads
- * (run_model_temps). At every right-hand side the coefficients come from run_model_coeffs at
- * that time's speed and ambient and the model's own outputs. Stored as <[heat] cache_dir>/rom_<key>.bin, key = FNV-1a of the case file, the
+ * reference steady field (the case's speed and ambient). Terms (coefficients): the exterior
+ * film plus radiation (one film radiating the total of 12 zones of the exterior, each at its
+ * mean), the exposed axle, the cut, the bore, the cavity films by role, the interior films by
+ * surface, each contact pair per W/K in three azimuth patterns of the roller loads
+ * (run_contact_patterns). Inputs: the friction power by row and face (the outer raceway in
+ * three azimuth patterns), the four films' sinks, and RUN_ROM_NEXTRA extra heat inputs.
+ * Outputs: the case's observation nodes, the temperatures the heat model reads
+ * (run_model_temps) and the radiation zones' means. At every right-hand side the
+ * coefficients come from run_model_coeffs at that time's speed and ambient and the model's
+ * own outputs. Stored as <[heat] cache_dir>/rom_<key>.bin, key = FNV-1a of the case file, the
  * overrides, the vehicle and heat parameter files, the mesh and the options. */
 enum { RUN_ROM_EXTRA_EXTERIOR = 0, /* W spread uniformly on axlebox_exterior */
        RUN_ROM_EXTRA_UPPER = 1,    /* W on its upper half (z > 0: sunshine) */

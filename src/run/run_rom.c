@@ -11,7 +11,7 @@
 
 #include "run/run_impl.h"
 
-#define ROM_VERSION 4
+#define ROM_VERSION 5
 
 /* Terms (coefficients theta): the films to fixed sinks, the cavity films by role, the
  * interior films by surface, the contact pairs by row, contact and load pattern (a contact
@@ -24,7 +24,11 @@ enum { T_EXT, T_AXLE, T_CUT, T_BORE, T_ROLE0, T_INT0 = T_ROLE0 + NROLE };
  * uniform, then q^e and q at the reference loads per row. */
 enum { U_FLUX0 = 0, U_RACEPAT0 = U_FLUX0 + RUN_ROWS * NSINK, U_SINK0 = U_RACEPAT0 + 2 * RUN_ROWS,
        U_EXTRA0 = U_SINK0 + 4, U_N = U_EXTRA0 + RUN_ROM_NEXTRA };
-/* Outputs after the probes: run_model_temps in this order. */
+/* Outputs after the probes: run_model_temps in this order, then the exterior's radiation
+ * zones (RAD_AZ sectors of azimuth x RAD_AX axial bands, heat_map_surface_zones). */
+#define RAD_AZ 4
+#define RAD_AX 3
+#define NRADZ (RAD_AZ * RAD_AX)
 enum { Z_CONTACT, Z_RACE = Z_CONTACT + RUN_ROWS, Z_BMEAN = Z_RACE + RUN_ROWS,
        Z_INCAV = Z_BMEAN + RUN_ROWS, Z_OUTCAV = Z_INCAV + RUN_ROWS, Z_CAV, Z_INT, Z_EXT, Z_AXLE,
        Z_CUT, Z_INTSURF0 };
@@ -32,6 +36,7 @@ enum { Z_CONTACT, Z_RACE = Z_CONTACT + RUN_ROWS, Z_BMEAN = Z_RACE + RUN_ROWS,
 struct run_rom {
   fem_rom *rom;
   int nprobe, n_int, nk, nz;
+  double zone_area_m2[NRADZ]; /* of the exterior's radiation zones */
   int from_cache;
   double t_build_s;
   char path[4200];
@@ -70,13 +75,28 @@ static void temps_from_outputs(const run_rom *rr, const double *z, run_model_tem
   for (int i = 0; i < rr->n_int; i++) t->int_surf_k[i] = q[Z_INTSURF0 + i];
 }
 
-/* theta and u from the coupled model's coefficients (radiation as a film at the exterior's
- * mean temperature: h_r = eps sigma (T^2 + T_a^2)(T + T_a), exact for a uniform exterior). */
-static void theta_u(const run_case *rc, const run_rom *rr, const run_coeffs *co, double ta,
-                    double t_ext, double friction_mult, const double *extra, double seal_w,
-                    double *th, double *u) {
-  double h_rad = rc->heat.emissivity_exterior > 0
-                     ? heat_radiation_h(rc->heat.emissivity_exterior, t_ext, ta) : 0;
+/* The exterior's radiation as one film h (T - T_a) that radiates the zones' total:
+ * h = sum A_z h_z (T_z - T_a) / sum A_z (T_z - T_a), h_z = eps sigma (T_z^2 + T_a^2)(T_z + T_a)
+ * at each zone's mean T_z (z: its outputs). Linearised on the exterior's mean alone, a
+ * non-uniform exterior radiated too little (T^4 is convex: 0.2 K warm at standstill,
+ * results/validation/rom.md). Where the zones straddle T_a, the area-and-|dT|-weighted mean of
+ * the h_z (the film stays positive); at a uniform T_a, h_r there. */
+static double radiation_h(const run_case *rc, const run_rom *rr, const double *zt, double t_ext,
+                          double ta) {
+  double eps = rc->heat.emissivity_exterior, num = 0, den = 0, num_abs = 0, den_abs = 0;
+  if (!(eps > 0)) return 0;
+  for (int z = 0; z < NRADZ; z++) {
+    double a = rr->zone_area_m2[z], d = zt[z] - ta, h = heat_radiation_h(eps, zt[z], ta);
+    num += a * h * d, den += a * d, num_abs += a * h * fabs(d), den_abs += a * fabs(d);
+  }
+  if (!(den_abs > 1e-9)) return heat_radiation_h(eps, t_ext, ta);
+  return fabs(den) >= 0.5 * den_abs ? num / den : num_abs / den_abs;
+}
+
+/* theta and u from the coupled model's coefficients (radiation: radiation_h). */
+static void theta_u(const run_rom *rr, const run_coeffs *co, double ta, double h_rad,
+                    double friction_mult, const double *extra, double seal_w, double *th,
+                    double *u) {
   th[T_EXT] = co->h_ext + h_rad, th[T_AXLE] = co->h_axle, th[T_CUT] = co->h_cut;
   th[T_BORE] = co->h_bore;
   for (int k = 0; k < NROLE; k++) th[T_ROLE0 + k] = co->h_role[k];
@@ -118,7 +138,8 @@ static int coeffs_at(run_case *rc, const run_rom *rr, const run_speed_table *tab
   HB_CALL(run_model_coeffs(rc, v, ta, &t, &res, &co, err));
   /* extra bearing heat spread as the friction power: its share raises the factor */
   if (bearing_w != 0 && res.power_w > 1e-9) friction_mult += bearing_w / res.power_w;
-  theta_u(rc, rr, &co, ta, t.ext_k, friction_mult, extra, seal_w, th, u);
+  double h_rad = radiation_h(rc, rr, z + rr->nprobe + Z_INTSURF0 + rr->n_int, t.ext_k, ta);
+  theta_u(rr, &co, ta, h_rad, friction_mult, extra, seal_w, th, u);
   if (power_w) *power_w = friction_mult * res.power_w;
   return HB_OK;
 }
@@ -321,6 +342,8 @@ static int output_vectors(run_case *rc, ops *o, hb_error *err) {
   }
   for (int i = 0; i < md->n_int; i++)
     heat_map_surface_weights(md->map, md->int_surface[i], -1, 1, q[Z_INTSURF0 + i]);
+  double area[NRADZ];
+  heat_map_surface_zones(md->map, md->surf_ext, RAD_AZ, RAD_AX, q + Z_INTSURF0 + md->n_int, area);
   free(unit);
   return HB_OK;
 }
@@ -428,7 +451,10 @@ int run_rom_get(run_case *rc, const run_opts *o, const run_rom_opts *ro_in, run_
   rr->nprobe = case_num_probes(rc->thermal);
   rr->n_int = rc->model.n_int;
   rr->nk = num_terms(rr->n_int);
-  rr->nz = rr->nprobe + Z_INTSURF0 + rr->n_int;
+  rr->nz = rr->nprobe + Z_INTSURF0 + rr->n_int + NRADZ;
+  if (heat_map_surface_zones(rc->model.map, rc->model.surf_ext, RAD_AZ, RAD_AX, NULL,
+                             rr->zone_area_m2) < 0)
+    memset(rr->zone_area_m2, 0, sizeof rr->zone_area_m2);
   uint64_t key = rom_key(rc, &ro);
   int r = HB_OK;
   if (rc->heat.cache_dir[0]) {
