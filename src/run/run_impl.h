@@ -179,9 +179,10 @@ typedef struct run_contact_table {
 
 /* run_transient.c: the times after t to stop an integration at: every row k dt (and dur) and
  * every point of the profile, where speed or ambient changes slope; is_row[k] marks the rows.
- * A step across such a kink smooths it: at a stop the rolling contacts' conductance falls
- * ~25-fold within the last km/h, and the full transient stepping over it had the rollers
- * 1.3 K off 30 s later, at any rtol (results/validation/rom.md §2a). The caller frees both. */
+ * The reduced model's series needs the points (sampled at the rows only, a stop between two
+ * rows moved to the next: 1.3 K at the rollers); IDA steps over them well (0.03 K, up to 0.15 K
+ * at a stop's sample) but restarts there exactly. results/validation/rom.md §2a. The caller
+ * frees both. */
 int run_profile_times(const case_profile *prof, double t, double dt, double dur, double **tout,
                       unsigned char **is_row, long *n, hb_error *err);
 
