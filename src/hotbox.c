@@ -1238,7 +1238,7 @@ static int cmd_rom(const cli *a) {
   const char *out = a->out ? a->out : dir;
   double worst = 0;
   double t0 = hb_time_s();
-    if (run_rom_profile(rc, rom, prof, 60, out, a->compare, &worst, &err) < 0) goto done;
+    if (run_rom_profile(rc, rom, prof, 60, out, a->compare, &worst, NULL, &err) < 0) goto done;
   fem_rom_info in;
   fem_rom_get_info(run_rom_model(rom), &in);
   if (!a->quiet) {

@@ -28,20 +28,6 @@
 static const char *PROFILE = "time_s,speed_kmh,ambient_c\n"
                              "0,0,15\n300,0,15\n900,300,15\n2100,300,15\n2400,0,15\n3000,0,15\n";
 
-/* The largest |ROM - full| of node name in run_rom_profile's summary.json (NAN: not there). */
-static double node_error(const char *path, const char *name) {
-  static char text[1 << 16];
-  FILE *f = fopen(path, "r");
-  size_t n = f ? fread(text, 1, sizeof text - 1, f) : 0;
-  if (f) fclose(f);
-  text[n] = 0;
-  char key[64];
-  snprintf(key, sizeof key, "\"%s\":", name);
-  const char *by = strstr(text, "\"max_abs_error_by_node_k\"");
-  const char *at = by ? strstr(by, key) : NULL;
-  return at ? strtod(at + strlen(key), NULL) : NAN;
-}
-
 int main(void) {
   char cache_set[4300], prof_path[64], dir_full[64] = "/tmp/hb_romfull_XXXXXX",
        dir_rom[64] = "/tmp/hb_romred_XXXXXX", hist[128];
@@ -74,19 +60,23 @@ int main(void) {
   printf("full transient: %.1f s\n", hb_time_s() - t0);
 
   snprintf(hist, sizeof hist, "%s/history.csv", dir_full);
-  double max_err_k = -1;
+  double max_err_k = -1, probe_err_k[64];
+  int np = run_rom_num_probes(rom);
+  CHECK(np <= 64, "%d observation nodes, the test holds 64", np);
   t0 = hb_time_s();
-  CHECK_OK(run_rom_profile(rc, rom, prof, 60, dir_rom, hist, &max_err_k, &err), &err);
+  CHECK_OK(run_rom_profile(rc, rom, prof, 60, dir_rom, hist, &max_err_k, probe_err_k, &err), &err);
   printf("ROM over the profile: %.2f s\n", hb_time_s() - t0);
   CHECK(max_err_k >= 0, "the ROM and the full history share no time (max error %g)", max_err_k);
   CHECK_NEAR(max_err_k, 0, 0.8, "max |ROM - full| at any observation node (K)");
-  char sum_path[128];
-  snprintf(sum_path, sizeof sum_path, "%s/summary.json", dir_rom);
   static const char *const sensor[2] = {"r3", "r13"};
+  const case_def *cd = run_case_thermal(rc);
   for (int k = 0; k < 2; k++) {
+    double e = NAN;
+    for (int i = 0; i < np; i++)
+      if (!strcmp(case_probes(cd)[i].name, sensor[k])) e = probe_err_k[i];
     char what[80];
     snprintf(what, sizeof what, "max |ROM - full| at the sensor node %s (K)", sensor[k]);
-    CHECK_NEAR(node_error(sum_path, sensor[k]), 0, 0.2, what);
+    CHECK_NEAR(e, 0, 0.2, what);
   }
 
   run_rom_destroy(&rom);

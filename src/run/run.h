@@ -266,8 +266,10 @@ int run_rom_simulate(run_case *rc, const run_rom *rom, const run_rom_series *s, 
  * speed_kmh, ambient_c, every observation node in °C, power_w) and dir/summary.json (the
  * basis, its error estimate against its size, the timings); with full_history (a transient's
  * history.csv, may be NULL) the largest |ROM - full| per node over their common times, in
- * summary.json and *max_err_k (may be NULL). */
+ * summary.json, per node in probe_err_k (run_rom_num_probes entries, in the case's order) and
+ * over all nodes in *max_err_k (either may be NULL). */
 int run_rom_profile(run_case *rc, const run_rom *rom, const case_profile *prof, double step_s,
-                    const char *dir, const char *full_history, double *max_err_k, hb_error *err);
+                    const char *dir, const char *full_history, double *max_err_k,
+                    double *probe_err_k, hb_error *err);
 
 #endif

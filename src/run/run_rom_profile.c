@@ -152,7 +152,8 @@ static int write_summary(const char *dir, const run_rom *rom, const fem_rom_sim_
 }
 
 int run_rom_profile(run_case *rc, const run_rom *rom, const case_profile *prof, double step_s,
-                    const char *dir, const char *full_history, double *max_err_k, hb_error *err) {
+                    const char *dir, const char *full_history, double *max_err_k,
+                    double *probe_err_k, hb_error *err) {
   double dur = case_profile_duration_s(prof), *t = NULL;
   unsigned char *is_row = NULL;
   long n = 0;
@@ -192,6 +193,7 @@ int run_rom_profile(run_case *rc, const run_rom *rom, const case_profile *prof, 
     *max_err_k = 0;
     for (int i = 0; i < np; i++) *max_err_k = fmax(*max_err_k, me[i]);
   }
+  if (r == HB_OK && probe_err_k) memcpy(probe_err_k, me, (size_t)np * sizeof *me);
   free(t), free(is_row), free(v), free(ta), free(pw), free(pk), free(me), free(at);
   return r;
 }
