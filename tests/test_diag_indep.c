@@ -19,7 +19,8 @@
  * Planted: (1) a wheel flat on T01:3, 200 W per bearing at 300 km/h growing linearly with
  * speed (not the dynamics' shape hotbox uses) from day 2; (2) grease degradation of M01:2:1,
  * friction + 2 %/day from day 2 (not concealed: these test
- * naming on a foreign model, the concealed ones are results/validation/diagnose.md's). */
+ * naming on a foreign model, the concealed ones are results/validation/diagnose.md's). The
+ * second diagnosis is repeated for its first step on one thread: the same outcome, bit for bit. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -145,7 +146,32 @@ static void write_recording(const char *path, const plant *pl, unsigned long see
   fleet_rec_destroy(&r);
 }
 
-static void diagnose(const char *path, const char *id, const char *target) {
+/* The first step again on one thread (diagnose ranks and fits on two by default): the same
+ * candidates tried in the same order with bit-identical outcomes, the same first effect. */
+static void same_on_one_thread_check(fleet_train *t, const fleet_calib *cal, const diag_diagnosis *d2) {
+  hb_error err = {0};
+  diag_fit_opts o;
+  diag_fit_opts_default(&o);
+  o.threads = 1, o.max_steps = 1;
+  diag_diagnosis *d1 = NULL;
+  CHECK_OK(diag_diagnose(t, cal, &o, &d1, &err), &err);
+  if (!d1) return;
+  int n1 = diag_diagnosis_num_tried(d1), differ = 0, n2 = 0;
+  for (int i = 0; i < diag_diagnosis_num_tried(d2); i++) n2 += diag_diagnosis_tried(d2, i)->step == 0;
+  for (int i = 0; i < n1 && i < n2; i++) {
+    const diag_candidate *a = diag_diagnosis_tried(d1, i), *b = diag_diagnosis_tried(d2, i);
+    differ += a->effect.mech != b->effect.mech || strcmp(a->target, b->target) ||
+              a->score != b->score || a->accepted != b->accepted ||
+              (a->fitted && (a->effect.value[0] != b->effect.value[0] || a->delta_bic != b->delta_bic));
+  }
+  CHECK(n1 == n2 && differ == 0, "one thread and two: %d and %d candidates in step 1, %d differ",
+        n1, n2, differ);
+  CHECK(diag_diagnosis_num_effects(d1) == (diag_diagnosis_num_effects(d2) > 0),
+        "one thread and two accept the same first effect");
+  diag_diagnosis_destroy(&d1);
+}
+
+static void diagnose(const char *path, const char *id, const char *target, int same_on_one_thread) {
   hb_error err = {0};
   fleet_rec *rec = NULL;
   fleet_train *t = NULL;
@@ -174,6 +200,7 @@ static void diagnose(const char *path, const char *id, const char *target) {
            c->effect.mech->param[0].key, c->effect.value[0], c->se[0], c->effect.mech->param[0].unit,
            !strcmp(id, "wheel_flat") ? "200 W, linear in speed" : "2 %/day", ne, hb_time_s() - t0);
   }
+  if (same_on_one_thread) same_on_one_thread_check(t, cal, d);
   fflush(stdout);
   diag_diagnosis_destroy(&d);
   fleet_calib_destroy(&cal);
@@ -190,10 +217,10 @@ int main(void) {
   const char *only = getenv("HOTBOX_INDEP_WRITE_ONLY"); /* a directory: write there, stop */
   if (only) snprintf(path, sizeof path, "%s/flat.csv", only);
   write_recording(path, &(plant){.flat_axle = "T01:3"}, 11);
-  if (!only) diagnose(path, "wheel_flat", "T01:3");
+  if (!only) diagnose(path, "wheel_flat", "T01:3", 0);
   snprintf(path, sizeof path, "%s/lube.csv", only ? only : dir);
   write_recording(path, &(plant){.lube = "M01:2:1"}, 12);
-  if (!only) diagnose(path, "lubricant_degradation", "M01:2:1");
+  if (!only) diagnose(path, "lubricant_degradation", "M01:2:1", 1);
   char cmd[512];
   snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
   if (system(cmd)) fprintf(stderr, "could not remove %s\n", dir);

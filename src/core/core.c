@@ -45,6 +45,18 @@ void *hb_calloc(size_t n, size_t size, hb_error *err) {
   return p;
 }
 
+int hb_num_cpus(void) {
+  long n = sysconf(_SC_NPROCESSORS_ONLN);
+  return n > 1 ? (int)n : 1;
+}
+
+char *hb_strdup(const char *s, hb_error *err) {
+  size_t n = strlen(s) + 1;
+  char *p = hb_calloc(n, 1, err);
+  if (p) memcpy(p, s, n);
+  return p;
+}
+
 void *hb_realloc(void *p, size_t n, size_t size, hb_error *err) {
   if (n == 0) n = 1;
   if (size && n > (size_t)-1 / size) {

@@ -52,6 +52,10 @@ int hb_error_prefix(hb_error *err, const char *fmt, ...) __attribute__((format(p
 
 /* calloc that reports failure through err; n*size overflow is checked. */
 void *hb_calloc(size_t n, size_t size, hb_error *err);
+/* Processors online (sysconf), at least 1. */
+int hb_num_cpus(void);
+/* A copy of the string s (free with free), NULL with HB_ERR_MEM in err on failure. */
+char *hb_strdup(const char *s, hb_error *err);
 /* realloc to n*size bytes; on failure the old block stays valid and NULL is returned. */
 void *hb_realloc(void *p, size_t n, size_t size, hb_error *err);
 /* Grows the array *p (elements of size bytes, capacity *cap) to hold at least need elements,

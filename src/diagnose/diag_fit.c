@@ -45,6 +45,7 @@
  * standard errors come from the Jacobian with rows weighted by sqrt((1 - phi) / (1 + phi)) /
  * sigma (the same effective count). */
 #include <math.h>
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -53,6 +54,7 @@
 #include <gsl/gsl_multifit_nlinear.h>
 
 #include "diagnose/diagnose.h"
+#include "fem/fem.h"
 
 #define DAY_S 86400.0
 #define NTY 2
@@ -104,12 +106,16 @@ struct diag_diagnosis {
   diag_candidate eff[DIAG_MAX_EFFECTS];
   int neff;
   double *base[NTY], *sens[NTY]; /* type sensor at the calibration; d / d friction_mult */
-  fleet_perturb_buf buf;
-  double *work[NTY];
+  fleet_perturb_buf buf[FLEET_MAX_WORKERS]; /* a perturbation's series, per worker */
+  int nworker;                              /* threads ranking and fitting candidates */
+  pthread_mutex_t lock;                     /* the response cache and the counters */
+  int locked;                               /* lock initialised */
   long sims;
   double sim_s;
   double cm_rms_k[NTY]; /* RMS of the type's common-mode residual over the training part */
   int peer_ref[NTY];    /* 1: the type's sensors are referenced to their peers */
+  int *changed;         /* per sensor: the last step whose accepted effect changed its
+                           simulation (-1: none) */
   const diag_fit_opts *o;
 };
 
@@ -131,14 +137,59 @@ static int first_of_type(const diag_diagnosis *d, const diag_effect *e, fleet_ca
   return -1;
 }
 
+/* The cached response of (e, type ty, n) into r: 1 when there was one. Under d->lock. */
+static int cache_get(diag_diagnosis *d, const diag_effect *e, int ty, long n, double *r) {
+  pthread_mutex_lock(&d->lock);
+  rcache *hit = NULL;
+  for (int k = 0; k < RCACHE && !hit; k++) {
+    rcache *c = &d->rc[k];
+    if (c->r && c->m == e->mech && c->ty == ty && c->n == n && c->onset_s == e->onset_s &&
+        !memcmp(c->v, e->value, sizeof c->v))
+      hit = c;
+  }
+  if (hit) {
+    memcpy(r, hit->r, (size_t)n * sizeof(double));
+    hit->used = ++d->rc_tick;
+  }
+  pthread_mutex_unlock(&d->lock);
+  return hit != NULL;
+}
+
+/* r, the response of (e, ty, n) simulated in seconds s, into the least recently used entry. */
+static int cache_put(diag_diagnosis *d, const diag_effect *e, int ty, long n, const double *r,
+                     double s, hb_error *err) {
+  pthread_mutex_lock(&d->lock);
+  rcache *old = &d->rc[0];
+  for (int k = 1; k < RCACHE; k++)
+    if (d->rc[k].used < old->used) old = &d->rc[k];
+  if (old->n != n) {
+    free(old->r);
+    old->r = NULL;
+  }
+  int rc = HB_OK;
+  if (!old->r && !(old->r = hb_calloc((size_t)n, sizeof(double), err))) rc = HB_ERR_MEM;
+  if (rc == HB_OK) {
+    memcpy(old->r, r, (size_t)n * sizeof(double));
+    old->m = e->mech, old->ty = ty, old->n = n, old->onset_s = e->onset_s;
+    old->used = ++d->rc_tick;
+    memcpy(old->v, e->value, sizeof old->v);
+  } else
+    old->n = 0;
+  d->sims++;
+  d->sim_s += s;
+  pthread_mutex_unlock(&d->lock);
+  return rc;
+}
+
 /* resp[ty] over samples 0..n-1: the type's sensor with effect e minus without, for the types
- * with a sensor in e (the others untouched). */
-static int response(diag_diagnosis *d, const diag_effect *e, long n, double *const resp[NTY],
-                    hb_error *err) {
-  double t0 = hb_time_s();
+ * with a sensor in e (the others untouched), simulated on worker w. */
+static int response(diag_diagnosis *d, int w, const diag_effect *e, long n,
+                    double *const resp[NTY], hb_error *err) {
   for (int ty = 0; ty < NTY; ty++) {
     int s = first_of_type(d, e, (fleet_car_type)ty);
     if (s < 0 || !resp[ty]) continue;
+    if (cache_get(d, e, ty, n, resp[ty])) continue;
+    double t0 = hb_time_s();
     const fleet_sensor *se = fleet_rec_sensor(d->rec, s);
     run_case *rc = fleet_train_case(d->t, se->type);
     fleet_perturb_in in = {.sensor = se,
@@ -147,35 +198,12 @@ static int response(diag_diagnosis *d, const diag_effect *e, long n, double *con
                            .speed_m_s = fleet_train_speed_m_s(d->t),
                            .axle_mass_kg = run_case_axle_mass_kg(rc),
                            .wheel_radius_m = run_case_wheel_radius_m(rc)};
-    rcache *hit = NULL, *old = &d->rc[0];
-    for (int k = 0; k < RCACHE && !hit; k++) {
-      rcache *c = &d->rc[k];
-      if (c->r && c->m == e->mech && c->ty == ty && c->n == n && c->onset_s == e->onset_s &&
-          !memcmp(c->v, e->value, sizeof c->v))
-        hit = c;
-      if (c->used < old->used) old = c;
-    }
-    d->rc_tick++;
-    if (hit) {
-      memcpy(resp[ty], hit->r, (size_t)n * sizeof(double));
-      hit->used = d->rc_tick;
-      continue;
-    }
     fleet_perturb p;
-    HB_CALL(diag_effects_perturb(e, 1, &in, &d->buf, &p, err));
-    HB_CALL(fleet_train_simulate_type_perturbed(d->t, se->type, 1, &p, n, resp[ty], err));
+    HB_CALL(diag_effects_perturb(e, 1, &in, &d->buf[w], &p, err));
+    HB_CALL(fleet_train_simulate_type_on(d->t, w, se->type, 1, &p, n, resp[ty], err));
     for (long i = 0; i < n; i++) resp[ty][i] -= d->base[ty][i];
-    d->sims++;
-    if (old->n != n) {
-      free(old->r);
-      old->r = NULL;
-    }
-    if (!old->r && !(old->r = hb_calloc((size_t)n, sizeof(double), err))) return HB_ERR_MEM;
-    memcpy(old->r, resp[ty], (size_t)n * sizeof(double));
-    old->m = e->mech, old->ty = ty, old->n = n, old->onset_s = e->onset_s, old->used = d->rc_tick;
-    memcpy(old->v, e->value, sizeof old->v);
+    HB_CALL(cache_put(d, e, ty, n, resp[ty], hb_time_s() - t0, err));
   }
-  d->sim_s += hb_time_s() - t0;
   return HB_OK;
 }
 
@@ -192,6 +220,7 @@ typedef struct slot {
 
 typedef struct fitc {
   diag_diagnosis *d;
+  int wk; /* the worker simulating for this fit */
   diag_effect e; /* the template: mechanism, target */
   mech_kind kind;
   int nA, A[DIAG_MISMATCH_MAX_SENSORS]; /* affected sensors */
@@ -244,7 +273,7 @@ static int response_at(fitc *c, const diag_effect *e, slot **out) {
   diag_effect er = *e;
   if (c->kind == KIND_LIN) er.value[0] = c->amp_ref;
   s->valid = 0;
-  if (c->kind != KIND_LAG) HB_CALL(response(c->d, &er, c->nt, s->R, c->err));
+  if (c->kind != KIND_LAG) HB_CALL(response(c->d, c->wk, &er, c->nt, s->R, c->err));
   memcpy(s->key, key, sizeof key);
   s->valid = 1, s->used = c->tick;
   *out = s;
@@ -359,10 +388,11 @@ static void fitc_free(fitc *c) {
   memset(c, 0, sizeof *c);
 }
 
-/* The candidate e (values and onset its start) on the diagnosis's current model. */
-static int fitc_init(fitc *c, diag_diagnosis *d, const diag_effect *e, hb_error *err) {
+/* The candidate e (values and onset its start) on the diagnosis's current model, simulated on
+ * worker w. */
+static int fitc_init(fitc *c, diag_diagnosis *d, int w, const diag_effect *e, hb_error *err) {
   memset(c, 0, sizeof *c);
-  c->d = d, c->e = *e, c->err = err;
+  c->d = d, c->wk = w, c->e = *e, c->err = err;
   c->kind = kind_of(e->mech);
   c->nm = e->mech->n_param, c->has_onset = e->mech->onset;
   c->nt = d->n_train;
@@ -616,7 +646,7 @@ static int predict_full(fitc *c, const double *x, double *full, hb_error *err) {
   if (c->kind != KIND_LAG) {
     for (int ty = 0; ty < NTY && rc == HB_OK; ty++)
       if (c->sl[0].R[ty] && !(R[ty] = hb_calloc((size_t)d->n, sizeof(double), err))) rc = HB_ERR_MEM;
-    if (rc == HB_OK) rc = response(d, &e, d->n, R, err);
+    if (rc == HB_OK) rc = response(d, c->wk, &e, d->n, R, err);
   }
   for (int q = 0; rc == HB_OK && q < c->nA; q++) {
     int s = c->A[q], ty = fleet_rec_sensor(d->rec, s)->type;
@@ -846,7 +876,9 @@ static void log_candidate(const diag_diagnosis *d, const diag_candidate *c) {
     fprintf(d->o->log, ", ΔBIC %+.1f, held-out RMSE %.3f -> %.3f K", c->delta_bic,
             c->rmse_held_before_k, c->rmse_held_after_k);
   }
-  fprintf(d->o->log, ": %s\n", c->accepted ? "ACCEPTED" : c->failed);
+  fprintf(d->o->log, ": %s", c->accepted ? "ACCEPTED" : c->failed);
+  if (c->same_as_step >= 0) fprintf(d->o->log, " (the fit of step %d)", c->same_as_step + 1);
+  fputc('\n', d->o->log);
 }
 
 static int by_score(const void *a, const void *b) {
@@ -870,7 +902,8 @@ static int fresh(const diag_diagnosis *d, int step, const diag_candidate *cand, 
 }
 
 static diag_candidate new_candidate(const diag_mech *me, int step, int mi) {
-  diag_candidate c = {.step = step, .mismatch = mi, .onset_se_s = NAN, .flat_mm = NAN};
+  diag_candidate c = {
+      .step = step, .mismatch = mi, .onset_se_s = NAN, .flat_mm = NAN, .same_as_step = -1};
   c.effect.mech = me;
   for (int j = 0; j < me->n_param; j++) c.effect.value[j] = me->param[j].def;
   return c;
@@ -919,63 +952,192 @@ static int candidates_scan(const diag_diagnosis *d, int step, diag_candidate *ca
   return nc;
 }
 
+/* ---- candidates on the workers ----------------------------------------------------------
+ * Ranking and fitting candidates are independent of each other: d->nworker threads take
+ * them in turn, each simulating on its own worker of the train (fleet_train_add_worker). The
+ * responses are deterministic, so the outcome does not depend on which thread took which. */
+
+typedef struct pool {
+  diag_diagnosis *d;
+  diag_candidate *cand;
+  const int *idx; /* the candidates to do: cand[idx[k]], k < n */
+  int n, next;
+  double *const *full; /* per k: nA x n predictions (fits only) */
+  int fit;             /* 0: rank, 1: fit and test */
+} pool;
+
+typedef struct pool_worker {
+  pool *p;
+  int w, rc;
+  hb_error err;
+} pool_worker;
+
+/* Rank candidate c on worker w: its score, sensors and start values. */
+static int rank_one(diag_diagnosis *d, int w, diag_candidate *c, hb_error *err) {
+  int responds = 1;
+  fitc f;
+  int rc = fitc_init(&f, d, w, &c->effect, err);
+  if (rc == HB_OK && f.nA == 0) c->score = -1;
+  else if (rc == HB_OK) rc = screen(&f, &c->score, &responds, err);
+  c->n_sensors = f.nA;
+  memcpy(c->sensor, f.A, sizeof f.A);
+  if (rc == HB_OK) c->effect = f.e;
+  if (rc == HB_OK && !responds) c->score = -2;
+  fitc_free(&f);
+  return rc;
+}
+
+/* Fit and test ranked candidate c on worker w (the ranking's start values and row weights
+ * again), its predictions into full (nA x n). */
+static int fit_one(diag_diagnosis *d, int w, diag_candidate *c, double *full, hb_error *err) {
+  fitc f;
+  int rc = fitc_init(&f, d, w, &c->effect, err);
+  if (rc == HB_OK) {
+    double sc;
+    int rs;
+    rc = screen(&f, &sc, &rs, err);
+  }
+  if (rc == HB_OK) rc = fit_candidate(&f, c, full, err);
+  fitc_free(&f);
+  return rc;
+}
+
+static void *pool_thread(void *arg) {
+  pool_worker *pw = arg;
+  pool *p = pw->p;
+  for (;;) {
+    pthread_mutex_lock(&p->d->lock);
+    int k = p->next < p->n ? p->next++ : -1;
+    pthread_mutex_unlock(&p->d->lock);
+    if (k < 0) break;
+    diag_candidate *c = &p->cand[p->idx[k]];
+    pw->rc = p->fit ? fit_one(p->d, pw->w, c, p->full[k], &pw->err)
+                    : rank_one(p->d, pw->w, c, &pw->err);
+    if (pw->rc < 0) {
+      pthread_mutex_lock(&p->d->lock);
+      p->next = p->n; /* the other thread stops at its next candidate */
+      pthread_mutex_unlock(&p->d->lock);
+      break;
+    }
+  }
+  return NULL;
+}
+
+/* Ranks (fit 0) or fits (fit 1) the candidates cand[idx[0..n-1]] on d->nworker threads. */
+static int pool_run(diag_diagnosis *d, diag_candidate *cand, const int *idx, int n,
+                    double *const *full, int fit, hb_error *err) {
+  pool p = {.d = d, .cand = cand, .idx = idx, .n = n, .full = full, .fit = fit};
+  pool_worker w[FLEET_MAX_WORKERS];
+  for (int k = 0; k < FLEET_MAX_WORKERS; k++) w[k] = (pool_worker){.p = &p, .w = k};
+  if (d->nworker > 1 && n > 1)
+    hb_run_pair(pool_thread, &w[0], &w[1]);
+  else
+    pool_thread(&w[0]);
+  for (int k = 0; k < FLEET_MAX_WORKERS; k++)
+    if (w[k].rc < 0) {
+      *err = w[k].err;
+      return w[k].rc;
+    }
+  return HB_OK;
+}
+
+/* Why ranked candidate c (at place i) is not fitted, into c->failed; 0 when it is fitted. */
+static int not_fitted(const diag_diagnosis *d, diag_candidate *c, int i) {
+  const diag_mech_param *p0 = &c->effect.mech->param[0];
+  if (c->score == -1)
+    snprintf(c->failed, sizeof c->failed, "signature: acts on none of the recording's sensors");
+  else if (c->score == -3)
+    snprintf(c->failed, sizeof c->failed, "signature: the residual asks for less than %s's "
+             "smallest %s (%g %s)", c->effect.mech->id, p0->key, p0->lo, p0->unit);
+  else if (c->score < 0)
+    snprintf(c->failed, sizeof c->failed, "signature: no response in the training part (the "
+             "first %.1f days; a later onset needs a longer --train-days)",
+             (fleet_rec_time_s(d->rec)[d->n_train - 1] - fleet_rec_time_s(d->rec)[0]) / DAY_S);
+  else if (c->score == 0)
+    snprintf(c->failed, sizeof c->failed, "signature: the residual moves against this effect's sign");
+  else if (i >= d->o->max_fits)
+    snprintf(c->failed, sizeof c->failed, "ranking: %d. by the share of the residual it explains "
+             "(%.3f); only the best %d are fitted", i + 1, c->score, d->o->max_fits);
+  else
+    return 0;
+  return 1;
+}
+
+/* An earlier step's fit of the same candidate from the same start on sensors whose
+ * simulations have not changed since: the same fit, outcome and all (a deterministic fit of
+ * the same data). Only rejected ones are reused (an accepted one needs its predictions).
+ * 1 when c now holds its outcome. */
+static int reuse_fit(const diag_diagnosis *d, diag_candidate *c) {
+  for (hb_int j = d->ntried - 1; j >= 0; j--) {
+    const diag_candidate *t = &d->tried[j];
+    if (t->step >= c->step || !t->fitted || t->accepted || t->same_as_step >= 0 ||
+        !same_candidate(t, &c->effect, c->target) || t->n_sensors != c->n_sensors ||
+        memcmp(&t->start, &c->start, sizeof t->start))
+      continue;
+    int same = 1;
+    for (int q = 0; q < c->n_sensors && same; q++)
+      same = t->sensor[q] == c->sensor[q] && d->changed[c->sensor[q]] < t->step;
+    if (!same) continue;
+    diag_candidate keep = *c;
+    *c = *t;
+    c->step = keep.step, c->mismatch = keep.mismatch, c->score = keep.score;
+    c->same_as_step = t->step;
+    return 1;
+  }
+  return 0;
+}
+
 /* Ranks the nc candidates (for mismatch mi, -1: the scan), fits and tests the best, appends
  * every one to d->tried; the best accepted (lowest ΔBIC) so far in *best with its
  * predictions in best_full (nA x n). */
 static int try_candidates(diag_diagnosis *d, diag_candidate *cand, int nc, diag_candidate *best,
-                          double *best_full, double *full, hb_error *err) {
-  /* rank */
-  for (int i = 0; i < nc; i++) {
-    int responds = 1;
-    fitc f;
-    int rc = fitc_init(&f, d, &cand[i].effect, err);
-    if (rc == HB_OK && f.nA == 0) rc = HB_OK, cand[i].score = -1;
-    else if (rc == HB_OK) rc = screen(&f, &cand[i].score, &responds, err);
-    cand[i].n_sensors = f.nA;
-    memcpy(cand[i].sensor, f.A, sizeof f.A);
-    if (rc == HB_OK) cand[i].effect = f.e;
-    if (rc == HB_OK && !responds) cand[i].score = -2;
-    fitc_free(&f);
-    HB_CALL(rc);
+                          double *best_full, hb_error *err) {
+  long sims0 = d->sims;
+  double t0 = hb_time_s();
+  int *idx = hb_calloc((size_t)nc + 1, sizeof *idx, err);
+  if (!idx) return HB_ERR_MEM;
+  for (int i = 0; i < nc; i++) idx[i] = i;
+  int rc = pool_run(d, cand, idx, nc, NULL, 0, err);
+  if (rc < 0) {
+    free(idx);
+    return rc;
   }
   qsort(cand, (size_t)nc, sizeof *cand, by_score);
+  long sims1 = d->sims;
+  double t1 = hb_time_s();
+  int nfit = 0;
+  size_t room = 0;
+  int nreused = 0;
   for (int i = 0; i < nc; i++) {
+    if (not_fitted(d, &cand[i], i)) continue;
+    cand[i].start = cand[i].effect;
+    if (reuse_fit(d, &cand[i])) nreused++;
+    else idx[nfit++] = i, room += (size_t)cand[i].n_sensors;
+  }
+  double **full = hb_calloc((size_t)nfit + 1, sizeof *full, err);
+  double *buf = hb_calloc(room * (size_t)d->n + 1, sizeof *buf, err);
+  rc = full && buf ? HB_OK : HB_ERR_MEM;
+  for (int k = 0, o = 0; rc == HB_OK && k < nfit; o += cand[idx[k]].n_sensors, k++)
+    full[k] = buf + (size_t)o * (size_t)d->n;
+  if (rc == HB_OK) rc = pool_run(d, cand, idx, nfit, full, 1, err);
+  for (int i = 0, k = 0; rc == HB_OK && i < nc; i++) {
     diag_candidate *c = &cand[i];
-    if (c->score == -1)
-      snprintf(c->failed, sizeof c->failed, "signature: acts on none of the recording's sensors");
-    else if (c->score == -3)
-      snprintf(c->failed, sizeof c->failed, "signature: the residual asks for less than %s's "
-               "smallest %s (%g %s)", c->effect.mech->id, c->effect.mech->param[0].key,
-               c->effect.mech->param[0].lo, c->effect.mech->param[0].unit);
-    else if (c->score < 0)
-      snprintf(c->failed, sizeof c->failed, "signature: no response in the training part (the "
-               "first %.1f days; a later onset needs a longer --train-days)",
-               (fleet_rec_time_s(d->rec)[d->n_train - 1] - fleet_rec_time_s(d->rec)[0]) / DAY_S);
-    else if (c->score == 0)
-      snprintf(c->failed, sizeof c->failed, "signature: the residual moves against this effect's sign");
-    else if (i >= d->o->max_fits)
-      snprintf(c->failed, sizeof c->failed, "ranking: %d. by the share of the residual it explains "
-               "(%.3f); only the best %d are fitted", i + 1, c->score, d->o->max_fits);
-    else {
-      fitc f;
-      int rc = fitc_init(&f, d, &c->effect, err);
-      if (rc == HB_OK) { /* the ranking's start values and row weights */
-        double sc;
-        int rs;
-        rc = screen(&f, &sc, &rs, err);
-      }
-      if (rc == HB_OK) rc = fit_candidate(&f, c, full, err);
-      fitc_free(&f);
-      HB_CALL(rc);
+    if (k < nfit && idx[k] == i) {
       if (c->accepted && (!best->accepted || c->delta_bic < best->delta_bic)) {
         *best = *c;
-        memcpy(best_full, full, (size_t)c->n_sensors * (size_t)d->n * sizeof *full);
+        memcpy(best_full, full[k], (size_t)c->n_sensors * (size_t)d->n * sizeof *best_full);
       }
+      k++;
     }
     log_candidate(d, c);
-    HB_CALL(push_tried(d, c, err));
+    rc = push_tried(d, c, err);
   }
-  return HB_OK;
+  free(idx), free(full), free(buf);
+  if (rc == HB_OK && d->o->log)
+    fprintf(d->o->log, "diagnose: %d candidates ranked (%ld simulations, %.1f s), %d fitted "
+            "(%ld simulations, %.1f s)%s\n", nc, sims1 - sims0, t1 - t0, nfit, d->sims - sims1,
+            hb_time_s() - t1, nreused ? ", the same fits as an earlier step reused" : "");
+  return rc;
 }
 
 static int cmp_double(const void *a, const void *b) {
@@ -1102,15 +1264,21 @@ static int setup(diag_diagnosis *d, fleet_train *t, const fleet_calib *cal, hb_e
   d->n_train = fleet_calib_num_train_samples(cal);
   d->sim0 = hb_calloc((size_t)d->ns, sizeof *d->sim0, err);
   d->sim = hb_calloc((size_t)d->ns, sizeof *d->sim, err);
-  if (!d->sim0 || !d->sim) return HB_ERR_MEM;
+  d->changed = hb_calloc((size_t)d->ns, sizeof *d->changed, err);
+  if (!d->sim0 || !d->sim || !d->changed) return HB_ERR_MEM;
   for (int s = 0; s < d->ns; s++) {
+    d->changed[s] = -1;
     d->sim0[s] = hb_calloc((size_t)d->n, sizeof(double), err);
     d->sim[s] = hb_calloc((size_t)d->n, sizeof(double), err);
     if (!d->sim0[s] || !d->sim[s]) return HB_ERR_MEM;
     memcpy(d->sim0[s], fleet_calib_sim_k(cal, s), (size_t)d->n * sizeof(double));
     memcpy(d->sim[s], d->sim0[s], (size_t)d->n * sizeof(double));
   }
-  HB_CALL(fleet_perturb_buf_alloc(d->n, &d->buf, err));
+  d->nworker = d->o->threads > 0 ? d->o->threads : (hb_num_cpus() > 1 ? 2 : 1);
+  if (d->nworker > FLEET_MAX_WORKERS) d->nworker = FLEET_MAX_WORKERS;
+  if (d->nworker > 1) HB_CALL(fleet_train_add_worker(t, err));
+  if (fleet_train_num_workers(t) < d->nworker) d->nworker = fleet_train_num_workers(t);
+  for (int w = 0; w < d->nworker; w++) HB_CALL(fleet_perturb_buf_alloc(d->n, &d->buf[w], err));
   if (!(d->cand = hb_calloc(MAX_CAND, sizeof *d->cand, err))) return HB_ERR_MEM;
   return type_bases(d, err);
 }
@@ -1158,9 +1326,8 @@ static int common_mode(diag_diagnosis *d, hb_error *err) {
 
 static int diagnose_steps(diag_diagnosis *d, hb_error *err) {
   size_t big = (size_t)DIAG_MISMATCH_MAX_SENSORS * (size_t)d->n;
-  double *full = hb_calloc(big * 2, sizeof *full, err);
-  if (!full) return HB_ERR_MEM;
-  double *best_full = full + big;
+  double *best_full = hb_calloc(big, sizeof *best_full, err);
+  if (!best_full) return HB_ERR_MEM;
   int rc = run_compare(d, &d->cmp0, err), steps = d->o->max_steps;
   if (steps > DIAG_MAX_EFFECTS) steps = DIAG_MAX_EFFECTS;
   const diag_compare *cur = d->cmp0;
@@ -1173,20 +1340,22 @@ static int diagnose_steps(diag_diagnosis *d, hb_error *err) {
     diag_candidate *cand = d->cand;
     for (int mi = 0; rc == HB_OK && mi < nm && mi < d->o->max_mismatches; mi++)
       rc = try_candidates(d, cand, candidates_for(d, step, mi, diag_compare_mismatch(cur, mi), cand),
-                          &best, best_full, full, err);
+                          &best, best_full, err);
     /* sensors standing out from their peers that no examined mismatch holds */
     diag_mismatch sus[DIAG_MAX_SUSPECTS];
     int nsus = 0;
     if (rc == HB_OK) rc = suspects(d, cur, sus, &nsus, err);
     for (int k = 0; rc == HB_OK && k < nsus; k++)
       rc = try_candidates(d, cand, candidates_for(d, step, nm + k, &sus[k], cand), &best,
-                          best_full, full, err);
+                          best_full, err);
     if (rc == HB_OK)
-      rc = try_candidates(d, cand, candidates_scan(d, step, cand), &best, best_full, full, err);
+      rc = try_candidates(d, cand, candidates_scan(d, step, cand), &best, best_full, err);
     if (rc < 0 || !best.accepted) break;
     d->eff[d->neff++] = best;
-    for (int q = 0; q < best.n_sensors; q++)
+    for (int q = 0; q < best.n_sensors; q++) {
       memcpy(d->sim[best.sensor[q]], best_full + (size_t)q * (size_t)d->n, (size_t)d->n * sizeof(double));
+      d->changed[best.sensor[q]] = step;
+    }
     diag_compare *next = NULL;
     rc = run_compare(d, &next, err);
     if (rc == HB_OK) {
@@ -1195,7 +1364,7 @@ static int diagnose_steps(diag_diagnosis *d, hb_error *err) {
     }
   }
   d->cmp = (diag_compare *)cur;
-  free(full);
+  free(best_full);
   return rc;
 }
 
@@ -1204,12 +1373,21 @@ int diag_diagnose(fleet_train *t, const fleet_calib *cal, const diag_fit_opts *o
   *out = NULL;
   diag_diagnosis *d = hb_calloc(1, sizeof *d, err);
   if (!d) return HB_ERR_MEM;
+  if (pthread_mutex_init(&d->lock, NULL) != 0) {
+    free(d);
+    return hb_fail(err, HB_ERR_LIB, "diagnose: cannot create a mutex");
+  }
+  d->locked = 1;
   diag_fit_opts local;
   if (!o) diag_fit_opts_default(&local), o = &local;
   d->o = o;
+  /* hundreds of small simulations: BLAS on one thread for all of them, not switched at each
+   * sample (fem_rom_sim_advance) */
+  int nb = fem_blas_threads(1);
   int rc = setup(d, t, cal, err);
   if (rc == HB_OK) rc = common_mode(d, err);
   if (rc == HB_OK) rc = diagnose_steps(d, err);
+  if (nb > 1) fem_blas_threads(nb);
   d->o = NULL;
   if (rc < 0) {
     diag_diagnosis_destroy(&d);
@@ -1226,11 +1404,12 @@ void diag_diagnosis_destroy(diag_diagnosis **dp) {
     if (d->sim0) free(d->sim0[s]);
     if (d->sim) free(d->sim[s]);
   }
-  free(d->sim0), free(d->sim);
+  free(d->sim0), free(d->sim), free(d->changed);
   if (d->cmp != d->cmp0) diag_compare_destroy(&d->cmp);
   diag_compare_destroy(&d->cmp0);
   for (int ty = 0; ty < NTY; ty++) free(d->base[ty]), free(d->sens[ty]);
-  fleet_perturb_buf_free(&d->buf);
+  for (int w = 0; w < FLEET_MAX_WORKERS; w++) fleet_perturb_buf_free(&d->buf[w]);
+  if (d->locked) pthread_mutex_destroy(&d->lock);
   for (int k = 0; k < RCACHE; k++) free(d->rc[k].r);
   free(d->cand);
   free(d->tried);

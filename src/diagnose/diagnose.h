@@ -462,6 +462,9 @@ typedef struct diag_fit_opts {
   int max_fits;          /* candidates fitted per mismatch, by rank (3) */
   double peer_reference_k; /* a car type's common-mode misfit (RMS, K) above which its sensors
                               are referenced to their peers (1 K; diag_fit.c) */
+  int threads; /* candidates ranked and fitted side by side: 1 or 2 (0: 2 when the machine
+                  has 2 cores or more); the train gets a second worker for it, and the result
+                  does not depend on it */
   diag_compare_opts compare;
   FILE *log; /* progress, NULL: quiet */
 } diag_fit_opts;
@@ -487,6 +490,9 @@ typedef struct diag_candidate {
   double flat_mm;             /* wheel_flat: the flat length implied (NaN: beyond the study) */
   int accepted;
   char failed[200]; /* the first test it failed ("" when accepted) */
+  diag_effect start; /* the values and onset the fit started from (the ranking's) */
+  int same_as_step;  /* -1, or the earlier step whose identical fit this repeats (the same
+                        start on sensors whose simulations have not changed since) */
 } diag_candidate;
 
 typedef struct diag_diagnosis diag_diagnosis;

@@ -307,6 +307,18 @@ int fleet_train_simulate_type(fleet_train *t, fleet_car_type type, double fricti
 int fleet_train_simulate_type_perturbed(fleet_train *t, fleet_car_type type, double friction_mult,
                                         const fleet_perturb *p, long n_samples, double *sim_k,
                                         hb_error *err);
+/* Simulation workers: worker 0 is the train's own run_case and buffer per type; after
+ * fleet_train_add_worker (which loads a second run_case per type, as fleet_train_create did)
+ * worker 1 has its own, and the same car type may be simulated on two threads at once, one
+ * per worker. Each (worker, type) on one thread at a time; a calibration set with
+ * fleet_train_set_type_calibration applies to both (not while they run). */
+#define FLEET_MAX_WORKERS 2
+int fleet_train_add_worker(fleet_train *t, hb_error *err);
+int fleet_train_num_workers(const fleet_train *t);
+/* fleet_train_simulate_type_perturbed on worker 0..fleet_train_num_workers - 1. */
+int fleet_train_simulate_type_on(fleet_train *t, int worker, fleet_car_type type,
+                                 double friction_mult, const fleet_perturb *p, long n_samples,
+                                 double *sim_k, hb_error *err);
 
 /* A car type's calibration (bounds as run_case_set_calibration's; HB_ERR_VALUE for a type the
  * recording does not have). The initial one is the type's case's own ([films]

@@ -273,14 +273,22 @@ struct fleet_train {
   int dim; /* the sensor model's directions integrated (0: all of the ROM's) */
   long n;
   double *speed_m_s, *ambient_k; /* bridged */
+  double speed_quantum_m_s, ambient_quantum_k; /* their recorded resolution */
   unsigned char *usable;
   double *probe_k;        /* n x nprobe, for the checks */
   double *type_probe_k[NTYPE]; /* n x nprobe per type: types simulate on their own threads */
+  /* worker 1 (fleet_train_add_worker): a second run_case and buffer per type */
+  run_case *wrc[NTYPE];
+  double *wprobe_k[NTYPE];
+  int nworker;
+  char *case_path; /* what the run_cases were loaded from, for a worker's */
+  int nset;
+  char **sets;
   fleet_gap *gaps;
   int ngaps;
   hb_int gap_cap;
-  long calls[NTYPE];
-  double sim_s[NTYPE], sim_days[NTYPE];
+  long calls[FLEET_MAX_WORKERS][NTYPE];
+  double sim_s[FLEET_MAX_WORKERS][NTYPE], sim_days[FLEET_MAX_WORKERS][NTYPE];
 };
 
 static const char *type_name(fleet_car_type ty) { return fleet_car_type_name(ty); }
@@ -301,7 +309,7 @@ static int type_sets(const fleet_train_cfg *c, fleet_car_type ty, int nset, cons
 }
 
 static int load_type(fleet_train *t, const char *case_path, int nset, const char *const *sets,
-                     fleet_car_type ty, FILE *log, hb_error *err) {
+                     fleet_car_type ty, FILE *log, run_case **out, hb_error *err) {
   const char **s = NULL;
   int ns = 0;
   HB_CALL(type_sets(t->cfg, ty, nset, sets, &s, &ns, err));
@@ -311,10 +319,9 @@ static int load_type(fleet_train *t, const char *case_path, int nset, const char
       fprintf(log, "%s %s", i ? ";" : " with", t->cfg->set[ty][i]);
     fputc('\n', log);
   }
-  int rc = run_case_load(case_path, ns, s, &t->rc[ty], err);
+  int rc = run_case_load(case_path, ns, s, out, err);
   free(s);
   if (rc < 0) return hb_error_prefix(err, "%s cars", type_name(ty));
-  run_case_get_calibration(t->rc[ty], &t->inst[ty], &t->fscale[ty]);
   return HB_OK;
 }
 
@@ -334,6 +341,17 @@ static int find_probes(fleet_train *t, hb_error *err) {
   return HB_OK;
 }
 
+/* The resolution a channel was recorded at: the smallest nonzero step between neighbouring
+ * samples (0.01 km/h and 0.01 K as fleet_rec_write writes; about 0 for unrounded values). */
+static double quantum(long n, const double *x) {
+  double q = INFINITY;
+  for (long i = 1; i < n; i++) {
+    double d = fabs(x[i] - x[i - 1]);
+    if (d > 0 && d < q) q = d;
+  }
+  return isfinite(q) ? q : 0;
+}
+
 static int bridge_inputs(fleet_train *t, FILE *log, hb_error *err) {
   long n = t->n;
   const double *ts = fleet_rec_time_s(t->rec);
@@ -343,6 +361,8 @@ static int bridge_inputs(fleet_train *t, FILE *log, hb_error *err) {
   if (!t->speed_m_s || !t->ambient_k || !t->usable) return HB_ERR_MEM;
   memcpy(t->speed_m_s, fleet_rec_speed_m_s(t->rec), (size_t)n * sizeof(double));
   memcpy(t->ambient_k, fleet_rec_ambient_k(t->rec), (size_t)n * sizeof(double));
+  t->speed_quantum_m_s = quantum(n, t->speed_m_s);
+  t->ambient_quantum_k = quantum(n, t->ambient_k);
   double mb = t->cfg->max_bridge_s;
   HB_CALL(
       fleet_bridge(n, ts, t->speed_m_s, mb, FLEET_CH_SPEED, &t->gaps, &t->ngaps, &t->gap_cap, err));
@@ -484,10 +504,9 @@ static int pod_build(fleet_train *t, fem_rom **out, FILE *log, hb_error *err) {
  * all, 1e-6) at the type's calibration, with the bearing friction factor fm and the
  * perturbation p (NULL: none; its film factor applied for this run only), the observation
  * nodes into z (n x nprobe). */
-static int run_sensor(fleet_train *t, fleet_car_type ty, const run_rom *model, int dim,
-                      double rtol, double fm, const fleet_perturb *p, long n, double *z,
+static int run_sensor(fleet_train *t, run_case *rc, fleet_car_type ty, const run_rom *model,
+                      int dim, double rtol, double fm, const fleet_perturb *p, long n, double *z,
                       double *out, hb_error *err) {
-  run_case *rc = t->rc[ty];
   double film = p && p->film_factor > 0 ? p->film_factor : 1;
   HB_CALL(run_case_set_calibration(rc, t->inst[ty] * film, t->fscale[ty], err));
   run_rom_series ser = {.n = n,
@@ -499,7 +518,9 @@ static int run_sensor(fleet_train *t, fleet_car_type ty, const run_rom *model, i
                         .seal_w = p ? p->seal_w : NULL,
                         .bearing_w = p ? p->bearing_w : NULL,
                         .dim = dim,
-                        .rtol = rtol};
+                        .rtol = rtol,
+                        .speed_quantum_m_s = t->speed_quantum_m_s,
+                        .ambient_quantum_k = t->ambient_quantum_k};
   for (int j = 0; p && j < RUN_ROM_NEXTRA; j++) ser.extra_w[j] = p->extra_w[j];
   int rc2 = run_rom_simulate(rc, model, &ser, z, NULL, NULL, err);
   if (film != 1) run_case_set_calibration(rc, t->inst[ty], t->fscale[ty], NULL);
@@ -512,7 +533,7 @@ static int run_sensor(fleet_train *t, fleet_car_type ty, const run_rom *model, i
 /* The largest |sensor(model, dim) - ref| of type ty over n samples. */
 static int sensor_gap(fleet_train *t, fleet_car_type ty, const run_rom *model, int dim, long n,
                       const double *ref, double *sim, double *gap_k, hb_error *err) {
-  HB_CALL(run_sensor(t, ty, model, dim, SENSOR_RTOL, 1, NULL, n, t->probe_k, sim, err));
+  HB_CALL(run_sensor(t, t->rc[ty], ty, model, dim, SENSOR_RTOL, 1, NULL, n, t->probe_k, sim, err));
   *gap_k = 0;
   for (long i = 0; i < n; i++)
     if (!isnan(ref[i])) *gap_k = fmax(*gap_k, fabs(sim[i] - ref[i]));
@@ -529,7 +550,7 @@ static long check_samples(const fleet_train *t) {
 
 /* The ROM's sensor of type ty over the first n samples at the type's calibration. */
 static int sensor_ref(fleet_train *t, fleet_car_type ty, long n, double *ref, hb_error *err) {
-  return run_sensor(t, ty, t->rom, 0, 0, 1, NULL, n, t->probe_k, ref, err);
+  return run_sensor(t, t->rc[ty], ty, t->rom, 0, 0, 1, NULL, n, t->probe_k, ref, err);
 }
 
 /* The largest sensor_gap over the present types at size dim, refs n x NTYPE. */
@@ -655,7 +676,10 @@ static int build(fleet_train *t, const char *case_path, int nset, const char *co
   }
   HB_CALL(bridge_inputs(t, log, err));
   for (int ty = NTYPE - 1; ty >= 0; ty--) /* the trailer first: the ROM's case */
-    if (present[ty]) HB_CALL(load_type(t, case_path, nset, sets, (fleet_car_type)ty, log, err));
+    if (present[ty]) {
+      HB_CALL(load_type(t, case_path, nset, sets, (fleet_car_type)ty, log, &t->rc[ty], err));
+      run_case_get_calibration(t->rc[ty], &t->inst[ty], &t->fscale[ty]);
+    }
   HB_CALL(find_probes(t, err));
   fleet_car_type rom_type = present[FLEET_TRAILER] ? FLEET_TRAILER : FLEET_MOTOR;
   run_opts o = {.log = log};
@@ -678,6 +702,17 @@ static int build(fleet_train *t, const char *case_path, int nset, const char *co
   return t->sensor_rom ? HB_OK : sensor_dim(t, t->rc[rom_type], log, err);
 }
 
+/* The case path and overrides, kept for a worker's run_cases. */
+static int copy_args(fleet_train *t, const char *case_path, int nset, const char *const *sets,
+                     hb_error *err) {
+  t->case_path = hb_strdup(case_path, err);
+  t->sets = hb_calloc((size_t)nset + 1, sizeof *t->sets, err);
+  if (!t->case_path || !t->sets) return HB_ERR_MEM;
+  for (; t->nset < nset; t->nset++)
+    if (!(t->sets[t->nset] = hb_strdup(sets[t->nset], err))) return HB_ERR_MEM;
+  return HB_OK;
+}
+
 int fleet_train_create(const char *case_path, int nset, const char *const *sets,
                        const fleet_rec *rec, fleet_model model, FILE *log, fleet_train **out,
                        hb_error *err) {
@@ -686,9 +721,12 @@ int fleet_train_create(const char *case_path, int nset, const char *const *sets,
   if (!t) return HB_ERR_MEM;
   t->rec = rec;
   t->n = fleet_rec_num_samples(rec);
-  int rc = model == FLEET_MODEL_ROM || model == FLEET_MODEL_SENSOR
-               ? build(t, case_path, nset, sets, model, log, err)
-               : hb_fail(err, HB_ERR_VALUE, "fleet_train_create: model %d unknown", (int)model);
+  t->nworker = 1;
+  int rc = copy_args(t, case_path, nset, sets, err);
+  if (rc == HB_OK)
+    rc = model == FLEET_MODEL_ROM || model == FLEET_MODEL_SENSOR
+             ? build(t, case_path, nset, sets, model, log, err)
+             : hb_fail(err, HB_ERR_VALUE, "fleet_train_create: model %d unknown", (int)model);
   if (rc < 0) {
     fleet_train_destroy(&t);
     return rc;
@@ -702,7 +740,10 @@ void fleet_train_destroy(fleet_train **t) {
   fleet_train *q = *t;
   run_rom_destroy(&q->sensor_rom);
   run_rom_destroy(&q->rom);
-  for (int ty = 0; ty < NTYPE; ty++) run_case_destroy(&q->rc[ty]);
+  for (int ty = 0; ty < NTYPE; ty++) run_case_destroy(&q->rc[ty]), run_case_destroy(&q->wrc[ty]);
+  for (int ty = 0; ty < NTYPE; ty++) free(q->wprobe_k[ty]);
+  for (int i = 0; i < q->nset; i++) free(q->sets[i]);
+  free(q->sets), free(q->case_path);
   fleet_train_cfg_destroy(&q->cfg);
   free(q->speed_m_s), free(q->ambient_k), free(q->usable), free(q->probe_k), free(q->gaps);
   for (int ty = 0; ty < NTYPE; ty++) free(q->type_probe_k[ty]);
@@ -716,19 +757,36 @@ static int check_type(const fleet_train *t, fleet_car_type ty, hb_error *err) {
                  type_name(ty) ? type_name(ty) : "such");
 }
 
-/* The [train] sensor of car type ty over samples 0..n-1 with friction factor fm, no offset. */
-static int simulate_type(fleet_train *t, fleet_car_type ty, double fm, const fleet_perturb *p,
+/* The [train] sensor of car type ty over samples 0..n-1 with friction factor fm, no offset, on
+ * worker w's run_case and buffer. */
+static int simulate_type(fleet_train *t, int w, fleet_car_type ty, double fm, const fleet_perturb *p,
                          long n, double *sim_k, hb_error *err) {
   double t0 = hb_time_s();
   const run_rom *model = t->sensor_rom ? t->sensor_rom : t->rom;
-  HB_CALL(run_sensor(t, ty, model, t->dim, t->sensor_rom ? SENSOR_RTOL : 0, fm, p, n,
-                     t->type_probe_k[ty], sim_k, err));
+  HB_CALL(run_sensor(t, w ? t->wrc[ty] : t->rc[ty], ty, model, t->dim,
+                     t->sensor_rom ? SENSOR_RTOL : 0, fm, p, n,
+                     w ? t->wprobe_k[ty] : t->type_probe_k[ty], sim_k, err));
   const double *ts = fleet_rec_time_s(t->rec);
-  t->calls[ty]++;
-  t->sim_s[ty] += hb_time_s() - t0;
-  t->sim_days[ty] += (ts[n - 1] - ts[0]) / 86400;
+  t->calls[w][ty]++;
+  t->sim_s[w][ty] += hb_time_s() - t0;
+  t->sim_days[w][ty] += (ts[n - 1] - ts[0]) / 86400;
   return HB_OK;
 }
+
+int fleet_train_add_worker(fleet_train *t, hb_error *err) {
+  if (t->nworker >= FLEET_MAX_WORKERS) return HB_OK;
+  size_t nz = (size_t)t->n * (size_t)t->nprobe;
+  for (int ty = 0; ty < NTYPE; ty++) {
+    if (!t->rc[ty]) continue;
+    HB_CALL(load_type(t, t->case_path, t->nset, (const char *const *)t->sets, (fleet_car_type)ty,
+                      NULL, &t->wrc[ty], err));
+    if (!(t->wprobe_k[ty] = hb_calloc(nz, sizeof(double), err))) return HB_ERR_MEM;
+  }
+  t->nworker = FLEET_MAX_WORKERS;
+  return HB_OK;
+}
+
+int fleet_train_num_workers(const fleet_train *t) { return t->nworker; }
 
 enum { PERTURB_SERIES = 3 + RUN_ROM_NEXTRA };
 int fleet_perturb_buf_alloc(long n, fleet_perturb_buf *buf, hb_error *err) {
@@ -804,7 +862,7 @@ int fleet_train_simulate_perturbed(fleet_train *t, int sensor, const fleet_beari
   fleet_bearing_params b = {1, 0};
   HB_CALL(check_sensor_params(t, sensor, bp, p, &b, err));
   const fleet_sensor *s = fleet_rec_sensor(t->rec, sensor);
-  if (simulate_type(t, s->type, b.friction_mult, p, t->n, sim_k, err) < 0)
+  if (simulate_type(t, 0, s->type, b.friction_mult, p, t->n, sim_k, err) < 0)
     return hb_error_prefix(err, "sensor %s", s->id);
   for (long i = 0; i < t->n; i++) sim_k[i] += b.offset_k;
   return HB_OK;
@@ -823,7 +881,25 @@ int fleet_train_simulate_type_perturbed(fleet_train *t, fleet_car_type type, dou
     return hb_fail(err, HB_ERR_VALUE,
                    "fleet_train_simulate_type: %ld samples of %ld, friction factor %g", n_samples,
                    t->n, friction_mult);
-  if (simulate_type(t, type, friction_mult, p, n_samples, sim_k, err) < 0)
+  if (simulate_type(t, 0, type, friction_mult, p, n_samples, sim_k, err) < 0)
+    return hb_error_prefix(err, "%s cars", type_name(type));
+  return HB_OK;
+}
+
+int fleet_train_simulate_type_on(fleet_train *t, int worker, fleet_car_type type,
+                                 double friction_mult, const fleet_perturb *p, long n_samples,
+                                 double *sim_k, hb_error *err) {
+  if (worker < 0 || worker >= t->nworker)
+    return hb_fail(err, HB_ERR_VALUE, "fleet_train_simulate_type_on: worker %d of %d", worker,
+                   t->nworker);
+  if (worker == 0)
+    return fleet_train_simulate_type_perturbed(t, type, friction_mult, p, n_samples, sim_k, err);
+  HB_CALL(check_type(t, type, err));
+  if (n_samples < 2 || n_samples > t->n || !(friction_mult >= 0) || !isfinite(friction_mult))
+    return hb_fail(err, HB_ERR_VALUE,
+                   "fleet_train_simulate_type: %ld samples of %ld, friction factor %g", n_samples,
+                   t->n, friction_mult);
+  if (simulate_type(t, worker, type, friction_mult, p, n_samples, sim_k, err) < 0)
     return hb_error_prefix(err, "%s cars", type_name(type));
   return HB_OK;
 }
@@ -870,9 +946,14 @@ const double *fleet_train_speed_m_s(const fleet_train *t) { return t->speed_m_s;
 const double *fleet_train_ambient_k(const fleet_train *t) { return t->ambient_k; }
 const unsigned char *fleet_train_usable(const fleet_train *t) { return t->usable; }
 void fleet_train_sim_stats(const fleet_train *t, long *calls, double *seconds, double *days) {
-  if (calls) *calls = t->calls[0] + t->calls[1];
-  if (seconds) *seconds = t->sim_s[0] + t->sim_s[1];
-  if (days) *days = t->sim_days[0] + t->sim_days[1];
+  long c = 0;
+  double s = 0, d = 0;
+  for (int w = 0; w < FLEET_MAX_WORKERS; w++)
+    for (int ty = 0; ty < NTYPE; ty++)
+      c += t->calls[w][ty], s += t->sim_s[w][ty], d += t->sim_days[w][ty];
+  if (calls) *calls = c;
+  if (seconds) *seconds = s;
+  if (days) *days = d;
 }
 
 /* ---- the bridging report ----------------------------------------------------------------- */

@@ -253,10 +253,13 @@ typedef struct run_rom_series {
   double rtol; /* CVODE; 0: 1e-6 */
   int dim;     /* leading basis vectors (run_rom_dim_for_probes); 0: all */
   double *state; /* NULL, or n x (dim or all) doubles: the model's state at every sample */
+  /* The resolution speed and ambient were recorded at (m/s, K; 0: exact values): a sample
+   * off the chord of its neighbours by no more than this is rounding, not a kink. */
+  double speed_quantum_m_s, ambient_quantum_k;
 } run_rom_series;
 /* From the uniform field at the first ambient: probe_k (n x nprobe, may be NULL) and the
  * friction power (n, may be NULL) at every sample. The integration stops at every sample where
- * an input changes slope (fem_rom_sim_stop_at). Uses rc's loads over speed (built at the
+ * an input changes slope (fem_rom_sim_stop_at) by more than its recorded values' rounding. Uses rc's loads over speed (built at the
  * first call: dynamics runs or the cache) and its friction and film parameters as they are
  * (run_case_set_calibration). */
 int run_rom_simulate(run_case *rc, const run_rom *rom, const run_rom_series *s, double *probe_k,

@@ -608,17 +608,21 @@ static int sim_coef(double t, const double *z, double *th, double *u, void *user
 }
 
 /* 1 when an input changes slope at sample i: the middle value off the chord of its neighbours
- * (beyond rounding). The coefficients have a kink there. */
+ * beyond floating-point rounding and, for speed and ambient, beyond the rounding of recorded
+ * values (each of the three off by up to half a quantum: the middle off the chord by up to
+ * one). The coefficients have a kink there. */
 static int series_kink(const run_rom_series *s, long i) {
   const double *x[5 + RUN_ROM_NEXTRA] = {s->speed_m_s, s->ambient_k, s->friction_mult_t,
                                          s->seal_w, s->bearing_w};
+  const double quantum[2] = {s->speed_quantum_m_s, s->ambient_quantum_k};
   for (int j = 0; j < RUN_ROM_NEXTRA; j++) x[5 + j] = s->extra_w[j];
   double d0 = s->t_s[i] - s->t_s[i - 1], d1 = s->t_s[i + 1] - s->t_s[i];
   for (int j = 0; j < 5 + RUN_ROM_NEXTRA; j++) {
     if (!x[j]) continue;
     double a = x[j][i - 1], b = x[j][i], c = x[j][i + 1];
     double scale = fmax(fmax(fabs(a), fabs(b)), fmax(fabs(c), 1));
-    if (fabs(b - (a * d1 + c * d0) / (d0 + d1)) > 1e-12 * scale) return 1;
+    double tol = 1e-12 * scale + (j < 2 ? 1.000001 * quantum[j] : 0);
+    if (fabs(b - (a * d1 + c * d0) / (d0 + d1)) > tol) return 1;
   }
   return 0;
 }

@@ -515,8 +515,8 @@ static int write_plots(coord *cd, hb_error *err) {
 
 /* OpenBLAS threads for a case when `busy` cases (this one included) share the machine. */
 static int threads_for(int busy) {
-  long cores = sysconf(_SC_NPROCESSORS_ONLN);
-  int t = cores > 0 && busy > 0 ? (int)(cores / busy) : 1;
+  int cores = hb_num_cpus();
+  int t = busy > 0 ? cores / busy : 1;
   return t > 0 ? t : 1;
 }
 
