@@ -13,7 +13,11 @@
  * larger, faster basis did not change it. At standstill the box exterior and the sensor run
  * ~0.2 K warm, from the radiation's distribution over the exterior (results/validation/rom.md
  * section 2a). The ROM is stored in $HOTBOX_BUILD/fleet-test-cache (first run: its build,
- * about 3 min; the full transient about 1.5 min). */
+ * about 3 min; the full transient about 1.5 min).
+ * Recorded inputs are rounded (0.01 km/h, 0.01 K): a sample off the chord of its neighbours
+ * by no more than that is not a kink to stop at (run_rom_series *_quantum). Over 12 h of
+ * minute samples with a rounded diurnal ambient, the ROM with and without that allowance
+ * agrees within 0.02 K at every node (measured 0.008 K), with fewer integrator steps. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -27,6 +31,33 @@
 
 static const char *PROFILE = "time_s,speed_kmh,ambient_c\n"
                              "0,0,15\n300,0,15\n900,300,15\n2100,300,15\n2400,0,15\n3000,0,15\n";
+
+/* The ROM over 12 h of rounded minute samples, stopping at every kink of the rounded values
+ * and only at those beyond their rounding. */
+static void rounding_check(run_case *rc, const run_rom *rom, int np) {
+  enum { N = 721 };
+  static double ts[N], v[N], ta[N], z0[N * 64], z1[N * 64];
+  for (int i = 0; i < N; i++) {
+    double t = 60.0 * i, kmh = t < 1800 ? 0 : (t < 2400 ? 300 * (t - 1800) / 600 : 300);
+    if (t > 30000) kmh = t < 30600 ? 300 * (30600 - t) / 600 : 0;
+    ts[i] = t;
+    v[i] = round(kmh * 100) / 100 / 3.6;
+    ta[i] = 273.15 + round((12 + 4 * sin(2 * HB_PI * t / 86400)) * 100) / 100;
+  }
+  hb_error err = {0};
+  fem_rom_sim_stats s0, s1;
+  run_rom_series ser = {.n = N, .t_s = ts, .speed_m_s = v, .ambient_k = ta};
+  CHECK_OK(run_rom_simulate(rc, rom, &ser, z0, NULL, &s0, &err), &err);
+  ser.speed_quantum_m_s = 0.01 / 3.6, ser.ambient_quantum_k = 0.01;
+  CHECK_OK(run_rom_simulate(rc, rom, &ser, z1, NULL, &s1, &err), &err);
+  double d = 0;
+  for (int i = 0; i < N * np; i++) d = fmax(d, fabs(z1[i] - z0[i]));
+  printf("rounded inputs: %ld steps stopping at every kink, %ld within rounding; max |diff| "
+         "%.2g K\n", s0.steps, s1.steps, d);
+  CHECK_NEAR(d, 0, 0.02, "max |ROM(rounding allowed) - ROM(every kink)| (K)");
+  CHECK(s1.steps <= s0.steps, "no more steps with the rounding allowed (%ld, %ld)", s1.steps,
+        s0.steps);
+}
 
 int main(void) {
   char cache_set[4300], prof_path[64], dir_full[64] = "/tmp/hb_romfull_XXXXXX",
@@ -78,6 +109,8 @@ int main(void) {
     snprintf(what, sizeof what, "max |ROM - full| at the sensor node %s (K)", sensor[k]);
     CHECK_NEAR(e, 0, 0.2, what);
   }
+
+  rounding_check(rc, rom, np);
 
   run_rom_destroy(&rom);
   case_profile_destroy(&prof);
