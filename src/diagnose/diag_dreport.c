@@ -87,8 +87,10 @@ static void summary_effect(const out_ctx *o, const diag_candidate *c, char *buf,
                             "a rubbing cage or seal), to be inspected.", diag_flat_max_heat_w());
   }
   if (k < n)
-    snprintf(buf + k, n - k, " Modelling it lowers the held-out error of those sensors from "
-             "%.2f °C to %.2f °C.", c->rmse_held_before_k, c->rmse_held_after_k);
+    snprintf(buf + k, n - k, " Modelling it lowers the held-out error of those sensors' hourly "
+             "means from %.2f °C to %.2f °C (of the minute samples, with the sensor's noise: "
+             "%.2f °C to %.2f °C).", c->rmse_held_before_k, c->rmse_held_after_k,
+             c->rmse_held_sample_before_k, c->rmse_held_sample_after_k);
 }
 
 /* ---- diagnosis.json ------------------------------------------------------------------- */
@@ -128,10 +130,12 @@ static void json_candidate(rep_json *j, const out_ctx *o, const diag_candidate *
     rep_json_object(j, "rmse_before_c");
     rep_json_number(j, "training", c->rmse_train_before_k);
     rep_json_number(j, "held_out", c->rmse_held_before_k);
+    rep_json_number(j, "held_out_samples", c->rmse_held_sample_before_k);
     rep_json_end(j);
     rep_json_object(j, "rmse_after_c");
     rep_json_number(j, "training", c->rmse_train_after_k);
     rep_json_number(j, "held_out", c->rmse_held_after_k);
+    rep_json_number(j, "held_out_samples", c->rmse_held_sample_after_k);
     rep_json_end(j);
     rep_json_number(j, "ljung_box_before", c->lb_before);
     rep_json_number(j, "ljung_box_after", c->lb_after);
@@ -379,14 +383,15 @@ static int write_docs(doc *dc, const out_ctx *o, const char *summary, char png[]
   doc_h(dc, 2, "Candidates: accepted and rejected");
   doc_p(dc, "Step / mismatch, mechanism, target, ranking score (share of the residual its "
             "linearised fit explains), the fitted parameters (± standard error), ΔBIC at the "
-            "effective sample size, the held-out RMSE of its sensors before and after (°C), and "
-            "the outcome: accepted, or the first test it failed.");
+            "effective sample size, the held-out RMSE of its sensors' hourly means before and "
+            "after (°C), and the outcome: accepted, or the first test it failed.");
   const char *hd[8] = {"step", "mechanism", "target", "score", "parameters", "ΔBIC", "held-out RMSE", "outcome"};
   doc_row(dc, 1, 8, hd);
   for (int k = 0; k < diag_diagnosis_num_tried(d); k++) cand_row(dc, diag_diagnosis_tried(d, k));
   doc_table_end(dc);
   doc_p(dc, "Acceptance needs all of: ΔBIC <= -10 with the effective sample size of the "
-            "autocorrelated residuals, the held-out RMSE of the affected sensors down by at "
+            "autocorrelated residuals, the held-out RMSE of the affected sensors (of hourly means, "
+            "where the effect acts: the sensor's white noise is no model's to predict) down by at "
             "least 20 %, parameters identifiable (standard error below half the value, no "
             "correlation above 0.95, not at a bound), and the residuals' whiteness (Ljung-Box) "
             "no worse. Method: src/diagnose/diag_fit.c.");

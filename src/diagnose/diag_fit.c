@@ -19,7 +19,13 @@
  *     mounting offset and a friction factor, with the calibration's priors as penalties);
  *  4. each fitted candidate is then simulated over the whole record and tested: ΔBIC <=
  *     dbic_max, held-out RMSE of the affected sensors lower by >= held_gain_min (over the
- *     samples where the mechanism's response exceeds a tenth of its peak), every new
+ *     samples where the mechanism's response exceeds a tenth of its peak, of the residual's
+ *     means over blocks of held_block_s, an hour: the sensor's white noise, 0.3 K in
+ *     synth's recordings, and its rounding are no model's to predict and would bound any
+ *     fall from below, a concealed effect's to a few per cent; an hour's mean keeps the
+ *     thermal response, whose time constants are an hour and more; the model without the
+ *     effect with the same refit of the sensors' offset and friction factor as for ΔBIC,
+ *     so that the candidate's refit is not counted as its gain), every new
  *     parameter identifiable (standard error < se_rel_max of its value, onset's < one day; no
  *     correlation above corr_max with another parameter; not at a bound), residual whiteness
  *     (Ljung-Box Q, 60 lags, summed over the affected sensors) no worse than whiteness_tol
@@ -70,6 +76,7 @@ void diag_fit_opts_default(diag_fit_opts *o) {
   memset(o, 0, sizeof *o);
   o->dbic_max = -10;
   o->held_gain_min = 0.20;
+  o->held_block_s = 3600;
   o->se_rel_max = 0.5;
   o->corr_max = 0.95;
   o->onset_se_max_s = DAY_S;
@@ -602,8 +609,9 @@ static int run_nls(fitc *c, double *x, gsl_matrix *cov, int *iters) {
 }
 
 /* The base model refitted on the affected sensors (offset and friction factor each, with the
- * priors: two linear equations per sensor): its training residuals into res (nA x nt). */
-static void base_refit(const fitc *c, double *res) {
+ * priors: two linear equations per sensor): its training residuals into res (nA x nt), the
+ * refitted offset and friction factor change of sensor q into off[q], fr[q]. */
+static void base_refit(const fitc *c, double *res, double *off_k, double *fr_d) {
   const diag_diagnosis *d = c->d;
   for (int q = 0; q < c->nA; q++) {
     int s = c->A[q], ty = fleet_rec_sensor(d->rec, s)->type;
@@ -620,6 +628,7 @@ static void base_refit(const fitc *c, double *res) {
            fr = (a11 * b2 - a12 * b1) / det;
     for (long i = 0; i < c->nt; i++)
       res[(size_t)q * (size_t)c->nt + (size_t)i] = y[i] - sim[i] - off - fr * g[i];
+    off_k[q] = off, fr_d[q] = fr;
   }
 }
 
@@ -673,15 +682,27 @@ static void param_name(const fitc *c, int k, char *buf, size_t n) {
 /* Sums for the RMSE of y - p over samples a..b-1 where both are finite and the effect acts:
  * |eff| above a tenth of its largest value on the sensor (the held-out error is measured
  * where the mechanism acts: a sun at noon, brakes while braking, a flat after its onset;
- * nights at standstill would dilute any effect into the sensor noise). */
-static void rmse_where(const double *y, const double *p, const double *eff, long a, long b,
-                       double *ss, long *k) {
-  double mx = 0;
+ * nights at standstill would dilute any effect into the sensor noise). With block_s > 0 the
+ * sums are of the residual's means over blocks of block_s from ts[a] (a block with fewer than
+ * half the samples of a full one left out): ss / k the mean square of the block means. The
+ * raw sums over the same samples into *ss_raw, *k_raw. */
+static void rmse_where(const double *y, const double *p, const double *eff, const double *ts,
+                       long a, long b, double block_s, double *ss, long *k, double *ss_raw,
+                       long *k_raw) {
+  double mx = 0, dt = b - a > 1 ? (ts[b - 1] - ts[a]) / (double)(b - a - 1) : 60;
   for (long i = a; i < b; i++)
     if (isfinite(eff[i])) mx = fmax(mx, fabs(eff[i]));
-  for (long i = a; i < b; i++) {
+  long need = block_s > 0 ? (long)ceil(0.5 * block_s / dt) : 1, m = 0;
+  double sum = 0, blk = -1;
+  for (long i = a; i <= b; i++) {
+    double bi = i < b && block_s > 0 ? floor((ts[i] - ts[a]) / block_s) : (double)i;
+    if (i == b || bi != blk) { /* close the block */
+      if (m >= need) *ss += (sum / (double)m) * (sum / (double)m), (*k)++;
+      sum = 0, m = 0, blk = bi;
+    }
+    if (i == b) break;
     double r = y[i] - p[i];
-    if (isfinite(r) && fabs(eff[i]) > 0.1 * mx) *ss += r * r, (*k)++;
+    if (isfinite(r) && fabs(eff[i]) > 0.1 * mx) sum += r, m++, *ss_raw += r * r, (*k_raw)++;
   }
 }
 
@@ -737,9 +758,15 @@ static int evaluate(fitc *c, const double *x, const gsl_matrix *cov, double *ful
   double *res0 = hb_calloc(nt * (size_t)c->nA * 2 + (size_t)d->n, sizeof *res0, err);
   if (!res0) return HB_ERR_MEM;
   double *res1 = res0 + nt * (size_t)c->nA, *eff = res1 + nt * (size_t)c->nA;
-  base_refit(c, res0);
-  double ss0 = 0, ss1 = 0, neff = 0, sh0 = 0, sh1 = 0, chi2 = 0;
-  long kt = 0, kh = 0;
+  double *p0 = hb_calloc((size_t)d->n, sizeof *p0, err);
+  if (!p0) {
+    free(res0);
+    return HB_ERR_MEM;
+  }
+  double off0[DIAG_MISMATCH_MAX_SENSORS], fr0[DIAG_MISMATCH_MAX_SENSORS];
+  base_refit(c, res0, off0, fr0);
+  double ss0 = 0, ss1 = 0, neff = 0, sh0 = 0, sh1 = 0, chi2 = 0, sr0 = 0, sr1 = 0;
+  long kt = 0, kh = 0, kr = 0;
   out->lb_before = out->lb_after = 0;
   for (int q = 0; q < c->nA; q++) {
     int s = c->A[q];
@@ -763,12 +790,16 @@ static int evaluate(fitc *c, const double *x, const gsl_matrix *cov, double *ful
     int ty = fleet_rec_sensor(d->rec, s)->type;
     double doff = base_param(c, x, q, 0), dfr = base_param(c, x, q, 1);
     for (long i = 0; i < d->n; i++) eff[i] = p[i] - d->sim[s][i] - doff - dfr * d->sens[ty][i];
-    long kb = 0, ka = 0;
-    rmse_where(y, d->sim[s], eff, c->nt, d->n, &sh0, &kb);
-    rmse_where(y, p, eff, c->nt, d->n, &sh1, &ka);
-    kh += kb;
+    /* held out, the model without the effect is the same refit as in ΔBIC: the candidate's
+     * fit refits the sensor's offset and friction factor, and so must its rival */
+    for (long i = 0; i < d->n; i++) p0[i] = d->sim[s][i] + off0[q] + fr0[q] * d->sens[ty][i];
+    long kb = 0, ka = 0, krb = 0, kra = 0;
+    const double *ts = fleet_rec_time_s(d->rec);
+    rmse_where(y, p0, eff, ts, c->nt, d->n, o->held_block_s, &sh0, &kb, &sr0, &krb);
+    rmse_where(y, p, eff, ts, c->nt, d->n, o->held_block_s, &sh1, &ka, &sr1, &kra);
+    kh += kb, kr += krb;
   }
-  free(res0);
+  free(res0), free(p0);
   int kpar = c->nm + c->has_onset;
   out->n_obs = kt;
   out->n_eff = neff;
@@ -776,6 +807,8 @@ static int evaluate(fitc *c, const double *x, const gsl_matrix *cov, double *ful
   out->rmse_train_after_k = kt ? sqrt(ss1 / (double)kt) : NAN;
   out->rmse_held_before_k = kh ? sqrt(sh0 / (double)kh) : NAN;
   out->rmse_held_after_k = kh ? sqrt(sh1 / (double)kh) : NAN; /* the same samples */
+  out->rmse_held_sample_before_k = kr ? sqrt(sr0 / (double)kr) : NAN;
+  out->rmse_held_sample_after_k = kr ? sqrt(sr1 / (double)kr) : NAN;
   out->delta_bic = neff > 1 && ss0 > 0 && ss1 > 0 ? neff * log(ss1 / ss0) + kpar * log(neff) : NAN;
   if (c->e.mech->id[0] == 'w') out->flat_mm = diag_flat_length_mm(out->effect.value[0]);
   /* the covariance of the weighted problem, scaled by chi2 / (n_eff - p) */
@@ -787,8 +820,9 @@ static int evaluate(fitc *c, const double *x, const gsl_matrix *cov, double *ful
   else if (kh == 0)
     snprintf(why, sizeof why, "held-out data: none for these sensors");
   else if (!(out->rmse_held_after_k <= (1 - o->held_gain_min) * out->rmse_held_before_k))
-    snprintf(why, sizeof why, "held-out RMSE %.3f -> %.3f K (needs a %.0f %% fall)",
-             out->rmse_held_before_k, out->rmse_held_after_k, 100 * o->held_gain_min);
+    snprintf(why, sizeof why, "held-out RMSE%s %.3f -> %.3f K (needs a %.0f %% fall)",
+             o->held_block_s > 0 ? " of block means" : "", out->rmse_held_before_k,
+             out->rmse_held_after_k, 100 * o->held_gain_min);
   char idw[200];
   identifiable(c, x, cov, scale, out, idw, sizeof idw);
   if (!why[0] && idw[0]) snprintf(why, sizeof why, "%s", idw);

@@ -453,6 +453,8 @@ int diag_compare_write(const char *dir, const diag_compare_result *res, hb_error
 typedef struct diag_fit_opts {
   double dbic_max;       /* accept at ΔBIC <= this (-10) */
   double held_gain_min;  /* held-out RMSE of the affected sensors lower by this share (0.2) */
+  double held_block_s;   /* ... the RMSE of the residual's means over blocks this long (3600 s;
+                            0: of the samples themselves; diag_fit.c) */
   double se_rel_max;     /* a parameter's standard error below this share of its value (0.5) */
   double corr_max;       /* no correlation above this with another parameter (0.95) */
   double onset_se_max_s; /* an onset's standard error below this (1 day) */
@@ -485,7 +487,9 @@ typedef struct diag_candidate {
   int at_bound;
   double delta_bic, n_eff;
   long n_obs; /* training samples of the affected sensors */
-  double rmse_train_before_k, rmse_train_after_k, rmse_held_before_k, rmse_held_after_k;
+  double rmse_train_before_k, rmse_train_after_k;
+  double rmse_held_before_k, rmse_held_after_k; /* the held-out test's: of block means */
+  double rmse_held_sample_before_k, rmse_held_sample_after_k; /* the same samples, unaveraged */
   double lb_before, lb_after; /* Ljung-Box Q summed over the affected sensors (training) */
   double flat_mm;             /* wheel_flat: the flat length implied (NaN: beyond the study) */
   int accepted;

@@ -25,7 +25,7 @@ DATASETS=(
   "lubricant_degradation2|--effect lubricant_degradation:at=T01:2:1,rate_pct_day=0.15,onset_day=2"
   "brake_heat|--effect brake_heat:at=T01:4,fraction=0.008"
   "solar_load|--effect solar_load:at=bearing2,peak_w=12"
-  "sensor_lag|--effect sensor_lag:at=M01:3:2,tau_s=40"
+  "sensor_lag20|--effect sensor_lag:at=M01:3:2,tau_s=20"
   "seal_friction|--effect seal_friction:at=T01:1:2,moment_nm_300=0.2"
   "airflow_shielding|--effect airflow_shielding:at=M01:bogie2,film_factor=0.97"
   "two_effects|--effect wheel_flat:at=T01:3,heat_w_300=30,onset_day=3;solar_load:at=bearing2,peak_w=12"
