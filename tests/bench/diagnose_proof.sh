@@ -67,9 +67,9 @@ findings=""
   echo "Command: \`WORK=$W tests/bench/diagnose_proof.sh\` (recordings: \`hotbox synth cases/default.ini --set case.mesh_level=coarse --days 14 --seed 20 --effect ...\`; 7 days fitted, 7 held out)."
   echo
   if [ -n "$findings" ]; then echo "$findings"; echo; fi
-  echo "Truth and acceptance: the planted effect must be accepted first, at its target, its parameter within ±30 % of the truth, and the held-out RMSE of its sensors (where it acts) must fall by >= 30 %. Concealment against the same seed without the effect: peak |with - without| on the worst sensor against that sensor's sd of daily maxima and the motor-trailer difference."
+  echo "Truth and acceptance: the planted effect must be accepted first, at its target, its parameter within ±30 % of the truth, and the held-out RMSE of its sensors (of hourly means, where it acts, against the model without it refitted alike) must fall by >= 30 %. Concealment against the same seed without the effect: peak |with - without| on the worst sensor against that sensor's sd of daily maxima and the motor-trailer difference."
   echo
-  echo "| scenario | truth | concealed (peak / spread / type gap, K) | verdict | accepted effects (value ± se) | first effect's parameter vs truth | held-out RMSE before → after, °C (fall) | run s |"
+  echo "| scenario | truth | concealed (peak / spread / type gap, K) | verdict | accepted effects (value ± se) | first effect's parameter vs truth | held-out RMSE of hourly means before → after, °C (fall); of the minute samples | run s |"
   echo "|---|---|---|---|---|---|---|---|"
   for d in "${DATASETS[@]}"; do
     name=${d%%|*}
@@ -91,7 +91,7 @@ findings=""
         ([$t | match($e.id + ":at=[^,;]*," + $p.key + "=([0-9.eE+-]+)") | .captures[0].string] | first) as $tv |
         if $tv == null then "\($e.id) not planted" else
           "\(($p.value.value / ($tv | tonumber) * 100 - 100) | round) %" end end' "$j")
-    held=$(jq -r 'if (.effects | length) == 0 then "-" else .effects[0] | "\(.rmse_before_c.held_out * 1000 | round / 1000) → \(.rmse_after_c.held_out * 1000 | round / 1000) (\((1 - .rmse_after_c.held_out / .rmse_before_c.held_out) * 100 | round) %)" end' "$j")
+    held=$(jq -r 'if (.effects | length) == 0 then "-" else .effects[0] | "\(.rmse_before_c.held_out * 1000 | round / 1000) → \(.rmse_after_c.held_out * 1000 | round / 1000) (\((1 - .rmse_after_c.held_out / .rmse_before_c.held_out) * 100 | round) %); minute samples \(.rmse_before_c.held_out_samples * 1000 | round / 1000) → \(.rmse_after_c.held_out_samples * 1000 | round / 1000)" end' "$j")
     echo "| $name | \`$truth\` | $conc | $(jq -r .verdict "$j") | $eff | $rel | $held | $(tail -1 "$W/t_$name") |"
   done
   echo
