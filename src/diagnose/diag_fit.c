@@ -88,8 +88,9 @@ void diag_fit_opts_default(diag_fit_opts *o) {
   diag_compare_opts_default(&o->compare);
 }
 
-/* Responses already simulated: every sensor of a car type shares one (response()). */
-#define RCACHE 48
+/* Responses already simulated: every sensor of a car type shares one (response()). A step
+ * ranks up to ~60 candidates at up to 7 onsets each; the next step asks for the same ones. */
+#define RCACHE 192
 typedef struct rcache {
   const diag_mech *m;
   double v[DIAG_MECH_MAX_PARAMS], onset_s;
@@ -101,7 +102,7 @@ typedef struct rcache {
 struct diag_diagnosis {
   rcache rc[RCACHE];
   long rc_tick;
-  diag_candidate *cand; /* MAX_CAND, one step's */
+  diag_candidate *cand; /* MAX_CAND x MAX_BATCH, one step's */
   fleet_train *t;
   const fleet_rec *rec;
   long n, n_train;
@@ -116,6 +117,13 @@ struct diag_diagnosis {
   fleet_perturb_buf buf[FLEET_MAX_WORKERS]; /* a perturbation's series, per worker */
   int nworker;                              /* threads ranking and fitting candidates */
   pthread_mutex_t lock;                     /* the response cache and the counters */
+  pthread_cond_t done;                      /* a response being simulated was cached */
+  struct {                                  /* responses being simulated, per worker */
+    const diag_mech *m;
+    double v[DIAG_MECH_MAX_PARAMS], onset_s;
+    int ty, busy;
+    long n;
+  } flight[FLEET_MAX_WORKERS];
   int locked;                               /* lock initialised */
   long sims;
   double sim_s;
@@ -144,28 +152,59 @@ static int first_of_type(const diag_diagnosis *d, const diag_effect *e, fleet_ca
   return -1;
 }
 
-/* The cached response of (e, type ty, n) into r: 1 when there was one. Under d->lock. */
-static int cache_get(diag_diagnosis *d, const diag_effect *e, int ty, long n, double *r) {
+/* Is the other worker simulating (e, ty, n)? Under d->lock. */
+static int in_flight(const diag_diagnosis *d, int w, const diag_effect *e, int ty, long n) {
+  for (int k = 0; k < FLEET_MAX_WORKERS; k++)
+    if (k != w && d->flight[k].busy && d->flight[k].m == e->mech && d->flight[k].ty == ty &&
+        d->flight[k].n == n && d->flight[k].onset_s == e->onset_s &&
+        !memcmp(d->flight[k].v, e->value, sizeof d->flight[k].v))
+      return 1;
+  return 0;
+}
+
+/* The cached response of (e, type ty, n) into r: 1 when there was one. When worker w must
+ * simulate it, it is marked as in flight (cache_put or cache_abandon clears that); when the
+ * other worker is simulating it, this waits for its result. */
+static int cache_get(diag_diagnosis *d, int w, const diag_effect *e, int ty, long n, double *r) {
   pthread_mutex_lock(&d->lock);
   rcache *hit = NULL;
-  for (int k = 0; k < RCACHE && !hit; k++) {
-    rcache *c = &d->rc[k];
-    if (c->r && c->m == e->mech && c->ty == ty && c->n == n && c->onset_s == e->onset_s &&
-        !memcmp(c->v, e->value, sizeof c->v))
-      hit = c;
+  for (;;) {
+    for (int k = 0; k < RCACHE && !hit; k++) {
+      rcache *c = &d->rc[k];
+      if (c->r && c->m == e->mech && c->ty == ty && c->n == n && c->onset_s == e->onset_s &&
+          !memcmp(c->v, e->value, sizeof c->v))
+        hit = c;
+    }
+    if (hit || !in_flight(d, w, e, ty, n)) break;
+    pthread_cond_wait(&d->done, &d->lock);
   }
   if (hit) {
     memcpy(r, hit->r, (size_t)n * sizeof(double));
     hit->used = ++d->rc_tick;
+  } else {
+    d->flight[w].m = e->mech, d->flight[w].ty = ty, d->flight[w].n = n;
+    d->flight[w].onset_s = e->onset_s, d->flight[w].busy = 1;
+    memcpy(d->flight[w].v, e->value, sizeof d->flight[w].v);
   }
   pthread_mutex_unlock(&d->lock);
   return hit != NULL;
 }
 
-/* r, the response of (e, ty, n) simulated in seconds s, into the least recently used entry. */
-static int cache_put(diag_diagnosis *d, const diag_effect *e, int ty, long n, const double *r,
-                     double s, hb_error *err) {
+/* Worker w's simulation failed: nothing in flight any more. */
+static void cache_abandon(diag_diagnosis *d, int w) {
   pthread_mutex_lock(&d->lock);
+  d->flight[w].busy = 0;
+  pthread_cond_broadcast(&d->done);
+  pthread_mutex_unlock(&d->lock);
+}
+
+/* r, the response of (e, ty, n) simulated by worker w in seconds s, into the least recently
+ * used entry. */
+static int cache_put(diag_diagnosis *d, int w, const diag_effect *e, int ty, long n,
+                     const double *r, double s, hb_error *err) {
+  pthread_mutex_lock(&d->lock);
+  d->flight[w].busy = 0;
+  pthread_cond_broadcast(&d->done);
   rcache *old = &d->rc[0];
   for (int k = 1; k < RCACHE; k++)
     if (d->rc[k].used < old->used) old = &d->rc[k];
@@ -195,7 +234,7 @@ static int response(diag_diagnosis *d, int w, const diag_effect *e, long n,
   for (int ty = 0; ty < NTY; ty++) {
     int s = first_of_type(d, e, (fleet_car_type)ty);
     if (s < 0 || !resp[ty]) continue;
-    if (cache_get(d, e, ty, n, resp[ty])) continue;
+    if (cache_get(d, w, e, ty, n, resp[ty])) continue;
     double t0 = hb_time_s();
     const fleet_sensor *se = fleet_rec_sensor(d->rec, s);
     run_case *rc = fleet_train_case(d->t, se->type);
@@ -206,10 +245,14 @@ static int response(diag_diagnosis *d, int w, const diag_effect *e, long n,
                            .axle_mass_kg = run_case_axle_mass_kg(rc),
                            .wheel_radius_m = run_case_wheel_radius_m(rc)};
     fleet_perturb p;
-    HB_CALL(diag_effects_perturb(e, 1, &in, &d->buf[w], &p, err));
-    HB_CALL(fleet_train_simulate_type_on(d->t, w, se->type, 1, &p, n, resp[ty], err));
+    int st = diag_effects_perturb(e, 1, &in, &d->buf[w], &p, err);
+    if (st == HB_OK) st = fleet_train_simulate_type_on(d->t, w, se->type, 1, &p, n, resp[ty], err);
+    if (st < 0) {
+      cache_abandon(d, w);
+      return st;
+    }
     for (long i = 0; i < n; i++) resp[ty][i] -= d->base[ty][i];
-    HB_CALL(cache_put(d, e, ty, n, resp[ty], hb_time_s() - t0, err));
+    HB_CALL(cache_put(d, w, e, ty, n, resp[ty], hb_time_s() - t0, err));
   }
   return HB_OK;
 }
@@ -920,10 +963,8 @@ static int by_score(const void *a, const void *b) {
   return x < y ? 1 : (x > y ? -1 : 0);
 }
 
-/* The candidates for mismatch mi of the current compare: ranked, the best fitted and tested;
- * every one appended to d->tried; the best accepted (lowest ΔBIC) so far in *best with its
- * predictions in best_full (nA x n). */
-/* Is (mechanism, target) new in this step and not accepted before? */
+/* Is (mechanism, target) new in this step (not among the nc candidates so far nor tried in
+ * it) and not accepted before? */
 static int fresh(const diag_diagnosis *d, int step, const diag_candidate *cand, int nc,
                  const diag_candidate *c) {
   for (int j = 0; j < d->neff; j++)
@@ -943,12 +984,15 @@ static diag_candidate new_candidate(const diag_mech *me, int step, int mi) {
   return c;
 }
 
-#define MAX_CAND 160
+#define MAX_CAND 160 /* per batch */
+#define MAX_BATCH (DIAG_MAX_MISMATCH + DIAG_MAX_SUSPECTS + 1) /* mismatches, suspects, scan */
 /* The candidates for mismatch m (index mi): every implemented mechanism at every scope it
- * allows whose target holds all of m's sensors, its onset at m's start. */
+ * allows whose target holds all of m's sensors, its onset at m's start; written after the
+ * step's off candidates so far (all), new against them. */
 static int candidates_for(const diag_diagnosis *d, int step, int mi, const diag_mismatch *m,
-                          diag_candidate *cand) {
+                          diag_candidate *all, int off) {
   int nc = 0;
+  diag_candidate *cand = all + off;
   for (int k = 0; k < diag_mech_count(); k++) {
     const diag_mech *me = diag_mech_get(k);
     if (!me->implemented) continue;
@@ -957,7 +1001,7 @@ static int candidates_for(const diag_diagnosis *d, int step, int mi, const diag_
       diag_candidate c = new_candidate(me, step, mi);
       if (!target_for((diag_scope)sc, m, d->rec, &c.effect, c.target, sizeof c.target)) continue;
       c.effect.onset_s = me->onset ? fmax(m->start_s, fleet_rec_time_s(d->rec)[0]) : 0;
-      if (fresh(d, step, cand, nc, &c)) cand[nc++] = c;
+      if (fresh(d, step, all, off + nc, &c)) cand[nc++] = c;
     }
   }
   return nc;
@@ -967,8 +1011,9 @@ static int candidates_for(const diag_diagnosis *d, int step, int mi, const diag_
  * (a target per sensor and scope: its bearing, axle, bogie, car, type, side). Such effects
  * have no onset for compare's localisation to find; every sensor of a type shares the
  * response, so the scan costs a few simulations per mechanism. */
-static int candidates_scan(const diag_diagnosis *d, int step, diag_candidate *cand) {
+static int candidates_scan(const diag_diagnosis *d, int step, diag_candidate *all, int off) {
   int nc = 0;
+  diag_candidate *cand = all + off;
   for (int k = 0; k < diag_mech_count(); k++) {
     const diag_mech *me = diag_mech_get(k);
     if (!me->implemented || me->onset) continue;
@@ -979,7 +1024,7 @@ static int candidates_scan(const diag_diagnosis *d, int step, diag_candidate *ca
         one.sensor[0] = s;
         diag_candidate c = new_candidate(me, step, -1);
         if (!target_for((diag_scope)sc, &one, d->rec, &c.effect, c.target, sizeof c.target)) continue;
-        if (fresh(d, step, cand, nc, &c)) cand[nc++] = c;
+        if (fresh(d, step, all, off + nc, &c)) cand[nc++] = c;
       }
     }
   }
@@ -1121,41 +1166,47 @@ static int reuse_fit(const diag_diagnosis *d, diag_candidate *c) {
   return 0;
 }
 
-/* Ranks the nc candidates (for mismatch mi, -1: the scan), fits and tests the best, appends
- * every one to d->tried; the best accepted (lowest ΔBIC) so far in *best with its
- * predictions in best_full (nA x n). */
-static int try_candidates(diag_diagnosis *d, diag_candidate *cand, int nc, diag_candidate *best,
-                          double *best_full, hb_error *err) {
+/* One step's candidates, in batches (the mismatches', the suspects', the scan's: batch b is
+ * all[start[b]..start[b + 1] - 1]): all ranked side by side, each batch sorted by score and
+ * its best max_fits fitted and tested, those of every batch side by side; every one appended
+ * to d->tried in batch order; the best accepted (lowest ΔBIC) in *best with its predictions
+ * in best_full (nA x n). */
+static int try_step(diag_diagnosis *d, diag_candidate *all, const int *start, int nb,
+                    diag_candidate *best, double *best_full, hb_error *err) {
   long sims0 = d->sims;
   double t0 = hb_time_s();
+  int nc = start[nb];
   int *idx = hb_calloc((size_t)nc + 1, sizeof *idx, err);
   if (!idx) return HB_ERR_MEM;
   for (int i = 0; i < nc; i++) idx[i] = i;
-  int rc = pool_run(d, cand, idx, nc, NULL, 0, err);
+  int rc = pool_run(d, all, idx, nc, NULL, 0, err);
   if (rc < 0) {
     free(idx);
     return rc;
   }
-  qsort(cand, (size_t)nc, sizeof *cand, by_score);
   long sims1 = d->sims;
   double t1 = hb_time_s();
-  int nfit = 0;
+  int nfit = 0, nreused = 0;
   size_t room = 0;
-  int nreused = 0;
-  for (int i = 0; i < nc; i++) {
-    if (not_fitted(d, &cand[i], i)) continue;
-    cand[i].start = cand[i].effect;
-    if (reuse_fit(d, &cand[i])) nreused++;
-    else idx[nfit++] = i, room += (size_t)cand[i].n_sensors;
+  for (int b = 0; b < nb; b++) {
+    diag_candidate *cand = all + start[b];
+    int n = start[b + 1] - start[b];
+    qsort(cand, (size_t)n, sizeof *cand, by_score);
+    for (int i = 0; i < n; i++) {
+      if (not_fitted(d, &cand[i], i)) continue;
+      cand[i].start = cand[i].effect;
+      if (reuse_fit(d, &cand[i])) nreused++;
+      else idx[nfit++] = start[b] + i, room += (size_t)cand[i].n_sensors;
+    }
   }
   double **full = hb_calloc((size_t)nfit + 1, sizeof *full, err);
   double *buf = hb_calloc(room * (size_t)d->n + 1, sizeof *buf, err);
   rc = full && buf ? HB_OK : HB_ERR_MEM;
-  for (int k = 0, o = 0; rc == HB_OK && k < nfit; o += cand[idx[k]].n_sensors, k++)
+  for (int k = 0, o = 0; rc == HB_OK && k < nfit; o += all[idx[k]].n_sensors, k++)
     full[k] = buf + (size_t)o * (size_t)d->n;
-  if (rc == HB_OK) rc = pool_run(d, cand, idx, nfit, full, 1, err);
+  if (rc == HB_OK) rc = pool_run(d, all, idx, nfit, full, 1, err);
   for (int i = 0, k = 0; rc == HB_OK && i < nc; i++) {
-    diag_candidate *c = &cand[i];
+    diag_candidate *c = &all[i];
     if (k < nfit && idx[k] == i) {
       if (c->accepted && (!best->accepted || c->delta_bic < best->delta_bic)) {
         *best = *c;
@@ -1313,7 +1364,7 @@ static int setup(diag_diagnosis *d, fleet_train *t, const fleet_calib *cal, hb_e
   if (d->nworker > 1) HB_CALL(fleet_train_add_worker(t, err));
   if (fleet_train_num_workers(t) < d->nworker) d->nworker = fleet_train_num_workers(t);
   for (int w = 0; w < d->nworker; w++) HB_CALL(fleet_perturb_buf_alloc(d->n, &d->buf[w], err));
-  if (!(d->cand = hb_calloc(MAX_CAND, sizeof *d->cand, err))) return HB_ERR_MEM;
+  if (!(d->cand = hb_calloc(MAX_CAND * MAX_BATCH, sizeof *d->cand, err))) return HB_ERR_MEM;
   return type_bases(d, err);
 }
 
@@ -1371,19 +1422,22 @@ static int diagnose_steps(diag_diagnosis *d, hb_error *err) {
       fprintf(d->o->log, "diagnose: step %d: %d mismatch%s\n", step + 1, nm, nm == 1 ? "" : "es");
     diag_candidate best = {0};
     d->cmp = (diag_compare *)cur;
-    diag_candidate *cand = d->cand;
-    for (int mi = 0; rc == HB_OK && mi < nm && mi < d->o->max_mismatches; mi++)
-      rc = try_candidates(d, cand, candidates_for(d, step, mi, diag_compare_mismatch(cur, mi), cand),
-                          &best, best_full, err);
+    diag_candidate *all = d->cand;
+    int start[MAX_BATCH + 1] = {0}, nb = 0;
+    for (int mi = 0; mi < nm && mi < d->o->max_mismatches && mi < DIAG_MAX_MISMATCH; mi++, nb++)
+      start[nb + 1] = start[nb] + candidates_for(d, step, mi, diag_compare_mismatch(cur, mi), all,
+                                                 start[nb]);
     /* sensors standing out from their peers that no examined mismatch holds */
     diag_mismatch sus[DIAG_MAX_SUSPECTS];
     int nsus = 0;
     if (rc == HB_OK) rc = suspects(d, cur, sus, &nsus, err);
-    for (int k = 0; rc == HB_OK && k < nsus; k++)
-      rc = try_candidates(d, cand, candidates_for(d, step, nm + k, &sus[k], cand), &best,
-                          best_full, err);
-    if (rc == HB_OK)
-      rc = try_candidates(d, cand, candidates_scan(d, step, cand), &best, best_full, err);
+    for (int k = 0; rc == HB_OK && k < nsus; k++, nb++)
+      start[nb + 1] = start[nb] + candidates_for(d, step, nm + k, &sus[k], all, start[nb]);
+    if (rc == HB_OK) {
+      start[nb + 1] = start[nb] + candidates_scan(d, step, all, start[nb]);
+      nb++;
+      rc = try_step(d, all, start, nb, &best, best_full, err);
+    }
     if (rc < 0 || !best.accepted) break;
     d->eff[d->neff++] = best;
     for (int q = 0; q < best.n_sensors; q++) {
@@ -1410,6 +1464,11 @@ int diag_diagnose(fleet_train *t, const fleet_calib *cal, const diag_fit_opts *o
   if (pthread_mutex_init(&d->lock, NULL) != 0) {
     free(d);
     return hb_fail(err, HB_ERR_LIB, "diagnose: cannot create a mutex");
+  }
+  if (pthread_cond_init(&d->done, NULL) != 0) {
+    pthread_mutex_destroy(&d->lock);
+    free(d);
+    return hb_fail(err, HB_ERR_LIB, "diagnose: cannot create a condition variable");
   }
   d->locked = 1;
   diag_fit_opts local;
@@ -1443,7 +1502,7 @@ void diag_diagnosis_destroy(diag_diagnosis **dp) {
   diag_compare_destroy(&d->cmp0);
   for (int ty = 0; ty < NTY; ty++) free(d->base[ty]), free(d->sens[ty]);
   for (int w = 0; w < FLEET_MAX_WORKERS; w++) fleet_perturb_buf_free(&d->buf[w]);
-  if (d->locked) pthread_mutex_destroy(&d->lock);
+  if (d->locked) pthread_mutex_destroy(&d->lock), pthread_cond_destroy(&d->done);
   for (int k = 0; k < RCACHE; k++) free(d->rc[k].r);
   free(d->cand);
   free(d->tried);

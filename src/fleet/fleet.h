@@ -315,6 +315,12 @@ int fleet_train_simulate_type_perturbed(fleet_train *t, fleet_car_type type, dou
 #define FLEET_MAX_WORKERS 2
 int fleet_train_add_worker(fleet_train *t, hb_error *err);
 int fleet_train_num_workers(const fleet_train *t);
+/* fleet_train_simulate_type on worker `worker` at the calibration (installation_factor,
+ * friction_scale; bounds as run_case_set_calibration's) instead of the type's, which stays as
+ * it is: two calibrations of one type on two threads. */
+int fleet_train_simulate_type_at(fleet_train *t, int worker, fleet_car_type type,
+                                 double installation_factor, double friction_scale,
+                                 long n_samples, double *sim_k, hb_error *err);
 /* fleet_train_simulate_type_perturbed on worker 0..fleet_train_num_workers - 1. */
 int fleet_train_simulate_type_on(fleet_train *t, int worker, fleet_car_type type,
                                  double friction_mult, const fleet_perturb *p, long n_samples,

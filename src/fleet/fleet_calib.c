@@ -127,6 +127,70 @@ static const double *sim_at(fit_ctx *c, double leta, double lf) {
   return e->F;
 }
 
+/* The cache entry holding F at (ln eta, ln f) after bounding, NULL if none. */
+static sim_entry *cached(fit_ctx *c, double leta, double lf) {
+  double eta, f;
+  bounded(leta, lf, &eta, &f);
+  for (int k = 0; k < NCACHE; k++)
+    if (c->cache[k].F && c->cache[k].leta == log(eta) && c->cache[k].lf == log(f))
+      return &c->cache[k];
+  return NULL;
+}
+
+/* The least recently used entry other than keep (may be NULL), invalidated for a new F. */
+static sim_entry *claim(fit_ctx *c, const sim_entry *keep) {
+  sim_entry *e = NULL;
+  for (int k = 0; k < NCACHE; k++)
+    if (&c->cache[k] != keep && (!e || c->cache[k].used < e->used)) e = &c->cache[k];
+  if (!e->F && !(e->F = hb_calloc((size_t)c->n, sizeof(double), c->err))) return NULL;
+  e->used = 0, e->leta = e->lf = NAN;
+  return e;
+}
+
+typedef struct pair_job {
+  fit_ctx *c;
+  int w;
+  sim_entry *e;
+  double eta, f;
+  int rc;
+  hb_error err;
+} pair_job;
+
+static void *pair_thread(void *arg) {
+  pair_job *j = arg;
+  j->rc = fleet_train_simulate_type_at(j->c->t, j->w, j->c->ty, j->eta, j->f, j->c->n, j->e->F,
+                                       &j->err);
+  return NULL;
+}
+
+/* The Jacobian's two simulated columns, F at (le1, lf1) and (le2, lf2): when neither is
+ * cached and the train has a second worker, the two side by side (the same simulations as
+ * one after the other: each at its own calibration on its own run_case). */
+static int sim_pair(fit_ctx *c, const sim_entry *keep, double le1, double lf1, double le2,
+                    double lf2, const double **F1, const double **F2) {
+  if (fleet_train_num_workers(c->t) < 2 || cached(c, le1, lf1) || cached(c, le2, lf2)) {
+    *F1 = sim_at(c, le1, lf1);
+    *F2 = *F1 ? sim_at(c, le2, lf2) : NULL;
+    return *F1 && *F2 ? HB_OK : HB_ERR_NUMERIC;
+  }
+  sim_entry *a = claim(c, keep);
+  sim_entry *b = a ? claim(c, a) : NULL;
+  if (!a || !b || a == keep || b == keep) return HB_ERR_MEM;
+  pair_job ja = {.c = c, .w = 0, .e = a}, jb = {.c = c, .w = 1, .e = b};
+  bounded(le1, lf1, &ja.eta, &ja.f);
+  bounded(le2, lf2, &jb.eta, &jb.f);
+  hb_run_pair(pair_thread, &ja, &jb);
+  if (ja.rc < 0 || jb.rc < 0) {
+    *c->err = ja.rc < 0 ? ja.err : jb.err;
+    return ja.rc < 0 ? ja.rc : jb.rc;
+  }
+  a->leta = log(ja.eta), a->lf = log(ja.f), a->used = ++c->clock;
+  b->leta = log(jb.eta), b->lf = log(jb.f), b->used = ++c->clock;
+  c->sims += 2;
+  *F1 = a->F, *F2 = b->F;
+  return HB_OK;
+}
+
 /* x = (ln eta, ln f, d_1..d_ns, o_1..o_ns) */
 static int fit_f(const gsl_vector *x, void *user, gsl_vector *fv) {
   fit_ctx *c = user;
@@ -157,8 +221,8 @@ static int fit_df(const gsl_vector *x, void *user, gsl_matrix *J) {
   bounded(le, lf, &eta, &f);
   fd_steps(eta, f, &he, &hf);
   /* LRU cache of NCACHE > 3 entries: the three stay valid while fetched in turn */
-  const double *Fe = F ? sim_at(c, log(eta) + he, log(f)) : NULL;
-  const double *Ff = Fe ? sim_at(c, log(eta), log(f) + hf) : NULL;
+  const double *Fe = NULL, *Ff = NULL;
+  if (F) sim_pair(c, cached(c, le, lf), log(eta) + he, log(f), log(eta), log(f) + hf, &Fe, &Ff);
   if (!F || !Fe || !Ff) {
     c->failed = 1;
     return GSL_EBADFUNC;
@@ -433,7 +497,8 @@ static void *type_thread(void *arg) {
 }
 
 /* The types' fits, independent of each other (own parameters, bearings and simulations): on
- * a thread each when there are two, BLAS on one thread meanwhile (fleet_train_simulate_type). */
+ * a thread each when there are two, BLAS on one thread meanwhile (fleet_train_simulate_type);
+ * each type's Jacobian columns on two workers (sim_pair). */
 static int fit_types(fleet_calib *cal, fleet_train *t, const fleet_calib_opts *o, hb_error *err) {
   type_job job[NTYPE];
   int nj = 0;
@@ -441,6 +506,9 @@ static int fit_types(fleet_calib *cal, fleet_train *t, const fleet_calib_opts *o
     if (fleet_train_has_type(t, (fleet_car_type)k))
       job[nj++] = (type_job){.cal = cal, .t = t, .ty = (fleet_car_type)k, .o = o};
   if (nj == 0) return HB_OK;
+  /* a second worker: the Jacobian's two simulated columns side by side (sim_pair), which
+   * keeps both cores busy when one type converges in fewer iterations than the other */
+  if (hb_num_cpus() > 1) HB_CALL(fleet_train_add_worker(t, err));
   int nb = fem_blas_threads(1);
   if (nj == 2)
     hb_run_pair(type_thread, &job[0], &job[1]);

@@ -504,11 +504,11 @@ static int pod_build(fleet_train *t, fem_rom **out, FILE *log, hb_error *err) {
  * all, 1e-6) at the type's calibration, with the bearing friction factor fm and the
  * perturbation p (NULL: none; its film factor applied for this run only), the observation
  * nodes into z (n x nprobe). */
-static int run_sensor(fleet_train *t, run_case *rc, fleet_car_type ty, const run_rom *model,
-                      int dim, double rtol, double fm, const fleet_perturb *p, long n, double *z,
-                      double *out, hb_error *err) {
+static int run_sensor_at(fleet_train *t, run_case *rc, double inst, double fscale,
+                         const run_rom *model, int dim, double rtol, double fm,
+                         const fleet_perturb *p, long n, double *z, double *out, hb_error *err) {
   double film = p && p->film_factor > 0 ? p->film_factor : 1;
-  HB_CALL(run_case_set_calibration(rc, t->inst[ty] * film, t->fscale[ty], err));
+  HB_CALL(run_case_set_calibration(rc, inst * film, fscale, err));
   run_rom_series ser = {.n = n,
                         .t_s = fleet_rec_time_s(t->rec),
                         .speed_m_s = t->speed_m_s,
@@ -523,11 +523,18 @@ static int run_sensor(fleet_train *t, run_case *rc, fleet_car_type ty, const run
                         .ambient_quantum_k = t->ambient_quantum_k};
   for (int j = 0; p && j < RUN_ROM_NEXTRA; j++) ser.extra_w[j] = p->extra_w[j];
   int rc2 = run_rom_simulate(rc, model, &ser, z, NULL, NULL, err);
-  if (film != 1) run_case_set_calibration(rc, t->inst[ty], t->fscale[ty], NULL);
+  if (film != 1) run_case_set_calibration(rc, inst, fscale, NULL);
   HB_CALL(rc2);
   sensor_mean(t, n, z, t->usable, out);
   if (p && p->sensor_tau_s > 0) fleet_sensor_lag(n, ser.t_s, p->sensor_tau_s, out);
   return HB_OK;
+}
+
+/* run_sensor_at at type ty's calibration. */
+static int run_sensor(fleet_train *t, run_case *rc, fleet_car_type ty, const run_rom *model,
+                      int dim, double rtol, double fm, const fleet_perturb *p, long n, double *z,
+                      double *out, hb_error *err) {
+  return run_sensor_at(t, rc, t->inst[ty], t->fscale[ty], model, dim, rtol, fm, p, n, z, out, err);
 }
 
 /* The largest |sensor(model, dim) - ref| of type ty over n samples. */
@@ -758,19 +765,26 @@ static int check_type(const fleet_train *t, fleet_car_type ty, hb_error *err) {
 }
 
 /* The [train] sensor of car type ty over samples 0..n-1 with friction factor fm, no offset, on
- * worker w's run_case and buffer. */
-static int simulate_type(fleet_train *t, int w, fleet_car_type ty, double fm, const fleet_perturb *p,
-                         long n, double *sim_k, hb_error *err) {
+ * worker w's run_case and buffer, at the calibration (inst, fscale). */
+static int simulate_type_at(fleet_train *t, int w, fleet_car_type ty, double inst, double fscale,
+                            double fm, const fleet_perturb *p, long n, double *sim_k,
+                            hb_error *err) {
   double t0 = hb_time_s();
   const run_rom *model = t->sensor_rom ? t->sensor_rom : t->rom;
-  HB_CALL(run_sensor(t, w ? t->wrc[ty] : t->rc[ty], ty, model, t->dim,
-                     t->sensor_rom ? SENSOR_RTOL : 0, fm, p, n,
-                     w ? t->wprobe_k[ty] : t->type_probe_k[ty], sim_k, err));
+  HB_CALL(run_sensor_at(t, w ? t->wrc[ty] : t->rc[ty], inst, fscale, model, t->dim,
+                        t->sensor_rom ? SENSOR_RTOL : 0, fm, p, n,
+                        w ? t->wprobe_k[ty] : t->type_probe_k[ty], sim_k, err));
   const double *ts = fleet_rec_time_s(t->rec);
   t->calls[w][ty]++;
   t->sim_s[w][ty] += hb_time_s() - t0;
   t->sim_days[w][ty] += (ts[n - 1] - ts[0]) / 86400;
   return HB_OK;
+}
+
+/* simulate_type_at at the type's calibration. */
+static int simulate_type(fleet_train *t, int w, fleet_car_type ty, double fm, const fleet_perturb *p,
+                         long n, double *sim_k, hb_error *err) {
+  return simulate_type_at(t, w, ty, t->inst[ty], t->fscale[ty], fm, p, n, sim_k, err);
 }
 
 int fleet_train_add_worker(fleet_train *t, hb_error *err) {
@@ -900,6 +914,19 @@ int fleet_train_simulate_type_on(fleet_train *t, int worker, fleet_car_type type
                    "fleet_train_simulate_type: %ld samples of %ld, friction factor %g", n_samples,
                    t->n, friction_mult);
   if (simulate_type(t, worker, type, friction_mult, p, n_samples, sim_k, err) < 0)
+    return hb_error_prefix(err, "%s cars", type_name(type));
+  return HB_OK;
+}
+
+int fleet_train_simulate_type_at(fleet_train *t, int worker, fleet_car_type type,
+                                 double installation_factor, double friction_scale,
+                                 long n_samples, double *sim_k, hb_error *err) {
+  HB_CALL(check_type(t, type, err));
+  if (worker < 0 || worker >= t->nworker || n_samples < 2 || n_samples > t->n)
+    return hb_fail(err, HB_ERR_VALUE, "fleet_train_simulate_type_at: worker %d of %d, %ld samples "
+                   "of %ld", worker, t->nworker, n_samples, t->n);
+  if (simulate_type_at(t, worker, type, installation_factor, friction_scale, 1, NULL, n_samples,
+                       sim_k, err) < 0)
     return hb_error_prefix(err, "%s cars", type_name(type));
   return HB_OK;
 }
