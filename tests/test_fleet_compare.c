@@ -15,9 +15,12 @@
  *    bearing, its start within 3 h of day 5, its magnitude within 0.3 K of 2 K;
  *  - every sensor of axle M01:1 raised by 0.01 K per km/h above 100 km/h from day 4: the
  *    top mismatch has scope axle (group M01:1), correlates with speed, starts within 6 h of
- *    day 4. */
+ *    day 4;
+ *  - on 2 cores and more: the trailer simulated at a calibration on the train's second worker
+ *    (the calibration's side-by-side Jacobian columns) equals worker 0's bit for bit. */
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
 
@@ -73,6 +76,25 @@ static void result_free(result *r) {
 }
 
 /* Calibration and analysis of rec (fitted on the first 2 days). */
+/* A type simulated at a calibration on the second worker (fleet_train_simulate_type_at, the
+ * calibration's side-by-side Jacobian columns) gives the train's own simulation at that
+ * calibration bit for bit. */
+static void check_workers(fleet_train *t, long n) {
+  if (fleet_train_num_workers(t) < 2) return; /* one core: no second worker */
+  hb_error err = {0};
+  double inst, fs, *a = calloc((size_t)n, sizeof *a), *b = calloc((size_t)n, sizeof *b);
+  fleet_train_get_type_calibration(t, FLEET_TRAILER, &inst, &fs);
+  CHECK_OK(fleet_train_simulate_type_at(t, 1, FLEET_TRAILER, 1.05 * inst, fs, n, a, &err), &err);
+  CHECK_OK(fleet_train_set_type_calibration(t, FLEET_TRAILER, 1.05 * inst, fs, &err), &err);
+  CHECK_OK(fleet_train_simulate_type(t, FLEET_TRAILER, 1, n, b, &err), &err);
+  CHECK_OK(fleet_train_set_type_calibration(t, FLEET_TRAILER, inst, fs, &err), &err);
+  long differ = 0;
+  for (long i = 0; i < n; i++) differ += memcmp(&a[i], &b[i], sizeof a[i]) != 0;
+  CHECK(differ == 0, "worker 1 at a calibration and worker 0 set to it: %ld of %ld samples differ",
+        differ, n);
+  free(a), free(b);
+}
+
 static void compare(const fleet_rec *rec, result *r) {
   hb_error err = {0};
   double t0 = hb_time_s();
@@ -80,6 +102,8 @@ static void compare(const fleet_rec *rec, result *r) {
   fleet_calib_opts co = fleet_calib_opts_default();
   co.train_days = 2;
   CHECK_OK(fleet_calibrate(r->t, &co, &r->cal, &err), &err);
+  static int workers_checked;
+  if (!workers_checked++) check_workers(r->t, fleet_calib_num_train_samples(r->cal));
   int ns = fleet_rec_num_sensors(rec);
   const double *sim[64];
   for (int s = 0; s < ns; s++) sim[s] = fleet_calib_sim_k(r->cal, s);

@@ -43,6 +43,9 @@ wall=$(median < "$W/wall.times"); rss=$(median < "$W/rss.mb")
 j="$W/dg1/diagnosis.json"
 out=results/bench/diagnose.md
 mkdir -p results/bench
+# the hand-written notes between the markers survive a rerun
+notes=""
+[ -f "$out" ] && notes=$(sed -n '/^<!-- notes -->$/,/^<!-- end notes -->$/p' "$out")
 {
   echo "# hotbox diagnose: benchmark"
   echo
@@ -63,6 +66,7 @@ mkdir -p results/bench
   echo "Goal: under 120 s with the ROM built. Peak memory (max RSS, median): $rss MB."
   echo "Diagnosis simulations (run 1): $(jq .diagnosis_simulations "$j") in $(jq .diagnosis_simulation_s "$j") s; candidates ranked: $(( $(jq '.rejected | length' "$j") + $(jq '.effects | length' "$j") ))."
   echo "Verdict: $(jq -r .verdict "$j"); $(jq -r '[.effects[] | "\(.id) at \(.target)"] | join(", ")' "$j")."
+  if [ -n "$notes" ]; then echo; echo "$notes"; fi
 } > "$out.tmp"
 mv "$out.tmp" "$out"
 echo "wrote $out"
