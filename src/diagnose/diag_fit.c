@@ -91,11 +91,17 @@ void diag_fit_opts_default(diag_fit_opts *o) {
 /* Responses already simulated: every sensor of a car type shares one (response()). A step
  * ranks up to ~60 candidates at up to 7 onsets each; the next step asks for the same ones. */
 #define RCACHE 192
-typedef struct rcache {
+/* What a response depends on: the mechanism, its values and onset, the car type, the
+ * samples. */
+typedef struct rkey {
   const diag_mech *m;
   double v[DIAG_MECH_MAX_PARAMS], onset_s;
   int ty;
-  long n, used;
+  long n;
+} rkey;
+typedef struct rcache {
+  rkey k;
+  long used;
   double *r;
 } rcache;
 
@@ -118,12 +124,8 @@ struct diag_diagnosis {
   int nworker;                              /* threads ranking and fitting candidates */
   pthread_mutex_t lock;                     /* the response cache and the counters */
   pthread_cond_t done;                      /* a response being simulated was cached */
-  struct {                                  /* responses being simulated, per worker */
-    const diag_mech *m;
-    double v[DIAG_MECH_MAX_PARAMS], onset_s;
-    int ty, busy;
-    long n;
-  } flight[FLEET_MAX_WORKERS];
+  rkey flight[FLEET_MAX_WORKERS];           /* responses being simulated, per worker */
+  int busy[FLEET_MAX_WORKERS];              /* flight[w] holds one */
   int locked;                               /* lock initialised */
   long sims;
   double sim_s;
@@ -152,40 +154,41 @@ static int first_of_type(const diag_diagnosis *d, const diag_effect *e, fleet_ca
   return -1;
 }
 
-/* Is the other worker simulating (e, ty, n)? Under d->lock. */
-static int in_flight(const diag_diagnosis *d, int w, const diag_effect *e, int ty, long n) {
-  for (int k = 0; k < FLEET_MAX_WORKERS; k++)
-    if (k != w && d->flight[k].busy && d->flight[k].m == e->mech && d->flight[k].ty == ty &&
-        d->flight[k].n == n && d->flight[k].onset_s == e->onset_s &&
-        !memcmp(d->flight[k].v, e->value, sizeof d->flight[k].v))
-      return 1;
+static rkey key_for(const diag_effect *e, int ty, long n) {
+  rkey k = {.m = e->mech, .onset_s = e->onset_s, .ty = ty, .n = n};
+  memcpy(k.v, e->value, sizeof k.v);
+  return k;
+}
+
+static int same_key(const rkey *a, const rkey *b) {
+  return a->m == b->m && a->ty == b->ty && a->n == b->n && a->onset_s == b->onset_s &&
+         !memcmp(a->v, b->v, sizeof a->v);
+}
+
+/* Is a worker other than w simulating k? Under d->lock. */
+static int in_flight(const diag_diagnosis *d, int w, const rkey *k) {
+  for (int j = 0; j < FLEET_MAX_WORKERS; j++)
+    if (j != w && d->busy[j] && same_key(&d->flight[j], k)) return 1;
   return 0;
 }
 
-/* The cached response of (e, type ty, n) into r: 1 when there was one. When worker w must
- * simulate it, it is marked as in flight (cache_put or cache_abandon clears that); when the
- * other worker is simulating it, this waits for its result. */
-static int cache_get(diag_diagnosis *d, int w, const diag_effect *e, int ty, long n, double *r) {
+/* The cached response k into r: 1 when there was one. When worker w must simulate it, it is
+ * marked as in flight (cache_put or cache_abandon clears that); when the other worker is
+ * simulating it, this waits for its result. */
+static int cache_get(diag_diagnosis *d, int w, const rkey *k, double *r) {
   pthread_mutex_lock(&d->lock);
   rcache *hit = NULL;
   for (;;) {
-    for (int k = 0; k < RCACHE && !hit; k++) {
-      rcache *c = &d->rc[k];
-      if (c->r && c->m == e->mech && c->ty == ty && c->n == n && c->onset_s == e->onset_s &&
-          !memcmp(c->v, e->value, sizeof c->v))
-        hit = c;
-    }
-    if (hit || !in_flight(d, w, e, ty, n)) break;
+    for (int j = 0; j < RCACHE && !hit; j++)
+      if (d->rc[j].r && same_key(&d->rc[j].k, k)) hit = &d->rc[j];
+    if (hit || !in_flight(d, w, k)) break;
     pthread_cond_wait(&d->done, &d->lock);
   }
   if (hit) {
-    memcpy(r, hit->r, (size_t)n * sizeof(double));
+    memcpy(r, hit->r, (size_t)k->n * sizeof(double));
     hit->used = ++d->rc_tick;
-  } else {
-    d->flight[w].m = e->mech, d->flight[w].ty = ty, d->flight[w].n = n;
-    d->flight[w].onset_s = e->onset_s, d->flight[w].busy = 1;
-    memcpy(d->flight[w].v, e->value, sizeof d->flight[w].v);
-  }
+  } else
+    d->flight[w] = *k, d->busy[w] = 1;
   pthread_mutex_unlock(&d->lock);
   return hit != NULL;
 }
@@ -193,34 +196,32 @@ static int cache_get(diag_diagnosis *d, int w, const diag_effect *e, int ty, lon
 /* Worker w's simulation failed: nothing in flight any more. */
 static void cache_abandon(diag_diagnosis *d, int w) {
   pthread_mutex_lock(&d->lock);
-  d->flight[w].busy = 0;
+  d->busy[w] = 0;
   pthread_cond_broadcast(&d->done);
   pthread_mutex_unlock(&d->lock);
 }
 
-/* r, the response of (e, ty, n) simulated by worker w in seconds s, into the least recently
- * used entry. */
-static int cache_put(diag_diagnosis *d, int w, const diag_effect *e, int ty, long n,
-                     const double *r, double s, hb_error *err) {
+/* r, the response k simulated by worker w in seconds s, into the least recently used entry. */
+static int cache_put(diag_diagnosis *d, int w, const rkey *k, const double *r, double s,
+                     hb_error *err) {
   pthread_mutex_lock(&d->lock);
-  d->flight[w].busy = 0;
+  d->busy[w] = 0;
   pthread_cond_broadcast(&d->done);
   rcache *old = &d->rc[0];
-  for (int k = 1; k < RCACHE; k++)
-    if (d->rc[k].used < old->used) old = &d->rc[k];
-  if (old->n != n) {
+  for (int j = 1; j < RCACHE; j++)
+    if (d->rc[j].used < old->used) old = &d->rc[j];
+  if (old->k.n != k->n) {
     free(old->r);
     old->r = NULL;
   }
   int rc = HB_OK;
-  if (!old->r && !(old->r = hb_calloc((size_t)n, sizeof(double), err))) rc = HB_ERR_MEM;
+  if (!old->r && !(old->r = hb_calloc((size_t)k->n, sizeof(double), err))) rc = HB_ERR_MEM;
   if (rc == HB_OK) {
-    memcpy(old->r, r, (size_t)n * sizeof(double));
-    old->m = e->mech, old->ty = ty, old->n = n, old->onset_s = e->onset_s;
+    memcpy(old->r, r, (size_t)k->n * sizeof(double));
+    old->k = *k;
     old->used = ++d->rc_tick;
-    memcpy(old->v, e->value, sizeof old->v);
   } else
-    old->n = 0;
+    old->k.n = 0;
   d->sims++;
   d->sim_s += s;
   pthread_mutex_unlock(&d->lock);
@@ -234,7 +235,8 @@ static int response(diag_diagnosis *d, int w, const diag_effect *e, long n,
   for (int ty = 0; ty < NTY; ty++) {
     int s = first_of_type(d, e, (fleet_car_type)ty);
     if (s < 0 || !resp[ty]) continue;
-    if (cache_get(d, w, e, ty, n, resp[ty])) continue;
+    rkey k = key_for(e, ty, n);
+    if (cache_get(d, w, &k, resp[ty])) continue;
     double t0 = hb_time_s();
     const fleet_sensor *se = fleet_rec_sensor(d->rec, s);
     run_case *rc = fleet_train_case(d->t, se->type);
@@ -252,7 +254,7 @@ static int response(diag_diagnosis *d, int w, const diag_effect *e, long n,
       return st;
     }
     for (long i = 0; i < n; i++) resp[ty][i] -= d->base[ty][i];
-    HB_CALL(cache_put(d, w, e, ty, n, resp[ty], hb_time_s() - t0, err));
+    HB_CALL(cache_put(d, w, &k, resp[ty], hb_time_s() - t0, err));
   }
   return HB_OK;
 }
@@ -963,16 +965,14 @@ static int by_score(const void *a, const void *b) {
   return x < y ? 1 : (x > y ? -1 : 0);
 }
 
-/* Is (mechanism, target) new in this step (not among the nc candidates so far nor tried in
- * it) and not accepted before? */
-static int fresh(const diag_diagnosis *d, int step, const diag_candidate *cand, int nc,
+/* Is (mechanism, target) new in this step (not among its nc candidates so far: a step's are
+ * all collected before any is tried) and not accepted before? */
+static int fresh(const diag_diagnosis *d, const diag_candidate *cand, int nc,
                  const diag_candidate *c) {
   for (int j = 0; j < d->neff; j++)
     if (same_candidate(&d->eff[j], &c->effect, c->target)) return 0;
   for (int j = 0; j < nc; j++)
     if (same_candidate(&cand[j], &c->effect, c->target)) return 0;
-  for (hb_int j = 0; j < d->ntried; j++)
-    if (d->tried[j].step == step && same_candidate(&d->tried[j], &c->effect, c->target)) return 0;
   return 1;
 }
 
@@ -1001,7 +1001,7 @@ static int candidates_for(const diag_diagnosis *d, int step, int mi, const diag_
       diag_candidate c = new_candidate(me, step, mi);
       if (!target_for((diag_scope)sc, m, d->rec, &c.effect, c.target, sizeof c.target)) continue;
       c.effect.onset_s = me->onset ? fmax(m->start_s, fleet_rec_time_s(d->rec)[0]) : 0;
-      if (fresh(d, step, all, off + nc, &c)) cand[nc++] = c;
+      if (fresh(d, all, off + nc, &c)) cand[nc++] = c;
     }
   }
   return nc;
@@ -1024,7 +1024,7 @@ static int candidates_scan(const diag_diagnosis *d, int step, diag_candidate *al
         one.sensor[0] = s;
         diag_candidate c = new_candidate(me, step, -1);
         if (!target_for((diag_scope)sc, &one, d->rec, &c.effect, c.target, sizeof c.target)) continue;
-        if (fresh(d, step, all, off + nc, &c)) cand[nc++] = c;
+        if (fresh(d, all, off + nc, &c)) cand[nc++] = c;
       }
     }
   }

@@ -104,29 +104,6 @@ static void fd_steps(double eta, double f, double *he, double *hf) {
   *hf = exp(log(f) + FD_STEP) <= HEAT_FRICTION_SCALE_MAX ? FD_STEP : -FD_STEP;
 }
 
-/* F at (ln eta, ln f), from the cache or simulated. */
-static const double *sim_at(fit_ctx *c, double leta, double lf) {
-  double eta, f;
-  bounded(leta, lf, &eta, &f);
-  for (int k = 0; k < NCACHE; k++)
-    if (c->cache[k].F && c->cache[k].leta == log(eta) && c->cache[k].lf == log(f)) {
-      c->cache[k].used = ++c->clock;
-      return c->cache[k].F;
-    }
-  int k = 0;
-  for (int j = 1; j < NCACHE; j++)
-    if (c->cache[j].used < c->cache[k].used) k = j;
-  sim_entry *e = &c->cache[k];
-  if (!e->F && !(e->F = hb_calloc((size_t)c->n, sizeof(double), c->err))) return NULL;
-  e->used = 0, e->leta = e->lf = NAN; /* invalid until simulated */
-  if (fleet_train_set_type_calibration(c->t, c->ty, eta, f, c->err) < 0 ||
-      fleet_train_simulate_type(c->t, c->ty, 1.0, c->n, e->F, c->err) < 0)
-    return NULL;
-  e->leta = log(eta), e->lf = log(f), e->used = ++c->clock;
-  c->sims++;
-  return e->F;
-}
-
 /* The cache entry holding F at (ln eta, ln f) after bounding, NULL if none. */
 static sim_entry *cached(fit_ctx *c, double leta, double lf) {
   double eta, f;
@@ -145,6 +122,23 @@ static sim_entry *claim(fit_ctx *c, const sim_entry *keep) {
   if (!e->F && !(e->F = hb_calloc((size_t)c->n, sizeof(double), c->err))) return NULL;
   e->used = 0, e->leta = e->lf = NAN;
   return e;
+}
+
+/* F at (ln eta, ln f), from the cache or simulated. */
+static const double *sim_at(fit_ctx *c, double leta, double lf) {
+  sim_entry *e = cached(c, leta, lf);
+  if (e) {
+    e->used = ++c->clock;
+    return e->F;
+  }
+  double eta, f;
+  bounded(leta, lf, &eta, &f);
+  if (!(e = claim(c, NULL)) || fleet_train_set_type_calibration(c->t, c->ty, eta, f, c->err) < 0 ||
+      fleet_train_simulate_type(c->t, c->ty, 1.0, c->n, e->F, c->err) < 0)
+    return NULL;
+  e->leta = log(eta), e->lf = log(f), e->used = ++c->clock;
+  c->sims++;
+  return e->F;
 }
 
 typedef struct pair_job {
@@ -175,7 +169,7 @@ static int sim_pair(fit_ctx *c, const sim_entry *keep, double le1, double lf1, d
   }
   sim_entry *a = claim(c, keep);
   sim_entry *b = a ? claim(c, a) : NULL;
-  if (!a || !b || a == keep || b == keep) return HB_ERR_MEM;
+  if (!a || !b) return HB_ERR_MEM;
   pair_job ja = {.c = c, .w = 0, .e = a}, jb = {.c = c, .w = 1, .e = b};
   bounded(le1, lf1, &ja.eta, &ja.f);
   bounded(le2, lf2, &jb.eta, &jb.f);

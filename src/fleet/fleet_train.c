@@ -887,48 +887,41 @@ int fleet_train_simulate(fleet_train *t, int sensor, const fleet_bearing_params 
   return fleet_train_simulate_perturbed(t, sensor, bp, NULL, sim_k, err);
 }
 
+/* The public type simulations: worker, type, samples and friction factor checked, then
+ * simulate_type_at at (inst, fscale). */
+static int checked_type_at(fleet_train *t, int worker, fleet_car_type type, double inst,
+                           double fscale, double friction_mult, const fleet_perturb *p,
+                           long n_samples, double *sim_k, hb_error *err) {
+  HB_CALL(check_type(t, type, err));
+  if (worker < 0 || worker >= t->nworker || n_samples < 2 || n_samples > t->n ||
+      !(friction_mult >= 0) || !isfinite(friction_mult))
+    return hb_fail(err, HB_ERR_VALUE,
+                   "fleet_train_simulate_type: worker %d of %d, %ld samples of %ld, friction "
+                   "factor %g", worker, t->nworker, n_samples, t->n, friction_mult);
+  if (simulate_type_at(t, worker, type, inst, fscale, friction_mult, p, n_samples, sim_k, err) < 0)
+    return hb_error_prefix(err, "%s cars", type_name(type));
+  return HB_OK;
+}
+
 int fleet_train_simulate_type_perturbed(fleet_train *t, fleet_car_type type, double friction_mult,
                                         const fleet_perturb *p, long n_samples, double *sim_k,
                                         hb_error *err) {
-  HB_CALL(check_type(t, type, err));
-  if (n_samples < 2 || n_samples > t->n || !(friction_mult >= 0) || !isfinite(friction_mult))
-    return hb_fail(err, HB_ERR_VALUE,
-                   "fleet_train_simulate_type: %ld samples of %ld, friction factor %g", n_samples,
-                   t->n, friction_mult);
-  if (simulate_type(t, 0, type, friction_mult, p, n_samples, sim_k, err) < 0)
-    return hb_error_prefix(err, "%s cars", type_name(type));
-  return HB_OK;
+  return fleet_train_simulate_type_on(t, 0, type, friction_mult, p, n_samples, sim_k, err);
 }
 
 int fleet_train_simulate_type_on(fleet_train *t, int worker, fleet_car_type type,
                                  double friction_mult, const fleet_perturb *p, long n_samples,
                                  double *sim_k, hb_error *err) {
-  if (worker < 0 || worker >= t->nworker)
-    return hb_fail(err, HB_ERR_VALUE, "fleet_train_simulate_type_on: worker %d of %d", worker,
-                   t->nworker);
-  if (worker == 0)
-    return fleet_train_simulate_type_perturbed(t, type, friction_mult, p, n_samples, sim_k, err);
   HB_CALL(check_type(t, type, err));
-  if (n_samples < 2 || n_samples > t->n || !(friction_mult >= 0) || !isfinite(friction_mult))
-    return hb_fail(err, HB_ERR_VALUE,
-                   "fleet_train_simulate_type: %ld samples of %ld, friction factor %g", n_samples,
-                   t->n, friction_mult);
-  if (simulate_type(t, worker, type, friction_mult, p, n_samples, sim_k, err) < 0)
-    return hb_error_prefix(err, "%s cars", type_name(type));
-  return HB_OK;
+  return checked_type_at(t, worker, type, t->inst[type], t->fscale[type], friction_mult, p,
+                         n_samples, sim_k, err);
 }
 
 int fleet_train_simulate_type_at(fleet_train *t, int worker, fleet_car_type type,
                                  double installation_factor, double friction_scale,
                                  long n_samples, double *sim_k, hb_error *err) {
-  HB_CALL(check_type(t, type, err));
-  if (worker < 0 || worker >= t->nworker || n_samples < 2 || n_samples > t->n)
-    return hb_fail(err, HB_ERR_VALUE, "fleet_train_simulate_type_at: worker %d of %d, %ld samples "
-                   "of %ld", worker, t->nworker, n_samples, t->n);
-  if (simulate_type_at(t, worker, type, installation_factor, friction_scale, 1, NULL, n_samples,
-                       sim_k, err) < 0)
-    return hb_error_prefix(err, "%s cars", type_name(type));
-  return HB_OK;
+  return checked_type_at(t, worker, type, installation_factor, friction_scale, 1, NULL,
+                         n_samples, sim_k, err);
 }
 
 int fleet_train_simulate_type(fleet_train *t, fleet_car_type type, double friction_mult,
