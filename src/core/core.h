@@ -92,6 +92,16 @@ void hb_run_pair(void *(*fn)(void *), void *a, void *b);
 /* Peak resident set size of this process in bytes (0 if unknown). */
 long hb_peak_rss_bytes(void);
 
+/* An AVX2/FMA clone of a hot function where the CPU has it, chosen at load time (GCC function
+ * multiversioning; the same arithmetic in both: C11 mode, no FMA contraction). Not under
+ * ThreadSanitizer, which instruments the clone's resolver: it runs before TSan's runtime is
+ * up and crashes the program at load. */
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(__SANITIZE_THREAD__)
+#define HB_HOT_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
+#else
+#define HB_HOT_CLONES
+#endif
+
 #define HB_PI 3.14159265358979323846
 #define HB_KELVIN_OFFSET 273.15
 #define HB_STEFAN_BOLTZMANN 5.670374419e-8 /* W m^-2 K^-4, CODATA 2018 */

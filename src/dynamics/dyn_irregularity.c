@@ -22,13 +22,6 @@
 
 #include "dynamics/dynamics.h"
 
-/* AVX2/FMA clone where the CPU has it (as dyn_track.c) */
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-#define HOT_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
-#else
-#define HOT_CLONES
-#endif
-
 /* ---- China: piecewise power law, up to 4 pieces (REFERENCE §6 table) ---- */
 typedef struct china_fit {
   int npiece;
@@ -163,8 +156,8 @@ static int check_opts(const dyn_irr_opts *o, double ds_m, hb_int n_points, doubl
  * vectorised over the lines) instead of a cos per point and line, and re-evaluated exactly
  * every IRR_RESEED points, so the rounding of the rotations stays below ~1e-14 relative.
  * ws: 4 nl scratch values. */
-HOT_CLONES static void add_cosines(const double *amp, const double *nk, const double *phi, int nl,
-                                   double ds_m, hb_int n_points, double *ws, double *x) {
+HB_HOT_CLONES static void add_cosines(const double *amp, const double *nk, const double *phi,
+                                      int nl, double ds_m, hb_int n_points, double *ws, double *x) {
   double *re = ws, *im = ws + nl, *cw = ws + 2 * nl, *sw = ws + 3 * nl;
   for (int k = 0; k < nl; k++) {
     double w = 2.0 * HB_PI * nk[k] * ds_m;

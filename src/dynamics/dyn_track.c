@@ -77,14 +77,6 @@ struct dyn_track {
                                 column-major (MAXP x ldk); see "contact points" */
 };
 
-/* AVX2/FMA clone where the CPU has it, chosen at load time (GCC function multiversioning,
- * as dyn_model.c did); same arithmetic in both clones (C11 mode: no FMA contraction). */
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-#define HOT_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
-#else
-#define HOT_CLONES
-#endif
-
 /* ---- parameters -------------------------------------------------------------------- */
 
 void dyn_track_params_default(dyn_track_params *t) {
@@ -247,7 +239,7 @@ typedef double v4d __attribute__((vector_size(32)));
  * the recurrence sin((k+4)u) = 2 cos(4u) sin(ku) - sin((k-4)u) in four interleaved chains
  * (k = 1, 2, 3, 4 mod 4: independent, so their latencies overlap), started from
  * e^{iku}, k = 1..4, by complex multiplication. */
-HOT_CLONES static void sines(dyn_track *t, const double *u) {
+HB_HOT_CLONES static void sines(dyn_track *t, const double *u) {
   double *snk = t->snk, *snc = t->snc;
   int nc = t->ldc, ldk = t->ldk, nmax = t->nmax;
   for (int c0 = 0; c0 < nc; c0 += 4) {
@@ -294,8 +286,9 @@ void dyn_track_set_points(dyn_track *t, int n, const double *x_m, const int *sid
 
 /* w_b[c] = sum_k sin(k u_c) x_b[k] (x = q, qd) for the six (side, family) batches b and the
  * 4 columns from c0, one pass over the modes they share, then each batch's own tail. */
-HOT_CLONES static void column_values(const dyn_track *t, int c0, const double *q, const double *qd,
-                                     double a[NBATCH][4], double v[NBATCH][4]) {
+HB_HOT_CLONES static void column_values(const dyn_track *t, int c0, const double *q,
+                                        const double *qd, double a[NBATCH][4],
+                                        double v[NBATCH][4]) {
   const double *x[NBATCH], *xd[NBATCH], *snk = t->snk + c0;
   int nm[NBATCH], nmin = t->nmax, nc = t->ldc;
   v4d acc[NBATCH], accd[NBATCH];
