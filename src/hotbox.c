@@ -49,7 +49,7 @@ typedef struct cli {
   const char *vary[STUDY_MAX_KEYS + 1];
   int nvary;
   int jobs, force;
-  const char *compare, *recordings, *train, *effect, *truth, *train_days;
+  const char *compare, *recordings, *train, *effect, *truth, *train_days, *max_fits;
   int rebuild;
   long days, seed;
 } cli;
@@ -197,8 +197,8 @@ static const char USAGE_COMPARE[] =
     "exit status: 0 no mismatch, 4 mismatches found (results written), 1 error, 2 usage\n";
 
 static const char USAGE_DIAGNOSE[] =
-    "usage: hotbox diagnose CASE --recordings REC.csv [--train-days D] [--out DIR]\n"
-    "                       [--set section.key=value ...] [--quiet]\n"
+    "usage: hotbox diagnose CASE --recordings REC.csv [--train-days D] [--max-fits N]\n"
+    "                       [--out DIR] [--set section.key=value ...] [--quiet]\n"
     "\n"
     "What physics the model left out: compare's calibration and located mismatches, then for\n"
     "each mismatch the candidate mechanisms (README \"Candidate mechanisms\") whose scope\n"
@@ -211,6 +211,8 @@ static const char USAGE_DIAGNOSE[] =
     "options:\n"
     "  --recordings REC.csv  the recording (required)\n"
     "  --train-days D        days fitted from the start (default: half the record, 1 to 7)\n"
+    "  --max-fits N          candidates fitted per mismatch, by rank (default 3, 1 to 64):\n"
+    "                        more shows how the lower-ranked ones fare, at a few s each\n"
     "  --out DIR             default <[case] output, else results/<case>>/diagnose\n"
     "  --set, --quiet        as for run\n"
     "exit status: 0 adequate, 4 missing physics named (results written), 1 error, 2 usage\n";
@@ -416,6 +418,7 @@ static int parse_args(int argc, char **argv, cli *a) {
     else if (!strcmp(s, "--compare") && !strcmp(a->command, "rom")) value = &a->compare;
     else if (!strcmp(s, "--recordings") && recordings_cmd(a->command)) value = &a->recordings;
     else if (!strcmp(s, "--train-days") && recordings_cmd(a->command)) value = &a->train_days;
+    else if (!strcmp(s, "--max-fits") && !strcmp(a->command, "diagnose")) value = &a->max_fits;
     else if (!strcmp(s, "--train") && !strcmp(a->command, "synth")) value = &a->train;
     else if (!strcmp(s, "--effect") && !strcmp(a->command, "synth")) value = &a->effect;
     else if (!strcmp(s, "--truth") && !strcmp(a->command, "synth")) value = &a->truth;
@@ -1554,6 +1557,13 @@ static int cmd_diagnose(const cli *a) {
   diag_diagnosis *d = NULL;
   diag_fit_opts o;
   diag_fit_opts_default(&o);
+  if (a->max_fits) {
+    char *end;
+    long n = strtol(a->max_fits, &end, 10);
+    if (*end || end == a->max_fits || n < 1 || n > 64)
+      return usage_error("--max-fits: expected a whole number from 1 to 64", USAGE_DIAGNOSE);
+    o.max_fits = (int)n;
+  }
   double t0 = hb_time_s();
   int status = fit_session_open(a, USAGE_DIAGNOSE, 2 * o.compare.min_post_samples, diagnose_check,
                                 &f, &err);

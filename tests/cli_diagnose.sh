@@ -38,6 +38,8 @@ expect_fail "cars the train does not know" "X01" "diagnosis.json" \
   "$HOTBOX" diagnose "$CASE" --recordings "$T/alien.csv" "${S[@]}" "${O[@]}"
 expect_fail "option of synth" "unknown option '--effect'" "diagnosis.json" \
   "$HOTBOX" diagnose "$CASE" --recordings "$T/one.csv" --effect x "${S[@]}" "${O[@]}"
+expect_fail "--max-fits 0" "--max-fits: expected a whole number from 1 to 64" "diagnosis.json" \
+  "$HOTBOX" diagnose "$CASE" --recordings "$T/three.csv" --max-fits 0 "${S[@]}" "${O[@]}"
 "$HOTBOX" diagnose --help | grep -q -- "--recordings REC.csv" && ok "diagnose --help" || bad "diagnose --help"
 "$HOTBOX" --help | grep -q "diagnose CASE" && ok "hotbox --help lists diagnose" || bad "hotbox --help lists diagnose"
 

@@ -39,13 +39,16 @@ static void who(const diag_candidate *c, char *buf, size_t n) {
   }
 }
 
+/* The sensors c acts on (the first of those it was fitted on). */
+static int targets(const diag_candidate *c) { return c->n_target > 0 ? c->n_target : c->n_sensors; }
+
 /* The largest change, signed, the accepted effects made to c's sensors (final minus initial:
  * every accepted effect, so on a sensor two effects share it counts both), its sensor into
  * *sensor (may be NULL; -1 when c has none). */
 static double largest_change(const out_ctx *o, const diag_candidate *c, int *sensor) {
   double pk = 0;
   int best = c->n_sensors ? c->sensor[0] : -1;
-  for (int q = 0; q < c->n_sensors; q++) {
+  for (int q = 0; q < targets(c); q++) {
     const double *a = diag_diagnosis_sim_k(o->d, c->sensor[q], 0),
                  *b = diag_diagnosis_sim_k(o->d, c->sensor[q], 1);
     for (long i = 0; i < o->n; i++) {
@@ -76,6 +79,12 @@ static void summary_effect(const out_ctx *o, const diag_candidate *c, char *buf,
     k += (size_t)snprintf(buf + k, n - k, "; %s %.3g ± %.2g %s", m->param[j].meaning,
                           c->effect.value[j], c->se[j], m->param[j].unit);
   if (k < n) k += (size_t)snprintf(buf + k, n - k, ").");
+  if (isfinite(c->type_film_factor) && k < n)
+    k += (size_t)snprintf(buf + k, n - k, " The factor is relative to the other %s sensors: the "
+                          "car type's installation factor was refitted with it (x %.4f ± %.4f on "
+                          "the calibration's), since the calibration had fitted one factor to "
+                          "them and the target alike.", fleet_car_type_name(c->effect.type),
+                          c->type_film_factor, c->type_film_factor_se);
   if (!strcmp(m->id, "wheel_flat") && k < n) {
     if (isfinite(c->flat_mm))
       k += (size_t)snprintf(buf + k, n - k, " In hotbox's dynamics and friction chain that is "
@@ -97,7 +106,12 @@ static void summary_effect(const out_ctx *o, const diag_candidate *c, char *buf,
 
 static void json_sensors(rep_json *j, const fleet_rec *rec, const diag_candidate *c) {
   rep_json_array(j, "sensors");
-  for (int q = 0; q < c->n_sensors; q++) rep_json_string(j, NULL, fleet_rec_sensor(rec, c->sensor[q])->id);
+  for (int q = 0; q < targets(c); q++) rep_json_string(j, NULL, fleet_rec_sensor(rec, c->sensor[q])->id);
+  rep_json_end(j);
+  if (c->n_sensors == targets(c)) return;
+  rep_json_array(j, "refitted_sensors"); /* the type's others, with its installation factor */
+  for (int q = targets(c); q < c->n_sensors; q++)
+    rep_json_string(j, NULL, fleet_rec_sensor(rec, c->sensor[q])->id);
   rep_json_end(j);
 }
 
@@ -122,6 +136,13 @@ static void json_candidate(rep_json *j, const out_ctx *o, const diag_candidate *
       rep_json_end(j);
     }
     rep_json_end(j);
+    if (isfinite(c->type_film_factor)) {
+      rep_json_object(j, "type_installation_factor"); /* on the calibration's */
+      rep_json_number(j, "value", c->type_film_factor);
+      rep_json_number(j, "std", c->type_film_factor_se);
+      rep_json_string(j, "unit", "1");
+      rep_json_end(j);
+    }
     rep_json_number(j, "start_s", m->onset ? c->effect.onset_s : fleet_rec_time_s(o->rec)[0]);
     rep_json_number(j, "start_std_s", m->onset ? c->onset_se_s : NAN);
     rep_json_number(j, "delta_bic", c->delta_bic);

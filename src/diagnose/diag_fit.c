@@ -16,7 +16,14 @@
  *  3. the best max_fits candidates of each mismatch are fitted by GSL non-linear least
  *     squares (trust region, Levenberg-Marquardt) on the training days: the mechanism's
  *     parameters and onset, refitted with each affected sensor's own base parameters (a
- *     mounting offset and a friction factor, with the calibration's priors as penalties);
+ *     mounting offset and a friction factor, with the calibration's priors as penalties). A
+ *     film factor on part of a car type (airflow_shielding on a bogie, or on a car of a type
+ *     with several) is fitted on all the type's sensors with the type's installation factor
+ *     refitted alongside (joint): the calibration fitted one factor to the target and the
+ *     rest alike and so holds part of the effect, which would otherwise stay on the rest as
+ *     an opposite misfit. Its factor is then the target's relative to the rest (on one car
+ *     of a type, a bogie's relative to the other bogie: the only part the data identify);
+ *     its ranking counts what the target's response explains beyond the type's;
  *  4. each fitted candidate is then simulated over the whole record and tested: ΔBIC <=
  *     dbic_max, held-out RMSE of the affected sensors lower by >= held_gain_min (over the
  *     samples where the mechanism's response exceeds a tenth of its peak, of the residual's
@@ -46,8 +53,9 @@
  * autocorrelated, so n_eff = sum over the affected sensors of n_s (1 - phi_s) / (1 + phi_s),
  * phi_s the lag-1 autocorrelation of the candidate's training residuals, and
  *   ΔBIC = n_eff ln(SSR_with / SSR_without) + k ln(n_eff),
- * k the mechanism's fitted parameters (onset included), both sums of squares over the same
- * training samples, the model without the effect refitted on the same base parameters. The
+ * k the mechanism's fitted parameters (onset included; a joint fit's type factor too), both
+ * sums of squares over the same training samples, the model without the effect refitted on
+ * the same base parameters. The
  * standard errors come from the Jacobian with rows weighted by sqrt((1 - phi) / (1 + phi)) /
  * sigma (the same effective count). */
 #include <math.h>
@@ -64,7 +72,10 @@
 
 #define DAY_S 86400.0
 #define NTY 2
-#define MAXP (DIAG_MECH_MAX_PARAMS + 1 + 2 * DIAG_MISMATCH_MAX_SENSORS)
+#define MAXP (DIAG_MECH_MAX_PARAMS + 2 + 2 * DIAG_MISMATCH_MAX_SENSORS)
+#define KEYN (DIAG_MECH_MAX_PARAMS + 2) /* a response's shape: values, onset, the type's film */
+#define TYPE_FILM_LO 0.8 /* the bounds of a car type's installation factor refitted */
+#define TYPE_FILM_HI 1.25 /* with a film candidate, on the calibration's */
 #define LB_LAGS 60
 #define PHI_MAX 0.999
 #define FRICTION_PRIOR_SD 0.03 /* as fleet_calib_opts_default */
@@ -264,8 +275,9 @@ static int response(diag_diagnosis *d, int w, const diag_effect *e, long n,
 /* Responses at two shapes (the point and a finite-difference neighbour): no re-simulation
  * when the fit returns to a shape it has. */
 typedef struct slot {
-  double *R[NTY];
-  double key[DIAG_MECH_MAX_PARAMS + 1];
+  double *R[NTY];  /* the target's sensors */
+  double *Rc[NTY]; /* joint: the type's other sensors */
+  double key[KEYN];
   int valid;
   long used;
 } slot;
@@ -275,8 +287,15 @@ typedef struct fitc {
   int wk; /* the worker simulating for this fit */
   diag_effect e; /* the template: mechanism, target */
   mech_kind kind;
-  int nA, A[DIAG_MISMATCH_MAX_SENSORS]; /* affected sensors */
+  int nA, A[DIAG_MISMATCH_MAX_SENSORS]; /* affected sensors: the target's first, */
+  int nT;                               /* nT of them, then (joint) the type's others */
   int nm, has_onset, np;                /* mechanism parameters, onset, all parameters */
+  int joint; /* a film factor on part of a car type: the type's installation factor is
+                refitted with it (x[nm + has_onset], on the calibration's), so that the
+                calibration's share of the effect (it fitted one factor for the whole type,
+                the target included) is not left on the type's other sensors */
+  int nx;    /* the effect's parameters, first in x: mechanism, onset, joint */
+  double g0; /* joint: the type factor's start (the ranking's) */
   long nt;                              /* samples fitted (the training part) */
   slot sl[2];
   long tick;
@@ -303,17 +322,40 @@ static void x_to_effect(const fitc *c, const double *x, diag_effect *e) {
   }
 }
 
-/* The values the response depends on (a LIN amplitude scales it and is not among them). */
-static void key_of(const fitc *c, const diag_effect *e, double *key) {
-  memset(key, 0, sizeof(double) * (DIAG_MECH_MAX_PARAMS + 1));
-  for (int k = 0; k < c->nm; k++) key[k] = (k == 0 && c->kind == KIND_LIN) ? 0 : e->value[k];
-  key[DIAG_MECH_MAX_PARAMS] = c->has_onset ? e->onset_s : 0;
+/* The type's installation factor at x, on the calibration's (1 unless joint). */
+static double type_film(const fitc *c, const double *x) {
+  return c->joint ? clampd(x[c->nm + c->has_onset], TYPE_FILM_LO, TYPE_FILM_HI) : 1;
 }
 
-/* The response at e's shape, from a slot or simulated into the least recently used one. */
-static int response_at(fitc *c, const diag_effect *e, slot **out) {
-  double key[DIAG_MECH_MAX_PARAMS + 1];
-  key_of(c, e, key);
+/* The values the response depends on (a LIN amplitude scales it and is not among them). */
+static void key_of(const fitc *c, const diag_effect *e, double g, double *key) {
+  memset(key, 0, sizeof(double) * KEYN);
+  for (int k = 0; k < c->nm; k++) key[k] = (k == 0 && c->kind == KIND_LIN) ? 0 : e->value[k];
+  key[DIAG_MECH_MAX_PARAMS] = c->has_onset ? e->onset_s : 0;
+  key[DIAG_MECH_MAX_PARAMS + 1] = c->joint ? g : 0;
+}
+
+/* Joint: the responses over samples 0..n-1 at the target's film factor e times the type's g
+ * into R, at the type's g alone (its other sensors) into Rc. */
+static int joint_responses(fitc *c, const diag_effect *e, double g, long n, double *const R[NTY],
+                           double *const Rc[NTY]) {
+  diag_effect er = *e;
+  er.value[0] = e->value[0] * g;
+  HB_CALL(response(c->d, c->wk, &er, n, R, c->err));
+  if (g == 1) { /* the calibration's: no change */
+    for (int ty = 0; ty < NTY; ty++)
+      if (Rc[ty]) memset(Rc[ty], 0, (size_t)n * sizeof(double));
+    return HB_OK;
+  }
+  er.value[0] = g;
+  return response(c->d, c->wk, &er, n, Rc, c->err);
+}
+
+/* The response at e's shape (and the type's film g), from a slot or simulated into the least
+ * recently used one. */
+static int response_at(fitc *c, const diag_effect *e, double g, slot **out) {
+  double key[KEYN];
+  key_of(c, e, g, key);
   c->tick++;
   for (int k = 0; k < 2; k++)
     if (c->sl[k].valid && !memcmp(key, c->sl[k].key, sizeof key)) {
@@ -325,7 +367,8 @@ static int response_at(fitc *c, const diag_effect *e, slot **out) {
   diag_effect er = *e;
   if (c->kind == KIND_LIN) er.value[0] = c->amp_ref;
   s->valid = 0;
-  if (c->kind != KIND_LAG) HB_CALL(response(c->d, c->wk, &er, c->nt, s->R, c->err));
+  if (c->joint) HB_CALL(joint_responses(c, e, g, c->nt, s->R, s->Rc));
+  else if (c->kind != KIND_LAG) HB_CALL(response(c->d, c->wk, &er, c->nt, s->R, c->err));
   memcpy(s->key, key, sizeof key);
   s->valid = 1, s->used = c->tick;
   *out = s;
@@ -333,7 +376,7 @@ static int response_at(fitc *c, const diag_effect *e, slot **out) {
 }
 
 static double base_param(const fitc *c, const double *x, int q, int which) {
-  return x[c->nm + c->has_onset + 2 * q + which];
+  return x[c->nx + 2 * q + which];
 }
 
 /* Sensor q's prediction at its first nt samples with values e (response R), base x. */
@@ -350,7 +393,7 @@ static void predict(const fitc *c, const diag_effect *e, const slot *R, const do
     return;
   }
   double a = c->kind == KIND_LIN ? e->value[0] / c->amp_ref : 1;
-  const double *r = R->R[ty];
+  const double *r = (q < c->nT ? R->R : R->Rc)[ty];
   for (long i = 0; i < c->nt; i++) pred[i] = sim[i] + a * r[i] + doff + dfr * sens[i];
 }
 
@@ -359,7 +402,7 @@ static int residuals_at(fitc *c, const double *x, gsl_vector *f) {
   diag_effect e;
   x_to_effect(c, x, &e);
   slot *R;
-  if (response_at(c, &e, &R) < 0) return c->failed = 1, GSL_EFAILED;
+  if (response_at(c, &e, type_film(c, x), &R) < 0) return c->failed = 1, GSL_EFAILED;
   int qprev = -1;
   const double *y = NULL;
   for (long r = 0; r < c->nrow; r++) {
@@ -383,12 +426,16 @@ static int fit_f(const gsl_vector *xv, void *user, gsl_vector *f) {
   return residuals_at(user, xv->data, f);
 }
 
-/* Finite-difference step of mechanism parameter k (k == nm: the onset, in days). */
+/* Finite-difference step of effect parameter k (a mechanism's, the onset in days, the type's
+ * film factor). */
 static double fd_step(const fitc *c, int k, double x) {
-  if (k == c->nm) return 1.0 / 24; /* an hour */
-  const diag_mech_param *p = &c->e.mech->param[k];
-  double h = 0.02 * fmax(fabs(x), 0.05 * (p->hi - p->lo));
-  return x + h > p->hi ? -h : h;
+  if (c->has_onset && k == c->nm) return 1.0 / 24; /* an hour */
+  double lo = TYPE_FILM_LO, hi = TYPE_FILM_HI;
+  if (k < c->nm) lo = c->e.mech->param[k].lo, hi = c->e.mech->param[k].hi;
+  /* 2 %, but 0.2 % of a film factor: one that the data can tell from 1 is a percent or two
+   * off it, and a 2 % step would span the whole effect */
+  double h = (c->kind == KIND_FILM ? 0.002 : 0.02) * fmax(fabs(x), 0.05 * (hi - lo));
+  return x + h > hi ? -h : h;
 }
 
 static int fit_df(const gsl_vector *xv, void *user, gsl_matrix *J) {
@@ -397,28 +444,28 @@ static int fit_df(const gsl_vector *xv, void *user, gsl_matrix *J) {
   diag_effect e;
   x_to_effect(c, xv->data, &e);
   slot *R;
-  if (response_at(c, &e, &R) < 0) return c->failed = 1, GSL_EFAILED;
+  if (response_at(c, &e, type_film(c, xv->data), &R) < 0) return c->failed = 1, GSL_EFAILED;
   /* base parameters: offset (1) and friction factor (the type's sensitivity); a LIN
    * amplitude: its response per unit */
   for (long r = 0; r < c->nrow; r++) {
     int q = c->row_q[r], ty = fleet_rec_sensor(c->d->rec, c->A[q])->type;
     long i = c->row_i[r];
-    size_t jb = (size_t)(c->nm + c->has_onset + 2 * q);
+    size_t jb = (size_t)(c->nx + 2 * q);
     gsl_matrix_set(J, (size_t)r, jb, -c->w[q]);
     gsl_matrix_set(J, (size_t)r, jb + 1, -c->w[q] * c->d->sens[ty][i]);
     if (c->kind == KIND_LIN) gsl_matrix_set(J, (size_t)r, 0, -c->w[q] * R->R[ty][i] / c->amp_ref);
   }
   size_t b = (size_t)c->nrow;
   for (int q = 0; q < c->nA; q++) {
-    size_t jb = (size_t)(c->nm + c->has_onset + 2 * q);
+    size_t jb = (size_t)(c->nx + 2 * q);
     gsl_matrix_set(J, b + 2 * (size_t)q, jb, 1 / OFFSET_PRIOR_SD_K);
     gsl_matrix_set(J, b + 2 * (size_t)q + 1, jb + 1, 1 / FRICTION_PRIOR_SD);
   }
-  /* the other mechanism parameters and the onset: forward differences */
+  /* the other effect parameters (the onset, the type's film): forward differences */
   gsl_vector *f0 = gsl_vector_alloc(J->size1), *f1 = gsl_vector_alloc(J->size1);
   double xh[MAXP];
   int rc = f0 && f1 ? residuals_at(c, xv->data, f0) : GSL_ENOMEM;
-  for (int k = c->kind == KIND_LIN ? 1 : 0; rc == GSL_SUCCESS && k < c->nm + c->has_onset; k++) {
+  for (int k = c->kind == KIND_LIN ? 1 : 0; rc == GSL_SUCCESS && k < c->nx; k++) {
     memcpy(xh, xv->data, (size_t)c->np * sizeof *xh);
     double h = fd_step(c, k, xh[k]);
     xh[k] += h;
@@ -435,7 +482,7 @@ static int fit_df(const gsl_vector *xv, void *user, gsl_matrix *J) {
 
 static void fitc_free(fitc *c) {
   for (int k = 0; k < 2; k++)
-    for (int ty = 0; ty < NTY; ty++) free(c->sl[k].R[ty]);
+    for (int ty = 0; ty < NTY; ty++) free(c->sl[k].R[ty]), free(c->sl[k].Rc[ty]);
   free(c->pred), free(c->row_q), free(c->row_i);
   memset(c, 0, sizeof *c);
 }
@@ -450,14 +497,25 @@ static int fitc_init(fitc *c, diag_diagnosis *d, int w, const diag_effect *e, hb
   c->nt = d->n_train;
   for (int s = 0; s < d->ns && c->nA < DIAG_MISMATCH_MAX_SENSORS; s++)
     if (diag_effect_applies(e, fleet_rec_sensor(d->rec, s))) c->A[c->nA++] = s;
-  c->np = c->nm + c->has_onset + 2 * c->nA;
+  c->nT = c->nA;
+  if (c->kind == KIND_FILM && c->nA) { /* the target's type's other sensors */
+    fleet_car_type ty = fleet_rec_sensor(d->rec, c->A[0])->type;
+    for (int s = 0; s < d->ns && c->nA < DIAG_MISMATCH_MAX_SENSORS; s++) {
+      const fleet_sensor *se = fleet_rec_sensor(d->rec, s);
+      if (se->type == ty && !diag_effect_applies(e, se)) c->A[c->nA++] = s, c->joint = 1;
+    }
+  }
+  c->nx = c->nm + c->has_onset + c->joint;
+  c->np = c->nx + 2 * c->nA;
+  c->g0 = 1;
   c->amp_ref = e->value[0] > 0 ? e->value[0] : e->mech->param[0].def;
   int need[NTY] = {0, 0};
   for (int q = 0; q < c->nA; q++) need[fleet_rec_sensor(d->rec, c->A[q])->type] = 1;
   for (int k = 0; k < 2; k++)
     for (int ty = 0; ty < NTY; ty++)
       if (need[ty] && c->kind != KIND_LAG &&
-          !(c->sl[k].R[ty] = hb_calloc((size_t)c->nt, sizeof(double), err)))
+          (!(c->sl[k].R[ty] = hb_calloc((size_t)c->nt, sizeof(double), err)) ||
+           (c->joint && !(c->sl[k].Rc[ty] = hb_calloc((size_t)c->nt, sizeof(double), err)))))
         return HB_ERR_MEM;
   c->pred = hb_calloc((size_t)c->nt, sizeof *c->pred, err);
   c->row_q = hb_calloc((size_t)c->nt * (size_t)(c->nA ? c->nA : 1), sizeof *c->row_q, err);
@@ -524,12 +582,47 @@ static double shared_slope(const fitc *c, const double *const *y, const double *
   return b;
 }
 
+/* As shared_slope with a second shared regressor z (joint: the type's film factor on all the
+ * sensors): the coefficient of x, that of z into *bz, the sum of squares x explains beyond z,
+ * and the total over the target's sensors. */
+static double shared_slope_beyond(const fitc *c, const double *const *y, const double *const *x,
+                                  const double *const *z, double *bz, double *explained,
+                                  double *total) {
+  double sxx = 0, sxz = 0, szz = 0, sxy = 0, szy = 0, syy = 0;
+  for (int q = 0; q < c->nA; q++) {
+    double my = 0, mx = 0, mz = 0;
+    long k = 0;
+    for (long r = 0; r < c->nrow; r++)
+      if (c->row_q[r] == q) {
+        long i = c->row_i[r];
+        my += y[q][i], mx += x[q][i], mz += z[q][i], k++;
+      }
+    if (!k) continue;
+    my /= (double)k, mx /= (double)k, mz /= (double)k;
+    for (long r = 0; r < c->nrow; r++)
+      if (c->row_q[r] == q) {
+        long i = c->row_i[r];
+        double dy = y[q][i] - my, dx = x[q][i] - mx, dz = z[q][i] - mz;
+        sxx += dx * dx, sxz += dx * dz, szz += dz * dz, sxy += dx * dy, szy += dz * dy;
+        if (q < c->nT) syy += dy * dy;
+      }
+  }
+  double det = sxx * szz - sxz * sxz;
+  *total = syy;
+  if (!(det > 1e-12 * sxx * szz) || !(szz > 0)) return *bz = 0, *explained = 0, 0;
+  double b = (szz * sxy - sxz * szy) / det;
+  *bz = (sxx * szy - sxz * sxy) / det;
+  *explained = b * (sxy - sxz * szy / szz);
+  return b;
+}
+
 /* Each affected sensor's response to e (its prediction at zero base changes minus its
  * simulation) over the training part into xr (nA x nt). */
 static int response_columns(fitc *c, const diag_effect *e, double *xr) {
   slot *R = NULL;
-  if (response_at(c, e, &R) < 0) return c->err->code < 0 ? c->err->code : HB_ERR_NUMERIC;
+  if (response_at(c, e, 1, &R) < 0) return c->err->code < 0 ? c->err->code : HB_ERR_NUMERIC;
   double x0[MAXP] = {0};
+  if (c->joint) x0[c->nm + c->has_onset] = 1;
   for (int q = 0; q < c->nA; q++) {
     double *xq = xr + (size_t)q * (size_t)c->nt;
     predict(c, e, R, x0, q, xq);
@@ -548,7 +641,12 @@ static int screen(fitc *c, double *score, int *responds, hb_error *err) {
   double *buf = hb_calloc((size_t)c->nt * (size_t)(2 * c->nA + 1), sizeof *buf, err);
   if (!buf) return HB_ERR_MEM;
   double *yr = buf, *xr = buf + (size_t)c->nt * (size_t)c->nA;
+  /* joint: the type's response (the target's first sensor's), the second regressor of every
+   * sensor */
+  double *zr = xr + (size_t)c->nt * (size_t)c->nA;
+  const double *z[DIAG_MISMATCH_MAX_SENSORS];
   for (int q = 0; q < c->nA; q++) {
+    z[q] = zr;
     const double *rec = fleet_rec_temp_k(d->rec, c->A[q]), *sim = d->sim[c->A[q]];
     for (long i = 0; i < c->nt; i++) yr[(size_t)q * (size_t)c->nt + (size_t)i] = rec[i] - sim[i];
     y[q] = yr + (size_t)q * (size_t)c->nt;
@@ -568,7 +666,7 @@ static int screen(fitc *c, double *score, int *responds, hb_error *err) {
     for (double t = ts[0] + DAY_S; t < ts[c->nt - 1] - 6 * 3600 && no < 16; t += DAY_S) onsets[no++] = t;
   }
   if (!no) onsets[no++] = c->has_onset ? ts[0] : c->e.onset_s;
-  double best = -1, best_b = 0, best_v = c->e.value[0], best_on = onsets[0], tot = 0;
+  double best = -1, best_b = 0, best_bz = 0, best_v = c->e.value[0], best_on = onsets[0], tot = 0;
   int rc = HB_OK;
   for (int g = 0; g < ng * no && rc == HB_OK; g++) {
     diag_effect e = c->e;
@@ -576,10 +674,13 @@ static int screen(fitc *c, double *score, int *responds, hb_error *err) {
     e.onset_s = onsets[g / ng];
     rc = response_columns(c, &e, xr);
     if (rc < 0) break;
-    double ex, b = shared_slope(c, y, x, &ex, &tot);
+    if (c->joint) memcpy(zr, xr, (size_t)c->nt * sizeof *zr);
+    double ex, bz = 0, b = c->joint ? shared_slope_beyond(c, y, x, z, &bz, &ex, &tot)
+                                    : shared_slope(c, y, x, &ex, &tot);
     for (int q = 0; q < c->nA && !*responds; q++)
       for (long i = 0; i < c->nt && !*responds; i++) *responds = fabs(x[q][i]) > 1e-3;
-    if (b > 0 && ex > best) best = ex, best_b = b, best_v = e.value[0], best_on = e.onset_s;
+    if (b > 0 && ex > best)
+      best = ex, best_b = b, best_bz = bz, best_v = e.value[0], best_on = e.onset_s;
   }
   c->e.onset_s = best_on;
   if (rc == HB_OK && best > 0 && (c->kind != KIND_LIN || no > 1)) {
@@ -587,6 +688,7 @@ static int screen(fitc *c, double *score, int *responds, hb_error *err) {
     diag_effect e = c->e;
     e.value[0] = best_v;
     rc = response_columns(c, &e, xr);
+    if (rc == HB_OK && c->joint) memcpy(zr, xr, (size_t)c->nt * sizeof *zr);
   }
   if (rc == HB_OK) {
     const diag_mech_param *p = &c->e.mech->param[0];
@@ -594,6 +696,9 @@ static int screen(fitc *c, double *score, int *responds, hb_error *err) {
      * small against the heating's time scale) scale with the slope */
     double v = c->kind == KIND_FILM ? 1 + best_b * (best_v - 1) : best_b * best_v;
     double span = p->hi - p->lo;
+    /* joint, linearised: the target's films (b + bz)(v - 1), the type's bz (v - 1) */
+    if (c->joint)
+      c->g0 = clampd(1 + best_bz * (best_v - 1), TYPE_FILM_LO + 0.01, TYPE_FILM_HI - 0.01);
     if (best > 0 && !(v >= p->lo)) best = -3; /* below the mechanism's smallest value */
     c->e.value[0] = clampd(v, p->lo + 0.01 * span, p->hi - 0.01 * span);
     if (c->kind == KIND_LIN) { /* the reference amplitude moves: the responses scale with it */
@@ -608,7 +713,7 @@ static int screen(fitc *c, double *score, int *responds, hb_error *err) {
     for (int q = 0; q < c->nA; q++) {
       double *fit = xr + (size_t)q * (size_t)c->nt, sd, phi;
       long nv;
-      for (long i = 0; i < c->nt; i++) fit[i] = best > 0 ? best_b * fit[i] : 0;
+      for (long i = 0; i < c->nt; i++) fit[i] = best > 0 ? best_b * fit[i] + best_bz * z[q][i] : 0;
       resid_stats(c->nt, y[q], fit, &sd, &phi, &nv);
       c->w[q] = sd > 0 ? sqrt(eff_frac(phi)) / sd : 1;
     }
@@ -695,12 +800,15 @@ static int predict_full(fitc *c, const double *x, double *full, hb_error *err) {
   diag_diagnosis *d = c->d;
   diag_effect e;
   x_to_effect(c, x, &e);
-  double *R[NTY] = {NULL, NULL};
+  double *R[NTY] = {NULL, NULL}, *Rc[NTY] = {NULL, NULL};
   int rc = HB_OK;
   if (c->kind != KIND_LAG) {
     for (int ty = 0; ty < NTY && rc == HB_OK; ty++)
-      if (c->sl[0].R[ty] && !(R[ty] = hb_calloc((size_t)d->n, sizeof(double), err))) rc = HB_ERR_MEM;
-    if (rc == HB_OK) rc = response(d, c->wk, &e, d->n, R, err);
+      if ((c->sl[0].R[ty] && !(R[ty] = hb_calloc((size_t)d->n, sizeof(double), err))) ||
+          (c->sl[0].Rc[ty] && !(Rc[ty] = hb_calloc((size_t)d->n, sizeof(double), err))))
+        rc = HB_ERR_MEM;
+    if (rc == HB_OK && c->joint) rc = joint_responses(c, &e, type_film(c, x), d->n, R, Rc);
+    else if (rc == HB_OK) rc = response(d, c->wk, &e, d->n, R, err);
   }
   for (int q = 0; rc == HB_OK && q < c->nA; q++) {
     int s = c->A[q], ty = fleet_rec_sensor(d->rec, s)->type;
@@ -708,17 +816,21 @@ static int predict_full(fitc *c, const double *x, double *full, hb_error *err) {
            dfr = base_param(c, x, q, 1);
     for (long i = 0; i < d->n; i++) p[i] = d->sim[s][i] + dfr * d->sens[ty][i];
     if (c->kind == KIND_LAG) fleet_sensor_lag(d->n, fleet_rec_time_s(d->rec), e.value[0], p);
-    for (long i = 0; i < d->n; i++) p[i] += doff + (R[ty] ? R[ty][i] : 0);
+    const double *r = (q < c->nT ? R : Rc)[ty];
+    for (long i = 0; i < d->n; i++) p[i] += doff + (r ? r[i] : 0);
   }
-  free(R[0]), free(R[1]);
+  free(R[0]), free(R[1]), free(Rc[0]), free(Rc[1]);
   return rc;
 }
 
 static void param_name(const fitc *c, int k, char *buf, size_t n) {
   if (k < c->nm) snprintf(buf, n, "%s", c->e.mech->param[k].key);
   else if (k == c->nm && c->has_onset) snprintf(buf, n, "onset");
+  else if (k < c->nx)
+    snprintf(buf, n, "%s installation factor",
+             fleet_car_type_name(fleet_rec_sensor(c->d->rec, c->A[0])->type));
   else {
-    int j = k - c->nm - c->has_onset;
+    int j = k - c->nx;
     snprintf(buf, n, "%s %s", fleet_rec_sensor(c->d->rec, c->A[j / 2])->id,
              j % 2 ? "friction" : "offset");
   }
@@ -845,7 +957,7 @@ static int evaluate(fitc *c, const double *x, const gsl_matrix *cov, double *ful
     kh += kb, kr += krb;
   }
   free(res0), free(p0);
-  int kpar = c->nm + c->has_onset;
+  int kpar = c->nx; /* the type's film factor too: the model without refits no such factor */
   out->n_obs = kt;
   out->n_eff = neff;
   out->rmse_train_before_k = kt ? sqrt(ss0 / (double)kt) : NAN;
@@ -870,6 +982,12 @@ static int evaluate(fitc *c, const double *x, const gsl_matrix *cov, double *ful
              out->rmse_held_after_k, 100 * o->held_gain_min);
   char idw[200];
   identifiable(c, x, cov, scale, out, idw, sizeof idw);
+  out->type_film_factor = out->type_film_factor_se = NAN;
+  if (c->joint) {
+    size_t ig = (size_t)(c->nm + c->has_onset);
+    out->type_film_factor = type_film(c, x);
+    out->type_film_factor_se = sqrt(fmax(gsl_matrix_get(cov, ig, ig), 0) * scale);
+  }
   if (!why[0] && idw[0]) snprintf(why, sizeof why, "%s", idw);
   if (!why[0] && !(out->lb_after <= (1 + o->whiteness_tol) * out->lb_before))
     snprintf(why, sizeof why, "whiteness: Ljung-Box Q %.0f -> %.0f (may rise by %.0f %%)",
@@ -925,6 +1043,7 @@ static int fit_candidate(fitc *f, diag_candidate *c, double *full, hb_error *err
   double x[MAXP] = {0};
   for (int k = 0; k < f->nm; k++) x[k] = f->e.value[k];
   if (f->has_onset) x[f->nm] = f->e.onset_s / DAY_S;
+  if (f->joint) x[f->nm + f->has_onset] = f->g0;
   gsl_matrix *cov = gsl_matrix_alloc((size_t)f->np, (size_t)f->np);
   if (!cov) return hb_fail(err, HB_ERR_MEM, "diagnose: no memory");
   int rc = run_nls(f, x, cov, &c->iterations);
@@ -1058,8 +1177,9 @@ static int rank_one(diag_diagnosis *d, int w, diag_candidate *c, hb_error *err) 
   int rc = fitc_init(&f, d, w, &c->effect, err);
   if (rc == HB_OK && f.nA == 0) c->score = -1;
   else if (rc == HB_OK) rc = screen(&f, &c->score, &responds, err);
-  c->n_sensors = f.nA;
+  c->n_sensors = f.nA, c->n_target = f.nT;
   memcpy(c->sensor, f.A, sizeof f.A);
+  c->type_film_factor = c->type_film_factor_se = NAN;
   if (rc == HB_OK) c->effect = f.e;
   if (rc == HB_OK && !responds) c->score = -2;
   fitc_free(&f);

@@ -476,8 +476,13 @@ typedef struct diag_candidate {
   diag_effect effect;  /* the mechanism at its target; the fitted values and onset */
   char target[48];     /* as in at= ("T01:2") */
   int step, mismatch;  /* forward step and the rank of the mismatch it was tried for (0..) */
-  int n_sensors;       /* the sensors it acts on */
+  int n_sensors;       /* the sensors it is fitted on: the first n_target it acts on, the */
+  int n_target;        /* rest its car type's other sensors (type_film_factor) */
   int sensor[DIAG_MISMATCH_MAX_SENSORS];
+  double type_film_factor, type_film_factor_se; /* airflow_shielding on part of a car type:
+                          the type's installation factor refitted with it, as a factor on the
+                          calibration's (the film_factor is then relative to the rest of the
+                          type); NaN otherwise */
   double score;        /* ranking: share of those sensors' training residual explained */
   int fitted, iterations;
   double se[DIAG_MECH_MAX_PARAMS]; /* standard errors of the values */

@@ -27,7 +27,7 @@ DATASETS=(
   "solar_load|--effect solar_load:at=bearing2,peak_w=12"
   "sensor_lag20|--effect sensor_lag:at=M01:3:2,tau_s=20"
   "seal_friction|--effect seal_friction:at=T01:1:2,moment_nm_300=0.2"
-  "airflow_shielding|--effect airflow_shielding:at=M01:bogie2,film_factor=0.97"
+  "airflow_shielding|--effect airflow_shielding:at=M01:bogie2,film_factor=0.985"
   "two_effects|--effect wheel_flat:at=T01:3,heat_w_300=30,onset_day=3;solar_load:at=bearing2,peak_w=12"
   "null20|"
   "null11|--train M01:motor:2,T01:trailer:2" "null12|--train M01:motor:2,T01:trailer:2"
@@ -55,6 +55,13 @@ for d in "${DATASETS[@]}"; do
   /usr/bin/time -f "%e" -o "$W/t_$name" "$B/hotbox" diagnose cases/default.ini "${S[@]}" \
     --recordings "$W/$name.csv" --out "$W/d_$name" > "$W/log_$name" 2>&1 || [ $? -eq 4 ]
 done
+# the airflow recording again with the best 22 candidates of the scan fitted (every one on the
+# motor car): how its own candidates fare when fitted (findings)
+if [ -f "$W/airflow_shielding.csv" ] && ! { [ -f "$W/d_airflow_all/diagnosis.json" ] &&
+  [ "$W/d_airflow_all/diagnosis.json" -nt "$B/hotbox" ]; }; then
+  "$B/hotbox" diagnose cases/default.ini "${S[@]}" --recordings "$W/airflow_shielding.csv" \
+    --max-fits 22 --out "$W/d_airflow_all" > "$W/log_airflow_all" 2>&1 || [ $? -eq 4 ]
+fi
 out=results/validation/diagnose.md
 mkdir -p results/validation
 # the hand-written findings between the markers survive a rerun
@@ -90,7 +97,14 @@ findings=""
         .effects[0] as $e | ($e.parameters | to_entries[0]) as $p |
         ([$t | match($e.id + ":at=[^,;]*," + $p.key + "=([0-9.eE+-]+)") | .captures[0].string] | first) as $tv |
         if $tv == null then "\($e.id) not planted" else
-          "\(($p.value.value / ($tv | tonumber) * 100 - 100) | round) %" end end' "$j")
+          if $p.key == "film_factor" then
+            # a film factor: judged on its departure from 1 (0.985 against 1 is not a 1.5 %
+            # match); on part of a car type only the ratio to the other bogie or cars of the type is
+            # identifiable, so the factor of the complement counts as its inverse
+            ([$t | match("at=([^,;]*)") | .captures[0].string] | first) as $tt |
+            (if $e.target == $tt then $p.value.value else 1 / $p.value.value end) as $v |
+            "\(((1 - $v) / (1 - ($tv | tonumber)) * 100 - 100) | round) % (of 1 - factor\(if $e.target == $tt then "" else "; at the complement, its inverse" end))"
+          else "\(($p.value.value / ($tv | tonumber) * 100 - 100) | round) %" end end end' "$j")
     held=$(jq -r 'if (.effects | length) == 0 then "-" else .effects[0] | "\(.rmse_before_c.held_out * 1000 | round / 1000) → \(.rmse_after_c.held_out * 1000 | round / 1000) (\((1 - .rmse_after_c.held_out / .rmse_before_c.held_out) * 100 | round) %); minute samples \(.rmse_before_c.held_out_samples * 1000 | round / 1000) → \(.rmse_after_c.held_out_samples * 1000 | round / 1000)" end' "$j")
     echo "| $name | \`$truth\` | $conc | $(jq -r .verdict "$j") | $eff | $rel | $held | $(tail -1 "$W/t_$name") |"
   done
@@ -103,6 +117,13 @@ findings=""
     [ -f "$j" ] || continue
     echo "- **$name**: $(jq -r '[.rejected[] | select(.failed | startswith("ranking") or startswith("signature") | not) | "\(.id) at \(.target) (\(.failed))"][0:3] | join("; ")' "$j")"
   done
+  j="$W/d_airflow_all/diagnosis.json"
+  if [ -f "$j" ]; then
+    echo
+    echo "The airflow recording with \`--max-fits 22\` (every candidate on the motor car fitted), its airflow candidates: film factor (the type's installation factor refitted with it), ΔBIC, held-out RMSE of hourly means before → after, the test failed:"
+    echo
+    jq -r '[.effects[], .rejected[]] | .[] | select(.id == "airflow_shielding" and .parameters) | "- \(.target): \(.parameters.film_factor.value * 10000 | round / 10000) ± \(.parameters.film_factor.std * 10000 | round / 10000)\(if .type_installation_factor then " (type × \(.type_installation_factor.value * 10000 | round / 10000))" else "" end); ΔBIC \(.delta_bic * 10 | round / 10); \(.rmse_before_c.held_out * 1000 | round / 1000) → \(.rmse_after_c.held_out * 1000 | round / 1000) K; \(.failed // "accepted")"' "$j"
+  fi
 } > "$out.tmp"
 mv "$out.tmp" "$out"
 echo "wrote $out"
