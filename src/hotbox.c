@@ -6,6 +6,7 @@
 #include <gsl/gsl_errno.h>
 #include <gsl/gsl_fft_real.h>
 #include <gsl/gsl_version.h>
+#include <limits.h>
 #include <math.h>
 #include <signal.h>
 #include <stdlib.h>
@@ -48,8 +49,8 @@ typedef struct cli {
   int band;
   const char *vary[STUDY_MAX_KEYS + 1];
   int nvary;
-  int jobs, force;
-  const char *compare, *recordings, *train, *effect, *truth, *train_days, *max_fits;
+  int jobs, force, max_fits;
+  const char *compare, *recordings, *train, *effect, *truth, *train_days;
   int rebuild;
   long days, seed;
 } cli;
@@ -335,6 +336,13 @@ static const char *set_shorthand(const char *s, int k) {
 
 static int recordings_cmd(const char *c) { return !strcmp(c, "compare") || !strcmp(c, "diagnose"); }
 
+/* v a whole number in [lo, hi] into *n: 1 when it is. */
+static int parse_whole(const char *v, long lo, long hi, long *n) {
+  char *end = NULL;
+  *n = strtol(v, &end, 10);
+  return !*end && end != v && *n >= lo && *n <= hi;
+}
+
 static int parse_args(int argc, char **argv, cli *a) {
   const char *usage = usage_of(a->command);
   for (int i = 2; i < argc; i++) {
@@ -365,9 +373,8 @@ static int parse_args(int argc, char **argv, cli *a) {
       a->nvary++;
       continue;
     } else if (!strcmp(s, "--jobs") && !strcmp(a->command, "study")) {
-      char *end;
-      long j = i + 1 < argc ? strtol(argv[i + 1], &end, 10) : 0;
-      if (i + 1 >= argc || *end || end == argv[i + 1] || j < 1 || j > 64)
+      long j;
+      if (i + 1 >= argc || !parse_whole(argv[i + 1], 1, 64, &j))
         return usage_error("--jobs needs a number of worker processes, 1..64", usage);
       a->jobs = (int)j;
       i++;
@@ -375,10 +382,10 @@ static int parse_args(int argc, char **argv, cli *a) {
     } else if ((!strcmp(s, "--days") || !strcmp(s, "--seed")) && !strcmp(a->command, "synth")) {
       /* synth: --days 1..FLEET_SYNTH_MAX_DAYS, --seed >= 0 */
       int days = !strcmp(s, "--days");
-      char *end = NULL, msg[256];
+      char msg[256];
       const char *v = i + 1 < argc ? argv[i + 1] : "";
-      long n = strtol(v, &end, 10);
-      if (*end || end == v || n < days || (days && n > FLEET_SYNTH_MAX_DAYS)) {
+      long n;
+      if (!parse_whole(v, days, days ? FLEET_SYNTH_MAX_DAYS : LONG_MAX, &n)) {
         if (days)
           snprintf(msg, sizeof msg, "--days: expected a whole number of days, 1..%d, got '%.64s'",
                    FLEET_SYNTH_MAX_DAYS, v);
@@ -387,6 +394,13 @@ static int parse_args(int argc, char **argv, cli *a) {
         return usage_error(msg, usage);
       }
       *(days ? &a->days : &a->seed) = n;
+      i++;
+      continue;
+    } else if (!strcmp(s, "--max-fits") && !strcmp(a->command, "diagnose")) {
+      long n;
+      if (i + 1 >= argc || !parse_whole(argv[i + 1], 1, 64, &n))
+        return usage_error("--max-fits: expected a whole number from 1 to 64", usage);
+      a->max_fits = (int)n;
       i++;
       continue;
     } else if (!strcmp(s, "--set")) {
@@ -418,7 +432,6 @@ static int parse_args(int argc, char **argv, cli *a) {
     else if (!strcmp(s, "--compare") && !strcmp(a->command, "rom")) value = &a->compare;
     else if (!strcmp(s, "--recordings") && recordings_cmd(a->command)) value = &a->recordings;
     else if (!strcmp(s, "--train-days") && recordings_cmd(a->command)) value = &a->train_days;
-    else if (!strcmp(s, "--max-fits") && !strcmp(a->command, "diagnose")) value = &a->max_fits;
     else if (!strcmp(s, "--train") && !strcmp(a->command, "synth")) value = &a->train;
     else if (!strcmp(s, "--effect") && !strcmp(a->command, "synth")) value = &a->effect;
     else if (!strcmp(s, "--truth") && !strcmp(a->command, "synth")) value = &a->truth;
@@ -1557,13 +1570,7 @@ static int cmd_diagnose(const cli *a) {
   diag_diagnosis *d = NULL;
   diag_fit_opts o;
   diag_fit_opts_default(&o);
-  if (a->max_fits) {
-    char *end;
-    long n = strtol(a->max_fits, &end, 10);
-    if (*end || end == a->max_fits || n < 1 || n > 64)
-      return usage_error("--max-fits: expected a whole number from 1 to 64", USAGE_DIAGNOSE);
-    o.max_fits = (int)n;
-  }
+  if (a->max_fits) o.max_fits = a->max_fits;
   double t0 = hb_time_s();
   int status = fit_session_open(a, USAGE_DIAGNOSE, 2 * o.compare.min_post_samples, diagnose_check,
                                 &f, &err);

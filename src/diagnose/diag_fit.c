@@ -322,9 +322,12 @@ static void x_to_effect(const fitc *c, const double *x, diag_effect *e) {
   }
 }
 
+/* Joint: the type's installation factor's place in x, after the mechanism's and the onset. */
+static int type_film_ix(const fitc *c) { return c->nm + c->has_onset; }
+
 /* The type's installation factor at x, on the calibration's (1 unless joint). */
 static double type_film(const fitc *c, const double *x) {
-  return c->joint ? clampd(x[c->nm + c->has_onset], TYPE_FILM_LO, TYPE_FILM_HI) : 1;
+  return c->joint ? clampd(x[type_film_ix(c)], TYPE_FILM_LO, TYPE_FILM_HI) : 1;
 }
 
 /* The values the response depends on (a LIN amplitude scales it and is not among them). */
@@ -335,10 +338,11 @@ static void key_of(const fitc *c, const diag_effect *e, double g, double *key) {
   key[DIAG_MECH_MAX_PARAMS + 1] = c->joint ? g : 0;
 }
 
-/* Joint: the responses over samples 0..n-1 at the target's film factor e times the type's g
- * into R, at the type's g alone (its other sensors) into Rc. */
-static int joint_responses(fitc *c, const diag_effect *e, double g, long n, double *const R[NTY],
+/* The responses over samples 0..n-1 of the effect e into R; joint: at the target's film
+ * factor e times the type's g into R, at the type's g alone (its other sensors) into Rc. */
+static int shape_responses(fitc *c, const diag_effect *e, double g, long n, double *const R[NTY],
                            double *const Rc[NTY]) {
+  if (!c->joint) return response(c->d, c->wk, e, n, R, c->err);
   diag_effect er = *e;
   er.value[0] = e->value[0] * g;
   HB_CALL(response(c->d, c->wk, &er, n, R, c->err));
@@ -367,8 +371,7 @@ static int response_at(fitc *c, const diag_effect *e, double g, slot **out) {
   diag_effect er = *e;
   if (c->kind == KIND_LIN) er.value[0] = c->amp_ref;
   s->valid = 0;
-  if (c->joint) HB_CALL(joint_responses(c, e, g, c->nt, s->R, s->Rc));
-  else if (c->kind != KIND_LAG) HB_CALL(response(c->d, c->wk, &er, c->nt, s->R, c->err));
+  if (c->kind != KIND_LAG) HB_CALL(shape_responses(c, &er, g, c->nt, s->R, s->Rc));
   memcpy(s->key, key, sizeof key);
   s->valid = 1, s->used = c->tick;
   *out = s;
@@ -560,56 +563,44 @@ static void resid_stats(long n, const double *y, const double *pred, double *sd,
 static double eff_frac(double phi) { return (1 - phi) / (1 + phi); }
 
 /* Least squares of y on a shared coefficient of x plus an offset per sensor (rows grouped by
- * sensor q): the coefficient, and the explained and total (demeaned) sums of squares. */
+ * sensor q): the coefficient, and the explained and total (demeaned) sums of squares. With a
+ * second shared regressor z (joint: the type's film response on every sensor; NULL: none)
+ * its coefficient into *bz, the sum of squares x explains beyond z, the total over the
+ * target's sensors. */
 static double shared_slope(const fitc *c, const double *const *y, const double *const *x,
-                           double *explained, double *total) {
-  double sxy = 0, sxx = 0, syy = 0;
-  for (int q = 0; q < c->nA; q++) {
-    double my = 0, mx = 0;
-    long k = 0;
-    for (long r = 0; r < c->nrow; r++)
-      if (c->row_q[r] == q) my += y[q][c->row_i[r]], mx += x[q][c->row_i[r]], k++;
-    if (!k) continue;
-    my /= (double)k, mx /= (double)k;
-    for (long r = 0; r < c->nrow; r++)
-      if (c->row_q[r] == q) {
-        double dy = y[q][c->row_i[r]] - my, dx = x[q][c->row_i[r]] - mx;
-        sxy += dx * dy, sxx += dx * dx, syy += dy * dy;
-      }
-  }
-  double b = sxx > 0 ? sxy / sxx : 0;
-  *explained = sxx > 0 ? b * sxy : 0, *total = syy;
-  return b;
-}
-
-/* As shared_slope with a second shared regressor z (joint: the type's film factor on all the
- * sensors): the coefficient of x, that of z into *bz, the sum of squares x explains beyond z,
- * and the total over the target's sensors. */
-static double shared_slope_beyond(const fitc *c, const double *const *y, const double *const *x,
-                                  const double *const *z, double *bz, double *explained,
-                                  double *total) {
-  double sxx = 0, sxz = 0, szz = 0, sxy = 0, szy = 0, syy = 0;
+                           const double *const *z, double *bz, double *explained,
+                           double *total) {
+  double sxy = 0, sxx = 0, syy = 0, sxz = 0, szz = 0, szy = 0;
   for (int q = 0; q < c->nA; q++) {
     double my = 0, mx = 0, mz = 0;
     long k = 0;
     for (long r = 0; r < c->nrow; r++)
       if (c->row_q[r] == q) {
         long i = c->row_i[r];
-        my += y[q][i], mx += x[q][i], mz += z[q][i], k++;
+        my += y[q][i], mx += x[q][i], k++;
+        if (z) mz += z[q][i];
       }
     if (!k) continue;
     my /= (double)k, mx /= (double)k, mz /= (double)k;
     for (long r = 0; r < c->nrow; r++)
       if (c->row_q[r] == q) {
         long i = c->row_i[r];
-        double dy = y[q][i] - my, dx = x[q][i] - mx, dz = z[q][i] - mz;
-        sxx += dx * dx, sxz += dx * dz, szz += dz * dz, sxy += dx * dy, szy += dz * dy;
+        double dy = y[q][i] - my, dx = x[q][i] - mx;
+        sxy += dx * dy, sxx += dx * dx;
         if (q < c->nT) syy += dy * dy;
+        if (!z) continue;
+        double dz = z[q][i] - mz;
+        sxz += dx * dz, szz += dz * dz, szy += dz * dy;
       }
   }
+  *total = syy, *bz = 0;
+  if (!z) {
+    double b = sxx > 0 ? sxy / sxx : 0;
+    *explained = sxx > 0 ? b * sxy : 0;
+    return b;
+  }
   double det = sxx * szz - sxz * sxz;
-  *total = syy;
-  if (!(det > 1e-12 * sxx * szz) || !(szz > 0)) return *bz = 0, *explained = 0, 0;
+  if (!(det > 1e-12 * sxx * szz) || !(szz > 0)) return *explained = 0, 0;
   double b = (szz * sxy - sxz * szy) / det;
   *bz = (sxx * szy - sxz * sxy) / det;
   *explained = b * (sxy - sxz * szy / szz);
@@ -622,7 +613,7 @@ static int response_columns(fitc *c, const diag_effect *e, double *xr) {
   slot *R = NULL;
   if (response_at(c, e, 1, &R) < 0) return c->err->code < 0 ? c->err->code : HB_ERR_NUMERIC;
   double x0[MAXP] = {0};
-  if (c->joint) x0[c->nm + c->has_onset] = 1;
+  if (c->joint) x0[type_film_ix(c)] = 1;
   for (int q = 0; q < c->nA; q++) {
     double *xq = xr + (size_t)q * (size_t)c->nt;
     predict(c, e, R, x0, q, xq);
@@ -675,8 +666,7 @@ static int screen(fitc *c, double *score, int *responds, hb_error *err) {
     rc = response_columns(c, &e, xr);
     if (rc < 0) break;
     if (c->joint) memcpy(zr, xr, (size_t)c->nt * sizeof *zr);
-    double ex, bz = 0, b = c->joint ? shared_slope_beyond(c, y, x, z, &bz, &ex, &tot)
-                                    : shared_slope(c, y, x, &ex, &tot);
+    double ex, bz, b = shared_slope(c, y, x, c->joint ? z : NULL, &bz, &ex, &tot);
     for (int q = 0; q < c->nA && !*responds; q++)
       for (long i = 0; i < c->nt && !*responds; i++) *responds = fabs(x[q][i]) > 1e-3;
     if (b > 0 && ex > best)
@@ -807,8 +797,7 @@ static int predict_full(fitc *c, const double *x, double *full, hb_error *err) {
       if ((c->sl[0].R[ty] && !(R[ty] = hb_calloc((size_t)d->n, sizeof(double), err))) ||
           (c->sl[0].Rc[ty] && !(Rc[ty] = hb_calloc((size_t)d->n, sizeof(double), err))))
         rc = HB_ERR_MEM;
-    if (rc == HB_OK && c->joint) rc = joint_responses(c, &e, type_film(c, x), d->n, R, Rc);
-    else if (rc == HB_OK) rc = response(d, c->wk, &e, d->n, R, err);
+    if (rc == HB_OK) rc = shape_responses(c, &e, type_film(c, x), d->n, R, Rc);
   }
   for (int q = 0; rc == HB_OK && q < c->nA; q++) {
     int s = c->A[q], ty = fleet_rec_sensor(d->rec, s)->type;
@@ -984,7 +973,7 @@ static int evaluate(fitc *c, const double *x, const gsl_matrix *cov, double *ful
   identifiable(c, x, cov, scale, out, idw, sizeof idw);
   out->type_film_factor = out->type_film_factor_se = NAN;
   if (c->joint) {
-    size_t ig = (size_t)(c->nm + c->has_onset);
+    size_t ig = (size_t)type_film_ix(c);
     out->type_film_factor = type_film(c, x);
     out->type_film_factor_se = sqrt(fmax(gsl_matrix_get(cov, ig, ig), 0) * scale);
   }
@@ -1043,7 +1032,7 @@ static int fit_candidate(fitc *f, diag_candidate *c, double *full, hb_error *err
   double x[MAXP] = {0};
   for (int k = 0; k < f->nm; k++) x[k] = f->e.value[k];
   if (f->has_onset) x[f->nm] = f->e.onset_s / DAY_S;
-  if (f->joint) x[f->nm + f->has_onset] = f->g0;
+  if (f->joint) x[type_film_ix(f)] = f->g0;
   gsl_matrix *cov = gsl_matrix_alloc((size_t)f->np, (size_t)f->np);
   if (!cov) return hb_fail(err, HB_ERR_MEM, "diagnose: no memory");
   int rc = run_nls(f, x, cov, &c->iterations);
