@@ -10,7 +10,8 @@
  * FLEET_MODEL_SENSOR, [train] rom_tol_k 0.05 K): each fit is 15-35 simulations of the training
  * part per car type, a simulated day ~0.1 s; the synth's days on the ROM cost most.
  *  - null data, 5 seeds: no mismatch at adjusted p < 0.01, and both types' installation
- *    factor and friction scale within 5 % of the truth;
+ *    factor and friction scale within 5 % of the truth; the friction scale within 0.3 % of
+ *    the truth times the drawn bearings' geometric mean factor (what the data identify);
  *  - +2 K added by hand to T01:2:1 from day 5: the top mismatch is that sensor alone, scope
  *    bearing, its start within 3 h of day 5, its magnitude within 0.3 K of 2 K;
  *  - every sensor of axle M01:1 raised by 0.01 K per km/h above 100 km/h from day 4: the
@@ -131,6 +132,26 @@ static void print_mismatches(const fleet_rec *rec, const diag_compare *c) {
   }
 }
 
+/* The geometric mean of the type's bearings' friction factors drawn by synth (its meta line
+ * truth_friction_mult: id=value,...). */
+static double drawn_friction_mean(const fleet_rec *rec, fleet_car_type ty) {
+  const char *m = fleet_rec_meta(rec, "truth_friction_mult");
+  CHECK(m != NULL, "recording has truth_friction_mult");
+  double sl = 0;
+  int n = 0;
+  for (const char *p = m; p && *p;) {
+    const char *eq = strchr(p, '='), *end = strchr(p, ',');
+    if (!eq) break;
+    char id[64];
+    snprintf(id, sizeof id, "%.*s", (int)(eq - p), p);
+    int s = fleet_rec_find_sensor(rec, id);
+    if (s >= 0 && fleet_rec_sensor(rec, s)->type == ty) sl += log(strtod(eq + 1, NULL)), n++;
+    p = end ? end + 1 : NULL;
+  }
+  CHECK(n > 0, "truth_friction_mult lists the type's bearings");
+  return n ? exp(sl / n) : NAN;
+}
+
 static void check_null(const char *path, unsigned long seed) {
   hb_error err = {0};
   fleet_rec *rec = NULL;
@@ -152,6 +173,16 @@ static void check_null(const char *path, unsigned long seed) {
     snprintf(what, sizeof what, "seed %lu %s friction scale / truth", seed,
              fleet_car_type_name((fleet_car_type)ty));
     CHECK_NEAR(T->friction_scale / TRUTH_FS[ty], 1, 0.05, what);
+    /* the data see the product of the type's scale and a bearing's factor: the scale is the
+     * drawn bearings' mean (the calibration's sum-to-zero row), within 0.3 %, a tenth of the
+     * bearings' scatter (without the row: off by up to 0.8 % on these seeds, 1.3 % on others) */
+    double gm = drawn_friction_mean(rec, (fleet_car_type)ty);
+    printf("seed %lu %s: drawn bearings' mean factor %.4f: scale / (truth x mean) %.4f\n", seed,
+           fleet_car_type_name((fleet_car_type)ty), gm,
+           T->friction_scale / (TRUTH_FS[ty] * gm));
+    snprintf(what, sizeof what, "seed %lu %s friction scale / (truth x drawn bearings' mean)",
+             seed, fleet_car_type_name((fleet_car_type)ty));
+    CHECK_NEAR(T->friction_scale / (TRUTH_FS[ty] * gm), 1, 0.003, what);
   }
   print_mismatches(rec, r.cmp);
   snprintf(what, sizeof what, "seed %lu: mismatches on null data", seed);

@@ -16,7 +16,15 @@
  * (GSL multifit_nlinear, Levenberg-Marquardt trust region): a penalised fit, the bearings'
  * parameters as random effects with the normal priors N(0, sd_f^2), N(0, sd_o^2) of a fleet's
  * scatter, so that normal scatter is absorbed while the type's parameters are fitted to the
- * data. The data weight w = 1 / (sigma sqrt((1 + phi) / (1 - phi))) counts minute samples
+ * data. The data see a bearing's friction only as the product f e^(d_s): f and the mean of
+ * the d_s are one direction (correlation -0.999), on which only the prior acts, and its
+ * minimum there is at mean d_s = 0 (ln f the mean of the bearings' ln products). The
+ * finite-difference column of f and the fixed S are not exactly that direction's, and the
+ * fit stopped up to 2 % along it (f 1.018 and every d_s -0.02 for bearings of mean 1.005),
+ * moving the film factor with it. A row SUM_ROW_WEIGHT sum_s d_s therefore holds the
+ * bearings' mean at 0, and f's variance is that of the bearings' mean product from the data
+ * plus sd_f^2 / n (the type's scale as the mean of its population, of which n bearings were
+ * drawn). The data weight w = 1 / (sigma sqrt((1 + phi) / (1 - phi))) counts minute samples
  * at their effective number: sigma and the lag-1 correlation phi of the residuals come from a
  * first pass at w = 1 / 0.3 K (then the prior barely acts), the second pass refits with them
  * and gives the covariance (J'J)^-1 of x, its standard errors and correlations. The
@@ -40,6 +48,7 @@
 #define CONV_STEP 1e-3 /* convergence: a step in ln eta and ln f below this */
 #define NCACHE 8         /* simulations kept per type (the fit revisits points) */
 #define DAY_S 86400.0
+#define SUM_ROW_WEIGHT 1e3 /* the sum-to-zero row of the bearings' d_s, times 1 / sd_f */
 
 struct fleet_calib {
   int nsens;
@@ -200,10 +209,13 @@ static int fit_f(const gsl_vector *x, void *user, gsl_vector *fv) {
     double v = c->w * (m - c->rec[s][i]);
     gsl_vector_set(fv, (size_t)r, isfinite(v) ? v : 0);
   }
+  double dsum = 0;
   for (int s = 0; s < c->ns; s++) {
     gsl_vector_set(fv, (size_t)(c->nrow + s), gsl_vector_get(x, 2 + s) / c->sd_f);
     gsl_vector_set(fv, (size_t)(c->nrow + c->ns + s), gsl_vector_get(x, 2 + c->ns + s) / c->sd_o);
+    dsum += gsl_vector_get(x, 2 + s);
   }
+  gsl_vector_set(fv, (size_t)(c->nrow + 2 * c->ns), dsum * SUM_ROW_WEIGHT / c->sd_f);
   return GSL_SUCCESS;
 }
 
@@ -233,6 +245,7 @@ static int fit_df(const gsl_vector *x, void *user, gsl_matrix *J) {
   for (int s = 0; s < c->ns; s++) {
     gsl_matrix_set(J, (size_t)(c->nrow + s), (size_t)(2 + s), 1 / c->sd_f);
     gsl_matrix_set(J, (size_t)(c->nrow + c->ns + s), (size_t)(2 + c->ns + s), 1 / c->sd_o);
+    gsl_matrix_set(J, (size_t)(c->nrow + 2 * c->ns), (size_t)(2 + s), SUM_ROW_WEIGHT / c->sd_f);
   }
   return GSL_SUCCESS;
 }
@@ -267,7 +280,7 @@ static void residual_stats(fit_ctx *c, const gsl_vector *fv, double *sigma, doub
 
 static int run_pass(fit_ctx *c, gsl_vector *x, int max_iter, int *iters, int *status,
                     gsl_matrix *covar, gsl_vector *fres) {
-  size_t p = x->size, N = (size_t)(c->nrow + 2 * c->ns);
+  size_t p = x->size, N = (size_t)(c->nrow + 2 * c->ns + 1);
   gsl_multifit_nlinear_fdf fdf = {.f = fit_f, .df = fit_df, .fvv = NULL, .n = N, .p = p,
                                   .params = c};
   gsl_multifit_nlinear_parameters par = gsl_multifit_nlinear_default_parameters();
@@ -416,7 +429,7 @@ static int fit_type(fleet_calib *cal, fleet_train *t, fleet_car_type ty, const f
                  "calibration of the %s cars: %ld recorded samples in the training part, "
                  "expected at least %zu",
                  fleet_car_type_name(ty), c.nrow, p + 10);
-  if (rc == HB_OK && !(fres = gsl_vector_alloc((size_t)(c.nrow + 2 * ns))))
+  if (rc == HB_OK && !(fres = gsl_vector_alloc((size_t)(c.nrow + 2 * ns + 1))))
     rc = hb_fail(err, HB_ERR_MEM, "calibration: no memory");
   double eta0, f0, sigma = SIGMA0_K, phi = 0;
   int iters = 0, st = 0, it2 = 0;
@@ -442,6 +455,8 @@ static int fit_type(fleet_calib *cal, fleet_train *t, fleet_car_type ty, const f
   if (rc == HB_OK) rc = run_pass(&c, x, o->max_iter, &it2, &st, cov, fres);
   if (rc == HB_OK) {
     residual_stats(&c, fres, &sigma, &phi);
+    /* the type's scale as its population's mean: + the n bearings' sampling variance */
+    gsl_matrix_set(cov, 1, 1, gsl_matrix_get(cov, 1, 1) + c.sd_f * c.sd_f / ns);
     fill_type_result(cal, &c, x, cov, sigma, phi, iters + it2, st);
     rc = fill_series(cal, &c, x, err);
   }
