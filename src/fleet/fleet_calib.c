@@ -2,13 +2,16 @@
  *
  * Per car type c, with its sensors s = 1..n on the recording's training part (its first days):
  *
- *   T_s(t) = F_c(t; eta_c, f_c) + d_s S_c(t) + o_s,
+ *   T_s(t) = F_c(t; eta_c, f_c) + d_s S_c(t) + d_s^2 / 2 S2_c(t) + o_s,
  *
  * F_c the type's simulated sensor (fleet_train_simulate_type) with the outside films'
  * installation factor eta_c and the friction scale f_c, d_s = ln of bearing s's own friction
- * factor, S_c = dF_c / d ln f at the pass's reference point (a bearing's few percent enter
- * linearly: the second-order term is (d_s)^2 / 2 d2F/d(ln f)^2, below 0.01 K for 3 % on a
- * 40 K rise), o_s the sensor's mounting offset. Parameters x = (ln eta_c, ln f_c, d_1..d_n,
+ * factor, S_c and S2_c = dF_c / d ln f and d2F_c / d(ln f)^2 at the pass's reference point
+ * (three-point differences, steps 0.02 in ln f), o_s the sensor's mounting offset. The
+ * second-order term is needed: the friction rises with temperature where the films thin
+ * (SKF's boundary share phi_bl grows as the viscosity falls), so the response is convex. On
+ * the coarse default case's service day (sensor up to 130 C), a bearing 3.5 % below its type
+ * is 0.76 K off the linear term and 0.04 K off the quadratic (+4.7 %: 0.60 and 0.14 K). Parameters x = (ln eta_c, ln f_c, d_1..d_n,
  * o_1..o_n) minimise
  *
  *   sum_s,t w^2 (T_s(t) - R_s(t))^2 + sum_s (d_s / sd_f)^2 + (o_s / sd_o)^2
@@ -90,7 +93,7 @@ typedef struct fit_ctx {
   long *row_t;         /* sample of each row */
   double w;            /* data weight, 1/K */
   double sd_f, sd_o;   /* priors */
-  double *S;           /* dF/d ln f at the pass's reference, n */
+  double *S, *S2;      /* dF/d ln f, d2F/d(ln f)^2 at the pass's reference, n */
   sim_entry cache[NCACHE];
   int clock;
   long sims;
@@ -205,7 +208,8 @@ static int fit_f(const gsl_vector *x, void *user, gsl_vector *fv) {
   for (long r = 0; r < c->nrow; r++) {
     int s = c->row_s[r];
     long i = c->row_t[r];
-    double m = F[i] + gsl_vector_get(x, 2 + s) * c->S[i] + gsl_vector_get(x, 2 + c->ns + s);
+    double d = gsl_vector_get(x, 2 + s);
+    double m = F[i] + d * c->S[i] + 0.5 * d * d * c->S2[i] + gsl_vector_get(x, 2 + c->ns + s);
     double v = c->w * (m - c->rec[s][i]);
     gsl_vector_set(fv, (size_t)r, isfinite(v) ? v : 0);
   }
@@ -239,7 +243,8 @@ static int fit_df(const gsl_vector *x, void *user, gsl_matrix *J) {
     long i = c->row_t[r];
     gsl_matrix_set(J, (size_t)r, 0, c->w * (Fe[i] - F[i]) / he);
     gsl_matrix_set(J, (size_t)r, 1, c->w * (Ff[i] - F[i]) / hf);
-    gsl_matrix_set(J, (size_t)r, (size_t)(2 + s), c->w * c->S[i]);
+    gsl_matrix_set(J, (size_t)r, (size_t)(2 + s),
+                   c->w * (c->S[i] + gsl_vector_get(x, 2 + s) * c->S2[i]));
     gsl_matrix_set(J, (size_t)r, (size_t)(2 + c->ns + s), c->w);
   }
   for (int s = 0; s < c->ns; s++) {
@@ -250,15 +255,35 @@ static int fit_df(const gsl_vector *x, void *user, gsl_matrix *J) {
   return GSL_SUCCESS;
 }
 
-/* S = dF / d ln f at x's (eta, f), by the same forward difference as the Jacobian's. */
+/* The two further points in ln f for the three-point differences at f: -h and +h, or one
+ * side at a bound. */
+static void sens_steps(double f, double *a, double *b) {
+  int up = exp(log(f) + FD_STEP) <= HEAT_FRICTION_SCALE_MAX;
+  int down = exp(log(f) - FD_STEP) >= HEAT_FRICTION_SCALE_MIN;
+  *a = up ? FD_STEP : -FD_STEP;
+  *b = up && down ? -FD_STEP : 2 * *a;
+}
+
+/* S and S2, F's first and second derivatives at 0 from its values at 0, a and b (Lagrange's
+ * three-point formulas; a = -b: the central differences). */
+static void derivs3(const double *F0, const double *Fa, const double *Fb, double a, double b,
+                    long n, double *S, double *S2) {
+  for (long i = 0; i < n; i++) {
+    S[i] = -(a + b) / (a * b) * F0[i] + b / (a * (b - a)) * Fa[i] - a / (b * (b - a)) * Fb[i];
+    S2[i] = 2 * (F0[i] / (a * b) + Fa[i] / (a * (a - b)) + Fb[i] / (b * (b - a)));
+  }
+}
+
+/* S and S2 at x's (eta, f). */
 static int set_sensitivity(fit_ctx *c, const gsl_vector *x) {
-  double eta, f, hf;
+  double eta, f, a, b;
   bounded(gsl_vector_get(x, 0), gsl_vector_get(x, 1), &eta, &f);
-  fd_steps(eta, f, NULL, &hf);
-  const double *F = sim_at(c, log(eta), log(f));
-  const double *Ff = F ? sim_at(c, log(eta), log(f) + hf) : NULL; /* F stays valid (LRU) */
-  if (!Ff) return c->err->code;
-  for (long i = 0; i < c->n; i++) c->S[i] = (Ff[i] - F[i]) / hf;
+  sens_steps(f, &a, &b);
+  const double *F = sim_at(c, log(eta), log(f)); /* all three stay valid (LRU, NCACHE > 3) */
+  const double *Fa = F ? sim_at(c, log(eta), log(f) + a) : NULL;
+  const double *Fb = Fa ? sim_at(c, log(eta), log(f) + b) : NULL;
+  if (!Fb) return c->err->code;
+  derivs3(F, Fa, Fb, a, b, c->n, c->S, c->S2);
   return HB_OK;
 }
 
@@ -339,7 +364,7 @@ static int mkrows(fit_ctx *c, hb_error *err) {
 
 static void free_ctx(fit_ctx *c) {
   for (int k = 0; k < NCACHE; k++) free(c->cache[k].F);
-  free(c->row_s), free(c->row_t), free(c->S), free(c->rec);
+  free(c->row_s), free(c->row_t), free(c->S), free(c->S2), free(c->rec);
 }
 
 /* The type's and its bearings' estimates, standard errors and correlations at x. */
@@ -382,27 +407,32 @@ static void fill_type_result(fleet_calib *cal, fit_ctx *c, const gsl_vector *x,
   }
 }
 
-/* Final series over every sample: F and S at the fitted (eta, f), then each sensor's. */
+/* Final series over every sample: F, S and S2 at the fitted (eta, f), then each sensor's. */
 static int fill_series(fleet_calib *cal, fit_ctx *c, const gsl_vector *x, hb_error *err) {
   long n = cal->n;
-  double eta, f, hf;
+  double eta, f, a, b;
   bounded(gsl_vector_get(x, 0), gsl_vector_get(x, 1), &eta, &f);
-  fd_steps(eta, f, NULL, &hf);
-  double *F = hb_calloc((size_t)n, sizeof *F, err), *Ff = hb_calloc((size_t)n, sizeof *Ff, err);
-  int rc = F && Ff ? HB_OK : HB_ERR_MEM;
-  if (rc == HB_OK) rc = fleet_train_set_type_calibration(c->t, c->ty, eta, f * exp(hf), err);
-  if (rc == HB_OK) rc = fleet_train_simulate_type(c->t, c->ty, 1.0, n, Ff, err);
-  if (rc == HB_OK) rc = fleet_train_set_type_calibration(c->t, c->ty, eta, f, err);
+  sens_steps(f, &a, &b);
+  double *F = hb_calloc((size_t)n, sizeof *F, err), *Fa = hb_calloc((size_t)n, sizeof *Fa, err);
+  double *Fb = hb_calloc((size_t)n, sizeof *Fb, err), *S = hb_calloc((size_t)n, sizeof *S, err);
+  double *S2 = hb_calloc((size_t)n, sizeof *S2, err);
+  int rc = F && Fa && Fb && S && S2 ? HB_OK : HB_ERR_MEM;
+  if (rc == HB_OK) rc = fleet_train_set_type_calibration(c->t, c->ty, eta, f * exp(a), err);
+  if (rc == HB_OK) rc = fleet_train_simulate_type(c->t, c->ty, 1.0, n, Fa, err);
+  if (rc == HB_OK) rc = fleet_train_set_type_calibration(c->t, c->ty, eta, f * exp(b), err);
+  if (rc == HB_OK) rc = fleet_train_simulate_type(c->t, c->ty, 1.0, n, Fb, err);
+  if (rc == HB_OK) rc = fleet_train_set_type_calibration(c->t, c->ty, eta, f, err); /* last */
   if (rc == HB_OK) rc = fleet_train_simulate_type(c->t, c->ty, 1.0, n, F, err);
   if (rc == HB_OK) {
-    c->sims += 2;
+    c->sims += 3;
+    derivs3(F, Fa, Fb, a, b, n, S, S2);
     for (int s = 0; s < c->ns; s++) {
       const fleet_calib_sensor *R = &cal->sens[c->sidx[s]];
       double d = log(R->friction_mult), *y = cal->sim_k + (size_t)c->sidx[s] * (size_t)n;
-      for (long i = 0; i < n; i++) y[i] = F[i] + d * (Ff[i] - F[i]) / hf + R->offset_k;
+      for (long i = 0; i < n; i++) y[i] = F[i] + d * S[i] + 0.5 * d * d * S2[i] + R->offset_k;
     }
   }
-  free(F), free(Ff);
+  free(F), free(Fa), free(Fb), free(S), free(S2);
   return rc;
 }
 
@@ -417,7 +447,8 @@ static int fit_type(fleet_calib *cal, fleet_train *t, fleet_car_type ty, const f
                .sd_f = o->friction_prior_sd, .sd_o = o->offset_prior_sd_k, .err = err};
   c.rec = hb_calloc((size_t)ns, sizeof *c.rec, err);
   c.S = hb_calloc((size_t)c.n, sizeof *c.S, err);
-  int rc = c.rec && c.S ? HB_OK : HB_ERR_MEM;
+  c.S2 = hb_calloc((size_t)c.n, sizeof *c.S2, err);
+  int rc = c.rec && c.S && c.S2 ? HB_OK : HB_ERR_MEM;
   size_t p = (size_t)(2 + 2 * ns);
   gsl_vector *x = gsl_vector_calloc(p), *fres = NULL;
   gsl_matrix *cov = gsl_matrix_calloc(p, p);
@@ -445,9 +476,9 @@ static int fit_type(fleet_calib *cal, fleet_train *t, fleet_car_type ty, const f
   }
   if (rc == HB_OK) rc = run_pass(&c, x, o->max_iter, &iters, &st, cov, fres);
   if (rc == HB_OK) {
-    /* the second pass: the data weight from the residuals, and S at pass 1's estimate (from
-     * the simulations of its last Jacobian: no new one; a bearing's factor fitted with S of
-     * the starting point would be off by the change of S, e.g. 20 % of its 3 %) */
+    /* the second pass: the data weight from the residuals, and S, S2 at pass 1's estimate
+     * (F and F(+h) from its last Jacobian, one new simulation; a bearing's factor fitted with
+     * S of the starting point would be off by the change of S, e.g. 20 % of its 3 %) */
     residual_stats(&c, fres, &sigma, &phi);
     c.w = 1 / (sigma * sqrt((1 + phi) / (1 - phi)));
     rc = set_sensitivity(&c, x);
