@@ -11,7 +11,9 @@
  * part per car type, a simulated day ~0.1 s; the synth's days on the ROM cost most.
  *  - null data, 5 seeds: no mismatch at adjusted p < 0.01, and both types' installation
  *    factor and friction scale within 5 % of the truth; the friction scale within 0.3 % of
- *    the truth times the drawn bearings' geometric mean factor (what the data identify);
+ *    the truth times the drawn bearings' geometric mean factor (what the data identify); on
+ *    seed 1 each sensor's fitted series within 0.05 K of its type simulated at the bearing's
+ *    own factor (the factor's second-order term);
  *  - +2 K added by hand to T01:2:1 from day 5: the top mismatch is that sensor alone, scope
  *    bearing, its start within 3 h of day 5, its magnitude within 0.3 K of 2 K;
  *  - every sensor of axle M01:1 raised by 0.01 K per km/h above 100 km/h from day 4: the
@@ -152,6 +154,26 @@ static double drawn_friction_mean(const fleet_rec *rec, fleet_car_type ty) {
   return n ? exp(sl / n) : NAN;
 }
 
+/* Each sensor's fitted series (the type's simulation with the bearing's factor to second
+ * order, plus its offset) against the type simulated at that bearing's own factor: within
+ * 0.05 K at every sample (the linear term alone: 0.09 K here, 0.5-0.8 K at +-4 % on a hot day). */
+static void check_bearing_terms(const fleet_rec *rec, result *r) {
+  hb_error err = {0};
+  long n = fleet_rec_num_samples(rec);
+  double *x = calloc((size_t)n, sizeof *x), worst = 0;
+  for (int s = 0; s < fleet_rec_num_sensors(rec); s++) {
+    const fleet_calib_sensor *R = fleet_calib_sensor_result(r->cal, s);
+    const double *y = fleet_calib_sim_k(r->cal, s);
+    CHECK_OK(fleet_train_simulate_type(r->t, fleet_rec_sensor(rec, s)->type, R->friction_mult, n,
+                                       x, &err), &err);
+    for (long i = 0; i < n; i++)
+      if (isfinite(x[i]) && isfinite(y[i])) worst = fmax(worst, fabs(x[i] + R->offset_k - y[i]));
+  }
+  printf("bearing factors to second order: max |exact - fitted series| %.4f K\n", worst);
+  CHECK_NEAR(worst, 0, 0.05, "bearing factor's second-order series against its own simulation");
+  free(x);
+}
+
 static void check_null(const char *path, unsigned long seed) {
   hb_error err = {0};
   fleet_rec *rec = NULL;
@@ -184,6 +206,7 @@ static void check_null(const char *path, unsigned long seed) {
              seed, fleet_car_type_name((fleet_car_type)ty));
     CHECK_NEAR(T->friction_scale / (TRUTH_FS[ty] * gm), 1, 0.003, what);
   }
+  if (seed == 1) check_bearing_terms(rec, &r);
   print_mismatches(rec, r.cmp);
   snprintf(what, sizeof what, "seed %lu: mismatches on null data", seed);
   CHECK_NEAR(diag_compare_num_mismatches(r.cmp), 0, 0, what);
