@@ -33,7 +33,8 @@
  *     thermal response, whose time constants are an hour and more; the model without the
  *     effect with the same refit of the sensors' offset and friction factor as for ΔBIC,
  *     so that the candidate's refit is not counted as its gain), every new
- *     parameter identifiable (standard error < se_rel_max of its value, onset's < one day; no
+ *     parameter identifiable (standard error < se_rel_max of its value, a film factor's of
+ *     its departure from 1, onset's < one day; no
  *     correlation above corr_max with another parameter; not at a bound), residual whiteness
  *     (Ljung-Box Q, 60 lags, summed over the affected sensors) no worse than whiteness_tol
  *     above the model without it. Of the candidates that pass all four, the one with the
@@ -878,9 +879,13 @@ static void identifiable(const fitc *c, const double *x, const gsl_matrix *cov, 
       double tol = 1e-3 * (p->hi - p->lo);
       if (!why[0] && (x[k] <= p->lo + tol || x[k] >= p->hi - tol))
         snprintf(why, nw, "identifiability: %s = %.4g %s at its bound", name, v, p->unit), out->at_bound = 1;
-      if (!why[0] && !(se < o->se_rel_max * fabs(v)))
-        snprintf(why, nw, "identifiability: %s = %.4g +- %.2g %s (standard error %.0f %% of the value, "
-                 "limit %.0f %%)", name, v, se, p->unit, 100 * se / fabs(v), 100 * o->se_rel_max);
+      /* a film factor's effect is its departure from 1, the others' their value */
+      int film = kind_of(c->e.mech) == KIND_FILM && k == 0;
+      double size = film ? fabs(v - 1) : fabs(v);
+      if (!why[0] && !(se < o->se_rel_max * size))
+        snprintf(why, nw, "identifiability: %s = %.4g +- %.2g %s (standard error %.0f %% of the %s, "
+                 "limit %.0f %%)", name, v, se, p->unit, 100 * se / size,
+                 film ? "departure from 1" : "value", 100 * o->se_rel_max);
     } else {
       out->onset_se_s = se * DAY_S;
       if (!why[0] && !(out->onset_se_s < o->onset_se_max_s))
@@ -1092,6 +1097,23 @@ static diag_candidate new_candidate(const diag_mech *me, int step, int mi) {
   return c;
 }
 
+/* A film factor on every sensor of a car type (airflow_shielding on the only car of its
+ * type) is the type's installation factor, a base parameter the calibration fits: not a
+ * candidate. Offered, it took up what the calibration, fitted before the accepted effects,
+ * had left on the type (1.005 on the trailer after a flat and the sun were accepted). */
+static int film_on_whole_type(const diag_diagnosis *d, const diag_candidate *c) {
+  if (kind_of(c->effect.mech) != KIND_FILM) return 0;
+  int in = 0, ty = -1;
+  for (int s = 0; s < d->ns; s++)
+    if (diag_effect_applies(&c->effect, fleet_rec_sensor(d->rec, s)))
+      in++, ty = (int)fleet_rec_sensor(d->rec, s)->type;
+  for (int s = 0; in && s < d->ns; s++) {
+    const fleet_sensor *se = fleet_rec_sensor(d->rec, s);
+    if ((int)se->type == ty && !diag_effect_applies(&c->effect, se)) return 0;
+  }
+  return in > 0;
+}
+
 #define MAX_CAND 160 /* per batch */
 #define MAX_BATCH (DIAG_MAX_MISMATCH + DIAG_MAX_SUSPECTS + 1) /* mismatches, suspects, scan */
 /* The candidates for mismatch m (index mi): every implemented mechanism at every scope it
@@ -1109,7 +1131,7 @@ static int candidates_for(const diag_diagnosis *d, int step, int mi, const diag_
       diag_candidate c = new_candidate(me, step, mi);
       if (!target_for((diag_scope)sc, m, d->rec, &c.effect, c.target, sizeof c.target)) continue;
       c.effect.onset_s = me->onset ? fmax(m->start_s, fleet_rec_time_s(d->rec)[0]) : 0;
-      if (fresh(d, all, off + nc, &c)) cand[nc++] = c;
+      if (!film_on_whole_type(d, &c) && fresh(d, all, off + nc, &c)) cand[nc++] = c;
     }
   }
   return nc;
@@ -1132,7 +1154,7 @@ static int candidates_scan(const diag_diagnosis *d, int step, diag_candidate *al
         one.sensor[0] = s;
         diag_candidate c = new_candidate(me, step, -1);
         if (!target_for((diag_scope)sc, &one, d->rec, &c.effect, c.target, sizeof c.target)) continue;
-        if (fresh(d, all, off + nc, &c)) cand[nc++] = c;
+        if (!film_on_whole_type(d, &c) && fresh(d, all, off + nc, &c)) cand[nc++] = c;
       }
     }
   }
