@@ -11,8 +11,8 @@
  * second-order term is needed: the friction rises with temperature where the films thin
  * (SKF's boundary share phi_bl grows as the viscosity falls), so the response is convex. On
  * the coarse default case's service day (sensor up to 130 C), a bearing 3.5 % below its type
- * is 0.76 K off the linear term and 0.04 K off the quadratic (+4.7 %: 0.60 and 0.14 K). Parameters x = (ln eta_c, ln f_c, d_1..d_n,
- * o_1..o_n) minimise
+ * is 0.76 K off the linear term and 0.04 K off the quadratic (+4.7 %: 0.60 and 0.14 K).
+ * Parameters x = (ln eta_c, ln f_c, d_1..d_n, o_1..o_n) minimise
  *
  *   sum_s,t w^2 (T_s(t) - R_s(t))^2 + sum_s (d_s / sd_f)^2 + (o_s / sd_o)^2
  *
@@ -100,6 +100,12 @@ typedef struct fit_ctx {
   int failed;
   hb_error *err;
 } fit_ctx;
+
+/* A bearing's friction factor d = ln f_s on its type's series: d S + d^2 / 2 S2. */
+static double bearing_term(double d, double S, double S2) { return d * S + 0.5 * d * d * S2; }
+
+/* Residual rows: the data rows, a prior row per bearing factor and offset, the sum row. */
+static size_t n_residuals(long nrow, int ns) { return (size_t)(nrow + 2 * ns + 1); }
 
 static double clampd(double x, double lo, double hi) { return x < lo ? lo : x > hi ? hi : x; }
 
@@ -209,7 +215,7 @@ static int fit_f(const gsl_vector *x, void *user, gsl_vector *fv) {
     int s = c->row_s[r];
     long i = c->row_t[r];
     double d = gsl_vector_get(x, 2 + s);
-    double m = F[i] + d * c->S[i] + 0.5 * d * d * c->S2[i] + gsl_vector_get(x, 2 + c->ns + s);
+    double m = F[i] + bearing_term(d, c->S[i], c->S2[i]) + gsl_vector_get(x, 2 + c->ns + s);
     double v = c->w * (m - c->rec[s][i]);
     gsl_vector_set(fv, (size_t)r, isfinite(v) ? v : 0);
   }
@@ -305,7 +311,7 @@ static void residual_stats(fit_ctx *c, const gsl_vector *fv, double *sigma, doub
 
 static int run_pass(fit_ctx *c, gsl_vector *x, int max_iter, int *iters, int *status,
                     gsl_matrix *covar, gsl_vector *fres) {
-  size_t p = x->size, N = (size_t)(c->nrow + 2 * c->ns + 1);
+  size_t p = x->size, N = n_residuals(c->nrow, c->ns);
   gsl_multifit_nlinear_fdf fdf = {.f = fit_f, .df = fit_df, .fvv = NULL, .n = N, .p = p,
                                   .params = c};
   gsl_multifit_nlinear_parameters par = gsl_multifit_nlinear_default_parameters();
@@ -429,7 +435,7 @@ static int fill_series(fleet_calib *cal, fit_ctx *c, const gsl_vector *x, hb_err
     for (int s = 0; s < c->ns; s++) {
       const fleet_calib_sensor *R = &cal->sens[c->sidx[s]];
       double d = log(R->friction_mult), *y = cal->sim_k + (size_t)c->sidx[s] * (size_t)n;
-      for (long i = 0; i < n; i++) y[i] = F[i] + d * S[i] + 0.5 * d * d * S2[i] + R->offset_k;
+      for (long i = 0; i < n; i++) y[i] = F[i] + bearing_term(d, S[i], S2[i]) + R->offset_k;
     }
   }
   free(F), free(Fa), free(Fb), free(S), free(S2);
@@ -460,7 +466,7 @@ static int fit_type(fleet_calib *cal, fleet_train *t, fleet_car_type ty, const f
                  "calibration of the %s cars: %ld recorded samples in the training part, "
                  "expected at least %zu",
                  fleet_car_type_name(ty), c.nrow, p + 10);
-  if (rc == HB_OK && !(fres = gsl_vector_alloc((size_t)(c.nrow + 2 * ns + 1))))
+  if (rc == HB_OK && !(fres = gsl_vector_alloc(n_residuals(c.nrow, ns))))
     rc = hb_fail(err, HB_ERR_MEM, "calibration: no memory");
   double eta0, f0, sigma = SIGMA0_K, phi = 0;
   int iters = 0, st = 0, it2 = 0;
