@@ -42,6 +42,15 @@ static void who(const diag_candidate *c, char *buf, size_t n) {
 /* The sensors c acts on (the first of those it was fitted on). */
 static int targets(const diag_candidate *c) { return c->n_target > 0 ? c->n_target : c->n_sensors; }
 
+/* What the held-out RMSE is of, in words: "hourly means" for the default block. */
+static void block_words(const diag_diagnosis *d, char *buf, size_t n) {
+  double b = diag_diagnosis_held_block_s(d);
+  if (b <= 0) snprintf(buf, n, "samples");
+  else if (fabs(b - 3600) < 0.5) snprintf(buf, n, "hourly means");
+  else if (fmod(b, 60) == 0) snprintf(buf, n, "%g-minute means", b / 60);
+  else snprintf(buf, n, "%g-s means", b);
+}
+
 /* The largest change, signed, the accepted effects made to c's sensors (final minus initial:
  * every accepted effect, so on a sensor two effects share it counts both), its sensor into
  * *sensor (may be NULL; -1 when c has none). */
@@ -95,10 +104,12 @@ static void summary_effect(const out_ctx *o, const diag_candidate *c, char *buf,
                             "chain): the likelier cause is a damaged bearing (a spalled raceway, "
                             "a rubbing cage or seal), to be inspected.", diag_flat_max_heat_w());
   }
+  char bw[32];
+  block_words(o->d, bw, sizeof bw);
   if (k < n)
-    snprintf(buf + k, n - k, " Modelling it lowers the held-out error of those sensors' hourly "
-             "means from %.2f °C to %.2f °C (of the minute samples, with the sensor's noise: "
-             "%.2f °C to %.2f °C).", c->rmse_held_before_k, c->rmse_held_after_k,
+    snprintf(buf + k, n - k, " Modelling it lowers the held-out error of those sensors' %s "
+             "from %.2f °C to %.2f °C (of the samples, with the sensor's noise: "
+             "%.2f °C to %.2f °C).", bw, c->rmse_held_before_k, c->rmse_held_after_k,
              c->rmse_held_sample_before_k, c->rmse_held_sample_after_k);
 }
 
@@ -402,20 +413,24 @@ static int write_docs(doc *dc, const out_ctx *o, const char *summary, char png[]
   for (int k = 0; k < npng; k++)
     if (!strncmp(png[k], "residual_by_regime", 18)) HB_CALL(doc_img(dc, png[k], png[k], err));
   doc_h(dc, 2, "Candidates: accepted and rejected");
-  doc_p(dc, "Step / mismatch, mechanism, target, ranking score (share of the residual its "
-            "linearised fit explains), the fitted parameters (± standard error), ΔBIC at the "
-            "effective sample size, the held-out RMSE of its sensors' hourly means before and "
-            "after (°C), and the outcome: accepted, or the first test it failed.");
+  char bw[32];
+  block_words(d, bw, sizeof bw);
+  snprintf(buf, sizeof buf, "Step / mismatch, mechanism, target, ranking score (share of the "
+           "residual its linearised fit explains), the fitted parameters (± standard error), ΔBIC "
+           "at the effective sample size, the held-out RMSE of its sensors' %s before and after "
+           "(°C), and the outcome: accepted, or the first test it failed.", bw);
+  doc_p(dc, buf);
   const char *hd[8] = {"step", "mechanism", "target", "score", "parameters", "ΔBIC", "held-out RMSE", "outcome"};
   doc_row(dc, 1, 8, hd);
   for (int k = 0; k < diag_diagnosis_num_tried(d); k++) cand_row(dc, diag_diagnosis_tried(d, k));
   doc_table_end(dc);
-  doc_p(dc, "Acceptance needs all of: ΔBIC <= -10 with the effective sample size of the "
-            "autocorrelated residuals, the held-out RMSE of the affected sensors (of hourly means, "
-            "where the effect acts: the sensor's white noise is no model's to predict) down by at "
-            "least 20 %, parameters identifiable (standard error below half the value, no "
-            "correlation above 0.95, not at a bound), and the residuals' whiteness (Ljung-Box) "
-            "no worse. Method: src/diagnose/diag_fit.c.");
+  snprintf(buf, sizeof buf, "Acceptance needs all of: ΔBIC <= -10 with the effective sample "
+           "size of the autocorrelated residuals, the held-out RMSE of the affected sensors (of %s, "
+           "where the effect acts: the sensor's white noise is no model's to predict) down by at "
+           "least 20 %%, parameters identifiable (standard error below half the value, no "
+           "correlation above 0.95, not at a bound), and the residuals' whiteness (Ljung-Box) "
+           "no worse. Method: src/diagnose/diag_fit.c.", bw);
+  doc_p(dc, buf);
   return HB_OK;
 }
 

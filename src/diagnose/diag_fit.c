@@ -134,6 +134,7 @@ struct diag_diagnosis {
   double *base[NTY], *sens[NTY]; /* type sensor at the calibration; d / d friction_mult */
   fleet_perturb_buf buf[FLEET_MAX_WORKERS]; /* a perturbation's series, per worker */
   int nworker;                              /* threads ranking and fitting candidates */
+  double held_block_s;                      /* o->held_block_s, for the report's wording */
   pthread_mutex_t lock;                     /* the response cache and the counters */
   pthread_cond_t done;                      /* a response being simulated was cached */
   rkey flight[FLEET_MAX_WORKERS];           /* responses being simulated, per worker */
@@ -1605,6 +1606,7 @@ int diag_diagnose(fleet_train *t, const fleet_calib *cal, const diag_fit_opts *o
   diag_fit_opts local;
   if (!o) diag_fit_opts_default(&local), o = &local;
   d->o = o;
+  d->held_block_s = o->held_block_s;
   /* hundreds of small simulations: BLAS on one thread for all of them, not switched at each
    * sample (fem_rom_sim_advance) */
   int nb = fem_blas_threads(1);
@@ -1656,6 +1658,7 @@ const double *diag_diagnosis_sim_k(const diag_diagnosis *d, int sensor, int fina
   return sensor >= 0 && sensor < d->ns ? (final ? d->sim[sensor] : d->sim0[sensor]) : NULL;
 }
 long diag_diagnosis_num_train(const diag_diagnosis *d) { return d->n_train; }
+double diag_diagnosis_held_block_s(const diag_diagnosis *d) { return d->held_block_s; }
 int diag_diagnosis_peer_reference(const diag_diagnosis *d, fleet_car_type ty, double *rms_k) {
   if (rms_k) *rms_k = d->cm_rms_k[ty];
   return d->peer_ref[ty];

@@ -519,6 +519,8 @@ const diag_compare *diag_diagnosis_compare(const diag_diagnosis *d, int final);
 /* A sensor's simulation before (final 0: the calibration's) and with the accepted effects. */
 const double *diag_diagnosis_sim_k(const diag_diagnosis *d, int sensor, int final);
 long diag_diagnosis_num_train(const diag_diagnosis *d);
+/* The block the held-out RMSE averages over (diag_fit_opts.held_block_s; 0: the samples). */
+double diag_diagnosis_held_block_s(const diag_diagnosis *d);
 /* Whether type ty's sensors were referenced to their peers; the RMS of its common-mode misfit
  * over the training part into *rms_k (may be NULL). */
 int diag_diagnosis_peer_reference(const diag_diagnosis *d, fleet_car_type ty, double *rms_k);
