@@ -97,7 +97,7 @@ static int rom_coef(double t, const double *z, double *theta, double *u, void *u
 }
 
 /* Operators by differences of tangents and residuals (as run_rom does). */
-static fem_rom *build_rom(bar *b) {
+static fem_rom *build_rom(bar *b, int state_moments) {
   hb_error err;
   hb_int n = mesh_num_nodes(b->m), *cp, *ri, *cp2, *ri2;
   double *mval, *k0, *k1, *T = calloc((size_t)n, sizeof *T), *zero = calloc((size_t)n, sizeof *zero);
@@ -119,9 +119,12 @@ static fem_rom *build_rom(bar *b) {
   for (hb_int i = 0; i < n; i++) bq[i] = -bq[i], bs[i] = -bs[i];
   const double *kv[1] = {k1}, *bv[2] = {bq, bs}, *cv[2] = {b->w_in, b->w_out};
   double u_ref[2] = {2e4, 60 * 10}, train[3] = {15, 60, 90}, check[2] = {30, 75};
+  /* the inputs at the training points: the running flux and each film's sink */
+  double u_train[6] = {2e4, 15 * TA0, 2e4, 60 * TA0, 2e4, 90 * TA0};
   fem_rom_spec s = {.n = n, .colptr = cp, .rowidx = ri, .m_val = mval, .k0_val = k0, .nk = 1,
                     .k_val = kv, .nb = 2, .b = bv, .u_ref = u_ref, .nc = 2, .c = cv, .ns = 3,
-                    .theta_train = train, .nv = 2, .theta_check = check, .tol_k = 0.01};
+                    .theta_train = train, .u_train = state_moments ? u_train : NULL, .nv = 2,
+                    .theta_check = check, .tol_k = 0.01};
   fem_rom *rom = NULL;
   CHECK_OK(fem_rom_build(&s, &rom, &err), &err);
   free(cp), free(ri), free(mval), free(k0), free(k1), free(T), free(zero), free(bq), free(bs);
@@ -129,6 +132,54 @@ static fem_rom *build_rom(bar *b) {
 }
 
 /* Steady at h = 60, q = 2e4, T_a = TA0 against the full steady solve. */
+/* Max |ROM - full| of both outputs over [t0, t1] every dt, both run from a cold start. */
+static double window_error(bar *b, const fem_rom *rom, double t0, double t1, double dt) {
+  hb_error err;
+  hb_int n = mesh_num_nodes(b->m);
+  double *T0 = calloc((size_t)n, sizeof *T0), z[2], worst = 0;
+  for (hb_int i = 0; i < n; i++) T0[i] = ta_of_t(0);
+  fem_transient_opts o = {.rtol = 1e-7, .atol_k = 1e-5, .tdep = full_tdep, .tdep_user = b};
+  fem_transient *tr = NULL;
+  CHECK_OK(full_tdep(0, T0, b->p, b), &err);
+  CHECK_OK(fem_transient_create(b->p, &o, 0, T0, &tr, &err), &err);
+  fem_rom_sim *sim = NULL;
+  CHECK_OK(fem_rom_sim_create(rom, &(fem_rom_sim_opts){.rtol = 1e-7}, rom_coef, b, &sim, &err),
+           &err);
+  CHECK_OK(fem_rom_sim_start(sim, 0, ta_of_t(0), &err), &err);
+  for (double t = t0; t <= t1 + 1e-9; t += dt) {
+    CHECK_OK(fem_transient_advance(tr, t, &err), &err);
+    CHECK_OK(fem_rom_sim_advance(sim, t, &err), &err);
+    fem_rom_sim_outputs(sim, z);
+    const double *T = fem_transient_temp(tr);
+    worst = fmax(worst, fmax(fabs(z[0] - wdot(n, b->w_in, T)), fabs(z[1] - wdot(n, b->w_out, T))));
+  }
+  fem_rom_sim_destroy(&sim);
+  fem_transient_destroy(&tr);
+  free(T0);
+  return worst;
+}
+
+/* The state moments (fem_rom_spec.u_train) on the bar. Its field is one-dimensional
+ * (uniform flux in, uniform film out), so a training field's film imbalance (K(theta^t) -
+ * K(theta^p)) x_p = (theta^t - theta^p) T_p(xmax) K_1 1 is the film's sink vector, an input:
+ * the state moments lie in the input moments' span and add no candidate (deflation), and
+ * the model's error at the stop at 1 h (the flux off, the film from ~75 to 15 W/m2K), every
+ * 5 s for 10 min, is the input moments' (measured 0.109 and 0.112 K: the same span, POD
+ * ordered by other snapshots). Where the state moments matter (a contact collapsing under
+ * a hot roller) is tests/test_run_rom.c's. */
+static void check_state_moments(bar *b, const fem_rom *plain) {
+  fem_rom *rom = build_rom(b, 1);
+  fem_rom_info a, c;
+  fem_rom_get_info(plain, &a), fem_rom_get_info(rom, &c);
+  double e0 = window_error(b, plain, 3600, 4200, 5), e1 = window_error(b, rom, 3600, 4200, 5);
+  printf("     stop, every 5 s: input moments %.4f K (%d of %d), + state moments %.4f K (%d of %d)\n",
+         e0, a.dim, a.candidates, e1, c.dim, c.candidates);
+  CHECK(c.candidates == a.candidates, "the state moments of a 1-D field add no candidate (%d, %d)",
+        c.candidates, a.candidates);
+  CHECK_NEAR(e1, e0, 0.1 * e0, "stop, every 5 s: max |ROM - full| with the state moments (K)");
+  fem_rom_destroy(&rom);
+}
+
 static void check_steady(bar *b, const fem_rom *rom) {
   hb_error err;
   hb_int n = mesh_num_nodes(b->m);
@@ -415,7 +466,7 @@ static void check_pod(bar *b, const fem_rom *rom) {
 int main(void) {
   bar b = {0};
   bar_create(&b);
-  fem_rom *rom = build_rom(&b);
+  fem_rom *rom = build_rom(&b, 0);
   fem_rom_info in;
   fem_rom_get_info(rom, &in);
   printf("     basis: %d of %d candidates, estimate %.3g K, steady check %.3g K, %.2f s\n", in.dim,
@@ -426,6 +477,7 @@ int main(void) {
   CHECK_NEAR(in.steady_err, 0, 0.01, "exact steady error at the check points (K)");
   check_steady(&b, rom);
   check_transient(&b, rom);
+  check_state_moments(&b, rom);
   check_solver_parts(&b, rom);
   check_steady_limit(rom);
   check_dim_rule(&b, rom);

@@ -5,15 +5,18 @@
  * standing (15 C). Both from the same cold start, compared at every minute:
  * - at the sensor's nodes (r3, r13, the top of the box: what compare and diagnose fit) within
  *   0.2 K;
- * - at every one of the 36 observation nodes within 0.8 K (measured 0.61 K, at the rollers at
- *   the instant the bearing stops; 1.5-1.9 K before the contacts had their load patterns).
- * The issue's goal, 0.1 K at every node, is not met. The largest error is the rollers' fast
+ * - at every one of the 36 observation nodes within 0.4 K (measured 0.28 K; 0.61 K, at the
+ *   rollers at the instant the bearing stops, before the basis had the state moments of
+ *   fem_rom.c; 1.5-1.9 K before the contacts had their load patterns).
+ * The issue's goal, 0.1 K at every node, is not met. The stop's error was the rollers' fast
  * response (seconds) when the rolling contacts' conductance collapses ~25-fold to the
- * standing contact's within the last km/h (heat_contact.c), sampled at that instant; a
- * larger, faster basis did not change it. At standstill the box exterior and the sensor run
- * ~0.2 K warm, from the radiation's distribution over the exterior (results/validation/rom.md
- * section 2a). The ROM is stored in $HOTBOX_BUILD/fleet-test-cache (first run: its build,
- * about 3 min; the full transient about 1.5 min).
+ * standing contact's within the last km/h (heat_contact.c): the running field relaxing under
+ * the standing coefficients, a direction no input moment spans (more and faster input
+ * moments did not change it; the state moments did). At standstill the box exterior and the
+ * sensor run ~0.2 K warm, from the radiation's distribution over the exterior
+ * (results/validation/rom.md sections 2a, 2b). The ROM is stored in
+ * $HOTBOX_BUILD/fleet-test-cache (first run: its build, about 4 min; the full transient about
+ * 1.5 min).
  * Recorded inputs are rounded (0.01 km/h, 0.01 K): a sample off the chord of its neighbours
  * by no more than that is not a kink to stop at (run_rom_series *_quantum). Over 12 h of
  * minute samples with a rounded diurnal ambient, the ROM with and without that allowance
@@ -98,7 +101,7 @@ int main(void) {
   CHECK_OK(run_rom_profile(rc, rom, prof, 60, dir_rom, hist, &max_err_k, probe_err_k, &err), &err);
   printf("ROM over the profile: %.2f s\n", hb_time_s() - t0);
   CHECK(max_err_k >= 0, "the ROM and the full history share no time (max error %g)", max_err_k);
-  CHECK_NEAR(max_err_k, 0, 0.8, "max |ROM - full| at any observation node (K)");
+  CHECK_NEAR(max_err_k, 0, 0.4, "max |ROM - full| at any observation node (K)");
   static const char *const sensor[2] = {"r3", "r13"};
   const case_def *cd = run_case_thermal(rc);
   for (int k = 0; k < 2; k++) {

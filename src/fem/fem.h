@@ -464,7 +464,11 @@ int fem_get_pair_opts(const fem_problem *p, int i, fem_pair_opts *o, hb_error *e
  * rational moment matching: at each training point theta^s and real shift sigma in
  * {0, 1/1 h, 1/10 min, 1/2 min, 1/30 s} (the first `moments`) the block (K(theta^s) +
  * sigma M)^-1 B, factored by CHOLMOD, each input's
- * column scaled by its typical magnitude u_ref_j, M-orthonormalised (modified Gram-Schmidt,
+ * column scaled by its typical magnitude u_ref_j; with u_train (the inputs at the training
+ * points), also the state moments (K(theta^t) + sigma M)^-1 (K(theta^t) - K(theta^p)) x^p,
+ * x^p = K(theta^p)^-1 B u^p less its mean, for every other training point p: p's steady
+ * field relaxing under t's coefficients (a stop from speed), which the input moments do not
+ * span. All M-orthonormalised (modified Gram-Schmidt,
  * twice, dependent vectors deflated) and compressed by an SVD of the snapshots' coordinates
  * (POD in the M inner product). Size: the smallest r whose error estimate is below tol_k,
  * the estimate being max over the training and check points and the frequencies
@@ -487,6 +491,7 @@ typedef struct fem_rom_spec {
   const double *const *c;        /* nc output functionals (n each) */
   int ns;
   const double *theta_train;     /* ns x nk training points (Krylov expansion) */
+  const double *u_train;         /* ns x nb inputs there, or NULL: with them, the state moments */
   int nv;
   const double *theta_check;     /* nv x nk check points of the estimate (may be 0) */
   int moments;                   /* shifts per training point, 1..5; default (0) 4 */

@@ -247,15 +247,65 @@ static int add_snapshot(builder *bd, double *x, double *mx, hb_error *err) {
 static const double SHIFTS[] = {0, 1.0 / 1800, 1.0 / 300, 1.0 / 60, 1.0 / 15};
 #define MAX_SHIFTS ((int)(sizeof SHIFTS / sizeof *SHIFTS))
 
-/* The uniform field, then (K(theta^s) + sigma M)^-1 B at every training point and shift. */
+/* The steady fields K(theta^p)^-1 B u^p of the training points (u_train), each less its
+ * M-mean (the uniform field is the basis's first vector; the rises remain): n x ns. w:
+ * scratch, n. */
+static int train_fields(builder *bd, double *xs, double *w, hb_error *err) {
+  const fem_rom_spec *s = bd->s;
+  hb_int n = s->n;
+  for (hb_int i = 0; i < n; i++) w[i] = 1;
+  double *one = xs; /* M 1 in the first column until it is overwritten */
+  sym_matvec(n, s->colptr, s->rowidx, s->m_val, w, one);
+  double mass = 0;
+  for (hb_int i = 0; i < n; i++) mass += one[i];
+  for (int p = 0; p < s->ns; p++) {
+    HB_CALL(factor_at(bd, s->theta_train + (size_t)p * s->nk, 0, err));
+    double *x = xs + (size_t)p * n;
+    memset(x, 0, (size_t)n * sizeof *x);
+    for (int j = 0; j < s->nb; j++) {
+      double u = s->u_train[(size_t)p * s->nb + j];
+      if (u != 0)
+        for (hb_int i = 0; i < n; i++) x[i] += u * s->b[j][i];
+    }
+    HB_CALL(solve_cols(bd, x, 1, err));
+    sym_matvec(n, s->colptr, s->rowidx, s->m_val, x, w);
+    double mean = 0;
+    for (hb_int i = 0; i < n; i++) mean += w[i];
+    mean /= mass;
+    for (hb_int i = 0; i < n; i++) x[i] -= mean;
+  }
+  return HB_OK;
+}
+
+/* x <- (K(theta^t) - K(theta^p)) x_p: what training point p's steady field puts out of
+ * balance under point t's coefficients (a: scratch, nnz). */
+static void coeff_jump(const fem_rom_spec *s, int t, int p, const double *xp, double *a,
+                       double *x) {
+  hb_int nnz = s->colptr[s->n];
+  memset(a, 0, (size_t)nnz * sizeof *a);
+  for (int i = 0; i < s->nk; i++) {
+    double d = s->theta_train[(size_t)t * s->nk + i] - s->theta_train[(size_t)p * s->nk + i];
+    if (d != 0)
+      for (hb_int q = 0; q < nnz; q++) a[q] += d * s->k_val[i][q];
+  }
+  sym_matvec(s->n, s->colptr, s->rowidx, a, xp, x);
+}
+
+/* The uniform field, then (K(theta^s) + sigma M)^-1 B at every training point and shift;
+ * with u_train, also the state moments (K(theta^t) + sigma M)^-1 (K(theta^t) - K(theta^p))
+ * x_p for every other training point p: how p's steady field relaxes when the coefficients
+ * jump to t's (a stop from speed), directions no input moment spans. */
 static int krylov(builder *bd, hb_error *err) {
   const fem_rom_spec *s = bd->s;
   hb_int n = s->n;
-  int nb = s->nb;
-  bd->snap_cap = 1 + s->ns * s->moments * nb;
+  int nb = s->nb, npair = s->u_train ? s->ns - 1 : 0;
+  bd->snap_cap = 1 + s->ns * s->moments * (nb + npair);
   double *X = hb_calloc((size_t)n * nb, sizeof *X, err), *x = hb_calloc((size_t)n, sizeof *x, err),
          *mx = hb_calloc((size_t)n, sizeof *mx, err);
-  int rc = X && x && mx ? HB_OK : HB_ERR_MEM;
+  double *xs = npair ? hb_calloc((size_t)n * s->ns, sizeof *xs, err) : NULL;
+  double *a = npair ? hb_calloc((size_t)s->colptr[n], sizeof *a, err) : NULL;
+  int rc = X && x && mx && (!npair || (xs && a)) ? HB_OK : HB_ERR_MEM;
+  if (rc == HB_OK && npair) rc = train_fields(bd, xs, x, err);
   if (rc == HB_OK) rc = grow_basis(bd, err);
   for (hb_int i = 0; i < n && rc == HB_OK; i++) x[i] = 1;
   if (rc == HB_OK) rc = add_snapshot(bd, x, mx, err);
@@ -269,8 +319,14 @@ static int krylov(builder *bd, hb_error *err) {
         memcpy(x, X + (size_t)j * n, (size_t)n * sizeof *x);
         rc = add_snapshot(bd, x, mx, err);
       }
+      for (int p = 0; p < s->ns && npair && rc == HB_OK; p++) {
+        if (p == t) continue;
+        coeff_jump(s, t, p, xs + (size_t)p * n, a, x);
+        rc = solve_cols(bd, x, 1, err);
+        if (rc == HB_OK) rc = add_snapshot(bd, x, mx, err);
+      }
     }
-  free(X), free(x), free(mx);
+  free(X), free(x), free(mx), free(xs), free(a);
   return rc;
 }
 

@@ -11,7 +11,11 @@
 
 #include "run/run_impl.h"
 
-#define ROM_VERSION 5
+#define ROM_VERSION 6
+/* Candidates kept at most: 6 training points x 3 shifts x (25 inputs + 5 state moments) + 1
+ * = 541 before deflation (499 after, on the coarse default); fem_rom's default 400 would
+ * drop the last training point's. */
+#define ROM_MAX_CANDIDATES 600
 
 /* Terms (coefficients theta): the films to fixed sinks, the cavity films by role, the
  * interior films by surface, the contact pairs by row, contact and load pattern (a contact
@@ -364,7 +368,8 @@ static int ops_alloc(ops *o, hb_int n, int nk, int nz, hb_error *err) {
 /* Training points: the coefficients at the reference field for speeds spanning the table;
  * check points: the speeds between them, and the cold field (ambient everywhere). */
 static int sample_points(run_case *rc, run_rom *rr, const run_speed_table *tab, const double *z_ref,
-                         double **train, int *ns, double **check, int *nv, hb_error *err) {
+                         double **train, double **u_train, int *ns, double **check, int *nv,
+                         hb_error *err) {
   /* speeds (km/h) at the reference field (hot) and at the ambient (cold: viscous oil, other
    * cavity films) */
   static const double train_kmh[] = {0, 150, 300, 380, 150, 300};
@@ -374,13 +379,14 @@ static int sample_points(run_case *rc, run_rom *rr, const run_speed_table *tab, 
   const int nt = 6, nc = 4, nk = rr->nk;
   *train = hb_calloc((size_t)nt * nk, sizeof **train, err);
   *check = hb_calloc((size_t)nc * nk, sizeof **check, err);
+  *u_train = hb_calloc((size_t)nt * U_N, sizeof **u_train, err);
   double *u = hb_calloc(U_N, sizeof *u, err), *zc = hb_calloc((size_t)rr->nz, sizeof *zc, err);
-  int r = *train && *check && u && zc ? HB_OK : HB_ERR_MEM;
+  int r = *train && *check && *u_train && u && zc ? HB_OK : HB_ERR_MEM;
   double ta = rc->heat.ambient_k;
   for (int i = 0; i < rr->nz && zc; i++) zc[i] = ta;
   for (int i = 0; r == HB_OK && i < nt; i++)
     r = coeffs_at(rc, rr, tab, train_kmh[i] / 3.6, ta, train_cold[i] ? zc : z_ref, 1, NULL, 0, 0,
-                  *train + (size_t)i * nk, u, NULL, err);
+                  *train + (size_t)i * nk, *u_train + (size_t)i * U_N, NULL, err);
   for (int i = 0; r == HB_OK && i < nc; i++)
     r = coeffs_at(rc, rr, tab, check_kmh[i] / 3.6, ta, check_cold[i] ? zc : z_ref, 1, NULL, 0, 0,
                   *check + (size_t)i * nk, u, NULL, err);
@@ -395,7 +401,7 @@ static int build(run_case *rc, const run_opts *o, const run_rom_opts *ro, run_ro
   fem_problem *p = case_problem(rc->thermal);
   hb_int n = fem_num_dofs(p);
   double *t_ref = hb_calloc((size_t)n, sizeof *t_ref, err), *z_ref = NULL;
-  double *train = NULL, *check = NULL;
+  double *train = NULL, *check = NULL, *u_train = NULL;
   run_steady_result *res = hb_calloc(1, sizeof *res, err);
   ops op = {0};
   const run_speed_table *tab;
@@ -421,7 +427,7 @@ static int build(run_case *rc, const run_opts *o, const run_rom_opts *ro, run_ro
   }
   if (r == HB_OK) r = run_case_table(rc, o, &tab, err);
   int ns = 0, nv = 0;
-  if (r == HB_OK) r = sample_points(rc, rr, tab, z_ref, &train, &ns, &check, &nv, err);
+  if (r == HB_OK) r = sample_points(rc, rr, tab, z_ref, &train, &u_train, &ns, &check, &nv, err);
   /* the problem back at the reference (outputs and later runs see the coupled loads) */
   if (r == HB_OK) r = run_model_update(rc, rc->dyn.speed_m_s, rc->heat.ambient_k, t_ref, res, err);
   if (r == HB_OK) {
@@ -429,13 +435,14 @@ static int build(run_case *rc, const run_opts *o, const run_rom_opts *ro, run_ro
                       .k0_val = op.k0, .nk = rr->nk, .k_val = (const double *const *)op.k,
                       .nb = U_N, .b = (const double *const *)op.b, .u_ref = op.u_ref,
                       .nc = rr->nz, .c = (const double *const *)op.c, .ns = ns,
-                      .theta_train = train, .nv = nv, .theta_check = check,
-                      .moments = ro->moments, .tol_k = ro->tol_k};
+                      .theta_train = train, .u_train = u_train, .nv = nv,
+                      .theta_check = check, .moments = ro->moments, .tol_k = ro->tol_k,
+                      .max_dim = ROM_MAX_CANDIDATES};
     if (o && o->log) fprintf(o->log, "reduced model: the basis (moment matching, POD)\n");
     r = fem_rom_build(&s, &rr->rom, err);
   }
   ops_free(&op);
-  free(t_ref), free(z_ref), free(res), free(train), free(check);
+  free(t_ref), free(z_ref), free(res), free(train), free(check), free(u_train);
   return r;
 }
 
