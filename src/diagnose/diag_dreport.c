@@ -51,6 +51,29 @@ static void block_words(const diag_diagnosis *d, char *buf, size_t n) {
   else snprintf(buf, n, "%g-s means", b);
 }
 
+/* Two candidates whose ΔBIC differ by no more than this are equally supported by the data
+ * ("not worth more than a bare mention", Kass & Raftery 1995, J. Am. Stat. Assoc. 90: 773). */
+#define EQUIV_DBIC 2.0
+
+static int same_candidate(const diag_candidate *a, const diag_candidate *b) {
+  return a->step == b->step && a->effect.mech == b->effect.mech && !strcmp(a->target, b->target);
+}
+
+/* Is tried candidate c one that passed every test in effect e's step but was not chosen
+ * (another had the lower ΔBIC)? */
+static int passed_beside(const diag_candidate *c, const diag_candidate *e) {
+  return c->accepted && c->step == e->step && !same_candidate(c, e);
+}
+
+/* The accepted effect of tried candidate c's step, or NULL. */
+static const diag_candidate *effect_of_step(const diag_diagnosis *d, const diag_candidate *c) {
+  for (int k = 0; k < diag_diagnosis_num_effects(d); k++) {
+    const diag_candidate *e = diag_diagnosis_effect(d, k);
+    if (e->step == c->step) return e;
+  }
+  return NULL;
+}
+
 /* The largest change, signed, the accepted effects made to c's sensors (final minus initial:
  * every accepted effect, so on a sensor two effects share it counts both), its sensor into
  * *sensor (may be NULL; -1 when c has none). */
@@ -104,6 +127,16 @@ static void summary_effect(const out_ctx *o, const diag_candidate *c, char *buf,
                             "chain): the likelier cause is a damaged bearing (a spalled raceway, "
                             "a rubbing cage or seal), to be inspected.", diag_flat_max_heat_w());
   }
+  for (int t = 0; t < diag_diagnosis_num_tried(o->d) && k < n; t++) {
+    const diag_candidate *a = diag_diagnosis_tried(o->d, t);
+    if (!passed_beside(a, c) || a->delta_bic - c->delta_bic > EQUIV_DBIC) continue;
+    const char *u = a->effect.mech->param[0].unit;
+    k += (size_t)snprintf(buf + k, n - k, " Equally supported by the data (ΔBIC within %.0f): "
+                          "%s at %s (%s %.4g ± %.2g%s%s); the recordings do not tell the two "
+                          "apart.", EQUIV_DBIC, a->effect.mech->id, a->target,
+                          a->effect.mech->param[0].key, a->effect.value[0], a->se[0],
+                          strcmp(u, "1") ? " " : "", strcmp(u, "1") ? u : "");
+  }
   char bw[32];
   block_words(o->d, bw, sizeof bw);
   if (k < n)
@@ -126,6 +159,10 @@ static void json_sensors(rep_json *j, const fleet_rec *rec, const diag_candidate
   rep_json_end(j);
 }
 
+static void json_alternatives(rep_json *j, const out_ctx *o, const diag_candidate *e);
+
+/* effect: 0 a rejected candidate, 1 an accepted effect, 2 an alternative that passed beside
+ * one. */
 static void json_candidate(rep_json *j, const out_ctx *o, const diag_candidate *c, int effect) {
   const diag_mech *m = c->effect.mech;
   rep_json_object(j, NULL);
@@ -182,6 +219,23 @@ static void json_candidate(rep_json *j, const out_ctx *o, const diag_candidate *
     }
   }
   if (!effect) rep_json_string(j, "failed", c->failed);
+  const diag_candidate *e = effect == 2 ? effect_of_step(o->d, c) : NULL;
+  if (e) {
+    rep_json_number(j, "delta_bic_gap", c->delta_bic - e->delta_bic);
+    rep_json_bool(j, "equally_supported", c->delta_bic - e->delta_bic <= EQUIV_DBIC);
+  }
+  if (effect == 1) json_alternatives(j, o, c);
+  rep_json_end(j);
+}
+
+/* The candidates that passed every test in e's step beside it, each with its ΔBIC gap to e
+ * and whether the data tell it from e (gap > EQUIV_DBIC). */
+static void json_alternatives(rep_json *j, const out_ctx *o, const diag_candidate *e) {
+  rep_json_array(j, "alternatives");
+  for (int k = 0; k < diag_diagnosis_num_tried(o->d); k++) {
+    const diag_candidate *c = diag_diagnosis_tried(o->d, k);
+    if (passed_beside(c, e)) json_candidate(j, o, c, 2);
+  }
   rep_json_end(j);
 }
 
@@ -348,8 +402,8 @@ static int doc_img(doc *d, const char *name, const char *caption, hb_error *err)
   return HB_OK;
 }
 
-static void cand_row(doc *dc, const diag_candidate *c) {
-  char par[160] = "", dbic[32] = "", held[48] = "", score[16];
+static void cand_row(doc *dc, const diag_diagnosis *d, const diag_candidate *c) {
+  char par[160] = "", dbic[32] = "", held[48] = "", score[16], outcome[200];
   const diag_mech *m = c->effect.mech;
   if (c->fitted) {
     for (int k = 0; k < m->n_param; k++)
@@ -364,8 +418,14 @@ static void cand_row(doc *dc, const diag_candidate *c) {
   char step[32];
   if (c->mismatch >= 0) snprintf(step, sizeof step, "%d / %d", c->step + 1, c->mismatch + 1);
   else snprintf(step, sizeof step, "%d / scan", c->step + 1);
-  const char *cells[8] = {step, m->id, c->target, score, par, dbic, held,
-                          c->accepted ? "accepted" : c->failed};
+  const diag_candidate *e = c->accepted ? effect_of_step(d, c) : NULL;
+  if (!c->accepted) snprintf(outcome, sizeof outcome, "%s", c->failed);
+  else if (!e || same_candidate(c, e)) snprintf(outcome, sizeof outcome, "accepted");
+  else
+    snprintf(outcome, sizeof outcome, "passed every test, not chosen: ΔBIC %+.1f on %s at %s%s",
+             c->delta_bic - e->delta_bic, e->effect.mech->id, e->target,
+             c->delta_bic - e->delta_bic <= EQUIV_DBIC ? " (equally supported)" : "");
+  const char *cells[8] = {step, m->id, c->target, score, par, dbic, held, outcome};
   doc_row(dc, 0, 8, cells);
 }
 
@@ -422,7 +482,7 @@ static int write_docs(doc *dc, const out_ctx *o, const char *summary, char png[]
   doc_p(dc, buf);
   const char *hd[8] = {"step", "mechanism", "target", "score", "parameters", "ΔBIC", "held-out RMSE", "outcome"};
   doc_row(dc, 1, 8, hd);
-  for (int k = 0; k < diag_diagnosis_num_tried(d); k++) cand_row(dc, diag_diagnosis_tried(d, k));
+  for (int k = 0; k < diag_diagnosis_num_tried(d); k++) cand_row(dc, d, diag_diagnosis_tried(d, k));
   doc_table_end(dc);
   snprintf(buf, sizeof buf, "Acceptance needs all of: ΔBIC <= -10 with the effective sample "
            "size of the autocorrelated residuals, the held-out RMSE of the affected sensors (of %s, "
