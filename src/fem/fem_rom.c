@@ -304,12 +304,15 @@ static int krylov(builder *bd, hb_error *err) {
          *mx = hb_calloc((size_t)n, sizeof *mx, err);
   double *xs = npair ? hb_calloc((size_t)n * s->ns, sizeof *xs, err) : NULL;
   double *a = npair ? hb_calloc((size_t)s->colptr[n], sizeof *a, err) : NULL;
-  int rc = X && x && mx && (!npair || (xs && a)) ? HB_OK : HB_ERR_MEM;
+  double *jump = npair ? hb_calloc((size_t)n * npair, sizeof *jump, err) : NULL; /* t's, by p */
+  int rc = X && x && mx && (!npair || (xs && a && jump)) ? HB_OK : HB_ERR_MEM;
   if (rc == HB_OK && npair) rc = train_fields(bd, xs, x, err);
   if (rc == HB_OK) rc = grow_basis(bd, err);
   for (hb_int i = 0; i < n && rc == HB_OK; i++) x[i] = 1;
   if (rc == HB_OK) rc = add_snapshot(bd, x, mx, err);
-  for (int t = 0; t < s->ns && rc == HB_OK; t++)
+  for (int t = 0; t < s->ns && rc == HB_OK; t++) {
+    for (int p = 0, q = 0; p < s->ns && npair; p++) /* the same at every shift */
+      if (p != t) coeff_jump(s, t, p, xs + (size_t)p * n, a, jump + (size_t)q++ * n);
     for (int m = 0; m < s->moments && rc == HB_OK; m++) {
       rc = factor_at(bd, s->theta_train + (size_t)t * s->nk, SHIFTS[m], err);
       for (int j = 0; j < nb && rc == HB_OK; j++)
@@ -319,14 +322,14 @@ static int krylov(builder *bd, hb_error *err) {
         memcpy(x, X + (size_t)j * n, (size_t)n * sizeof *x);
         rc = add_snapshot(bd, x, mx, err);
       }
-      for (int p = 0; p < s->ns && npair && rc == HB_OK; p++) {
-        if (p == t) continue;
-        coeff_jump(s, t, p, xs + (size_t)p * n, a, x);
+      for (int q = 0; q < npair && rc == HB_OK; q++) {
+        memcpy(x, jump + (size_t)q * n, (size_t)n * sizeof *x);
         rc = solve_cols(bd, x, 1, err);
         if (rc == HB_OK) rc = add_snapshot(bd, x, mx, err);
       }
     }
-  free(X), free(x), free(mx), free(xs), free(a);
+  }
+  free(X), free(x), free(mx), free(xs), free(a), free(jump);
   return rc;
 }
 
