@@ -131,32 +131,44 @@ static fem_rom *build_rom(bar *b, int state_moments) {
   return rom;
 }
 
-/* Steady at h = 60, q = 2e4, T_a = TA0 against the full steady solve. */
-/* Max |ROM - full| of both outputs over [t0, t1] every dt, both run from a cold start. */
-static double window_error(bar *b, const fem_rom *rom, double t0, double t1, double dt) {
+/* The full transient and nr reduced models from the same cold start, compared at t0, t0 + dt,
+ * ..., t1: the max |ROM - full| over both outputs of each model into worst[r], the full
+ * model's largest xmin rise into *rise, the first model's CVODE counts into *st. */
+#define MAX_ROMS 2
+static void against_full(bar *b, const fem_rom *const *rom, int nr, double t0, double t1,
+                         double dt, double *worst, double *rise, fem_rom_sim_stats *st) {
   hb_error err;
   hb_int n = mesh_num_nodes(b->m);
-  double *T0 = calloc((size_t)n, sizeof *T0), z[2], worst = 0;
+  double *T0 = calloc((size_t)n, sizeof *T0), z[2];
   for (hb_int i = 0; i < n; i++) T0[i] = ta_of_t(0);
   fem_transient_opts o = {.rtol = 1e-7, .atol_k = 1e-5, .tdep = full_tdep, .tdep_user = b};
   fem_transient *tr = NULL;
   CHECK_OK(full_tdep(0, T0, b->p, b), &err);
   CHECK_OK(fem_transient_create(b->p, &o, 0, T0, &tr, &err), &err);
-  fem_rom_sim *sim = NULL;
-  CHECK_OK(fem_rom_sim_create(rom, &(fem_rom_sim_opts){.rtol = 1e-7}, rom_coef, b, &sim, &err),
-           &err);
-  CHECK_OK(fem_rom_sim_start(sim, 0, ta_of_t(0), &err), &err);
-  for (double t = t0; t <= t1 + 1e-9; t += dt) {
-    CHECK_OK(fem_transient_advance(tr, t, &err), &err);
-    CHECK_OK(fem_rom_sim_advance(sim, t, &err), &err);
-    fem_rom_sim_outputs(sim, z);
-    const double *T = fem_transient_temp(tr);
-    worst = fmax(worst, fmax(fabs(z[0] - wdot(n, b->w_in, T)), fabs(z[1] - wdot(n, b->w_out, T))));
+  fem_rom_sim *sim[MAX_ROMS] = {NULL};
+  for (int r = 0; r < nr && r < MAX_ROMS; r++) {
+    CHECK_OK(fem_rom_sim_create(rom[r], &(fem_rom_sim_opts){.rtol = 1e-7}, rom_coef, b, &sim[r],
+                                &err), &err);
+    CHECK_OK(fem_rom_sim_start(sim[r], 0, ta_of_t(0), &err), &err);
+    worst[r] = 0;
   }
-  fem_rom_sim_destroy(&sim);
+  *rise = 0;
+  for (int k = 0; t0 + k * dt <= t1 + 1e-9; k++) {
+    double t = t0 + k * dt;
+    CHECK_OK(fem_transient_advance(tr, t, &err), &err);
+    const double *T = fem_transient_temp(tr);
+    double zin = wdot(n, b->w_in, T), zout = wdot(n, b->w_out, T);
+    *rise = fmax(*rise, zin - TA0);
+    for (int r = 0; r < nr && r < MAX_ROMS; r++) {
+      CHECK_OK(fem_rom_sim_advance(sim[r], t, &err), &err);
+      fem_rom_sim_outputs(sim[r], z);
+      worst[r] = fmax(worst[r], fmax(fabs(z[0] - zin), fabs(z[1] - zout)));
+    }
+  }
+  if (st) fem_rom_sim_get_stats(sim[0], st);
+  for (int r = 0; r < nr && r < MAX_ROMS; r++) fem_rom_sim_destroy(&sim[r]);
   fem_transient_destroy(&tr);
   free(T0);
-  return worst;
 }
 
 /* The state moments (fem_rom_spec.u_train) on the bar. Its field is one-dimensional
@@ -171,7 +183,10 @@ static void check_state_moments(bar *b, const fem_rom *plain) {
   fem_rom *rom = build_rom(b, 1);
   fem_rom_info a, c;
   fem_rom_get_info(plain, &a), fem_rom_get_info(rom, &c);
-  double e0 = window_error(b, plain, 3600, 4200, 5), e1 = window_error(b, rom, 3600, 4200, 5);
+  const fem_rom *both[MAX_ROMS] = {plain, rom};
+  double e[MAX_ROMS], rise;
+  against_full(b, both, 2, 3600, 4200, 5, e, &rise, NULL);
+  double e0 = e[0], e1 = e[1];
   printf("     stop, every 5 s: input moments %.4f K (%d of %d), + state moments %.4f K (%d of %d)\n",
          e0, a.dim, a.candidates, e1, c.dim, c.candidates);
   CHECK(c.candidates == a.candidates, "the state moments of a 1-D field add no candidate (%d, %d)",
@@ -180,6 +195,7 @@ static void check_state_moments(bar *b, const fem_rom *plain) {
   fem_rom_destroy(&rom);
 }
 
+/* Steady at h = 60, q = 2e4, T_a = TA0 against the full steady solve. */
 static void check_steady(bar *b, const fem_rom *rom) {
   hb_error err;
   hb_int n = mesh_num_nodes(b->m);
@@ -194,36 +210,12 @@ static void check_steady(bar *b, const fem_rom *rom) {
 }
 
 static void check_transient(bar *b, const fem_rom *rom) {
-  hb_error err;
-  hb_int n = mesh_num_nodes(b->m);
-  double *T0 = calloc((size_t)n, sizeof *T0), z[2], worst = 0, rise = 0;
-  for (hb_int i = 0; i < n; i++) T0[i] = ta_of_t(0);
-  fem_transient_opts o = {.rtol = 1e-7, .atol_k = 1e-5, .tdep = full_tdep, .tdep_user = b};
-  fem_transient *tr = NULL;
-  CHECK_OK(full_tdep(0, T0, b->p, b), &err);
-  CHECK_OK(fem_transient_create(b->p, &o, 0, T0, &tr, &err), &err);
-  fem_rom_sim *sim = NULL;
-  CHECK_OK(fem_rom_sim_create(rom, &(fem_rom_sim_opts){.rtol = 1e-7}, rom_coef, b, &sim, &err),
-           &err);
-  CHECK_OK(fem_rom_sim_start(sim, 0, ta_of_t(0), &err), &err);
-  for (int k = 1; k <= 120; k++) {
-    double t = 60.0 * k;
-    CHECK_OK(fem_transient_advance(tr, t, &err), &err);
-    CHECK_OK(fem_rom_sim_advance(sim, t, &err), &err);
-    fem_rom_sim_outputs(sim, z);
-    const double *T = fem_transient_temp(tr);
-    double e0 = fabs(z[0] - wdot(n, b->w_in, T)), e1 = fabs(z[1] - wdot(n, b->w_out, T));
-    worst = fmax(worst, fmax(e0, e1));
-    rise = fmax(rise, wdot(n, b->w_in, T) - TA0);
-  }
+  double worst, rise;
   fem_rom_sim_stats st;
-  fem_rom_sim_get_stats(sim, &st);
+  against_full(b, &rom, 1, 60, 7200, 60, &worst, &rise, &st);
   printf("     transient: rise %.1f K, %ld CVODE steps, %ld right-hand sides\n", rise, st.steps, st.rhs);
   CHECK(rise > 30, "the bar heats (%.1f K)", rise);
   CHECK_NEAR(worst, 0, 0.05, "transient: max |ROM - full| over 2 h of minutes (K)");
-  fem_rom_sim_destroy(&sim);
-  fem_transient_destroy(&tr);
-  free(T0);
 }
 
 #define NMIN 120
