@@ -65,6 +65,11 @@ static int passed_beside(const diag_candidate *c, const diag_candidate *e) {
   return c->accepted && c->step == e->step && !same_candidate(c, e);
 }
 
+/* Does the data tell c, passed beside e, from e? Not when their ΔBIC differ by <= EQUIV_DBIC. */
+static int equally_supported(const diag_candidate *c, const diag_candidate *e) {
+  return c->delta_bic - e->delta_bic <= EQUIV_DBIC;
+}
+
 /* The accepted effect of tried candidate c's step, or NULL. */
 static const diag_candidate *effect_of_step(const diag_diagnosis *d, const diag_candidate *c) {
   for (int k = 0; k < diag_diagnosis_num_effects(d); k++) {
@@ -129,7 +134,7 @@ static void summary_effect(const out_ctx *o, const diag_candidate *c, char *buf,
   }
   for (int t = 0; t < diag_diagnosis_num_tried(o->d) && k < n; t++) {
     const diag_candidate *a = diag_diagnosis_tried(o->d, t);
-    if (!passed_beside(a, c) || a->delta_bic - c->delta_bic > EQUIV_DBIC) continue;
+    if (!passed_beside(a, c) || !equally_supported(a, c)) continue;
     const char *u = a->effect.mech->param[0].unit;
     k += (size_t)snprintf(buf + k, n - k, " Equally supported by the data (ΔBIC within %.0f): "
                           "%s at %s (%s %.4g ± %.2g%s%s); the recordings do not tell the two "
@@ -222,7 +227,7 @@ static void json_candidate(rep_json *j, const out_ctx *o, const diag_candidate *
   const diag_candidate *e = effect == 2 ? effect_of_step(o->d, c) : NULL;
   if (e) {
     rep_json_number(j, "delta_bic_gap", c->delta_bic - e->delta_bic);
-    rep_json_bool(j, "equally_supported", c->delta_bic - e->delta_bic <= EQUIV_DBIC);
+    rep_json_bool(j, "equally_supported", equally_supported(c, e));
   }
   if (effect == 1) json_alternatives(j, o, c);
   rep_json_end(j);
@@ -424,7 +429,7 @@ static void cand_row(doc *dc, const diag_diagnosis *d, const diag_candidate *c) 
   else
     snprintf(outcome, sizeof outcome, "passed every test, not chosen: ΔBIC %+.1f on %s at %s%s",
              c->delta_bic - e->delta_bic, e->effect.mech->id, e->target,
-             c->delta_bic - e->delta_bic <= EQUIV_DBIC ? " (equally supported)" : "");
+             equally_supported(c, e) ? " (equally supported)" : "");
   const char *cells[8] = {step, m->id, c->target, score, par, dbic, held, outcome};
   doc_row(dc, 0, 8, cells);
 }
