@@ -555,11 +555,6 @@ static long check_samples(const fleet_train *t) {
   return n < 2 && t->n >= 2 ? 2 : n;
 }
 
-/* The ROM's sensor of type ty over the first n samples at the type's calibration. */
-static int sensor_ref(fleet_train *t, fleet_car_type ty, long n, double *ref, hb_error *err) {
-  return run_sensor(t, t->rc[ty], ty, t->rom, 0, 0, 1, NULL, n, t->probe_k, ref, err);
-}
-
 /* The largest sensor_gap over the present types at size dim, refs n x NTYPE. */
 static int types_gap(fleet_train *t, int dim, long n, const double *ref, double *sim,
                      double *gap_k, hb_error *err) {
@@ -574,13 +569,48 @@ static int types_gap(fleet_train *t, int dim, long n, const double *ref, double 
   return HB_OK;
 }
 
-/* The ROM's sensors of the present types over n samples into ref (n x NTYPE), sim room for n. */
+typedef struct ref_job {
+  fleet_train *t;
+  fleet_car_type ty;
+  long n;
+  double *ref, *z;
+  int rc;
+  hb_error err;
+} ref_job;
+
+/* The ROM's sensor of type j->ty over the first j->n samples at the type's calibration. */
+static void *ref_thread(void *arg) {
+  ref_job *j = arg;
+  j->rc = run_sensor(j->t, j->t->rc[j->ty], j->ty, j->t->rom, 0, 0, 1, NULL, j->n, j->z, j->ref,
+                     &j->err);
+  return NULL;
+}
+
+/* The ROM's sensors of the present types over n samples into ref (n x NTYPE), sim room for n.
+ * Each type simulates on its own run_case and state buffer: with two types and two cores, on
+ * a thread each, BLAS on one thread meanwhile (the full ROM over a day is the slow part of
+ * the sensor model's checks). */
 static int check_buffers(fleet_train *t, long n, double **ref, double **sim, hb_error *err) {
   *ref = hb_calloc((size_t)n * NTYPE, sizeof **ref, err);
   *sim = hb_calloc((size_t)n, sizeof **sim, err);
   if (!*ref || !*sim) return HB_ERR_MEM;
+  ref_job job[NTYPE];
+  int nj = 0;
   for (int ty = 0; ty < NTYPE; ty++)
-    if (t->rc[ty]) HB_CALL(sensor_ref(t, (fleet_car_type)ty, n, *ref + (size_t)n * ty, err));
+    if (t->rc[ty])
+      job[nj++] = (ref_job){.t = t, .ty = (fleet_car_type)ty, .n = n,
+                            .ref = *ref + (size_t)n * ty, .z = t->type_probe_k[ty]};
+  if (nj == 2 && hb_num_cpus() > 1) {
+    int nb = fem_blas_threads(1);
+    hb_run_pair(ref_thread, &job[0], &job[1]);
+    if (nb > 1) fem_blas_threads(nb);
+  } else
+    for (int k = 0; k < nj; k++) ref_thread(&job[k]);
+  for (int k = 0; k < nj; k++)
+    if (job[k].rc < 0) {
+      *err = job[k].err;
+      return job[k].rc;
+    }
   return HB_OK;
 }
 
