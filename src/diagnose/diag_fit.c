@@ -1458,7 +1458,23 @@ static int run_compare(diag_diagnosis *d, diag_compare **out, hb_error *err) {
   return diag_compare_run(&in, &d->o->compare, out, err);
 }
 
-/* The type sensors at the calibration and their friction sensitivity. */
+typedef struct base_job {
+  diag_diagnosis *d;
+  int w;
+  fleet_car_type ty;
+  double fm, *out;
+  int rc;
+  hb_error err;
+} base_job;
+
+static void *base_thread(void *arg) {
+  base_job *j = arg;
+  j->rc = fleet_train_simulate_type_on(j->d->t, j->w, j->ty, j->fm, NULL, j->d->n, j->out, &j->err);
+  return NULL;
+}
+
+/* The type sensors at the calibration and their friction sensitivity: the two simulations of
+ * a type side by side when there are two workers (each on its own run_case). */
 static int type_bases(diag_diagnosis *d, hb_error *err) {
   double t0 = hb_time_s();
   for (int ty = 0; ty < NTY; ty++) {
@@ -1466,8 +1482,18 @@ static int type_bases(diag_diagnosis *d, hb_error *err) {
     d->base[ty] = hb_calloc((size_t)d->n, sizeof(double), err);
     d->sens[ty] = hb_calloc((size_t)d->n, sizeof(double), err);
     if (!d->base[ty] || !d->sens[ty]) return HB_ERR_MEM;
-    HB_CALL(fleet_train_simulate_type(d->t, (fleet_car_type)ty, 1, d->n, d->base[ty], err));
-    HB_CALL(fleet_train_simulate_type(d->t, (fleet_car_type)ty, 1.01, d->n, d->sens[ty], err));
+    base_job jb[2] = {{.d = d, .w = 0, .ty = (fleet_car_type)ty, .fm = 1, .out = d->base[ty]},
+                      {.d = d, .w = d->nworker > 1, .ty = (fleet_car_type)ty, .fm = 1.01,
+                       .out = d->sens[ty]}};
+    if (d->nworker > 1)
+      hb_run_pair(base_thread, &jb[0], &jb[1]);
+    else
+      base_thread(&jb[0]), base_thread(&jb[1]);
+    for (int k = 0; k < 2; k++)
+      if (jb[k].rc < 0) {
+        *err = jb[k].err;
+        return jb[k].rc;
+      }
     for (long i = 0; i < d->n; i++) d->sens[ty][i] = (d->sens[ty][i] - d->base[ty][i]) / 0.01;
     d->sims += 2;
   }
