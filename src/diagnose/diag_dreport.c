@@ -9,6 +9,9 @@
 
 #define DAY_S 86400.0
 #define MAX_PNG 24
+/* an accepted effect this correlated with a parameter that has a prior (diag_candidate
+ * max_corr_tested) is said to lean on that prior: the acceptance's corr_max */
+#define PRIOR_CORR 0.95
 
 typedef struct out_ctx {
   const diag_diagnosis_result *res;
@@ -132,6 +135,11 @@ static void summary_effect(const out_ctx *o, const diag_candidate *c, char *buf,
                             "chain): the likelier cause is a damaged bearing (a spalled raceway, "
                             "a rubbing cage or seal), to be inspected.", diag_flat_max_heat_w());
   }
+  if (c->max_corr > PRIOR_CORR && c->max_corr > c->max_corr_tested && k < n)
+    k += (size_t)snprintf(buf + k, n - k, " The recordings alone hardly tell it from %s "
+                          "(correlation %.3f): the estimate leans on the calibration's prior that "
+                          "nominally identical bearings differ by a few per cent in friction and "
+                          "by up to about 1 K in mounting.", c->max_corr_with, c->max_corr);
   for (int t = 0; t < diag_diagnosis_num_tried(o->d) && k < n; t++) {
     const diag_candidate *a = diag_diagnosis_tried(o->d, t);
     if (!passed_beside(a, c) || !equally_supported(a, c)) continue;
@@ -215,6 +223,7 @@ static void json_candidate(rep_json *j, const out_ctx *o, const diag_candidate *
     rep_json_number(j, "ljung_box_after", c->lb_after);
     rep_json_number(j, "max_correlation", c->max_corr);
     rep_json_string(j, "max_correlation_with", c->max_corr_with);
+    rep_json_number(j, "max_correlation_tested", c->max_corr_tested);
     rep_json_int(j, "iterations", c->iterations);
     if (!strcmp(m->id, "wheel_flat")) {
       rep_json_number(j, "implied_flat_length_mm", c->flat_mm);
@@ -493,7 +502,9 @@ static int write_docs(doc *dc, const out_ctx *o, const char *summary, char png[]
            "size of the autocorrelated residuals, the held-out RMSE of the affected sensors (of %s, "
            "where the effect acts: the sensor's white noise is no model's to predict) down by at "
            "least 20 %%, parameters identifiable (standard error below half the value, no "
-           "correlation above 0.95, not at a bound), and the residuals' whiteness (Ljung-Box) "
+           "correlation above 0.95 with a parameter that has no prior, not at a bound; a "
+           "sensor's friction factor and offset carry the calibration's priors, which the "
+           "standard errors include), and the residuals' whiteness (Ljung-Box) "
            "no worse. Method: src/diagnose/diag_fit.c.", bw);
   doc_p(dc, buf);
   return HB_OK;

@@ -35,7 +35,8 @@
  *     so that the candidate's refit is not counted as its gain), every new
  *     parameter identifiable (standard error < se_rel_max of its value, a film factor's of
  *     its departure from 1, onset's < one day; no
- *     correlation above corr_max with another parameter; not at a bound), residual whiteness
+ *     correlation above corr_max with another parameter without a prior: the effect's
+ *     others, its onset, a joint type factor; not at a bound), residual whiteness
  *     (Ljung-Box Q, 60 lags, summed over the affected sensors) no worse than whiteness_tol
  *     above the model without it. Of the candidates that pass all four, the one with the
  *     lowest ΔBIC is accepted; its sensors' simulations take it in, and the next step starts.
@@ -859,7 +860,8 @@ static void identifiable(const fitc *c, const double *x, const gsl_matrix *cov, 
                          diag_candidate *out, char *why, size_t nw) {
   const diag_fit_opts *o = c->d->o;
   why[0] = 0;
-  out->max_corr = 0, out->max_corr_with[0] = 0;
+  out->max_corr = out->max_corr_tested = 0, out->max_corr_with[0] = 0;
+  char tested_with[48] = "";
   for (int k = 0; k < c->nm + c->has_onset; k++) {
     double se = sqrt(fmax(gsl_matrix_get(cov, (size_t)k, (size_t)k), 0) * scale);
     for (int j = 0; j < c->np; j++) {
@@ -869,6 +871,13 @@ static void identifiable(const fitc *c, const double *x, const gsl_matrix *cov, 
       if (fabs(r) > out->max_corr) {
         out->max_corr = fabs(r);
         param_name(c, j, out->max_corr_with, sizeof out->max_corr_with);
+      }
+      /* the sensors' offsets and friction factors (j >= nx) carry their priors: the
+       * covariance, and so se above, holds what the prior tells; a correlation with one
+       * says how much the prior identifies, and is reported, not tested */
+      if (j < c->nx && fabs(r) > out->max_corr_tested) {
+        out->max_corr_tested = fabs(r);
+        param_name(c, j, tested_with, sizeof tested_with);
       }
     }
     char name[64];
@@ -893,9 +902,9 @@ static void identifiable(const fitc *c, const double *x, const gsl_matrix *cov, 
         snprintf(why, nw, "identifiability: onset +- %.2g days (limit %.2g)", se, o->onset_se_max_s / DAY_S);
     }
   }
-  if (!why[0] && out->max_corr > o->corr_max)
-    snprintf(why, nw, "identifiability: correlation %.3f with %s (limit %.2f)", out->max_corr,
-             out->max_corr_with, o->corr_max);
+  if (!why[0] && out->max_corr_tested > o->corr_max)
+    snprintf(why, nw, "identifiability: correlation %.3f with %s (limit %.2f)",
+             out->max_corr_tested, tested_with, o->corr_max);
 }
 
 /* The tests of the head of this file on the fit x (covariance cov of the weighted problem),

@@ -489,6 +489,12 @@ typedef struct diag_candidate {
   double onset_se_s;               /* NaN: no onset fitted */
   double max_corr;                 /* largest |correlation| of a mechanism parameter */
   char max_corr_with[48];          /* with which parameter */
+  double max_corr_tested;          /* the largest with a parameter without a prior (the
+                                      effect's own, a joint type factor): the one tested
+                                      against corr_max. A sensor's friction factor and
+                                      offset carry the calibration's priors, which the
+                                      standard errors include: a correlation with them is
+                                      how much the prior identifies the effect, reported */
   int at_bound;
   double delta_bic, n_eff;
   long n_obs; /* training samples of the affected sensors */
