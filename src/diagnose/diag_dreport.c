@@ -10,7 +10,7 @@
 #define DAY_S 86400.0
 #define MAX_PNG 24
 /* an accepted effect this correlated with a parameter that has a prior (diag_candidate
- * max_corr_tested) is said to lean on that prior: the acceptance's corr_max */
+ * max_corr_tested) has the trade-off said in the summary: the acceptance's corr_max */
 #define PRIOR_CORR 0.95
 
 typedef struct out_ctx {
@@ -136,10 +136,11 @@ static void summary_effect(const out_ctx *o, const diag_candidate *c, char *buf,
                             "a rubbing cage or seal), to be inspected.", diag_flat_max_heat_w());
   }
   if (c->max_corr > PRIOR_CORR && c->max_corr > c->max_corr_tested && k < n)
-    k += (size_t)snprintf(buf + k, n - k, " The recordings alone hardly tell it from %s "
-                          "(correlation %.3f): the estimate leans on the calibration's prior that "
-                          "nominally identical bearings differ by a few per cent in friction and "
-                          "by up to about 1 K in mounting.", c->max_corr_with, c->max_corr);
+    k += (size_t)snprintf(buf + k, n - k, " Its response resembles a change of %s "
+                          "(correlation %.3f between the two estimates): the recordings tell them "
+                          "apart by the shape of the response, and the standard error above "
+                          "includes that trade-off and the calibration's prior on the scatter of "
+                          "nominally identical bearings.", c->max_corr_with, c->max_corr);
   for (int t = 0; t < diag_diagnosis_num_tried(o->d) && k < n; t++) {
     const diag_candidate *a = diag_diagnosis_tried(o->d, t);
     if (!passed_beside(a, c) || !equally_supported(a, c)) continue;

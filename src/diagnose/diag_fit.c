@@ -872,9 +872,10 @@ static void identifiable(const fitc *c, const double *x, const gsl_matrix *cov, 
         out->max_corr = fabs(r);
         param_name(c, j, out->max_corr_with, sizeof out->max_corr_with);
       }
-      /* the sensors' offsets and friction factors (j >= nx) carry their priors: the
-       * covariance, and so se above, holds what the prior tells; a correlation with one
-       * says how much the prior identifies, and is reported, not tested */
+      /* the sensors' offsets and friction factors (j >= nx) are random effects with the
+       * calibration's priors, not new parameters: the covariance, and so se above, already
+       * carries the trade-off with them (the data's information and the prior's), so a
+       * correlation with one is reported, not tested */
       if (j < c->nx && fabs(r) > out->max_corr_tested) {
         out->max_corr_tested = fabs(r);
         param_name(c, j, tested_with, sizeof tested_with);

@@ -492,9 +492,9 @@ typedef struct diag_candidate {
   double max_corr_tested;          /* the largest with a parameter without a prior (the
                                       effect's own, a joint type factor): the one tested
                                       against corr_max. A sensor's friction factor and
-                                      offset carry the calibration's priors, which the
-                                      standard errors include: a correlation with them is
-                                      how much the prior identifies the effect, reported */
+                                      offset are random effects with the calibration's
+                                      priors; the standard errors include the trade-off
+                                      with them, so a correlation with one is reported */
   int at_bound;
   double delta_bic, n_eff;
   long n_obs; /* training samples of the affected sensors */
