@@ -20,7 +20,8 @@
  * Recorded inputs are rounded (0.01 km/h, 0.01 K): a sample off the chord of its neighbours
  * by no more than that is not a kink to stop at (run_rom_series *_quantum). Over 12 h of
  * minute samples with a rounded diurnal ambient, the ROM with and without that allowance
- * agrees within 0.02 K at every node (measured 0.008 K), with fewer integrator steps. */
+ * agrees within 0.02 K at every node (measured 0.008 K), with fewer integrator steps.
+ * The model's key is the same from any heat.cache_dir and changes with a result's input. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -62,6 +63,21 @@ static void rounding_check(run_case *rc, const run_rom *rom, int np) {
         s0.steps);
 }
 
+/* The stored model's key: the same from another cache directory (where models are kept
+ * changes no result), another for a tolerance that changes them. */
+static void key_check(const run_case *rc, const char *const *sets) {
+  const char *moved[4] = {sets[0], sets[1], sets[2], " heat.cache_dir = /tmp/hb_elsewhere"};
+  const char *tighter[5] = {sets[0], sets[1], sets[2], sets[3], "heat.tol_k=0.05"};
+  run_case *a = NULL, *b = NULL;
+  hb_error err = {0};
+  CHECK_OK(run_case_load("../cases/default.ini", 4, moved, &a, &err), &err);
+  CHECK_OK(run_case_load("../cases/default.ini", 5, tighter, &b, &err), &err);
+  CHECK(a && run_rom_case_key(a) == run_rom_case_key(rc),
+        "the ROM's key does not depend on heat.cache_dir");
+  CHECK(b && run_rom_case_key(b) != run_rom_case_key(rc), "the ROM's key depends on heat.tol_k");
+  run_case_destroy(&a), run_case_destroy(&b);
+}
+
 int main(void) {
   char cache_set[4300], prof_path[64], dir_full[64] = "/tmp/hb_romfull_XXXXXX",
        dir_rom[64] = "/tmp/hb_romred_XXXXXX", hist[128];
@@ -81,6 +97,7 @@ int main(void) {
     perror("mkdtemp");
     return 1;
   }
+  key_check(rc, sets);
   run_rom *rom = NULL;
   CHECK_OK(run_rom_get(rc, NULL, NULL, &rom, &err), &err);
   printf("ROM %s: %d basis vectors, %d terms (%s in %.1f s)\n", run_rom_path(rom),

@@ -433,7 +433,10 @@ static void pod_corner(const fleet_train *t, fleet_car_type ty, int p, double *i
 static uint64_t pod_key(const fleet_train *t, uint64_t day_hash) {
   int v = POD_VERSION;
   uint64_t h = hb_fnv1a(day_hash, &v, sizeof v);
-  h = hb_fnv1a(h, run_rom_path(t->rom), strlen(run_rom_path(t->rom)));
+  /* the ROM's file name (its key), not the directory: the models move with their cache */
+  const char *rp = run_rom_path(t->rom), *base = strrchr(rp, '/');
+  base = base ? base + 1 : rp;
+  h = hb_fnv1a(h, base, strlen(base));
   for (int ty = 0; ty < NTYPE; ty++) {
     int here = t->rc[ty] != NULL;
     h = hb_fnv1a(h, &here, sizeof here);

@@ -169,6 +169,18 @@ static int read_transient_section(run_case *rc, hb_cfg *c, hb_error *err) {
   return read_speeds(c, t, err);
 }
 
+/* Does the override "section.key=value" change a result? [heat] cache_dir says only where
+ * results are kept: the stored models' keys (input_hash) leave it out, so that the same case
+ * finds its models from any cache directory. */
+static int set_changes_results(const char *set) {
+  char name[64];
+  size_t k = 0;
+  for (; *set && *set != '=' && k + 1 < sizeof name; set++)
+    if (*set != ' ' && *set != '\t') name[k++] = *set; /* hb_cfg_set trims them */
+  name[k] = 0;
+  return strcmp(name, "heat.cache_dir") != 0;
+}
+
 /* What is read beside the thermal model (the dynamics, [heat], [transient] and the heat
  * module's parameter files): all run_case_reload may change. */
 static int load_params(run_case *rc, const char *path, int nset, const char *const *sets,
@@ -177,7 +189,8 @@ static int load_params(run_case *rc, const char *path, int nset, const char *con
   rc->input_hash = HB_FNV_OFFSET;
   int r = hb_fnv1a_file(&rc->input_hash, path, err);
   for (int i = 0; r == HB_OK && i < nset; i++)
-    rc->input_hash = hb_fnv1a(rc->input_hash, sets[i], strlen(sets[i]) + 1);
+    if (set_changes_results(sets[i]))
+      rc->input_hash = hb_fnv1a(rc->input_hash, sets[i], strlen(sets[i]) + 1);
   if (r == HB_OK) r = case_dyn_load(path, nset, sets, &rc->dyn, err);
   if (r == HB_OK && rc->dyn.vehicle_path[0])
     r = hb_fnv1a_file(&rc->input_hash, rc->dyn.vehicle_path, err);
