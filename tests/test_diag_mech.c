@@ -118,11 +118,16 @@ static void check_applies(void) {
     const char *spec;
     int on_a, on_b;
   } c[] = {
-      {"lubricant_degradation:at=T01:3:2", 1, 0}, {"lubricant_degradation:at=T01:3:1", 0, 0},
-      {"wheel_flat:at=T01:3", 1, 0},              {"airflow_shielding:at=T01:bogie2", 1, 0},
-      {"airflow_shielding:at=T01:bogie1", 0, 0},  {"sensor_lag:at=M02", 0, 1},
-      {"seal_friction:at=motor", 0, 1},           {"solar_load:at=bearing2", 1, 0},
-      {"solar_load:at=bearing1", 0, 1},           {"gear_side_load:at=M02", 0, 1},
+      {"lubricant_degradation:at=T01:3:2", 1, 0},
+      {"lubricant_degradation:at=T01:3:1", 0, 0},
+      {"wheel_flat:at=T01:3", 1, 0},
+      {"airflow_shielding:at=T01:bogie2", 1, 0},
+      {"airflow_shielding:at=T01:bogie1", 0, 0},
+      {"sensor_lag:at=M02", 0, 1},
+      {"seal_friction:at=motor", 0, 1},
+      {"solar_load:at=bearing2", 1, 0},
+      {"solar_load:at=bearing1", 0, 1},
+      {"gear_side_load:at=M02", 0, 1},
       {"gear_side_load:at=T01", 0, 0}, /* a trailer has no gearbox */
   };
   for (size_t i = 0; i < sizeof c / sizeof *c; i++) {
@@ -151,11 +156,16 @@ static void check_perturb(void) {
                                   "airflow_shielding:at=T01:bogie1,film_factor=0.9",
                                   &l, &err),
            &err);
-  fleet_perturb_in in = {.sensor = &s, .n = N, .t_s = t, .speed_m_s = v, .axle_mass_kg = 12000,
+  fleet_perturb_in in = {.sensor = &s,
+                         .n = N,
+                         .t_s = t,
+                         .speed_m_s = v,
+                         .axle_mass_kg = 12000,
                          .wheel_radius_m = 0.43};
   CHECK_OK(diag_effects_perturb(l.e, l.n, &in, &buf, &p, &err), &err);
   double worst = 0;
-  for (int i = 0; i < N; i++) worst = fmax(worst, fabs(fm[i] - (1 + 0.04 * fmax(0, t[i] - DAY) / DAY)));
+  for (int i = 0; i < N; i++)
+    worst = fmax(worst, fabs(fm[i] - (1 + 0.04 * fmax(0, t[i] - DAY) / DAY)));
   CHECK(p.friction_mult_t == fm, "lubricant: the friction series set");
   CHECK_NEAR(worst, 0, 1e-12, "lubricant: 1 + 4 %/day from day 1, max deviation");
   CHECK_NEAR(fm[N - 1], 1 + 0.04 * (t[N - 1] - DAY) / DAY, 1e-12, "lubricant at the end");
@@ -173,9 +183,9 @@ static void check_perturb(void) {
   CHECK(!p.friction_mult_t && !p.extra_w[RUN_ROM_EXTRA_UPPER] && p.sensor_tau_s == 600,
         "T01:2:2: no lubricant, not the sunny side, the car's lag");
   CHECK_OK(diag_effect_list_parse("sensor_lag:at=T01;sensor_lag:at=T01:2:1", &l, &err), &err);
-  CHECK(diag_effects_perturb(l.e, l.n, &in, &buf, &p, &err) < 0 &&
-            strstr(err.msg, "two sensor_lag"),
-        "two lags on one sensor: %s", err.msg);
+  CHECK(
+      diag_effects_perturb(l.e, l.n, &in, &buf, &p, &err) < 0 && strstr(err.msg, "two sensor_lag"),
+      "two lags on one sensor: %s", err.msg);
   /* brake heat: fraction x m a v while braking; its energy over the stop is fraction x the
    * axle's kinetic energy m v^2 / 2 (the trapezoid of the minute samples of m a v, a by central
    * differences, over the 167 s stop: within 2 %), nothing while cruising or standing */
@@ -188,9 +198,9 @@ static void check_perturb(void) {
   CHECK(qa && qa[500] == 0 && qa[1000] == 0 && qa[601] > 0, "brake heat only while braking");
   CHECK_NEAR(energy / ke, 1, 0.02, "brake heat over the stop / (fraction x m v^2 / 2)");
   /* seal friction: M (v / 300 km/h)^n v / r at the seals */
-  CHECK_OK(diag_effect_list_parse("seal_friction:at=trailer,moment_nm_300=0.5,exponent=2", &l,
-                                  &err),
-           &err);
+  CHECK_OK(
+      diag_effect_list_parse("seal_friction:at=trailer,moment_nm_300=0.5,exponent=2", &l, &err),
+      &err);
   CHECK_OK(diag_effects_perturb(l.e, l.n, &in, &buf, &p, &err), &err);
   CHECK(p.seal_w == sw, "seal friction: the seal series set");
   CHECK_NEAR(sw[100], 0.5 * (300 / 3.6) / 0.43, 1e-9, "seal heat at 300 km/h = M omega (W)");
@@ -200,13 +210,15 @@ static void check_perturb(void) {
   CHECK_NEAR(sw[1000], 0, 0, "no seal heat standing (W)");
   /* wheel flat: Q_300 s(v) from the onset, s the study's damping over speed per unit at
    * 300 km/h (0.69 / 0.80 at 150 km/h) */
-  CHECK_OK(diag_effect_list_parse("wheel_flat:at=T01:2,heat_w_300=40,onset_day=0.1", &l, &err), &err);
+  CHECK_OK(diag_effect_list_parse("wheel_flat:at=T01:2,heat_w_300=40,onset_day=0.1", &l, &err),
+           &err);
   CHECK_OK(diag_effects_perturb(l.e, l.n, &in, &buf, &p, &err), &err);
   CHECK(p.bearing_w == bw && !p.friction_mult_t, "wheel flat: the bearing heat series set");
   CHECK_NEAR(bw[100], 0, 0, "no flat heat before the onset (W)");
   CHECK_NEAR(bw[500], 40, 1e-9, "flat heat at 300 km/h after the onset (W)");
   int i150 = -1;
-  for (int i = 600; i < 800 && i150 < 0; i++) if (v[i] < 150 / 3.6) i150 = i;
+  for (int i = 600; i < 800 && i150 < 0; i++)
+    if (v[i] < 150 / 3.6) i150 = i;
   double sh = 0.69 / 0.8 * v[i150] * 3.6 / 150; /* between 50 and 150 km/h: linear from 0 at 50 */
   if (v[i150] * 3.6 > 50) sh = 0.69 / 0.8 * (v[i150] * 3.6 - 50) / 100;
   CHECK_NEAR(bw[i150], 40 * sh, 1e-9, "flat heat below 150 km/h: the shape (W)");
@@ -223,7 +235,8 @@ static void check_perturb(void) {
   CHECK(p.friction_mult_t == fm, "gear side: bearing 1's friction series set");
   CHECK_NEAR(fm[100], 1 + 0.002 * 4 * 12000 * 0.2 / 1e3, 1e-12, "gear side at 300 km/h cruising");
   CHECK_NEAR(fm[1000], 1, 0, "gear side standing: no traction");
-  double a = (v[602] - v[600]) / 120, f = 4 * 12000 * (a + 0.01 + 0.19 * pow(v[601] / (300 / 3.6), 2)) / 1e3;
+  double a = (v[602] - v[600]) / 120,
+         f = 4 * 12000 * (a + 0.01 + 0.19 * pow(v[601] / (300 / 3.6), 2)) / 1e3;
   CHECK(f < 0, "braking: the effort is negative (%g kN)", f);
   CHECK_NEAR(fm[601], 1 + 0.002 * fabs(f), 1e-9, "gear side braking: |effort|");
   in.sensor = &m2;

@@ -55,8 +55,8 @@ static void make_recording(const char *dir, unsigned long seed, long days, const
                            char *out, size_t n) {
   snprintf(out, n, "%s/rec_%lu.csv", dir, seed);
   static const fleet_synth_car cars[2] = {{"M01", FLEET_MOTOR, 2}, {"T01", FLEET_TRAILER, 2}};
-  fleet_synth_opts o = {.days = days, .seed = seed, .n_cars = 2, .cars = cars,
-                        .service_day = profile, .log = NULL};
+  fleet_synth_opts o = {
+      .days = days, .seed = seed, .n_cars = 2, .cars = cars, .service_day = profile, .log = NULL};
   for (int ty = 0; ty < 2; ty++)
     o.installation_factor[ty] = TRUTH_INST[ty], o.friction_scale[ty] = TRUTH_FS[ty];
   hb_error err = {0};
@@ -110,7 +110,9 @@ static void compare(const fleet_rec *rec, result *r) {
   int ns = fleet_rec_num_sensors(rec);
   const double *sim[64];
   for (int s = 0; s < ns; s++) sim[s] = fleet_calib_sim_k(r->cal, s);
-  diag_compare_input in = {.rec = rec, .sim_k = sim, .speed_m_s = fleet_train_speed_m_s(r->t),
+  diag_compare_input in = {.rec = rec,
+                           .sim_k = sim,
+                           .speed_m_s = fleet_train_speed_m_s(r->t),
                            .ambient_k = fleet_train_ambient_k(r->t),
                            .n_train = fleet_calib_num_train_samples(r->cal)};
   CHECK_OK(diag_compare_run(&in, NULL, &r->cmp, &err), &err);
@@ -124,13 +126,13 @@ static void compare(const fleet_rec *rec, result *r) {
 static void print_mismatches(const fleet_rec *rec, const diag_compare *c) {
   for (int k = 0; k < diag_compare_num_mismatches(c); k++) {
     const diag_mismatch *m = diag_compare_mismatch(c, k);
-    printf("  mismatch %d: %s %s (%d sensors, first %s) %+.2f K %s from %.2f d (%.2f..%.2f), "
-           "p %.2g, %d correlates%s%s\n",
-           k + 1, diag_scope_name(m->scope), m->group, m->n_sensors,
-           fleet_rec_sensor(rec, m->sensor[0])->id, m->magnitude_k, m->signature,
-           m->start_s / DAY_S, m->start_min_s / DAY_S, m->start_max_s / DAY_S, m->p_value,
-           m->n_corr, m->n_corr ? ", first " : "",
-           m->n_corr ? diag_regressor_name(m->corr[0]) : "");
+    printf(
+        "  mismatch %d: %s %s (%d sensors, first %s) %+.2f K %s from %.2f d (%.2f..%.2f), "
+        "p %.2g, %d correlates%s%s\n",
+        k + 1, diag_scope_name(m->scope), m->group, m->n_sensors,
+        fleet_rec_sensor(rec, m->sensor[0])->id, m->magnitude_k, m->signature, m->start_s / DAY_S,
+        m->start_min_s / DAY_S, m->start_max_s / DAY_S, m->p_value, m->n_corr,
+        m->n_corr ? ", first " : "", m->n_corr ? diag_regressor_name(m->corr[0]) : "");
   }
 }
 
@@ -164,8 +166,9 @@ static void check_bearing_terms(const fleet_rec *rec, result *r) {
   for (int s = 0; s < fleet_rec_num_sensors(rec); s++) {
     const fleet_calib_sensor *R = fleet_calib_sensor_result(r->cal, s);
     const double *y = fleet_calib_sim_k(r->cal, s);
-    CHECK_OK(fleet_train_simulate_type(r->t, fleet_rec_sensor(rec, s)->type, R->friction_mult, n,
-                                       x, &err), &err);
+    CHECK_OK(fleet_train_simulate_type(r->t, fleet_rec_sensor(rec, s)->type, R->friction_mult, n, x,
+                                       &err),
+             &err);
     for (long i = 0; i < n; i++)
       if (isfinite(x[i]) && isfinite(y[i])) worst = fmax(worst, fabs(x[i] + R->offset_k - y[i]));
   }
@@ -187,8 +190,7 @@ static void check_null(const char *path, unsigned long seed) {
     if (!T) continue;
     printf("seed %lu %s: installation %.4f +- %.4f, friction %.4f +- %.4f, corr %+.2f\n", seed,
            fleet_car_type_name((fleet_car_type)ty), T->installation_factor,
-           T->se_installation_factor, T->friction_scale, T->se_friction_scale,
-           T->corr_inst_fscale);
+           T->se_installation_factor, T->friction_scale, T->se_friction_scale, T->corr_inst_fscale);
     snprintf(what, sizeof what, "seed %lu %s installation factor / truth", seed,
              fleet_car_type_name((fleet_car_type)ty));
     CHECK_NEAR(T->installation_factor / TRUTH_INST[ty], 1, 0.05, what);
@@ -200,10 +202,9 @@ static void check_null(const char *path, unsigned long seed) {
      * bearings' scatter (without the row: off by up to 0.8 % on these seeds, 1.3 % on others) */
     double gm = drawn_friction_mean(rec, (fleet_car_type)ty);
     printf("seed %lu %s: drawn bearings' mean factor %.4f: scale / (truth x mean) %.4f\n", seed,
-           fleet_car_type_name((fleet_car_type)ty), gm,
-           T->friction_scale / (TRUTH_FS[ty] * gm));
-    snprintf(what, sizeof what, "seed %lu %s friction scale / (truth x drawn bearings' mean)",
-             seed, fleet_car_type_name((fleet_car_type)ty));
+           fleet_car_type_name((fleet_car_type)ty), gm, T->friction_scale / (TRUTH_FS[ty] * gm));
+    snprintf(what, sizeof what, "seed %lu %s friction scale / (truth x drawn bearings' mean)", seed,
+             fleet_car_type_name((fleet_car_type)ty));
     CHECK_NEAR(T->friction_scale / (TRUTH_FS[ty] * gm), 1, 0.003, what);
   }
   if (seed == 1) check_bearing_terms(rec, &r);
@@ -260,7 +261,8 @@ static void check_axle(const char *path) {
     snprintf(id, sizeof id, "M01:1:%d", b);
     double *y = fleet_rec_temp_k_rw(rec, sensor_of(rec, id));
     for (long i = 0; i < fleet_rec_num_samples(rec); i++)
-      if (t[i] >= 4 * DAY_S && isfinite(v[i]) && v[i] * 3.6 > 100) y[i] += 0.01 * (v[i] * 3.6 - 100);
+      if (t[i] >= 4 * DAY_S && isfinite(v[i]) && v[i] * 3.6 > 100)
+        y[i] += 0.01 * (v[i] * 3.6 - 100);
   }
   result r = {0};
   compare(rec, &r);
@@ -282,7 +284,8 @@ static void check_axle(const char *path) {
 
 int main(void) {
   const char *build = getenv("HOTBOX_BUILD");
-  snprintf(cache_set, sizeof cache_set, "heat.cache_dir=%s/fleet-test-cache", build ? build : "/tmp");
+  snprintf(cache_set, sizeof cache_set, "heat.cache_dir=%s/fleet-test-cache",
+           build ? build : "/tmp");
   char dir[] = "/tmp/hb_fleet_compare_XXXXXX", prof[64], path[NSEED][4400];
   if (!mkdtemp(dir)) return 1;
   snprintf(prof, sizeof prof, "%s/day.csv", dir);

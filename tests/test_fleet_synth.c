@@ -228,8 +228,10 @@ static void check_perturb(fleet_train *t, int j, long n, double *a, double *b) {
   seal /= m;
   printf("     seal heat: 50 W warms the sensor by %.3f K (day mean)\n", seal);
   CHECK(seal > 0.05, "50 W at the seals warms the sensor (%.3f K)", seal);
-  CHECK(rise[1] / rise[0] >= 1.5 && rise[1] / rise[0] <= 2.02, "twice the heat, more rise but "
-        "less than twice (ratio %.3f)", rise[1] / rise[0]);
+  CHECK(rise[1] / rise[0] >= 1.5 && rise[1] / rise[0] <= 2.02,
+        "twice the heat, more rise but "
+        "less than twice (ratio %.3f)",
+        rise[1] / rise[0]);
   free(fm), free(q), free(d1);
 }
 

@@ -60,14 +60,13 @@
  * the same base parameters. The
  * standard errors come from the Jacobian with rows weighted by sqrt((1 - phi) / (1 + phi)) /
  * sigma (the same effective count). */
+#include <gsl/gsl_blas.h>
+#include <gsl/gsl_multifit_nlinear.h>
 #include <math.h>
 #include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-
-#include <gsl/gsl_blas.h>
-#include <gsl/gsl_multifit_nlinear.h>
 
 #include "diagnose/diagnose.h"
 #include "fem/fem.h"
@@ -76,7 +75,7 @@
 #define NTY 2
 #define MAXP (DIAG_MECH_MAX_PARAMS + 2 + 2 * DIAG_MISMATCH_MAX_SENSORS)
 #define KEYN (DIAG_MECH_MAX_PARAMS + 2) /* a response's shape: values, onset, the type's film */
-#define TYPE_FILM_LO 0.8 /* the bounds of a car type's installation factor refitted */
+#define TYPE_FILM_LO 0.8  /* the bounds of a car type's installation factor refitted */
 #define TYPE_FILM_HI 1.25 /* with a film candidate, on the calibration's */
 #define LB_LAGS 60
 #define PHI_MAX 0.999
@@ -244,8 +243,8 @@ static int cache_put(diag_diagnosis *d, int w, const rkey *k, const double *r, d
 
 /* resp[ty] over samples 0..n-1: the type's sensor with effect e minus without, for the types
  * with a sensor in e (the others untouched), simulated on worker w. */
-static int response(diag_diagnosis *d, int w, const diag_effect *e, long n,
-                    double *const resp[NTY], hb_error *err) {
+static int response(diag_diagnosis *d, int w, const diag_effect *e, long n, double *const resp[NTY],
+                    hb_error *err) {
   for (int ty = 0; ty < NTY; ty++) {
     int s = first_of_type(d, e, (fleet_car_type)ty);
     if (s < 0 || !resp[ty]) continue;
@@ -287,7 +286,7 @@ typedef struct slot {
 
 typedef struct fitc {
   diag_diagnosis *d;
-  int wk; /* the worker simulating for this fit */
+  int wk;        /* the worker simulating for this fit */
   diag_effect e; /* the template: mechanism, target */
   mech_kind kind;
   int nA, A[DIAG_MISMATCH_MAX_SENSORS]; /* affected sensors: the target's first, */
@@ -299,7 +298,7 @@ typedef struct fitc {
                 the target included) is not left on the type's other sensors */
   int nx;    /* the effect's parameters, first in x: mechanism, onset, joint */
   double g0; /* joint: the type factor's start (the ranking's) */
-  long nt;                              /* samples fitted (the training part) */
+  long nt;   /* samples fitted (the training part) */
   slot sl[2];
   long tick;
   double amp_ref; /* KIND_LIN: the amplitude the responses are computed at */
@@ -571,8 +570,7 @@ static double eff_frac(double phi) { return (1 - phi) / (1 + phi); }
  * its coefficient into *bz, the sum of squares x explains beyond z, the total over the
  * target's sensors. */
 static double shared_slope(const fitc *c, const double *const *y, const double *const *x,
-                           const double *const *z, double *bz, double *explained,
-                           double *total) {
+                           const double *const *z, double *bz, double *explained, double *total) {
   double sxy = 0, sxx = 0, syy = 0, sxz = 0, szz = 0, szy = 0;
   for (int q = 0; q < c->nA; q++) {
     double my = 0, mx = 0, mz = 0;
@@ -657,7 +655,8 @@ static int screen(fitc *c, double *score, int *responds, hb_error *err) {
   int no = 0;
   if (c->has_onset) {
     if (c->e.onset_s < ts[c->nt - 1] - 6 * 3600) onsets[no++] = c->e.onset_s;
-    for (double t = ts[0] + DAY_S; t < ts[c->nt - 1] - 6 * 3600 && no < 16; t += DAY_S) onsets[no++] = t;
+    for (double t = ts[0] + DAY_S; t < ts[c->nt - 1] - 6 * 3600 && no < 16; t += DAY_S)
+      onsets[no++] = t;
   }
   if (!no) onsets[no++] = c->has_onset ? ts[0] : c->e.onset_s;
   double best = -1, best_b = 0, best_bz = 0, best_v = c->e.value[0], best_on = onsets[0], tot = 0;
@@ -741,7 +740,8 @@ static int run_nls(fitc *c, double *x, gsl_matrix *cov, int *iters) {
   if (c->failed)
     rc = c->err->code < 0 ? c->err->code : HB_ERR_NUMERIC;
   else if (st != GSL_SUCCESS)
-    rc = hb_fail(c->err, HB_ERR_NUMERIC, "diagnose: fit of %s: %s", c->e.mech->id, gsl_strerror(st));
+    rc =
+        hb_fail(c->err, HB_ERR_NUMERIC, "diagnose: fit of %s: %s", c->e.mech->id, gsl_strerror(st));
   if (rc == HB_OK) {
     memcpy(x, gsl_multifit_nlinear_position(w)->data, p * sizeof *x);
     gsl_multifit_nlinear_covar(gsl_multifit_nlinear_jac(w), 1e-12, cov);
@@ -816,8 +816,10 @@ static int predict_full(fitc *c, const double *x, double *full, hb_error *err) {
 }
 
 static void param_name(const fitc *c, int k, char *buf, size_t n) {
-  if (k < c->nm) snprintf(buf, n, "%s", c->e.mech->param[k].key);
-  else if (k == c->nm && c->has_onset) snprintf(buf, n, "onset");
+  if (k < c->nm)
+    snprintf(buf, n, "%s", c->e.mech->param[k].key);
+  else if (k == c->nm && c->has_onset)
+    snprintf(buf, n, "onset");
   else if (k < c->nx)
     snprintf(buf, n, "%s installation factor",
              fleet_car_type_name(fleet_rec_sensor(c->d->rec, c->A[0])->type));
@@ -866,7 +868,8 @@ static void identifiable(const fitc *c, const double *x, const gsl_matrix *cov, 
     double se = sqrt(fmax(gsl_matrix_get(cov, (size_t)k, (size_t)k), 0) * scale);
     for (int j = 0; j < c->np; j++) {
       if (j == k) continue;
-      double cj = gsl_matrix_get(cov, (size_t)j, (size_t)j), ck = gsl_matrix_get(cov, (size_t)k, (size_t)k);
+      double cj = gsl_matrix_get(cov, (size_t)j, (size_t)j),
+             ck = gsl_matrix_get(cov, (size_t)k, (size_t)k);
       double r = cj > 0 && ck > 0 ? gsl_matrix_get(cov, (size_t)k, (size_t)j) / sqrt(cj * ck) : 0;
       if (fabs(r) > out->max_corr) {
         out->max_corr = fabs(r);
@@ -889,18 +892,22 @@ static void identifiable(const fitc *c, const double *x, const gsl_matrix *cov, 
       out->se[k] = se;
       double tol = 1e-3 * (p->hi - p->lo);
       if (!why[0] && (x[k] <= p->lo + tol || x[k] >= p->hi - tol))
-        snprintf(why, nw, "identifiability: %s = %.4g %s at its bound", name, v, p->unit), out->at_bound = 1;
+        snprintf(why, nw, "identifiability: %s = %.4g %s at its bound", name, v, p->unit),
+            out->at_bound = 1;
       /* a film factor's effect is its departure from 1, the others' their value */
       int film = kind_of(c->e.mech) == KIND_FILM && k == 0;
       double size = film ? fabs(v - 1) : fabs(v);
       if (!why[0] && !(se < o->se_rel_max * size))
-        snprintf(why, nw, "identifiability: %s = %.4g +- %.2g %s (standard error %.0f %% of the %s, "
-                 "limit %.0f %%)", name, v, se, p->unit, 100 * se / size,
-                 film ? "departure from 1" : "value", 100 * o->se_rel_max);
+        snprintf(why, nw,
+                 "identifiability: %s = %.4g +- %.2g %s (standard error %.0f %% of the %s, "
+                 "limit %.0f %%)",
+                 name, v, se, p->unit, 100 * se / size, film ? "departure from 1" : "value",
+                 100 * o->se_rel_max);
     } else {
       out->onset_se_s = se * DAY_S;
       if (!why[0] && !(out->onset_se_s < o->onset_se_max_s))
-        snprintf(why, nw, "identifiability: onset +- %.2g days (limit %.2g)", se, o->onset_se_max_s / DAY_S);
+        snprintf(why, nw, "identifiability: onset +- %.2g days (limit %.2g)", se,
+                 o->onset_se_max_s / DAY_S);
     }
   }
   if (!why[0] && out->max_corr_tested > o->corr_max)
@@ -1021,15 +1028,20 @@ static int target_for(diag_scope sc, const diag_mismatch *m, const fleet_rec *re
   e->wheelset = a->wheelset, e->bearing = a->bearing, e->bogie = (a->wheelset + 1) / 2;
   e->type = a->type;
   switch (sc) {
-  case DIAG_SCOPE_BEARING:
-    return m->n_sensors == 1 ? (snprintf(name, nn, "%s", a->id), 1) : 0;
-  case DIAG_SCOPE_AXLE: return same_ws ? (snprintf(name, nn, "%s:%d", a->car, a->wheelset), 1) : 0;
-  case DIAG_SCOPE_BOGIE: return same_bogie ? (snprintf(name, nn, "%s:bogie%d", a->car, e->bogie), 1) : 0;
-  case DIAG_SCOPE_CAR: return same_car ? (snprintf(name, nn, "%s", a->car), 1) : 0;
-  case DIAG_SCOPE_CAR_TYPE:
-    return same_type ? (snprintf(name, nn, "%s", fleet_car_type_name(a->type)), 1) : 0;
-  case DIAG_SCOPE_SIDE: return same_side ? (snprintf(name, nn, "bearing%d", a->bearing), 1) : 0;
-  default: return snprintf(name, nn, "train"), 1;
+    case DIAG_SCOPE_BEARING:
+      return m->n_sensors == 1 ? (snprintf(name, nn, "%s", a->id), 1) : 0;
+    case DIAG_SCOPE_AXLE:
+      return same_ws ? (snprintf(name, nn, "%s:%d", a->car, a->wheelset), 1) : 0;
+    case DIAG_SCOPE_BOGIE:
+      return same_bogie ? (snprintf(name, nn, "%s:bogie%d", a->car, e->bogie), 1) : 0;
+    case DIAG_SCOPE_CAR:
+      return same_car ? (snprintf(name, nn, "%s", a->car), 1) : 0;
+    case DIAG_SCOPE_CAR_TYPE:
+      return same_type ? (snprintf(name, nn, "%s", fleet_car_type_name(a->type)), 1) : 0;
+    case DIAG_SCOPE_SIDE:
+      return same_side ? (snprintf(name, nn, "bearing%d", a->bearing), 1) : 0;
+    default:
+      return snprintf(name, nn, "train"), 1;
   }
 }
 
@@ -1073,8 +1085,8 @@ static void log_candidate(const diag_diagnosis *d, const diag_candidate *c) {
   fprintf(d->o->log, "diagnose: step %d, %s: %s at %s: score %.3f", c->step + 1, where,
           c->effect.mech->id, c->target, c->score);
   if (c->fitted) {
-    fprintf(d->o->log, ", %s = %.4g +- %.2g %s", c->effect.mech->param[0].key,
-            c->effect.value[0], c->se[0], c->effect.mech->param[0].unit);
+    fprintf(d->o->log, ", %s = %.4g +- %.2g %s", c->effect.mech->param[0].key, c->effect.value[0],
+            c->se[0], c->effect.mech->param[0].unit);
     if (c->effect.mech->onset) fprintf(d->o->log, ", onset day %.2f", c->effect.onset_s / DAY_S);
     fprintf(d->o->log, ", ΔBIC %+.1f, held-out RMSE %.3f -> %.3f K", c->delta_bic,
             c->rmse_held_before_k, c->rmse_held_after_k);
@@ -1125,7 +1137,7 @@ static int film_on_whole_type(const diag_diagnosis *d, const diag_candidate *c) 
   return in > 0;
 }
 
-#define MAX_CAND 160 /* per batch */
+#define MAX_CAND 160                                          /* per batch */
 #define MAX_BATCH (DIAG_MAX_MISMATCH + DIAG_MAX_SUSPECTS + 1) /* mismatches, suspects, scan */
 /* The candidates for mismatch m (index mi): every implemented mechanism at every scope it
  * allows whose target holds all of m's sensors, its onset at m's start; written after the
@@ -1164,7 +1176,8 @@ static int candidates_scan(const diag_diagnosis *d, int step, diag_candidate *al
         diag_mismatch one = {.n_sensors = 1};
         one.sensor[0] = s;
         diag_candidate c = new_candidate(me, step, -1);
-        if (!target_for((diag_scope)sc, &one, d->rec, &c.effect, c.target, sizeof c.target)) continue;
+        if (!target_for((diag_scope)sc, &one, d->rec, &c.effect, c.target, sizeof c.target))
+          continue;
         if (!film_on_whole_type(d, &c) && fresh(d, all, off + nc, &c)) cand[nc++] = c;
       }
     }
@@ -1197,8 +1210,10 @@ static int rank_one(diag_diagnosis *d, int w, diag_candidate *c, hb_error *err) 
   int responds = 1;
   fitc f;
   int rc = fitc_init(&f, d, w, &c->effect, err);
-  if (rc == HB_OK && f.nA == 0) c->score = -1;
-  else if (rc == HB_OK) rc = screen(&f, &c->score, &responds, err);
+  if (rc == HB_OK && f.nA == 0)
+    c->score = -1;
+  else if (rc == HB_OK)
+    rc = screen(&f, &c->score, &responds, err);
   c->n_sensors = f.nA, c->n_target = f.nT;
   memcpy(c->sensor, f.A, sizeof f.A);
   c->type_film_factor = c->type_film_factor_se = NAN;
@@ -1232,8 +1247,8 @@ static void *pool_thread(void *arg) {
     pthread_mutex_unlock(&p->d->lock);
     if (k < 0) break;
     diag_candidate *c = &p->cand[p->idx[k]];
-    pw->rc = p->fit ? fit_one(p->d, pw->w, c, p->full[k], &pw->err)
-                    : rank_one(p->d, pw->w, c, &pw->err);
+    pw->rc =
+        p->fit ? fit_one(p->d, pw->w, c, p->full[k], &pw->err) : rank_one(p->d, pw->w, c, &pw->err);
     if (pw->rc < 0) {
       pthread_mutex_lock(&p->d->lock);
       p->next = p->n; /* the other thread stops at its next candidate */
@@ -1268,17 +1283,23 @@ static int not_fitted(const diag_diagnosis *d, diag_candidate *c, int i) {
   if (c->score == -1)
     snprintf(c->failed, sizeof c->failed, "signature: acts on none of the recording's sensors");
   else if (c->score == -3)
-    snprintf(c->failed, sizeof c->failed, "signature: the residual asks for less than %s's "
-             "smallest %s (%g %s)", c->effect.mech->id, p0->key, p0->lo, p0->unit);
+    snprintf(c->failed, sizeof c->failed,
+             "signature: the residual asks for less than %s's "
+             "smallest %s (%g %s)",
+             c->effect.mech->id, p0->key, p0->lo, p0->unit);
   else if (c->score < 0)
-    snprintf(c->failed, sizeof c->failed, "signature: no response in the training part (the "
+    snprintf(c->failed, sizeof c->failed,
+             "signature: no response in the training part (the "
              "first %.1f days; a later onset needs a longer --train-days)",
              (fleet_rec_time_s(d->rec)[d->n_train - 1] - fleet_rec_time_s(d->rec)[0]) / DAY_S);
   else if (c->score == 0)
-    snprintf(c->failed, sizeof c->failed, "signature: the residual moves against this effect's sign");
+    snprintf(c->failed, sizeof c->failed,
+             "signature: the residual moves against this effect's sign");
   else if (i >= d->o->max_fits)
-    snprintf(c->failed, sizeof c->failed, "ranking: %d. by the share of the residual it explains "
-             "(%.3f); only the best %d are fitted", i + 1, c->score, d->o->max_fits);
+    snprintf(c->failed, sizeof c->failed,
+             "ranking: %d. by the share of the residual it explains "
+             "(%.3f); only the best %d are fitted",
+             i + 1, c->score, d->o->max_fits);
   else
     return 0;
   return 1;
@@ -1337,8 +1358,10 @@ static int try_step(diag_diagnosis *d, diag_candidate *all, const int *start, in
     for (int i = 0; i < n; i++) {
       if (not_fitted(d, &cand[i], i)) continue;
       cand[i].start = cand[i].effect;
-      if (reuse_fit(d, &cand[i])) nreused++;
-      else idx[nfit++] = start[b] + i, room += (size_t)cand[i].n_sensors;
+      if (reuse_fit(d, &cand[i]))
+        nreused++;
+      else
+        idx[nfit++] = start[b] + i, room += (size_t)cand[i].n_sensors;
     }
   }
   double **full = hb_calloc((size_t)nfit + 1, sizeof *full, err);
@@ -1361,9 +1384,11 @@ static int try_step(diag_diagnosis *d, diag_candidate *all, const int *start, in
   }
   free(idx), free(full), free(buf);
   if (rc == HB_OK && d->o->log)
-    fprintf(d->o->log, "diagnose: %d candidates ranked (%ld simulations, %.1f s), %d fitted "
-            "(%ld simulations, %.1f s)%s\n", nc, sims1 - sims0, t1 - t0, nfit, d->sims - sims1,
-            hb_time_s() - t1, nreused ? ", the same fits as an earlier step reused" : "");
+    fprintf(d->o->log,
+            "diagnose: %d candidates ranked (%ld simulations, %.1f s), %d fitted "
+            "(%ld simulations, %.1f s)%s\n",
+            nc, sims1 - sims0, t1 - t0, nfit, d->sims - sims1, hb_time_s() - t1,
+            nreused ? ", the same fits as an earlier step reused" : "");
   return rc;
 }
 
@@ -1431,8 +1456,10 @@ static int suspects(diag_diagnosis *d, const diag_compare *cmp, diag_mismatch *o
         m->sensor[m->n_sensors++] = j, flag[j] = 0;
     }
     m->scope = m->n_sensors > 1 ? DIAG_SCOPE_AXLE : DIAG_SCOPE_BEARING;
-    if (m->n_sensors > 1) snprintf(m->group, sizeof m->group, "%s:%d", a->car, a->wheelset);
-    else snprintf(m->group, sizeof m->group, "%s", a->id);
+    if (m->n_sensors > 1)
+      snprintf(m->group, sizeof m->group, "%s:%d", a->car, a->wheelset);
+    else
+      snprintf(m->group, sizeof m->group, "%s", a->id);
     snprintf(m->signature, sizeof m->signature, "peer");
     snprintf(m->regime, sizeof m->regime, "all");
     for (long i = 0; i < d->n; i++) {
@@ -1448,7 +1475,8 @@ static int suspects(diag_diagnosis *d, const diag_compare *cmp, diag_mismatch *o
     hb_error e2 = {0};
     const double *ts = fleet_rec_time_s(d->rec);
     m->start_s = diag_cp_cusum(mean, d->n, NULL, &cu, &e2) == HB_OK && cu.pos > 0 && cu.pos < d->n
-                     ? ts[cu.pos] : ts[0];
+                     ? ts[cu.pos]
+                     : ts[0];
     m->start_min_s = m->start_max_s = m->start_s, m->end_s = ts[d->n - 1];
     if (d->o->log)
       fprintf(d->o->log, "diagnose: %s stands out from its peers (RMSE %.2f K), from day %.2f\n",
@@ -1492,9 +1520,9 @@ static int type_bases(diag_diagnosis *d, hb_error *err) {
     d->base[ty] = hb_calloc((size_t)d->n, sizeof(double), err);
     d->sens[ty] = hb_calloc((size_t)d->n, sizeof(double), err);
     if (!d->base[ty] || !d->sens[ty]) return HB_ERR_MEM;
-    base_job jb[2] = {{.d = d, .w = 0, .ty = (fleet_car_type)ty, .fm = 1, .out = d->base[ty]},
-                      {.d = d, .w = d->nworker > 1, .ty = (fleet_car_type)ty, .fm = 1.01,
-                       .out = d->sens[ty]}};
+    base_job jb[2] = {
+        {.d = d, .w = 0, .ty = (fleet_car_type)ty, .fm = 1, .out = d->base[ty]},
+        {.d = d, .w = d->nworker > 1, .ty = (fleet_car_type)ty, .fm = 1.01, .out = d->sens[ty]}};
     if (d->nworker > 1)
       hb_run_pair(base_thread, &jb[0], &jb[1]);
     else
@@ -1542,7 +1570,8 @@ static int setup(diag_diagnosis *d, fleet_train *t, const fleet_calib *cal, hb_e
  * structure, not a bearing): the sensors are then referenced to their peers, the common mode
  * added to each simulation, and only effects local to a part of the type stay visible. */
 static int common_mode(diag_diagnosis *d, hb_error *err) {
-  double *v = hb_calloc((size_t)d->ns, sizeof *v, err), *cm = hb_calloc((size_t)d->n, sizeof *cm, err);
+  double *v = hb_calloc((size_t)d->ns, sizeof *v, err),
+         *cm = hb_calloc((size_t)d->n, sizeof *cm, err);
   int rc = v && cm ? HB_OK : HB_ERR_MEM;
   for (int ty = 0; rc == HB_OK && ty < NTY; ty++) {
     double ss = 0;
@@ -1568,10 +1597,11 @@ static int common_mode(diag_diagnosis *d, hb_error *err) {
         for (long i = 0; i < d->n; i++)
           if (isfinite(cm[i])) d->sim[s][i] += cm[i];
     if (d->o->log)
-      fprintf(d->o->log, "diagnose: the %s cars' sensors share a misfit of %.2f K RMS (more than "
+      fprintf(d->o->log,
+              "diagnose: the %s cars' sensors share a misfit of %.2f K RMS (more than "
               "%.2g K): the base model does not fit them; referenced to their peers, only effects "
-              "on part of them can be named\n", fleet_car_type_name((fleet_car_type)ty),
-              d->cm_rms_k[ty], d->o->peer_reference_k);
+              "on part of them can be named\n",
+              fleet_car_type_name((fleet_car_type)ty), d->cm_rms_k[ty], d->o->peer_reference_k);
   }
   free(v), free(cm);
   return rc;
@@ -1593,8 +1623,8 @@ static int diagnose_steps(diag_diagnosis *d, hb_error *err) {
     diag_candidate *all = d->cand;
     int start[MAX_BATCH + 1] = {0}, nb = 0;
     for (int mi = 0; mi < nm && mi < d->o->max_mismatches && mi < DIAG_MAX_MISMATCH; mi++, nb++)
-      start[nb + 1] = start[nb] + candidates_for(d, step, mi, diag_compare_mismatch(cur, mi), all,
-                                                 start[nb]);
+      start[nb + 1] =
+          start[nb] + candidates_for(d, step, mi, diag_compare_mismatch(cur, mi), all, start[nb]);
     /* sensors standing out from their peers that no examined mismatch holds */
     diag_mismatch sus[DIAG_MAX_SUSPECTS];
     int nsus = 0;
@@ -1609,7 +1639,8 @@ static int diagnose_steps(diag_diagnosis *d, hb_error *err) {
     if (rc < 0 || !best.accepted) break;
     d->eff[d->neff++] = best;
     for (int q = 0; q < best.n_sensors; q++) {
-      memcpy(d->sim[best.sensor[q]], best_full + (size_t)q * (size_t)d->n, (size_t)d->n * sizeof(double));
+      memcpy(d->sim[best.sensor[q]], best_full + (size_t)q * (size_t)d->n,
+             (size_t)d->n * sizeof(double));
       d->changed[best.sensor[q]] = step;
     }
     diag_compare *next = NULL;

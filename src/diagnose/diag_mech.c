@@ -45,39 +45,77 @@ static const diag_mech MECH[] = {
     {"wheel_flat",
      "a flat on a wheel: impacts on both bearings of the axle (damping dissipation, load "
      "change), growing with speed as the dynamics' flat response",
-     SC(AXLE), 1, {{"heat_w_300", "W", "extra heat per bearing at 300 km/h", 0, 500, 40}}, 1,
-     "heat at the rolling contacts, shaped over speed by the dynamics' flat response", 1},
+     SC(AXLE),
+     1,
+     {{"heat_w_300", "W", "extra heat per bearing at 300 km/h", 0, 500, 40}},
+     1,
+     "heat at the rolling contacts, shaped over speed by the dynamics' flat response",
+     1},
     {"gear_side_load",
      "the traction transmission loading the gearbox-side bearing (bearing 1) of a motor car, "
      "rising with the traction effort",
-     SC(CAR), 1, {{"friction_per_kn", "1/kN", "bearing-1 friction increase per kN of the "
-                   "car's traction effort", 0, 0.05, 0.002}}, 0,
-     "bearing 1's friction factor, by the traction effort", 1},
+     SC(CAR),
+     1,
+     {{"friction_per_kn", "1/kN",
+       "bearing-1 friction increase per kN of the "
+       "car's traction effort",
+       0, 0.05, 0.002}},
+     0,
+     "bearing 1's friction factor, by the traction effort",
+     1},
     {"lubricant_degradation",
      "grease ageing or starvation: one bearing's friction rising over days",
-     SC(BEARING), 1, {{"rate_pct_day", "%/day", "friction growth", 0, 50, 2}}, 1,
-     "the bearing's friction factor", 1},
+     SC(BEARING),
+     1,
+     {{"rate_pct_day", "%/day", "friction growth", 0, 50, 2}},
+     1,
+     "the bearing's friction factor",
+     1},
     {"brake_heat",
      "heat from axle-mounted brake discs conducted through the axle during braking",
-     SC(CAR) | SC(AXLE), 1, {{"fraction", "1", "fraction of the axle's braking power reaching a "
-                              "bearing", 0, 0.01, 5e-4}}, 0, "heat into the axle at the wheel side",
+     SC(CAR) | SC(AXLE),
+     1,
+     {{"fraction", "1",
+       "fraction of the axle's braking power reaching a "
+       "bearing",
+       0, 0.01, 5e-4}},
+     0,
+     "heat into the axle at the wheel side",
      1},
-    {"solar_load", "solar radiation absorbed by the axle-box exterior on the sunny side",
-     SC(SIDE) | SC(CAR), 1, {{"peak_w", "W", "absorbed power at noon", 0, 300, 60}}, 0,
-     "heat on the upper half of the box exterior", 1},
-    {"sensor_lag", "the sensor's thermal mass or mounting resistance delaying the reading",
-     SC(BEARING) | SC(CAR), 1, {{"tau_s", "s", "time constant", 10, 3600, 300}}, 0,
-     "the sensor model", 1},
-    {"seal_friction", "a seal moment larger than modelled, rising with speed",
-     SC(BEARING) | SC(CAR_TYPE), 2,
+    {"solar_load",
+     "solar radiation absorbed by the axle-box exterior on the sunny side",
+     SC(SIDE) | SC(CAR),
+     1,
+     {{"peak_w", "W", "absorbed power at noon", 0, 300, 60}},
+     0,
+     "heat on the upper half of the box exterior",
+     1},
+    {"sensor_lag",
+     "the sensor's thermal mass or mounting resistance delaying the reading",
+     SC(BEARING) | SC(CAR),
+     1,
+     {{"tau_s", "s", "time constant", 10, 3600, 300}},
+     0,
+     "the sensor model",
+     1},
+    {"seal_friction",
+     "a seal moment larger than modelled, rising with speed",
+     SC(BEARING) | SC(CAR_TYPE),
+     2,
      {{"moment_nm_300", "N m", "extra moment at 300 km/h", 0, 5, 0.5},
-      {"exponent", "1", "moment ~ (speed / 300 km/h)^exponent", 0, 2, 1}}, 0,
-     "heat at the seals", 1},
+      {"exponent", "1", "moment ~ (speed / 300 km/h)^exponent", 0, 2, 1}},
+     0,
+     "heat at the seals",
+     1},
     {"airflow_shielding",
      "exterior convection differing by position (leading against trailing bogie, end against "
      "middle car)",
-     SC(BOGIE) | SC(CAR), 1, {{"film_factor", "1", "factor on the outside films", 0.5, 2, 0.8}},
-     0, "the outside films' coefficient", 1},
+     SC(BOGIE) | SC(CAR),
+     1,
+     {{"film_factor", "1", "factor on the outside films", 0.5, 2, 0.8}},
+     0,
+     "the outside films' coefficient",
+     1},
 };
 #define NMECH ((int)(sizeof MECH / sizeof *MECH))
 
@@ -208,8 +246,8 @@ int diag_effect_parse(const char *spec, diag_effect *e, hb_error *err) {
     char ids[512] = "";
     for (int i = 0; i < NMECH; i++)
       snprintf(ids + strlen(ids), sizeof ids - strlen(ids), "%s%s", i ? ", " : "", MECH[i].id);
-    return hb_fail(err, HB_ERR_PARSE, "--effect '%s': unknown mechanism '%s' (known: %s)", spec,
-                   id, ids);
+    return hb_fail(err, HB_ERR_PARSE, "--effect '%s': unknown mechanism '%s' (known: %s)", spec, id,
+                   ids);
   }
   for (int k = 0; k < e->mech->n_param; k++) e->value[k] = e->mech->param[k].def;
   int have_at = 0;
@@ -240,22 +278,28 @@ static int refuse_unbuilt(const diag_mech *m, const char *what, hb_error *err) {
     if (MECH[i].implemented)
       snprintf(built + strlen(built), sizeof built - strlen(built), "%s%s", built[0] ? ", " : "",
                MECH[i].id);
-  return hb_fail(err, HB_ERR_VALUE, "%s: its route (%s) is not built yet; can be planted: %s",
-                 what, m->route, built);
+  return hb_fail(err, HB_ERR_VALUE, "%s: its route (%s) is not built yet; can be planted: %s", what,
+                 m->route, built);
 }
 
 int diag_effect_applies(const diag_effect *e, const fleet_sensor *s) {
   if (!strcmp(e->mech->id, "gear_side_load") && (s->type != FLEET_MOTOR || s->bearing != 1))
     return 0; /* the gearbox side of a motor car only */
   switch (e->scope) {
-  case DIAG_SCOPE_BEARING:
-    return !strcmp(e->car, s->car) && e->wheelset == s->wheelset && e->bearing == s->bearing;
-  case DIAG_SCOPE_AXLE: return !strcmp(e->car, s->car) && e->wheelset == s->wheelset;
-  case DIAG_SCOPE_BOGIE: return !strcmp(e->car, s->car) && e->bogie == (s->wheelset + 1) / 2;
-  case DIAG_SCOPE_CAR: return !strcmp(e->car, s->car);
-  case DIAG_SCOPE_CAR_TYPE: return e->type == s->type;
-  case DIAG_SCOPE_SIDE: return e->bearing == s->bearing;
-  default: return 1;
+    case DIAG_SCOPE_BEARING:
+      return !strcmp(e->car, s->car) && e->wheelset == s->wheelset && e->bearing == s->bearing;
+    case DIAG_SCOPE_AXLE:
+      return !strcmp(e->car, s->car) && e->wheelset == s->wheelset;
+    case DIAG_SCOPE_BOGIE:
+      return !strcmp(e->car, s->car) && e->bogie == (s->wheelset + 1) / 2;
+    case DIAG_SCOPE_CAR:
+      return !strcmp(e->car, s->car);
+    case DIAG_SCOPE_CAR_TYPE:
+      return e->type == s->type;
+    case DIAG_SCOPE_SIDE:
+      return e->bearing == s->bearing;
+    default:
+      return 1;
   }
 }
 
@@ -336,7 +380,8 @@ int diag_effects_perturb(const diag_effect *e, int ne, const fleet_perturb_in *i
         p->friction_mult_t = buf->friction_mult_t, friction = 1;
       }
       for (long i = 0; i < n; i++) {
-        double f_kn = 4 * in->axle_mass_kg * (accel(in, i) + resistance_n_kg(in->speed_m_s[i])) / 1e3;
+        double f_kn =
+            4 * in->axle_mass_kg * (accel(in, i) + resistance_n_kg(in->speed_m_s[i])) / 1e3;
         buf->friction_mult_t[i] *= 1 + x->value[0] * fabs(f_kn);
       }
     } else if (!strcmp(id, "wheel_flat")) {
@@ -403,8 +448,7 @@ int diag_effect_list_parse(const char *specs, diag_effect_list *l, hb_error *err
   return HB_OK;
 }
 
-int diag_effect_list_check(const diag_effect_list *l, int n, const fleet_sensor *s,
-                           hb_error *err) {
+int diag_effect_list_check(const diag_effect_list *l, int n, const fleet_sensor *s, hb_error *err) {
   for (int k = 0; k < l->n; k++) {
     if (!l->e[k].mech->implemented) {
       char what[128];
@@ -463,8 +507,8 @@ int diag_concealment_of(const fleet_rec *without, const fleet_rec *with, diag_co
   long n = fleet_rec_num_samples(without);
   int ns = fleet_rec_num_sensors(without);
   if (fleet_rec_num_samples(with) != n || fleet_rec_num_sensors(with) != ns)
-    return hb_fail(err, HB_ERR_VALUE, "concealment: recordings of %ld x %d and %ld x %d samples",
-                   n, ns, fleet_rec_num_samples(with), fleet_rec_num_sensors(with));
+    return hb_fail(err, HB_ERR_VALUE, "concealment: recordings of %ld x %d and %ld x %d samples", n,
+                   ns, fleet_rec_num_samples(with), fleet_rec_num_sensors(with));
   const double *t = fleet_rec_time_s(without);
   for (long i = 0; i < n; i++)
     if (t[i] != fleet_rec_time_s(with)[i])

@@ -319,8 +319,8 @@ int fleet_train_num_workers(const fleet_train *t);
  * friction_scale; bounds as run_case_set_calibration's) instead of the type's, which stays as
  * it is: two calibrations of one type on two threads. */
 int fleet_train_simulate_type_at(fleet_train *t, int worker, fleet_car_type type,
-                                 double installation_factor, double friction_scale,
-                                 long n_samples, double *sim_k, hb_error *err);
+                                 double installation_factor, double friction_scale, long n_samples,
+                                 double *sim_k, hb_error *err);
 /* fleet_train_simulate_type_perturbed on worker 0..fleet_train_num_workers - 1. */
 int fleet_train_simulate_type_on(fleet_train *t, int worker, fleet_car_type type,
                                  double friction_mult, const fleet_perturb *p, long n_samples,
@@ -396,12 +396,12 @@ typedef struct fleet_calib_type {
   int present;
   double installation_factor, se_installation_factor;
   double friction_scale, se_friction_scale;
-  double corr_inst_fscale;      /* correlation of the two estimates */
-  double installation_factor0;  /* the starting values (the type's case) */
+  double corr_inst_fscale;     /* correlation of the two estimates */
+  double installation_factor0; /* the starting values (the type's case) */
   double friction_scale0;
-  int at_bound;                 /* an estimate sits on its bound */
-  int converged;                /* the last pass met its tolerances within max_iter */
-  double residual_sd_k;         /* training residuals: sd and lag-1 correlation */
+  int at_bound;         /* an estimate sits on its bound */
+  int converged;        /* the last pass met its tolerances within max_iter */
+  double residual_sd_k; /* training residuals: sd and lag-1 correlation */
   double residual_phi;
   int n_sensors, iterations;
   long simulations; /* of the training part, and two of the whole record */
@@ -417,8 +417,7 @@ typedef struct fleet_calib_sensor {
 
 typedef struct fleet_calib fleet_calib;
 /* Fits every car type of t's recording (leaves t's type calibrations at the estimates). */
-int fleet_calibrate(fleet_train *t, const fleet_calib_opts *o, fleet_calib **out,
-                    hb_error *err);
+int fleet_calibrate(fleet_train *t, const fleet_calib_opts *o, fleet_calib **out, hb_error *err);
 void fleet_calib_destroy(fleet_calib **c);
 /* Samples 0..n_train-1 are the training part; the split time (first sample + train_days). */
 long fleet_calib_num_train_samples(const fleet_calib *c);
@@ -461,8 +460,8 @@ int fleet_synth_parse_train(const char *spec, fleet_synth_car *cars, int max, in
 /* The sensors of synth's train (n_cars 0: M01 motor and T01 trailer, 4 wheelsets each), car by
  * car, wheelset by wheelset, bearing 1 then 2, into out (at most max; id, car, wheelset,
  * bearing, type): HB_ERR_VALUE for a bad car id or wheelset count, or more than max. */
-int fleet_synth_sensors(int n_cars, const fleet_synth_car *cars, fleet_sensor *out, int max,
-                        int *n, hb_error *err);
+int fleet_synth_sensors(int n_cars, const fleet_synth_car *cars, fleet_sensor *out, int max, int *n,
+                        hb_error *err);
 
 typedef struct fleet_synth_params {
   /* service */
@@ -504,10 +503,9 @@ typedef struct fleet_synth_opts {
   fleet_perturb_fn perturb;
   void *perturb_user;
   const char *truth_effects;
-  FILE *log;                        /* progress, NULL: quiet */
+  FILE *log; /* progress, NULL: quiet */
 } fleet_synth_opts;
 #define FLEET_SYNTH_MAX_DAYS 3650
-
 
 typedef struct fleet_synth_stats {
   long samples;

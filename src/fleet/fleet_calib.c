@@ -33,23 +33,22 @@
  * and gives the covariance (J'J)^-1 of x, its standard errors and correlations. The
  * Jacobian's columns for eta and f are forward differences of simulations (step 0.02 in the
  * logarithm); the model's value at each x is one simulation of the training part. */
-#include <math.h>
-#include <stdlib.h>
-#include <string.h>
-
 #include <gsl/gsl_blas.h>
 #include <gsl/gsl_errno.h>
 #include <gsl/gsl_multifit_nlinear.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
 
 #include "fleet/fleet.h"
 #include "heat/heat.h"
 
 #define NTYPE 2
-#define FD_STEP 0.02     /* step in ln eta, ln f for the Jacobian's simulated columns */
-#define SIGMA0_K 0.3     /* first-pass residual scale: the sensor noise of seed 000 §4 */
-#define PHI_MAX 0.99     /* cap of the residual lag-1 correlation in the weight */
+#define FD_STEP 0.02   /* step in ln eta, ln f for the Jacobian's simulated columns */
+#define SIGMA0_K 0.3   /* first-pass residual scale: the sensor noise of seed 000 §4 */
+#define PHI_MAX 0.99   /* cap of the residual lag-1 correlation in the weight */
 #define CONV_STEP 1e-3 /* convergence: a step in ln eta and ln f below this */
-#define NCACHE 8         /* simulations kept per type (the fit revisits points) */
+#define NCACHE 8       /* simulations kept per type (the fit revisits points) */
 #define DAY_S 86400.0
 #define SUM_ROW_WEIGHT 1e3 /* the sum-to-zero row of the bearings' d_s, times 1 / sd_f */
 
@@ -84,16 +83,16 @@ typedef struct sim_entry {
 typedef struct fit_ctx {
   fleet_train *t;
   fleet_car_type ty;
-  long n;              /* training samples */
-  int ns;              /* sensors of the type */
-  const int *sidx;     /* their indices in the recording */
-  const double **rec;  /* recorded K, per sensor */
-  long nrow;           /* data rows: valid (sensor, sample) pairs */
-  int *row_s;          /* sensor (0..ns-1) of each row */
-  long *row_t;         /* sample of each row */
-  double w;            /* data weight, 1/K */
-  double sd_f, sd_o;   /* priors */
-  double *S, *S2;      /* dF/d ln f, d2F/d(ln f)^2 at the pass's reference, n */
+  long n;             /* training samples */
+  int ns;             /* sensors of the type */
+  const int *sidx;    /* their indices in the recording */
+  const double **rec; /* recorded K, per sensor */
+  long nrow;          /* data rows: valid (sensor, sample) pairs */
+  int *row_s;         /* sensor (0..ns-1) of each row */
+  long *row_t;        /* sample of each row */
+  double w;           /* data weight, 1/K */
+  double sd_f, sd_o;  /* priors */
+  double *S, *S2;     /* dF/d ln f, d2F/d(ln f)^2 at the pass's reference, n */
   sim_entry cache[NCACHE];
   int clock;
   long sims;
@@ -312,8 +311,8 @@ static void residual_stats(fit_ctx *c, const gsl_vector *fv, double *sigma, doub
 static int run_pass(fit_ctx *c, gsl_vector *x, int max_iter, int *iters, int *status,
                     gsl_matrix *covar, gsl_vector *fres) {
   size_t p = x->size, N = n_residuals(c->nrow, c->ns);
-  gsl_multifit_nlinear_fdf fdf = {.f = fit_f, .df = fit_df, .fvv = NULL, .n = N, .p = p,
-                                  .params = c};
+  gsl_multifit_nlinear_fdf fdf = {
+      .f = fit_f, .df = fit_df, .fvv = NULL, .n = N, .p = p, .params = c};
   gsl_multifit_nlinear_parameters par = gsl_multifit_nlinear_default_parameters();
   gsl_multifit_nlinear_workspace *w =
       gsl_multifit_nlinear_alloc(gsl_multifit_nlinear_trust, &par, N, p);
@@ -384,8 +383,8 @@ static void fill_type_result(fleet_calib *cal, fit_ctx *c, const gsl_vector *x,
   T->installation_factor = eta, T->friction_scale = f;
   T->se_installation_factor = eta * sqrt(gsl_matrix_get(cov, 0, 0));
   T->se_friction_scale = f * sqrt(gsl_matrix_get(cov, 1, 1));
-  T->corr_inst_fscale = gsl_matrix_get(cov, 0, 1) /
-                        sqrt(gsl_matrix_get(cov, 0, 0) * gsl_matrix_get(cov, 1, 1));
+  T->corr_inst_fscale =
+      gsl_matrix_get(cov, 0, 1) / sqrt(gsl_matrix_get(cov, 0, 0) * gsl_matrix_get(cov, 1, 1));
   T->at_bound = eta <= HEAT_INSTALLATION_MIN || eta >= HEAT_INSTALLATION_MAX ||
                 f <= HEAT_FRICTION_SCALE_MIN || f >= HEAT_FRICTION_SCALE_MAX;
   T->residual_sd_k = sigma, T->residual_phi = phi;
@@ -449,8 +448,14 @@ static int fit_type(fleet_calib *cal, fleet_train *t, fleet_car_type ty, const f
   for (int s = 0; s < nsens; s++)
     if (fleet_rec_sensor(rec, s)->type == ty) idx[ns++] = s;
   if (ns == 0) return HB_OK;
-  fit_ctx c = {.t = t, .ty = ty, .n = cal->n_train, .ns = ns, .sidx = idx,
-               .sd_f = o->friction_prior_sd, .sd_o = o->offset_prior_sd_k, .err = err};
+  fit_ctx c = {.t = t,
+               .ty = ty,
+               .n = cal->n_train,
+               .ns = ns,
+               .sidx = idx,
+               .sd_f = o->friction_prior_sd,
+               .sd_o = o->offset_prior_sd_k,
+               .err = err};
   c.rec = hb_calloc((size_t)ns, sizeof *c.rec, err);
   c.S = hb_calloc((size_t)c.n, sizeof *c.S, err);
   c.S2 = hb_calloc((size_t)c.n, sizeof *c.S2, err);

@@ -334,8 +334,8 @@ typedef struct synth {
 
 static const fleet_synth_car DEFAULT_CARS[2] = {{"M01", FLEET_MOTOR, 4}, {"T01", FLEET_TRAILER, 4}};
 
-int fleet_synth_sensors(int n_cars, const fleet_synth_car *cars, fleet_sensor *out, int max,
-                        int *n, hb_error *err) {
+int fleet_synth_sensors(int n_cars, const fleet_synth_car *cars, fleet_sensor *out, int max, int *n,
+                        hb_error *err) {
   if (n_cars <= 0) n_cars = 2, cars = DEFAULT_CARS;
   int ns = 0;
   for (int c = 0; c < n_cars; c++) {
@@ -479,12 +479,13 @@ static int simulate_sensor(synth *y, int j, double *sim, fleet_perturb_buf *buf,
     fleet_perturb p = {0};
     if (y->o->perturb) {
       const fleet_sensor *s = fleet_rec_sensor(y->rec, j);
-      fleet_perturb_in in = {.sensor = s,
-                             .n = y->n,
-                             .t_s = fleet_rec_time_s(y->rec),
-                             .speed_m_s = fleet_train_speed_m_s(y->train),
-                             .axle_mass_kg = run_case_axle_mass_kg(fleet_train_case(y->train, s->type)),
-                             .wheel_radius_m = run_case_wheel_radius_m(fleet_train_case(y->train, s->type))};
+      fleet_perturb_in in = {
+          .sensor = s,
+          .n = y->n,
+          .t_s = fleet_rec_time_s(y->rec),
+          .speed_m_s = fleet_train_speed_m_s(y->train),
+          .axle_mass_kg = run_case_axle_mass_kg(fleet_train_case(y->train, s->type)),
+          .wheel_radius_m = run_case_wheel_radius_m(fleet_train_case(y->train, s->type))};
       rc = y->o->perturb(y->o->perturb_user, &in, buf, &p, err);
     }
     if (rc == HB_OK) rc = fleet_train_simulate_perturbed(y->train, j, &y->truth[j], &p, sim, err);
@@ -566,7 +567,8 @@ static int run_synth(synth *y, const char *case_path, int nset, const char *cons
             o->seed);
   HB_CALL(inputs(y, case_path, nset, sets, service_day, err));
   double t0 = hb_time_s();
-  HB_CALL(fleet_train_create(case_path, nset, sets, y->rec, FLEET_MODEL_ROM, o->log, &y->train, err));
+  HB_CALL(
+      fleet_train_create(case_path, nset, sets, y->rec, FLEET_MODEL_ROM, o->log, &y->train, err));
   st->t_train_s = hb_time_s() - t0;
   st->rom_from_cache = run_rom_from_cache(fleet_train_rom(y->train));
   for (int ty = 0; ty < 2; ty++) {

@@ -272,10 +272,10 @@ struct fleet_train {
   int probe_idx[FLEET_MAX_SENSOR_PROBES];
   int dim; /* the sensor model's directions integrated (0: all of the ROM's) */
   long n;
-  double *speed_m_s, *ambient_k; /* bridged */
+  double *speed_m_s, *ambient_k;               /* bridged */
   double speed_quantum_m_s, ambient_quantum_k; /* their recorded resolution */
   unsigned char *usable;
-  double *probe_k;        /* n x nprobe, for the checks */
+  double *probe_k;             /* n x nprobe, for the checks */
   double *type_probe_k[NTYPE]; /* n x nprobe per type: types simulate on their own threads */
   /* worker 1 (fleet_train_add_worker): a second run_case and buffer per type */
   run_case *wrc[NTYPE];
@@ -486,8 +486,10 @@ static int pod_build(fleet_train *t, fem_rom **out, FILE *log, hb_error *err) {
       double inst, fs;
       pod_corner(t, (fleet_car_type)ty, p, &inst, &fs);
       if (log)
-        fprintf(log, "train: sensor model: %s cars' service day at installation %.2f, friction "
-                "%.2f\n", type_name((fleet_car_type)ty), inst, fs);
+        fprintf(log,
+                "train: sensor model: %s cars' service day at installation %.2f, friction "
+                "%.2f\n",
+                type_name((fleet_car_type)ty), inst, fs);
       ser.state = snap + per * k;
       rc = run_case_set_calibration(t->rc[ty], inst, fs, err);
       if (rc == HB_OK) rc = run_rom_simulate(t->rc[ty], t->rom, &ser, NULL, NULL, NULL, err);
@@ -559,8 +561,8 @@ static long check_samples(const fleet_train *t) {
 }
 
 /* The largest sensor_gap over the present types at size dim, refs n x NTYPE. */
-static int types_gap(fleet_train *t, int dim, long n, const double *ref, double *sim,
-                     double *gap_k, hb_error *err) {
+static int types_gap(fleet_train *t, int dim, long n, const double *ref, double *sim, double *gap_k,
+                     hb_error *err) {
   *gap_k = 0;
   for (int ty = 0; ty < NTYPE; ty++) {
     double g = 0;
@@ -601,8 +603,11 @@ static int check_buffers(fleet_train *t, long n, double **ref, double **sim, hb_
   int nj = 0;
   for (int ty = 0; ty < NTYPE; ty++)
     if (t->rc[ty])
-      job[nj++] = (ref_job){.t = t, .ty = (fleet_car_type)ty, .n = n,
-                            .ref = *ref + (size_t)n * ty, .z = t->type_probe_k[ty]};
+      job[nj++] = (ref_job){.t = t,
+                            .ty = (fleet_car_type)ty,
+                            .n = n,
+                            .ref = *ref + (size_t)n * ty,
+                            .z = t->type_probe_k[ty]};
   if (nj == 2 && hb_num_cpus() > 1) {
     int nb = fem_blas_threads(1);
     hb_run_pair(ref_thread, &job[0], &job[1]);
@@ -628,8 +633,10 @@ static int pod_size(fleet_train *t, FILE *log, hb_error *err) {
     int d = POD_SIZES[i] < q ? POD_SIZES[i] : q;
     rc = types_gap(t, d, n, ref, sim, &g, err);
     if (rc == HB_OK && log)
-      fprintf(log, "train: sensor model: %d directions: within %.3f K of the ROM over the first "
-              "%.1f h\n", d, g, (ts[n - 1] - ts[0]) / 3600);
+      fprintf(log,
+              "train: sensor model: %d directions: within %.3f K of the ROM over the first "
+              "%.1f h\n",
+              d, g, (ts[n - 1] - ts[0]) / 3600);
     if (rc == HB_OK && g <= t->cfg->rom_tol_k) ok = 1, t->dim = d, t->sensor_gap_k = g;
     if (d == q) break;
   }
@@ -667,9 +674,10 @@ static int sensor_dim(fleet_train *t, const run_case *rc, FILE *log, hb_error *e
   HB_CALL(run_rom_dim_for_probes(t->rom, rc, t->cfg->n_probe, names, t->cfg->rom_tol_k, &t->dim,
                                  &est, err));
   if (log)
-    fprintf(log, "train: the sensor on %d of %d basis vectors (estimate %.3f K, [train] "
-            "rom_tol_k %.3g K)\n", t->dim, fem_rom_dim(run_rom_model(t->rom)), est,
-            t->cfg->rom_tol_k);
+    fprintf(log,
+            "train: the sensor on %d of %d basis vectors (estimate %.3f K, [train] "
+            "rom_tol_k %.3g K)\n",
+            t->dim, fem_rom_dim(run_rom_model(t->rom)), est, t->cfg->rom_tol_k);
   return HB_OK;
 }
 
@@ -682,8 +690,9 @@ static int sensor_model(fleet_train *t, FILE *log, hb_error *err) {
   uint64_t key = pod_key(t, day);
   char path[4300] = "";
   const char *rp = run_rom_path(t->rom);
-  if (rp[0]) snprintf(path, sizeof path, "%.*s_sensor_%016llx.bin", (int)strlen(rp) - 4, rp,
-                      (unsigned long long)key);
+  if (rp[0])
+    snprintf(path, sizeof path, "%.*s_sensor_%016llx.bin", (int)strlen(rp) - 4, rp,
+             (unsigned long long)key);
   fem_rom *m = NULL;
   hb_error e2 = {0};
   double t0 = hb_time_s();
@@ -736,7 +745,8 @@ static int build(fleet_train *t, const char *case_path, int nset, const char *co
   t->probe_k = hb_calloc(nz, sizeof *t->probe_k, err);
   if (!t->probe_k) return HB_ERR_MEM;
   for (int ty = 0; ty < NTYPE; ty++)
-    if (present[ty] && !(t->type_probe_k[ty] = hb_calloc(nz, sizeof(double), err))) return HB_ERR_MEM;
+    if (present[ty] && !(t->type_probe_k[ty] = hb_calloc(nz, sizeof(double), err)))
+      return HB_ERR_MEM;
   if (model == FLEET_MODEL_ROM) return sensor_dim(t, t->rc[rom_type], log, err);
   HB_CALL(sensor_model(t, log, err));
   return t->sensor_rom ? HB_OK : sensor_dim(t, t->rc[rom_type], log, err);
@@ -815,8 +825,8 @@ static int simulate_type_at(fleet_train *t, int w, fleet_car_type ty, double ins
 }
 
 /* simulate_type_at at the type's calibration. */
-static int simulate_type(fleet_train *t, int w, fleet_car_type ty, double fm, const fleet_perturb *p,
-                         long n, double *sim_k, hb_error *err) {
+static int simulate_type(fleet_train *t, int w, fleet_car_type ty, double fm,
+                         const fleet_perturb *p, long n, double *sim_k, hb_error *err) {
   return simulate_type_at(t, w, ty, t->inst[ty], t->fscale[ty], fm, p, n, sim_k, err);
 }
 
@@ -891,7 +901,8 @@ static int check_sensor_params(const fleet_train *t, int sensor, const fleet_bea
                    "sensor %s: film factor %g, sensor time constant %g s: expected >= 0", s->id,
                    p->film_factor, p->sensor_tau_s);
   for (long i = 0; p && i < t->n; i++) {
-    int bad = p->friction_mult_t && !(p->friction_mult_t[i] >= 0 && isfinite(p->friction_mult_t[i]));
+    int bad =
+        p->friction_mult_t && !(p->friction_mult_t[i] >= 0 && isfinite(p->friction_mult_t[i]));
     for (int j = 0; j < RUN_ROM_NEXTRA; j++) bad |= p->extra_w[j] && !isfinite(p->extra_w[j][i]);
     bad |= p->seal_w && !isfinite(p->seal_w[i]);
     bad |= p->bearing_w && !isfinite(p->bearing_w[i]);
@@ -930,7 +941,8 @@ static int checked_type_at(fleet_train *t, int worker, fleet_car_type type, doub
       !(friction_mult >= 0) || !isfinite(friction_mult))
     return hb_fail(err, HB_ERR_VALUE,
                    "fleet_train_simulate_type: worker %d of %d, %ld samples of %ld, friction "
-                   "factor %g", worker, t->nworker, n_samples, t->n, friction_mult);
+                   "factor %g",
+                   worker, t->nworker, n_samples, t->n, friction_mult);
   if (simulate_type_at(t, worker, type, inst, fscale, friction_mult, p, n_samples, sim_k, err) < 0)
     return hb_error_prefix(err, "%s cars", type_name(type));
   return HB_OK;
@@ -951,17 +963,16 @@ int fleet_train_simulate_type_on(fleet_train *t, int worker, fleet_car_type type
 }
 
 int fleet_train_simulate_type_at(fleet_train *t, int worker, fleet_car_type type,
-                                 double installation_factor, double friction_scale,
-                                 long n_samples, double *sim_k, hb_error *err) {
-  return checked_type_at(t, worker, type, installation_factor, friction_scale, 1, NULL,
-                         n_samples, sim_k, err);
+                                 double installation_factor, double friction_scale, long n_samples,
+                                 double *sim_k, hb_error *err) {
+  return checked_type_at(t, worker, type, installation_factor, friction_scale, 1, NULL, n_samples,
+                         sim_k, err);
 }
 
 int fleet_train_simulate_type(fleet_train *t, fleet_car_type type, double friction_mult,
                               long n_samples, double *sim_k, hb_error *err) {
   return fleet_train_simulate_type_perturbed(t, type, friction_mult, NULL, n_samples, sim_k, err);
 }
-
 
 int fleet_train_set_type_calibration(fleet_train *t, fleet_car_type ty, double installation_factor,
                                      double friction_scale, hb_error *err) {

@@ -120,18 +120,18 @@ typedef struct run_steady_result {
   double change_k; /* last max change of the contact / cavity temperatures */
   dyn_cache_status cache;
   double t_dynamics_s, t_solve_s, t_total_s;
-  fem_stats fem;        /* last FE solve, energy balance at the solution */
-  run_heat_paths paths; /* at the solution */
-  int gearbox_on;               /* a motor car with [heat] gearbox = 1 */
-  int gear_side;                /* 1: this box is on the gear side (bearing 1) */
-  heat_gearbox_result gearbox;  /* its gearbox; coeffs' cut_flux_w is q_near or q_far */
+  fem_stats fem;               /* last FE solve, energy balance at the solution */
+  run_heat_paths paths;        /* at the solution */
+  int gearbox_on;              /* a motor car with [heat] gearbox = 1 */
+  int gear_side;               /* 1: this box is on the gear side (bearing 1) */
+  heat_gearbox_result gearbox; /* its gearbox; coeffs' cut_flux_w is q_near or q_far */
 } run_steady_result;
 
 typedef struct run_opts {
   run_progress_fn progress;
   void *user;
-  FILE *log;      /* iterations; NULL: quiet */
-  int warm_start; /* run_steady: start from temp_k as given (else the case's initial T) */
+  FILE *log;        /* iterations; NULL: quiet */
+  int warm_start;   /* run_steady: start from temp_k as given (else the case's initial T) */
   int fresh_factor; /* run_steady: factor anew at the first solve instead of letting the
                      * problem's last factor precondition it (the result then does not depend
                      * on what the problem solved before: a study's cases are reproducible) */
@@ -204,10 +204,12 @@ int run_freeze_problem(run_case *rc, const double *temp_k, int bond_gaps, fem_pr
  * coefficients come from run_model_coeffs at that time's speed and ambient and the model's
  * own outputs. Stored as <[heat] cache_dir>/rom_<key>.bin, key = FNV-1a of the case file, the
  * overrides, the vehicle and heat parameter files, the mesh and the options. */
-enum { RUN_ROM_EXTRA_EXTERIOR = 0, /* W spread uniformly on axlebox_exterior */
-       RUN_ROM_EXTRA_UPPER = 1,    /* W on its upper half (z > 0: sunshine) */
-       RUN_ROM_EXTRA_AXLE = 2,     /* W into the axle at the wheel side (axle_cut) */
-       RUN_ROM_NEXTRA = 3 };
+enum {
+  RUN_ROM_EXTRA_EXTERIOR = 0, /* W spread uniformly on axlebox_exterior */
+  RUN_ROM_EXTRA_UPPER = 1,    /* W on its upper half (z > 0: sunshine) */
+  RUN_ROM_EXTRA_AXLE = 2,     /* W into the axle at the wheel side (axle_cut) */
+  RUN_ROM_NEXTRA = 3
+};
 
 typedef struct run_rom_opts {
   double tol_k; /* error estimate target (K per typical input); default 0.01 */
@@ -248,13 +250,13 @@ typedef struct run_rom_series {
   const double *extra_w[RUN_ROM_NEXTRA];
   double friction_mult;
   const double *friction_mult_t; /* NULL, or n factors (linear between) times friction_mult */
-  const double *seal_w; /* NULL, or n W of extra seal friction: half per row's seal, split
-                           between lip and counterface as the model's seal heat */
-  const double *bearing_w; /* NULL, or n W of extra heat in the bearing distributed as its
-                              friction power (rows, faces, azimuth): dissipation at the rolling
-                              contacts, e.g. a wheel flat's impacts; none at standstill */
-  double rtol; /* CVODE; 0: 1e-6 */
-  int dim;     /* leading basis vectors (run_rom_dim_for_probes); 0: all */
+  const double *seal_w;          /* NULL, or n W of extra seal friction: half per row's seal, split
+                                    between lip and counterface as the model's seal heat */
+  const double *bearing_w;       /* NULL, or n W of extra heat in the bearing distributed as its
+                                    friction power (rows, faces, azimuth): dissipation at the rolling
+                                    contacts, e.g. a wheel flat's impacts; none at standstill */
+  double rtol;                   /* CVODE; 0: 1e-6 */
+  int dim;                       /* leading basis vectors (run_rom_dim_for_probes); 0: all */
   double *state; /* NULL, or n x (dim or all) doubles: the model's state at every sample */
   /* The resolution speed and ambient were recorded at (m/s, K; 0: exact values): a sample
    * off the chord of its neighbours by no more than this is rounding, not a kink. */
@@ -262,9 +264,9 @@ typedef struct run_rom_series {
 } run_rom_series;
 /* From the uniform field at the first ambient: probe_k (n x nprobe, may be NULL) and the
  * friction power (n, may be NULL) at every sample. The integration stops at every sample where
- * an input changes slope (fem_rom_sim_stop_at) by more than its recorded values' rounding. Uses rc's loads over speed (built at the
- * first call: dynamics runs or the cache) and its friction and film parameters as they are
- * (run_case_set_calibration). */
+ * an input changes slope (fem_rom_sim_stop_at) by more than its recorded values' rounding. Uses
+ * rc's loads over speed (built at the first call: dynamics runs or the cache) and its friction and
+ * film parameters as they are (run_case_set_calibration). */
 int run_rom_simulate(run_case *rc, const run_rom *rom, const run_rom_series *s, double *probe_k,
                      double *power_w, fem_rom_sim_stats *st, hb_error *err);
 

@@ -25,7 +25,7 @@ static int read_param_file(hb_cfg *c, const char *key, const char *def, char *pa
 
 /* The sections the heat module's parameter files hold (checked for unknown keys). */
 static int param_section(const char *s) {
-  static const char *const known[] = {"friction", "bearing_row", "films",    "wheelset",
+  static const char *const known[] = {"friction", "bearing_row", "films",     "wheelset",
                                       "contact",  "air",         "lubricant", "gearbox"};
   for (size_t i = 0; i < sizeof known / sizeof *known; i++)
     if (!strcmp(s, known[i])) return 1;
@@ -320,7 +320,8 @@ double run_case_wheel_radius_m(const run_case *rc) { return rc->dyn.model.vehicl
 double run_case_axle_mass_kg(const run_case *rc) {
   const dyn_vehicle_params *v = &rc->dyn.model.vehicle;
   return (v->car_mass_kg + 2 * v->bogie_mass_kg + 4 * v->wheelset_mass_kg +
-          8 * v->axle_box_mass_kg) / 4;
+          8 * v->axle_box_mass_kg) /
+         4;
 }
 hb_int run_num_dofs(const run_case *rc) { return fem_num_dofs(case_problem(rc->thermal)); }
 
