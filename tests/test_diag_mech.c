@@ -226,19 +226,30 @@ static void check_perturb(void) {
   CHECK_NEAR(diag_flat_length_mm(0.74), 30, 1e-12, "flat length of 0.74 W: 30 mm (study §1)");
   CHECK_NEAR(diag_flat_length_mm(0.445), 25, 1e-12, "0.445 W: 25 mm (linear between)");
   CHECK(isnan(diag_flat_length_mm(40)), "40 W per bearing: beyond any flat studied");
-  /* gear-side load: bearing 1 of a motor car, 1 + k |m_car (a + r(v))| / 1 kN; at 300 km/h
-   * cruising r = 0.2 N/kg, so with m_axle = 12 t: 1 + k 9.6 */
+  /* gear-side load: bearing 1 of a motor car, 1 + k |F| / 1 kN, F the car's four driven
+   * wheelsets' share of the train's Davis resistance and inertia. Without a drive in the
+   * case: the drive's defaults, CRH3's 0.66 + 0.00245 V + 0.000132 V^2 N/kN (V in km/h) on
+   * 447 t with 16 driven wheelsets: at 300 km/h 13.275 N/kN */
   fleet_sensor m1 = sensor("M02:1:1", FLEET_MOTOR), m2 = sensor("M02:1:2", FLEET_MOTOR);
   CHECK_OK(diag_effect_list_parse("gear_side_load:at=M02,friction_per_kn=0.002", &l, &err), &err);
   in.sensor = &m1;
   CHECK_OK(diag_effects_perturb(l.e, l.n, &in, &buf, &p, &err), &err);
   CHECK(p.friction_mult_t == fm, "gear side: bearing 1's friction series set");
-  CHECK_NEAR(fm[100], 1 + 0.002 * 4 * 12000 * 0.2 / 1e3, 1e-12, "gear side at 300 km/h cruising");
+  double f300_kn = 4.0 / 16 * 447e3 * 9.81 * 13.275e-3 / 1e3;
+  CHECK_NEAR(fm[100], 1 + 0.002 * f300_kn, 1e-6, "gear side at 300 km/h cruising");
   CHECK_NEAR(fm[1000], 1, 0, "gear side standing: no traction");
-  double a = (v[602] - v[600]) / 120,
-         f = 4 * 12000 * (a + 0.01 + 0.19 * pow(v[601] / (300 / 3.6), 2)) / 1e3;
+  double a = (v[602] - v[600]) / 120, vk = v[601] * 3.6;
+  double f = 4.0 / 16 * 447e3 * (9.81 * (0.66 + 0.00245 * vk + 0.000132 * vk * vk) / 1e3 + a) / 1e3;
   CHECK(f < 0, "braking: the effort is negative (%g kN)", f);
-  CHECK_NEAR(fm[601], 1 + 0.002 * fabs(f), 1e-9, "gear side braking: |effort|");
+  CHECK_NEAR(fm[601], 1 + 0.002 * fabs(f), 1e-6, "gear side braking: |effort|");
+  /* the case's own drive: half the train mass halves the effort */
+  dyn_model_params dp;
+  dyn_model_params_default(&dp);
+  dp.use_drive = 1, dp.drive.train_mass_kg = 447e3 / 2;
+  in.dyn = &dp;
+  CHECK_OK(diag_effects_perturb(l.e, l.n, &in, &buf, &p, &err), &err);
+  CHECK_NEAR(fm[100], 1 + 0.002 * f300_kn / 2, 1e-6, "gear side on the case's drive");
+  in.dyn = NULL;
   in.sensor = &m2;
   CHECK_OK(diag_effects_perturb(l.e, l.n, &in, &buf, &p, &err), &err);
   CHECK(!p.friction_mult_t, "gear side: not on bearing 2");

@@ -87,9 +87,10 @@ static void check_workers(fleet_train *t, long n) {
   hb_error err = {0};
   double inst, fs, *a = calloc((size_t)n, sizeof *a), *b = calloc((size_t)n, sizeof *b);
   fleet_train_get_type_calibration(t, FLEET_TRAILER, &inst, &fs);
-  CHECK_OK(fleet_train_simulate_type_at(t, 1, FLEET_TRAILER, 1.05 * inst, fs, n, a, &err), &err);
+  CHECK_OK(fleet_train_simulate_class_at(t, 1, FLEET_CLASS_TRAILER, 1.05 * inst, fs, n, a, &err),
+           &err);
   CHECK_OK(fleet_train_set_type_calibration(t, FLEET_TRAILER, 1.05 * inst, fs, &err), &err);
-  CHECK_OK(fleet_train_simulate_type(t, FLEET_TRAILER, 1, n, b, &err), &err);
+  CHECK_OK(fleet_train_simulate_class(t, FLEET_CLASS_TRAILER, 1, n, b, &err), &err);
   CHECK_OK(fleet_train_set_type_calibration(t, FLEET_TRAILER, inst, fs, &err), &err);
   long differ = 0;
   for (long i = 0; i < n; i++) differ += memcmp(&a[i], &b[i], sizeof a[i]) != 0;
@@ -166,8 +167,8 @@ static void check_bearing_terms(const fleet_rec *rec, result *r) {
   for (int s = 0; s < fleet_rec_num_sensors(rec); s++) {
     const fleet_calib_sensor *R = fleet_calib_sensor_result(r->cal, s);
     const double *y = fleet_calib_sim_k(r->cal, s);
-    CHECK_OK(fleet_train_simulate_type(r->t, fleet_rec_sensor(rec, s)->type, R->friction_mult, n, x,
-                                       &err),
+    CHECK_OK(fleet_train_simulate_class(r->t, fleet_train_sensor_class(r->t, s), R->friction_mult,
+                                        n, x, &err),
              &err);
     for (long i = 0; i < n; i++)
       if (isfinite(x[i]) && isfinite(y[i])) worst = fmax(worst, fabs(x[i] + R->offset_k - y[i]));

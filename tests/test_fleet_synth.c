@@ -249,7 +249,7 @@ static void check_sensor_model(fleet_train *t, long n, double *a, double *b) {
         fleet_train_dim(t), fem_rom_dim(run_rom_model(fleet_train_rom(t))), gap0);
   run_case *rc = fleet_train_case(t, FLEET_TRAILER);
   CHECK_OK(fleet_train_set_type_calibration(t, FLEET_TRAILER, 1.3, 0.8, &err), &err);
-  CHECK_OK(fleet_train_simulate_type(t, FLEET_TRAILER, 1.0, n, a, &err), &err);
+  CHECK_OK(fleet_train_simulate_class(t, FLEET_CLASS_TRAILER, 1.0, n, a, &err), &err);
   const run_rom *rom = fleet_train_rom(t);
   int np = run_rom_num_probes(rom), i3 = -1, i13 = -1;
   const mesh_probe *pr = case_probes(run_case_thermal(rc));
@@ -330,6 +330,22 @@ static void check_train(fleet_rec *r, const double *fm, const double *off,
       "friction)\n",
       dmt > 1 ? "ok  " : "FAIL", dmt);
   CHECK(dmt > 1, "motor - trailer %+.2f K", dmt);
+  /* the motor car's two bearings (model classes): bearing 1 on the gear-side box runs hotter
+   * at cruising by the drive's loads (results/validation/motor_car.md: +0.65 / +0.75 K
+   * steady at 200 / 300 km/h on the medium mesh) */
+  CHECK(fleet_train_has_class(t, FLEET_CLASS_MOTOR_FAR) &&
+            fleet_train_sensor_class(t, jm) != FLEET_CLASS_TRAILER,
+        "a motor car with a drive: a class per bearing");
+  CHECK_OK(fleet_train_simulate_class(t, FLEET_CLASS_MOTOR, 1, n, a, &err), &err);
+  CHECK_OK(fleet_train_simulate_class(t, FLEET_CLASS_MOTOR_FAR, 1, n, b, &err), &err);
+  double d12 = 0;
+  kc = 0;
+  for (long i = 0; i < n; i++)
+    if (cruise[i] && !isnan(a[i])) d12 += a[i] - b[i], kc++;
+  d12 /= kc > 0 ? kc : 1;
+  printf("%s motor bearing 1 - bearing 2, cruising: %+.3f K (want +0.3 .. +1.5 K)\n",
+         d12 > 0.3 && d12 < 1.5 ? "ok  " : "FAIL", d12);
+  CHECK(d12 > 0.3 && d12 < 1.5, "bearing 1 - 2 %+.3f K", d12);
   check_sensor_model(t, n, a, b);
   check_perturb(t, jt, n, a, b);
   long calls;

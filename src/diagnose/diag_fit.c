@@ -73,6 +73,7 @@
 
 #define DAY_S 86400.0
 #define NTY 2
+#define NCL FLEET_NCLASS /* model classes: the responses' and base series' index */
 #define MAXP (DIAG_MECH_MAX_PARAMS + 2 + 2 * DIAG_MISMATCH_MAX_SENSORS)
 #define KEYN (DIAG_MECH_MAX_PARAMS + 2) /* a response's shape: values, onset, the type's film */
 #define TYPE_FILM_LO 0.8  /* the bounds of a car type's installation factor refitted */
@@ -131,7 +132,7 @@ struct diag_diagnosis {
   hb_int ntried, cap;
   diag_candidate eff[DIAG_MAX_EFFECTS];
   int neff;
-  double *base[NTY], *sens[NTY]; /* type sensor at the calibration; d / d friction_mult */
+  double *base[NCL], *sens[NCL]; /* class sensor at the calibration; d / d friction_mult */
   fleet_perturb_buf buf[FLEET_MAX_WORKERS]; /* a perturbation's series, per worker */
   int nworker;                              /* threads ranking and fitting candidates */
   double held_block_s;                      /* o->held_block_s, for the report's wording */
@@ -159,13 +160,16 @@ static mech_kind kind_of(const diag_mech *m) {
   return KIND_LIN; /* the first parameter an amplitude the response is proportional to */
 }
 
-static int first_of_type(const diag_diagnosis *d, const diag_effect *e, fleet_car_type ty) {
+static int first_of_class(const diag_diagnosis *d, const diag_effect *e, int cls) {
   for (int s = 0; s < d->ns; s++) {
     const fleet_sensor *se = fleet_rec_sensor(d->rec, s);
-    if (se->type == ty && diag_effect_applies(e, se)) return s;
+    if (fleet_train_sensor_class(d->t, s) == cls && diag_effect_applies(e, se)) return s;
   }
   return -1;
 }
+
+/* The model class of sensor s: the index of its base, sensitivity and response series. */
+static int cls_of(const diag_diagnosis *d, int s) { return fleet_train_sensor_class(d->t, s); }
 
 static rkey key_for(const diag_effect *e, int ty, long n) {
   rkey k = {.m = e->mech, .onset_s = e->onset_s, .ty = ty, .n = n};
@@ -241,12 +245,12 @@ static int cache_put(diag_diagnosis *d, int w, const rkey *k, const double *r, d
   return rc;
 }
 
-/* resp[ty] over samples 0..n-1: the type's sensor with effect e minus without, for the types
- * with a sensor in e (the others untouched), simulated on worker w. */
-static int response(diag_diagnosis *d, int w, const diag_effect *e, long n, double *const resp[NTY],
+/* resp[c] over samples 0..n-1: class c's sensor with effect e minus without, for the model
+ * classes with a sensor in e (the others untouched), simulated on worker w. */
+static int response(diag_diagnosis *d, int w, const diag_effect *e, long n, double *const resp[NCL],
                     hb_error *err) {
-  for (int ty = 0; ty < NTY; ty++) {
-    int s = first_of_type(d, e, (fleet_car_type)ty);
+  for (int ty = 0; ty < NCL; ty++) {
+    int s = first_of_class(d, e, ty);
     if (s < 0 || !resp[ty]) continue;
     rkey k = key_for(e, ty, n);
     if (cache_get(d, w, &k, resp[ty])) continue;
@@ -258,10 +262,12 @@ static int response(diag_diagnosis *d, int w, const diag_effect *e, long n, doub
                            .t_s = fleet_rec_time_s(d->rec),
                            .speed_m_s = fleet_train_speed_m_s(d->t),
                            .axle_mass_kg = run_case_axle_mass_kg(rc),
-                           .wheel_radius_m = run_case_wheel_radius_m(rc)};
+                           .wheel_radius_m = run_case_wheel_radius_m(rc),
+                           .dyn = run_case_dyn_params(rc)};
     fleet_perturb p;
     int st = diag_effects_perturb(e, 1, &in, &d->buf[w], &p, err);
-    if (st == HB_OK) st = fleet_train_simulate_type_on(d->t, w, se->type, 1, &p, n, resp[ty], err);
+    if (st == HB_OK)
+      st = fleet_train_simulate_class_on(d->t, w, (fleet_class)ty, 1, &p, n, resp[ty], err);
     if (st < 0) {
       cache_abandon(d, w);
       return st;
@@ -277,8 +283,8 @@ static int response(diag_diagnosis *d, int w, const diag_effect *e, long n, doub
 /* Responses at two shapes (the point and a finite-difference neighbour): no re-simulation
  * when the fit returns to a shape it has. */
 typedef struct slot {
-  double *R[NTY];  /* the target's sensors */
-  double *Rc[NTY]; /* joint: the type's other sensors */
+  double *R[NCL];  /* the target's sensors, per model class */
+  double *Rc[NCL]; /* joint: the type's other sensors */
   double key[KEYN];
   int valid;
   long used;
@@ -342,14 +348,14 @@ static void key_of(const fitc *c, const diag_effect *e, double g, double *key) {
 
 /* The responses over samples 0..n-1 of the effect e into R; joint: at the target's film
  * factor e times the type's g into R, at the type's g alone (its other sensors) into Rc. */
-static int shape_responses(fitc *c, const diag_effect *e, double g, long n, double *const R[NTY],
-                           double *const Rc[NTY]) {
+static int shape_responses(fitc *c, const diag_effect *e, double g, long n, double *const R[NCL],
+                           double *const Rc[NCL]) {
   if (!c->joint) return response(c->d, c->wk, e, n, R, c->err);
   diag_effect er = *e;
   er.value[0] = e->value[0] * g;
   HB_CALL(response(c->d, c->wk, &er, n, R, c->err));
   if (g == 1) { /* the calibration's: no change */
-    for (int ty = 0; ty < NTY; ty++)
+    for (int ty = 0; ty < NCL; ty++)
       if (Rc[ty]) memset(Rc[ty], 0, (size_t)n * sizeof(double));
     return HB_OK;
   }
@@ -388,7 +394,7 @@ static double base_param(const fitc *c, const double *x, int q, int which) {
 static void predict(const fitc *c, const diag_effect *e, const slot *R, const double *x, int q,
                     double *pred) {
   const diag_diagnosis *d = c->d;
-  int s = c->A[q], ty = fleet_rec_sensor(d->rec, s)->type;
+  int s = c->A[q], ty = cls_of(d, s);
   double doff = base_param(c, x, q, 0), dfr = base_param(c, x, q, 1);
   const double *sim = d->sim[s], *sens = d->sens[ty];
   if (c->kind == KIND_LAG) {
@@ -453,7 +459,7 @@ static int fit_df(const gsl_vector *xv, void *user, gsl_matrix *J) {
   /* base parameters: offset (1) and friction factor (the type's sensitivity); a LIN
    * amplitude: its response per unit */
   for (long r = 0; r < c->nrow; r++) {
-    int q = c->row_q[r], ty = fleet_rec_sensor(c->d->rec, c->A[q])->type;
+    int q = c->row_q[r], ty = cls_of(c->d, c->A[q]);
     long i = c->row_i[r];
     size_t jb = (size_t)(c->nx + 2 * q);
     gsl_matrix_set(J, (size_t)r, jb, -c->w[q]);
@@ -487,7 +493,7 @@ static int fit_df(const gsl_vector *xv, void *user, gsl_matrix *J) {
 
 static void fitc_free(fitc *c) {
   for (int k = 0; k < 2; k++)
-    for (int ty = 0; ty < NTY; ty++) free(c->sl[k].R[ty]), free(c->sl[k].Rc[ty]);
+    for (int ty = 0; ty < NCL; ty++) free(c->sl[k].R[ty]), free(c->sl[k].Rc[ty]);
   free(c->pred), free(c->row_q), free(c->row_i);
   memset(c, 0, sizeof *c);
 }
@@ -514,10 +520,10 @@ static int fitc_init(fitc *c, diag_diagnosis *d, int w, const diag_effect *e, hb
   c->np = c->nx + 2 * c->nA;
   c->g0 = 1;
   c->amp_ref = e->value[0] > 0 ? e->value[0] : e->mech->param[0].def;
-  int need[NTY] = {0, 0};
-  for (int q = 0; q < c->nA; q++) need[fleet_rec_sensor(d->rec, c->A[q])->type] = 1;
+  int need[NCL] = {0};
+  for (int q = 0; q < c->nA; q++) need[cls_of(d, c->A[q])] = 1;
   for (int k = 0; k < 2; k++)
-    for (int ty = 0; ty < NTY; ty++)
+    for (int ty = 0; ty < NCL; ty++)
       if (need[ty] && c->kind != KIND_LAG &&
           (!(c->sl[k].R[ty] = hb_calloc((size_t)c->nt, sizeof(double), err)) ||
            (c->joint && !(c->sl[k].Rc[ty] = hb_calloc((size_t)c->nt, sizeof(double), err)))))
@@ -696,7 +702,7 @@ static int screen(fitc *c, double *score, int *responds, hb_error *err) {
     if (c->kind == KIND_LIN) { /* the reference amplitude moves: the responses scale with it */
       double f = c->e.value[0] / c->amp_ref;
       for (int k = 0; k < 2; k++)
-        for (int ty = 0; ty < NTY && c->sl[k].valid; ty++)
+        for (int ty = 0; ty < NCL && c->sl[k].valid; ty++)
           for (long i = 0; c->sl[k].R[ty] && i < c->nt; i++) c->sl[k].R[ty][i] *= f;
       c->amp_ref = c->e.value[0];
     }
@@ -757,7 +763,7 @@ static int run_nls(fitc *c, double *x, gsl_matrix *cov, int *iters) {
 static void base_refit(const fitc *c, double *res, double *off_k, double *fr_d) {
   const diag_diagnosis *d = c->d;
   for (int q = 0; q < c->nA; q++) {
-    int s = c->A[q], ty = fleet_rec_sensor(d->rec, s)->type;
+    int s = c->A[q], ty = cls_of(d, s);
     const double *y = fleet_rec_temp_k(d->rec, s), *sim = d->sim[s], *g = d->sens[ty];
     double a11 = 1 / (OFFSET_PRIOR_SD_K * OFFSET_PRIOR_SD_K), a12 = 0,
            a22 = 1 / (FRICTION_PRIOR_SD * FRICTION_PRIOR_SD), b1 = 0, b2 = 0;
@@ -793,17 +799,17 @@ static int predict_full(fitc *c, const double *x, double *full, hb_error *err) {
   diag_diagnosis *d = c->d;
   diag_effect e;
   x_to_effect(c, x, &e);
-  double *R[NTY] = {NULL, NULL}, *Rc[NTY] = {NULL, NULL};
+  double *R[NCL] = {NULL}, *Rc[NCL] = {NULL};
   int rc = HB_OK;
   if (c->kind != KIND_LAG) {
-    for (int ty = 0; ty < NTY && rc == HB_OK; ty++)
+    for (int ty = 0; ty < NCL && rc == HB_OK; ty++)
       if ((c->sl[0].R[ty] && !(R[ty] = hb_calloc((size_t)d->n, sizeof(double), err))) ||
           (c->sl[0].Rc[ty] && !(Rc[ty] = hb_calloc((size_t)d->n, sizeof(double), err))))
         rc = HB_ERR_MEM;
     if (rc == HB_OK) rc = shape_responses(c, &e, type_film(c, x), d->n, R, Rc);
   }
   for (int q = 0; rc == HB_OK && q < c->nA; q++) {
-    int s = c->A[q], ty = fleet_rec_sensor(d->rec, s)->type;
+    int s = c->A[q], ty = cls_of(d, s);
     double *p = full + (size_t)q * (size_t)d->n, doff = base_param(c, x, q, 0),
            dfr = base_param(c, x, q, 1);
     for (long i = 0; i < d->n; i++) p[i] = d->sim[s][i] + dfr * d->sens[ty][i];
@@ -811,7 +817,7 @@ static int predict_full(fitc *c, const double *x, double *full, hb_error *err) {
     const double *r = (q < c->nT ? R : Rc)[ty];
     for (long i = 0; i < d->n; i++) p[i] += doff + (r ? r[i] : 0);
   }
-  free(R[0]), free(R[1]), free(Rc[0]), free(Rc[1]);
+  for (int ty = 0; ty < NCL; ty++) free(R[ty]), free(Rc[ty]);
   return rc;
 }
 
@@ -956,7 +962,7 @@ static int evaluate(fitc *c, const double *x, const gsl_matrix *cov, double *ful
     out->lb_before += ljung_box_q(c->nt, r0);
     out->lb_after += ljung_box_q(c->nt, r1);
     /* the mechanism's own part of the prediction: without the refitted base parameters */
-    int ty = fleet_rec_sensor(d->rec, s)->type;
+    int ty = cls_of(d, s);
     double doff = base_param(c, x, q, 0), dfr = base_param(c, x, q, 1);
     for (long i = 0; i < d->n; i++) eff[i] = p[i] - d->sim[s][i] - doff - dfr * d->sens[ty][i];
     /* held out, the model without the effect is the same refit as in ΔBIC: the candidate's
@@ -1499,7 +1505,7 @@ static int run_compare(diag_diagnosis *d, diag_compare **out, hb_error *err) {
 typedef struct base_job {
   diag_diagnosis *d;
   int w;
-  fleet_car_type ty;
+  fleet_class ty;
   double fm, *out;
   int rc;
   hb_error err;
@@ -1507,7 +1513,8 @@ typedef struct base_job {
 
 static void *base_thread(void *arg) {
   base_job *j = arg;
-  j->rc = fleet_train_simulate_type_on(j->d->t, j->w, j->ty, j->fm, NULL, j->d->n, j->out, &j->err);
+  j->rc =
+      fleet_train_simulate_class_on(j->d->t, j->w, j->ty, j->fm, NULL, j->d->n, j->out, &j->err);
   return NULL;
 }
 
@@ -1515,14 +1522,14 @@ static void *base_thread(void *arg) {
  * a type side by side when there are two workers (each on its own run_case). */
 static int type_bases(diag_diagnosis *d, hb_error *err) {
   double t0 = hb_time_s();
-  for (int ty = 0; ty < NTY; ty++) {
-    if (!fleet_train_has_type(d->t, (fleet_car_type)ty)) continue;
+  for (int ty = 0; ty < NCL; ty++) {
+    if (!fleet_train_has_class(d->t, (fleet_class)ty)) continue;
     d->base[ty] = hb_calloc((size_t)d->n, sizeof(double), err);
     d->sens[ty] = hb_calloc((size_t)d->n, sizeof(double), err);
     if (!d->base[ty] || !d->sens[ty]) return HB_ERR_MEM;
     base_job jb[2] = {
-        {.d = d, .w = 0, .ty = (fleet_car_type)ty, .fm = 1, .out = d->base[ty]},
-        {.d = d, .w = d->nworker > 1, .ty = (fleet_car_type)ty, .fm = 1.01, .out = d->sens[ty]}};
+        {.d = d, .w = 0, .ty = (fleet_class)ty, .fm = 1, .out = d->base[ty]},
+        {.d = d, .w = d->nworker > 1, .ty = (fleet_class)ty, .fm = 1.01, .out = d->sens[ty]}};
     if (d->nworker > 1)
       hb_run_pair(base_thread, &jb[0], &jb[1]);
     else
@@ -1700,7 +1707,7 @@ void diag_diagnosis_destroy(diag_diagnosis **dp) {
   free(d->sim0), free(d->sim), free(d->changed);
   if (d->cmp != d->cmp0) diag_compare_destroy(&d->cmp);
   diag_compare_destroy(&d->cmp0);
-  for (int ty = 0; ty < NTY; ty++) free(d->base[ty]), free(d->sens[ty]);
+  for (int ty = 0; ty < NCL; ty++) free(d->base[ty]), free(d->sens[ty]);
   for (int w = 0; w < FLEET_MAX_WORKERS; w++) fleet_perturb_buf_free(&d->buf[w]);
   if (d->locked) pthread_mutex_destroy(&d->lock), pthread_cond_destroy(&d->done);
   for (int k = 0; k < RCACHE; k++) free(d->rc[k].r);

@@ -23,13 +23,15 @@
  *    results/validation/studies.md §2 (0, 0.69, 0.80, 0.78 W at 50, 150, 300, 350 km/h),
  *    normalised at 300 km/h. diag_flat_length_mm gives the flat length the chain implies;
  *  - gear_side_load: bearing 1 of a motor car, its friction factor 1 + k |F(t)| / 1 kN with
- *    F = m_car (dv/dt + r(v)) the car's traction effort (its own mass accelerated and its
- *    share of the running resistance; braking, regenerative on a motor car, loads the gears
- *    too). r(v) = r_0 + r_2 (v / 300 km/h)^2 the specific running resistance, a Davis curve
- *    without its linear term: r_0 = 0.01 N/kg (rolling, 1 per mille of g), r_0 + r_2 =
- *    0.2 N/kg at 300 km/h (our estimate: a 450 t train needs about 9 MW at 300 km/h, F = P / v
- *    = 108 kN). The motor car of issue 13 replaces this with the gear reactions through the
- *    dynamics; until then the friction's response to the load is in k. */
+ *    F the car's traction effort as the motor car's drive (dynamics.h, loads/vehicles/
+ *    motor.ini) computes it: its four driven wheelsets' share of the train's Davis
+ *    resistance plus the train's inertia, F = 4 M (g (a + b v + c v^2 + gradient) + dv/dt) /
+ *    n_driven (braking, regenerative on a motor car, loads the gears too; the Davis part only
+ *    while moving). The base model already carries the drive's gear reactions at the steady
+ *    traction of each speed (bearing 1 on the gear-side box, fleet.h's model classes); this
+ *    candidate is bearing 1's friction rising with the traction more than that model gives
+ *    (a stiffer drive train, a misaligned gear, the seed's "structural stiffness"), k its
+ *    size. A case without a drive takes the drive's defaults (the CRH3 curve). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -327,10 +329,18 @@ double diag_flat_length_mm(double q_w) {
 }
 double diag_flat_max_heat_w(void) { return 3.93; }
 
-/* The specific running resistance r(v), N/kg (see the head of this file). */
-static double resistance_n_kg(double v_m_s) {
-  double x = v_m_s / V300;
-  return v_m_s > 0 ? 0.01 + 0.19 * x * x : 0;
+/* The traction effort of a motor car's four driven wheelsets at speed v and acceleration
+ * a, N (see the head of this file): the drive's Davis curve while moving. */
+static double car_traction_n(const fleet_perturb_in *in, double v_m_s, double a_m_s2) {
+  dyn_drive_params d;
+  double g = 9.81;
+  if (in->dyn && in->dyn->use_drive)
+    d = in->dyn->drive, g = in->dyn->vehicle.gravity_m_s2;
+  else
+    dyn_drive_params_default(&d);
+  d.acceleration_m_s2 = a_m_s2;
+  if (!(v_m_s > 0)) d.davis_a = d.davis_b_s_m = d.davis_c_s2_m2 = d.gradient = 0;
+  return 4 * dyn_drive_resistance_n(&d, v_m_s, g) / d.driven_wheelsets;
 }
 
 /* Clear-sky sun on the box: 0 at night, sin(pi (h - 6) / 12) from 06:00 to 18:00. */
@@ -380,8 +390,7 @@ int diag_effects_perturb(const diag_effect *e, int ne, const fleet_perturb_in *i
         p->friction_mult_t = buf->friction_mult_t, friction = 1;
       }
       for (long i = 0; i < n; i++) {
-        double f_kn =
-            4 * in->axle_mass_kg * (accel(in, i) + resistance_n_kg(in->speed_m_s[i])) / 1e3;
+        double f_kn = car_traction_n(in, in->speed_m_s[i], accel(in, i)) / 1e3;
         buf->friction_mult_t[i] *= 1 + x->value[0] * fabs(f_kn);
       }
     } else if (!strcmp(id, "wheel_flat")) {

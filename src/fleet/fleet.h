@@ -153,14 +153,11 @@ const char *fleet_rec_meta_key(const fleet_rec *r, int i, const char **value);
  *                           (0: the whole basis)
  * Only [train] is read here, and its keys are checked (an unknown one is an error). */
 
-/* Until the motor car's own dynamics land, a motor car is the trailer model with a heavier
- * car body. Neither seed 000 nor REFERENCE.md gives a motor car's mass or axle load; seed 000
- * §5.2 (Fig. 8, 300 km/h, traction only) gives its boxes' RMS resultant bearing forces, 65.5
- * (gearbox side) and 61.7 kN: their mean, 63.6 kN, is taken as the static box load. The
- * trailer model's box carries m_car g / 8 + m_bogie g / 4 + m_box g (dyn_model.c), 51.5 kN
- * with Huo & Dai's 34 500 kg body; 63.6 kN needs m_car = 44 300 kg (axle load 148.7 kN,
- * 15.2 t, against the trailer's 124.7 kN). */
-#define FLEET_MOTOR_SETS_DEFAULT "vehicle.car_mass_kg=44300"
+/* A motor car is the case on loads/vehicles/motor.ini: the trailer model with a traction
+ * transmission on every wheelset (issue 13; seed 000 §2), so its bearing 1 (gear side) and
+ * bearing 2 carry their own loads (model classes below). The path resolves against the case
+ * file's directory, as [vehicle] file does. */
+#define FLEET_MOTOR_SETS_DEFAULT "vehicle.file=../loads/vehicles/motor.ini"
 #define FLEET_MAX_SENSOR_PROBES 16 /* names in [train] sensor */
 #define FLEET_MAX_TYPE_SETS 32     /* overrides in one of trailer_sets / motor_sets */
 #define FLEET_MAX_CAR_TYPES 128    /* entries in [train] cars */
@@ -213,8 +210,8 @@ int fleet_bridge(long n, const double *t_s, double *x, double max_bridge_s, int 
 
 /* ---- the train (fleet_train.c) -------------------------------------------------------------
  * Every sensor of a recording simulated through the case's reduced-order model (run.h,
- * run_rom_*): one run_case per car type present (the case with the user's overrides, then the
- * type's [train] *_sets), one ROM for both (built or loaded with run_rom_get for the trailer
+ * run_rom_*): one run_case per model class present (the case with the user's overrides, then
+ * the type's [train] *_sets, then the class's [heat] box; classes below), one ROM for all (built or loaded with run_rom_get for the trailer
  * type if present, else the motor type: the same thermal model; its cache key is then the
  * one `hotbox rom CASE` with the same overrides uses), and per type a calibration (the
  * installation factor of the outside films and the friction scale, run_case_set_calibration).
@@ -285,6 +282,7 @@ typedef struct fleet_perturb_in {
   const double *t_s, *speed_m_s; /* the samples, speed as simulated */
   double axle_mass_kg;           /* of the sensor's car type (run_case_axle_mass_kg) */
   double wheel_radius_m;         /* its wheels' rolling radius (the axle's speed v / r) */
+  const dyn_model_params *dyn;   /* its case's dynamics (run_case_dyn_params: the drive) */
 } fleet_perturb_in;
 typedef int (*fleet_perturb_fn)(void *user, const fleet_perturb_in *in, fleet_perturb_buf *buf,
                                 fleet_perturb *p, hb_error *err);
@@ -295,36 +293,57 @@ int fleet_train_simulate_perturbed(fleet_train *t, int sensor, const fleet_beari
  * linear between samples (exact); y = x at the first sample and after a NaN, NaN kept. */
 void fleet_sensor_lag(long n, const double *t_s, double tau_s, double *x);
 
-/* The [train] sensor of a car type as simulated (no offset) with the bearing friction factor
- * friction_mult over the recording's first n_samples samples (2..fleet_rec_num_samples):
- * every sensor of one type shares the loads and the model, so this is any of them. The two
- * car types may be simulated on two threads at once (each has its own case and buffers; the
- * models are only read), one type on one thread at a time, with BLAS on one thread
- * (fem_blas_threads). */
-int fleet_train_simulate_type(fleet_train *t, fleet_car_type type, double friction_mult,
-                              long n_samples, double *sim_k, hb_error *err);
+/* Model classes: the sensors one simulation serves. A car type's sensors share its case's
+ * loads (the case's wheelset, whichever wheelset the sensor is on), except that a motor car
+ * whose case has a traction drive ([drive] enabled, loads/vehicles/motor.ini) has one class
+ * per bearing: bearing 1 (the gearbox side, seed 000 Fig. 3) on the gear-side box of the
+ * case's wheelset, bearing 2 on the other box (run_case_gear_side; the classes' cases differ
+ * in [heat] box only, so one ROM serves them). A trailer's two bearings run alike (one class,
+ * the case's box). A class's calibration is its car type's. The MOTOR and TRAILER classes
+ * have the values of FLEET_MOTOR and FLEET_TRAILER. */
+typedef enum {
+  FLEET_CLASS_MOTOR = 0,     /* a motor car; with a drive, its bearing 1 */
+  FLEET_CLASS_TRAILER = 1,   /* a trailer car */
+  FLEET_CLASS_MOTOR_FAR = 2, /* bearing 2 of a motor car with a drive */
+  FLEET_NCLASS = 3
+} fleet_class;
+fleet_car_type fleet_class_type(fleet_class c);
+/* "trailer", "motor" (no drive), "motor bearing 1", "motor bearing 2". */
+const char *fleet_train_class_name(const fleet_train *t, fleet_class c);
+int fleet_train_has_class(const fleet_train *t, fleet_class c);
+fleet_class fleet_sensor_class(const fleet_train *t, const fleet_sensor *s);
+int fleet_train_sensor_class(const fleet_train *t, int sensor); /* of the recording's sensor */
+
+/* The [train] sensor of a model class as simulated (no offset) with the bearing friction
+ * factor friction_mult over the recording's first n_samples samples
+ * (2..fleet_rec_num_samples): every sensor of one class shares the loads and the model, so
+ * this is any of them. Two classes may be simulated on two threads at once (each has its own
+ * case and buffers; the models are only read), one class on one thread at a time, with BLAS
+ * on one thread (fem_blas_threads). */
+int fleet_train_simulate_class(fleet_train *t, fleet_class c, double friction_mult, long n_samples,
+                               double *sim_k, hb_error *err);
 /* The same with the changes p (NULL: none), p's series of fleet_rec_num_samples values. */
-int fleet_train_simulate_type_perturbed(fleet_train *t, fleet_car_type type, double friction_mult,
-                                        const fleet_perturb *p, long n_samples, double *sim_k,
-                                        hb_error *err);
-/* Simulation workers: worker 0 is the train's own run_case and buffer per type; after
- * fleet_train_add_worker (which loads a second run_case per type, as fleet_train_create did)
- * worker 1 has its own, and the same car type may be simulated on two threads at once, one
- * per worker. Each (worker, type) on one thread at a time; a calibration set with
+int fleet_train_simulate_class_perturbed(fleet_train *t, fleet_class c, double friction_mult,
+                                         const fleet_perturb *p, long n_samples, double *sim_k,
+                                         hb_error *err);
+/* Simulation workers: worker 0 is the train's own run_case and buffer per class; after
+ * fleet_train_add_worker (which loads a second run_case per class, as fleet_train_create did)
+ * worker 1 has its own, and the same class may be simulated on two threads at once, one
+ * per worker. Each (worker, class) on one thread at a time; a calibration set with
  * fleet_train_set_type_calibration applies to both (not while they run). */
 #define FLEET_MAX_WORKERS 2
 int fleet_train_add_worker(fleet_train *t, hb_error *err);
 int fleet_train_num_workers(const fleet_train *t);
-/* fleet_train_simulate_type on worker `worker` at the calibration (installation_factor,
+/* fleet_train_simulate_class on worker `worker` at the calibration (installation_factor,
  * friction_scale; bounds as run_case_set_calibration's) instead of the type's, which stays as
- * it is: two calibrations of one type on two threads. */
-int fleet_train_simulate_type_at(fleet_train *t, int worker, fleet_car_type type,
-                                 double installation_factor, double friction_scale, long n_samples,
-                                 double *sim_k, hb_error *err);
-/* fleet_train_simulate_type_perturbed on worker 0..fleet_train_num_workers - 1. */
-int fleet_train_simulate_type_on(fleet_train *t, int worker, fleet_car_type type,
-                                 double friction_mult, const fleet_perturb *p, long n_samples,
-                                 double *sim_k, hb_error *err);
+ * it is: two calibrations of one class on two threads. */
+int fleet_train_simulate_class_at(fleet_train *t, int worker, fleet_class c,
+                                  double installation_factor, double friction_scale, long n_samples,
+                                  double *sim_k, hb_error *err);
+/* fleet_train_simulate_class_perturbed on worker 0..fleet_train_num_workers - 1. */
+int fleet_train_simulate_class_on(fleet_train *t, int worker, fleet_class c, double friction_mult,
+                                  const fleet_perturb *p, long n_samples, double *sim_k,
+                                  hb_error *err);
 
 /* A car type's calibration (bounds as run_case_set_calibration's; HB_ERR_VALUE for a type the
  * recording does not have). The initial one is the type's case's own ([films]
@@ -349,15 +368,15 @@ void fleet_train_sensor_model(const fleet_train *t, int *reduced, double *build_
  * at the types' present calibration (after a fit: at the fitted values), K; 0 when the ROM
  * itself is used. */
 int fleet_train_check_sensor_model(fleet_train *t, double *gap_k, hb_error *err);
-/* The run_case of a car type (NULL if absent): for reading its parameters; its calibration is
- * set from the train's at every simulation. */
+/* The run_case of a car type (NULL if absent; a motor car's: its bearing 1's): for reading
+ * its parameters; its calibration is set from the train's at every simulation. */
 run_case *fleet_train_case(fleet_train *t, fleet_car_type type);
 /* Speed (m/s) and ambient (K) as simulated (bridged), n samples each; usable[i] 0 inside a
  * gap too long to bridge. */
 const double *fleet_train_speed_m_s(const fleet_train *t);
 const double *fleet_train_ambient_k(const fleet_train *t);
 const unsigned char *fleet_train_usable(const fleet_train *t);
-/* Simulations so far (fleet_train_simulate, _simulate_type), their total wall time (summed
+/* Simulations so far (fleet_train_simulate, _simulate_class), their total wall time (summed
  * over threads) and the days they simulated; each may be NULL. */
 void fleet_train_sim_stats(const fleet_train *t, long *calls, double *seconds, double *days);
 

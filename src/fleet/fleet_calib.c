@@ -4,9 +4,10 @@
  *
  *   T_s(t) = F_c(t; eta_c, f_c) + d_s S_c(t) + d_s^2 / 2 S2_c(t) + o_s,
  *
- * F_c the type's simulated sensor (fleet_train_simulate_type) with the outside films'
- * installation factor eta_c and the friction scale f_c, d_s = ln of bearing s's own friction
- * factor, S_c and S2_c = dF_c / d ln f and d2F_c / d(ln f)^2 at the pass's reference point
+ * F_c the type's simulated sensor (fleet_train_simulate_class: per model class, so that on a
+ * motor car with a drive bearing 1 and bearing 2 each have their own F_c, S_c, S2_c) with the
+ * outside films' installation factor eta_c and the friction scale f_c, d_s = ln of bearing s's own
+ * friction factor, S_c and S2_c = dF_c / d ln f and d2F_c / d(ln f)^2 at the pass's reference point
  * (three-point differences, steps 0.02 in ln f), o_s the sensor's mounting offset. The
  * second-order term is needed: the friction rises with temperature where the films thin
  * (SKF's boundary share phi_bl grows as the viscosity falls), so the response is convex. On
@@ -76,23 +77,26 @@ fleet_calib_opts fleet_calib_opts_default(void) {
 
 typedef struct sim_entry {
   double leta, lf; /* ln eta, ln f */
-  double *F;       /* n_train */
+  double *F;       /* n_train per class, class k at k n_train */
   int used;
 } sim_entry;
 
 typedef struct fit_ctx {
   fleet_train *t;
   fleet_car_type ty;
-  long n;             /* training samples */
-  int ns;             /* sensors of the type */
-  const int *sidx;    /* their indices in the recording */
+  long n;          /* training samples */
+  int ns;          /* sensors of the type */
+  const int *sidx; /* their indices in the recording */
+  int ncls;        /* the type's model classes (fleet_class) */
+  fleet_class cls[FLEET_NCLASS];
+  int *scls;          /* each sensor's class, 0..ncls-1 */
   const double **rec; /* recorded K, per sensor */
   long nrow;          /* data rows: valid (sensor, sample) pairs */
   int *row_s;         /* sensor (0..ns-1) of each row */
   long *row_t;        /* sample of each row */
   double w;           /* data weight, 1/K */
   double sd_f, sd_o;  /* priors */
-  double *S, *S2;     /* dF/d ln f, d2F/d(ln f)^2 at the pass's reference, n */
+  double *S, *S2;     /* dF/d ln f, d2F/d(ln f)^2 at the pass's reference, n per class */
   sim_entry cache[NCACHE];
   int clock;
   long sims;
@@ -136,9 +140,16 @@ static sim_entry *claim(fit_ctx *c, const sim_entry *keep) {
   sim_entry *e = NULL;
   for (int k = 0; k < NCACHE; k++)
     if (&c->cache[k] != keep && (!e || c->cache[k].used < e->used)) e = &c->cache[k];
-  if (!e->F && !(e->F = hb_calloc((size_t)c->n, sizeof(double), c->err))) return NULL;
+  if (!e->F && !(e->F = hb_calloc((size_t)(c->n * c->ncls), sizeof(double), c->err))) return NULL;
   e->used = 0, e->leta = e->lf = NAN;
   return e;
+}
+
+/* F of every class of the type at a calibration, on worker w. */
+static int simulate_classes(fit_ctx *c, int w, double eta, double f, double *F, hb_error *err) {
+  for (int k = 0; k < c->ncls; k++)
+    HB_CALL(fleet_train_simulate_class_at(c->t, w, c->cls[k], eta, f, c->n, F + k * c->n, err));
+  return HB_OK;
 }
 
 /* F at (ln eta, ln f), from the cache or simulated. */
@@ -151,7 +162,7 @@ static const double *sim_at(fit_ctx *c, double leta, double lf) {
   double eta, f;
   bounded(leta, lf, &eta, &f);
   if (!(e = claim(c, NULL)) || fleet_train_set_type_calibration(c->t, c->ty, eta, f, c->err) < 0 ||
-      fleet_train_simulate_type(c->t, c->ty, 1.0, c->n, e->F, c->err) < 0)
+      simulate_classes(c, 0, eta, f, e->F, c->err) < 0)
     return NULL;
   e->leta = log(eta), e->lf = log(f), e->used = ++c->clock;
   c->sims++;
@@ -169,8 +180,7 @@ typedef struct pair_job {
 
 static void *pair_thread(void *arg) {
   pair_job *j = arg;
-  j->rc = fleet_train_simulate_type_at(j->c->t, j->w, j->c->ty, j->eta, j->f, j->c->n, j->e->F,
-                                       &j->err);
+  j->rc = simulate_classes(j->c, j->w, j->eta, j->f, j->e->F, &j->err);
   return NULL;
 }
 
@@ -213,8 +223,9 @@ static int fit_f(const gsl_vector *x, void *user, gsl_vector *fv) {
   for (long r = 0; r < c->nrow; r++) {
     int s = c->row_s[r];
     long i = c->row_t[r];
+    long j = c->scls[s] * c->n + i;
     double d = gsl_vector_get(x, 2 + s);
-    double m = F[i] + bearing_term(d, c->S[i], c->S2[i]) + gsl_vector_get(x, 2 + c->ns + s);
+    double m = F[j] + bearing_term(d, c->S[j], c->S2[j]) + gsl_vector_get(x, 2 + c->ns + s);
     double v = c->w * (m - c->rec[s][i]);
     gsl_vector_set(fv, (size_t)r, isfinite(v) ? v : 0);
   }
@@ -245,7 +256,7 @@ static int fit_df(const gsl_vector *x, void *user, gsl_matrix *J) {
   gsl_matrix_set_zero(J);
   for (long r = 0; r < c->nrow; r++) {
     int s = c->row_s[r];
-    long i = c->row_t[r];
+    long i = c->scls[s] * c->n + c->row_t[r];
     gsl_matrix_set(J, (size_t)r, 0, c->w * (Fe[i] - F[i]) / he);
     gsl_matrix_set(J, (size_t)r, 1, c->w * (Ff[i] - F[i]) / hf);
     gsl_matrix_set(J, (size_t)r, (size_t)(2 + s),
@@ -288,7 +299,7 @@ static int set_sensitivity(fit_ctx *c, const gsl_vector *x) {
   const double *Fa = F ? sim_at(c, log(eta), log(f) + a) : NULL;
   const double *Fb = Fa ? sim_at(c, log(eta), log(f) + b) : NULL;
   if (!Fb) return c->err->code;
-  derivs3(F, Fa, Fb, a, b, c->n, c->S, c->S2);
+  derivs3(F, Fa, Fb, a, b, c->n * c->ncls, c->S, c->S2);
   return HB_OK;
 }
 
@@ -369,7 +380,7 @@ static int mkrows(fit_ctx *c, hb_error *err) {
 
 static void free_ctx(fit_ctx *c) {
   for (int k = 0; k < NCACHE; k++) free(c->cache[k].F);
-  free(c->row_s), free(c->row_t), free(c->S), free(c->S2), free(c->rec);
+  free(c->row_s), free(c->row_t), free(c->S), free(c->S2), free(c->rec), free(c->scls);
 }
 
 /* The type's and its bearings' estimates, standard errors and correlations at x. */
@@ -415,26 +426,31 @@ static void fill_type_result(fleet_calib *cal, fit_ctx *c, const gsl_vector *x,
 /* Final series over every sample: F, S and S2 at the fitted (eta, f), then each sensor's. */
 static int fill_series(fleet_calib *cal, fit_ctx *c, const gsl_vector *x, hb_error *err) {
   long n = cal->n;
+  size_t m = (size_t)(n * c->ncls);
   double eta, f, a, b;
   bounded(gsl_vector_get(x, 0), gsl_vector_get(x, 1), &eta, &f);
   sens_steps(f, &a, &b);
-  double *F = hb_calloc((size_t)n, sizeof *F, err), *Fa = hb_calloc((size_t)n, sizeof *Fa, err);
-  double *Fb = hb_calloc((size_t)n, sizeof *Fb, err), *S = hb_calloc((size_t)n, sizeof *S, err);
-  double *S2 = hb_calloc((size_t)n, sizeof *S2, err);
+  double *F = hb_calloc(m, sizeof *F, err), *Fa = hb_calloc(m, sizeof *Fa, err);
+  double *Fb = hb_calloc(m, sizeof *Fb, err), *S = hb_calloc(m, sizeof *S, err);
+  double *S2 = hb_calloc(m, sizeof *S2, err);
   int rc = F && Fa && Fb && S && S2 ? HB_OK : HB_ERR_MEM;
-  if (rc == HB_OK) rc = fleet_train_set_type_calibration(c->t, c->ty, eta, f * exp(a), err);
-  if (rc == HB_OK) rc = fleet_train_simulate_type(c->t, c->ty, 1.0, n, Fa, err);
-  if (rc == HB_OK) rc = fleet_train_set_type_calibration(c->t, c->ty, eta, f * exp(b), err);
-  if (rc == HB_OK) rc = fleet_train_simulate_type(c->t, c->ty, 1.0, n, Fb, err);
+  for (int k = 0; rc == HB_OK && k < c->ncls; k++) {
+    fleet_class cl = c->cls[k];
+    double *o = F + k * n, *oa = Fa + k * n, *ob = Fb + k * n;
+    rc = fleet_train_simulate_class_at(c->t, 0, cl, eta, f * exp(a), n, oa, err);
+    if (rc == HB_OK) rc = fleet_train_simulate_class_at(c->t, 0, cl, eta, f * exp(b), n, ob, err);
+    if (rc == HB_OK) rc = fleet_train_simulate_class_at(c->t, 0, cl, eta, f, n, o, err);
+  }
   if (rc == HB_OK) rc = fleet_train_set_type_calibration(c->t, c->ty, eta, f, err); /* last */
-  if (rc == HB_OK) rc = fleet_train_simulate_type(c->t, c->ty, 1.0, n, F, err);
   if (rc == HB_OK) {
     c->sims += 3;
-    derivs3(F, Fa, Fb, a, b, n, S, S2);
+    derivs3(F, Fa, Fb, a, b, (long)m, S, S2);
     for (int s = 0; s < c->ns; s++) {
       const fleet_calib_sensor *R = &cal->sens[c->sidx[s]];
       double d = log(R->friction_mult), *y = cal->sim_k + (size_t)c->sidx[s] * (size_t)n;
-      for (long i = 0; i < n; i++) y[i] = F[i] + bearing_term(d, S[i], S2[i]) + R->offset_k;
+      long o = c->scls[s] * n;
+      for (long i = 0; i < n; i++)
+        y[i] = F[o + i] + bearing_term(d, S[o + i], S2[o + i]) + R->offset_k;
     }
   }
   free(F), free(Fa), free(Fb), free(S), free(S2);
@@ -456,10 +472,18 @@ static int fit_type(fleet_calib *cal, fleet_train *t, fleet_car_type ty, const f
                .sd_f = o->friction_prior_sd,
                .sd_o = o->offset_prior_sd_k,
                .err = err};
+  for (int k = 0; k < FLEET_NCLASS; k++)
+    if (fleet_class_type((fleet_class)k) == ty && fleet_train_has_class(t, (fleet_class)k))
+      c.cls[c.ncls++] = (fleet_class)k;
   c.rec = hb_calloc((size_t)ns, sizeof *c.rec, err);
-  c.S = hb_calloc((size_t)c.n, sizeof *c.S, err);
-  c.S2 = hb_calloc((size_t)c.n, sizeof *c.S2, err);
-  int rc = c.rec && c.S && c.S2 ? HB_OK : HB_ERR_MEM;
+  c.scls = hb_calloc((size_t)ns, sizeof *c.scls, err);
+  c.S = hb_calloc((size_t)(c.n * c.ncls), sizeof *c.S, err);
+  c.S2 = hb_calloc((size_t)(c.n * c.ncls), sizeof *c.S2, err);
+  int rc = c.rec && c.scls && c.S && c.S2 ? HB_OK : HB_ERR_MEM;
+  for (int s = 0; rc == HB_OK && s < ns; s++) {
+    fleet_class cl = (fleet_class)fleet_train_sensor_class(t, idx[s]);
+    while (c.scls[s] < c.ncls - 1 && c.cls[c.scls[s]] != cl) c.scls[s]++;
+  }
   size_t p = (size_t)(2 + 2 * ns);
   gsl_vector *x = gsl_vector_calloc(p), *fres = NULL;
   gsl_matrix *cov = gsl_matrix_calloc(p, p);
@@ -548,7 +572,7 @@ static void *type_thread(void *arg) {
 }
 
 /* The types' fits, independent of each other (own parameters, bearings and simulations): on
- * a thread each when there are two, BLAS on one thread meanwhile (fleet_train_simulate_type);
+ * a thread each when there are two, BLAS on one thread meanwhile (fleet_train_simulate_class);
  * each type's Jacobian columns on two workers (sim_pair). */
 static int fit_types(fleet_calib *cal, fleet_train *t, const fleet_calib_opts *o, hb_error *err) {
   type_job job[NTYPE];

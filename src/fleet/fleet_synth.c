@@ -479,13 +479,14 @@ static int simulate_sensor(synth *y, int j, double *sim, fleet_perturb_buf *buf,
     fleet_perturb p = {0};
     if (y->o->perturb) {
       const fleet_sensor *s = fleet_rec_sensor(y->rec, j);
-      fleet_perturb_in in = {
-          .sensor = s,
-          .n = y->n,
-          .t_s = fleet_rec_time_s(y->rec),
-          .speed_m_s = fleet_train_speed_m_s(y->train),
-          .axle_mass_kg = run_case_axle_mass_kg(fleet_train_case(y->train, s->type)),
-          .wheel_radius_m = run_case_wheel_radius_m(fleet_train_case(y->train, s->type))};
+      run_case *cs = fleet_train_case(y->train, s->type);
+      fleet_perturb_in in = {.sensor = s,
+                             .n = y->n,
+                             .t_s = fleet_rec_time_s(y->rec),
+                             .speed_m_s = fleet_train_speed_m_s(y->train),
+                             .axle_mass_kg = run_case_axle_mass_kg(cs),
+                             .wheel_radius_m = run_case_wheel_radius_m(cs),
+                             .dyn = run_case_dyn_params(cs)};
       rc = y->o->perturb(y->o->perturb_user, &in, buf, &p, err);
     }
     if (rc == HB_OK) rc = fleet_train_simulate_perturbed(y->train, j, &y->truth[j], &p, sim, err);
@@ -522,8 +523,9 @@ static void *simulate_type_sensors(void *arg) {
   return NULL;
 }
 
-/* Every sensor: the two car types on a thread each (fleet_train_simulate_type; each sensor's
- * draws are its own, so the recording does not depend on the order), BLAS on one thread. */
+/* Every sensor: the two car types on a thread each (a motor car's two model classes on one; each
+ * sensor's draws are its own, so the recording does not depend on the order), BLAS on one thread.
+ */
 static int simulate_sensors(synth *y, fleet_synth_stats *st, hb_error *err) {
   double t0 = hb_time_s();
   type_job jb[2] = {{.y = y, .ty = FLEET_MOTOR}, {.y = y, .ty = FLEET_TRAILER}};

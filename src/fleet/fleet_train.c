@@ -1,17 +1,18 @@
 /* fleet/train — a recording's train on the case's reduced-order model (fleet.h).
  *
- * A sensor s of car type c, bearing parameters (f_s, o_s), is simulated as
+ * A sensor s of model class c, bearing parameters (f_s, o_s), is simulated as
  *
  *   T_s(t_i) = (1/|P|) sum_{p in P} z_p(t_i; u, v, T_a, c) + o_s,
  *
  * z the ROM's observation nodes (run_rom_simulate) from a uniform field at T_a(t_0), P the
  * [train] sensor nodes (seed 000 Fig. 3: the sensor on top of the axle box; r3, r13), u the
  * friction power of c's case at the sample's speed v and ambient T_a, scaled by f_s and by c's
- * friction scale, the outside films by c's installation factor. v and T_a come from the
+ * friction scale, the outside films by c's type's installation factor. v and T_a come from the
  * recording with their gaps bridged (fleet_bridge); where a gap was too long to bridge T_s is
- * NaN. Symbols: f_s = bp->friction_mult, o_s = bp->offset_k, P = cfg->probe, z = the type's
- * t->type_probe_k. z comes from the ROM (FLEET_MODEL_ROM) or from the sensor model below
- * (FLEET_MODEL_SENSOR). */
+ * NaN. c is the sensor's model class (fleet.h: its car type, and on a motor car with a drive
+ * its bearing: the gear-side box or the other). Symbols: f_s = bp->friction_mult, o_s =
+ * bp->offset_k, P = cfg->probe, z = the class's t->type_probe_k. z comes from the ROM
+ * (FLEET_MODEL_ROM) or from the sensor model below (FLEET_MODEL_SENSOR). */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -19,6 +20,7 @@
 #include "fleet/fleet.h"
 
 #define NTYPE 2
+#define NCLASS FLEET_NCLASS
 #define PROBE_NAME_MAX 64
 #define SET_MAX 256
 
@@ -263,7 +265,8 @@ int fleet_bridge(long n, const double *t_s, double *x, double max_bridge_s, int 
 struct fleet_train {
   const fleet_rec *rec;
   fleet_train_cfg *cfg;
-  run_case *rc[NTYPE]; /* NULL: type absent from the recording */
+  run_case *rc[NCLASS]; /* NULL: class absent from the recording */
+  int box[NCLASS];      /* the axle box whose loads the class's case carries */
   double inst[NTYPE], fscale[NTYPE];
   run_rom *rom;
   run_rom *sensor_rom; /* the sensor model (NULL: the ROM itself) */
@@ -275,11 +278,11 @@ struct fleet_train {
   double *speed_m_s, *ambient_k;               /* bridged */
   double speed_quantum_m_s, ambient_quantum_k; /* their recorded resolution */
   unsigned char *usable;
-  double *probe_k;             /* n x nprobe, for the checks */
-  double *type_probe_k[NTYPE]; /* n x nprobe per type: types simulate on their own threads */
-  /* worker 1 (fleet_train_add_worker): a second run_case and buffer per type */
-  run_case *wrc[NTYPE];
-  double *wprobe_k[NTYPE];
+  double *probe_k;              /* n x nprobe, for the checks */
+  double *type_probe_k[NCLASS]; /* n x nprobe per class: classes simulate on their own threads */
+  /* worker 1 (fleet_train_add_worker): a second run_case and buffer per class */
+  run_case *wrc[NCLASS];
+  double *wprobe_k[NCLASS];
   int nworker;
   char *case_path; /* what the run_cases were loaded from, for a worker's */
   int nset;
@@ -287,11 +290,35 @@ struct fleet_train {
   fleet_gap *gaps;
   int ngaps;
   hb_int gap_cap;
-  long calls[FLEET_MAX_WORKERS][NTYPE];
-  double sim_s[FLEET_MAX_WORKERS][NTYPE], sim_days[FLEET_MAX_WORKERS][NTYPE];
+  long calls[FLEET_MAX_WORKERS][NCLASS];
+  double sim_s[FLEET_MAX_WORKERS][NCLASS], sim_days[FLEET_MAX_WORKERS][NCLASS];
 };
 
 static const char *type_name(fleet_car_type ty) { return fleet_car_type_name(ty); }
+
+fleet_car_type fleet_class_type(fleet_class c) {
+  return c == FLEET_CLASS_TRAILER ? FLEET_TRAILER : FLEET_MOTOR;
+}
+
+const char *fleet_train_class_name(const fleet_train *t, fleet_class c) {
+  if (c == FLEET_CLASS_TRAILER) return "trailer";
+  if (c == FLEET_CLASS_MOTOR_FAR) return "motor bearing 2";
+  return t->rc[FLEET_CLASS_MOTOR_FAR] ? "motor bearing 1" : "motor";
+}
+
+int fleet_train_has_class(const fleet_train *t, fleet_class c) {
+  return c >= 0 && c < NCLASS && t->rc[c] != NULL;
+}
+
+fleet_class fleet_sensor_class(const fleet_train *t, const fleet_sensor *s) {
+  if (s->type == FLEET_TRAILER) return FLEET_CLASS_TRAILER;
+  return s->bearing == 2 && t->rc[FLEET_CLASS_MOTOR_FAR] ? FLEET_CLASS_MOTOR_FAR
+                                                         : FLEET_CLASS_MOTOR;
+}
+
+int fleet_train_sensor_class(const fleet_train *t, int sensor) {
+  return fleet_sensor_class(t, fleet_rec_sensor(t->rec, sensor));
+}
 
 /* The user's overrides without train.* ones (they do not concern a run_case and would change
  * the ROM's key), then the type's. */
@@ -308,21 +335,52 @@ static int type_sets(const fleet_train_cfg *c, fleet_car_type ty, int nset, cons
   return HB_OK;
 }
 
-static int load_type(fleet_train *t, const char *case_path, int nset, const char *const *sets,
-                     fleet_car_type ty, FILE *log, run_case **out, hb_error *err) {
+/* The case of car type ty with the user's and the type's overrides, its bearing on axle box
+ * `box` (-1: the case's own [heat] box). */
+static int load_case(fleet_train *t, const char *case_path, int nset, const char *const *sets,
+                     fleet_car_type ty, int box, FILE *log, run_case **out, hb_error *err) {
   const char **s = NULL;
   int ns = 0;
+  char box_set[32];
   HB_CALL(type_sets(t->cfg, ty, nset, sets, &s, &ns, err));
+  if (box >= 0) snprintf(box_set, sizeof box_set, "heat.box=%d", box), s[ns++] = box_set;
   if (log) {
     fprintf(log, "train: %s cars: the case", type_name(ty));
     for (int i = 0; i < t->cfg->n_set[ty]; i++)
       fprintf(log, "%s %s", i ? ";" : " with", t->cfg->set[ty][i]);
+    if (box >= 0) fprintf(log, ", its bearing on box %d", box);
     fputc('\n', log);
   }
   int rc = run_case_load(case_path, ns, s, out, err);
   free(s);
   if (rc < 0) return hb_error_prefix(err, "%s cars", type_name(ty));
   return HB_OK;
+}
+
+/* The case of class c into out (its box t->box[c], set by load_classes). */
+static int load_class(fleet_train *t, fleet_class c, FILE *log, run_case **out, hb_error *err) {
+  return load_case(t, t->case_path, t->nset, (const char *const *)t->sets, fleet_class_type(c),
+                   c == FLEET_CLASS_TRAILER ? -1 : t->box[c], log, out, err);
+}
+
+/* The classes of the present types (the trailer first: the ROM's case). A motor car whose
+ * case has a drive gets two: bearing 1 on the gear-side box of the case's wheelset, bearing 2
+ * on the other box (run_case_gear_side). */
+static int load_classes(fleet_train *t, const int present[NTYPE], FILE *log, hb_error *err) {
+  for (int c = 0; c < NCLASS; c++) t->box[c] = -1;
+  if (present[FLEET_TRAILER])
+    HB_CALL(load_class(t, FLEET_CLASS_TRAILER, log, &t->rc[FLEET_CLASS_TRAILER], err));
+  if (!present[FLEET_MOTOR]) return HB_OK;
+  run_case **m = &t->rc[FLEET_CLASS_MOTOR];
+  HB_CALL(load_class(t, FLEET_CLASS_MOTOR, log, m, err));
+  int g = run_case_gear_side(*m), b = run_case_box(*m), ws = b / 2;
+  if (g < 0) return HB_OK;
+  t->box[FLEET_CLASS_MOTOR] = 2 * ws + g, t->box[FLEET_CLASS_MOTOR_FAR] = 2 * ws + 1 - g;
+  if (b != t->box[FLEET_CLASS_MOTOR]) {
+    run_case_destroy(m);
+    HB_CALL(load_class(t, FLEET_CLASS_MOTOR, log, m, err));
+  }
+  return load_class(t, FLEET_CLASS_MOTOR_FAR, log, &t->rc[FLEET_CLASS_MOTOR_FAR], err);
 }
 
 /* The [train] sensor nodes among the case's probes (the ROM's outputs, in the same order). */
@@ -378,34 +436,33 @@ static int bridge_inputs(fleet_train *t, FILE *log, hb_error *err) {
 
 /* A short simulation per type: builds its loads over speed (dynamics table, cached) now, and
  * checks that the shared ROM fits its case. */
-static int prepare_type(fleet_train *t, fleet_car_type ty, FILE *log, hb_error *err) {
+static int prepare_type(fleet_train *t, fleet_class ty, FILE *log, hb_error *err) {
+  const char *name = fleet_train_class_name(t, ty);
   if (run_rom_num_probes(t->rom) != case_num_probes(run_case_thermal(t->rc[ty])))
     return hb_fail(err, HB_ERR_VALUE, "%s cars: the case has %d observation nodes, the model %d",
-                   type_name(ty), case_num_probes(run_case_thermal(t->rc[ty])),
-                   run_rom_num_probes(t->rom));
-  if (log)
-    fprintf(log, "train: %s cars: loads over speed ([transient] speeds_kmh)\n", type_name(ty));
+                   name, case_num_probes(run_case_thermal(t->rc[ty])), run_rom_num_probes(t->rom));
+  if (log) fprintf(log, "train: %s: loads over speed ([transient] speeds_kmh)\n", name);
   const double ts[2] = {0, 60}, v[2] = {0, 0};
   const double ta[2] = {t->ambient_k[0], t->ambient_k[0]};
   run_rom_series s = {.n = 2, .t_s = ts, .speed_m_s = v, .ambient_k = ta};
   int rc = run_rom_simulate(t->rc[ty], t->rom, &s, NULL, NULL, NULL, err);
-  return rc < 0 ? hb_error_prefix(err, "%s cars", type_name(ty)) : HB_OK;
+  return rc < 0 ? hb_error_prefix(err, "%s", name) : HB_OK;
 }
 
 /* ---- the sensor model: the ROM on a basis of its own trajectories --------------------------
  * The ROM's basis serves every input, output and film value (hundreds of vectors); a
  * recording's sensors see few of its directions. The sensor model is the ROM projected on the
  * principal directions of its own states (fem_rom_pod_basis) over the [train] service day,
- * for each car type of the recording at its calibration and at the four corners
- * (installation factor, friction scale) x {0.7, 1.4} (bounded): POD_MAX vectors, stored next
- * to the ROM. The size used is the smallest of POD_SIZES whose sensor, simulated over the
+ * for each model class of the recording (a car type weighing alike however many it has) at its
+ * type's calibration and at the four corners (installation factor, friction scale) x {0.7,
+ * 1.4} (bounded): POD_MAX vectors, stored next to the ROM. The size used is the smallest of POD_SIZES whose sensor, simulated over the
  * recording's first POD_CHECK_S, is within [train] rom_tol_k of the ROM's at every usable
- * sample for every car type (the ROM itself when none is): checked on the recording, not on
+ * sample for every class (the ROM itself when none is): checked on the recording, not on
  * the service day it was built from. */
 
 #define POD_MAX 96
 #define NCORNER 5 /* the calibration and the four corners */
-#define POD_VERSION 1
+#define POD_VERSION 2
 #define POD_CHECK_S 86400.0
 /* CVODE's tolerance on the sensor model: its error is in the check against the ROM (at the
  * ROM's 1e-6); on the coarse default's first day 1e-5 adds ~0.003 K and halves the steps. */
@@ -424,7 +481,8 @@ static void sensor_mean(const fleet_train *t, long n, const double *z, const uns
   }
 }
 
-static void pod_corner(const fleet_train *t, fleet_car_type ty, int p, double *inst, double *fs) {
+static void pod_corner(const fleet_train *t, fleet_class c, int p, double *inst, double *fs) {
+  fleet_car_type ty = fleet_class_type(c);
   static const double mul[NCORNER][2] = {{1, 1}, {0.7, 0.7}, {0.7, 1.4}, {1.4, 0.7}, {1.4, 1.4}};
   *inst = fmin(fmax(t->inst[ty] * mul[p][0], HEAT_INSTALLATION_MIN), HEAT_INSTALLATION_MAX);
   *fs = fmin(fmax(t->fscale[ty] * mul[p][1], HEAT_FRICTION_SCALE_MIN), HEAT_FRICTION_SCALE_MAX);
@@ -437,11 +495,11 @@ static uint64_t pod_key(const fleet_train *t, uint64_t day_hash) {
   const char *rp = run_rom_path(t->rom), *base = strrchr(rp, '/');
   base = base ? base + 1 : rp;
   h = hb_fnv1a(h, base, strlen(base));
-  for (int ty = 0; ty < NTYPE; ty++) {
-    int here = t->rc[ty] != NULL;
+  for (int c = 0; c < NCLASS; c++) {
+    int here = t->rc[c] != NULL, ty = fleet_class_type((fleet_class)c);
     h = hb_fnv1a(h, &here, sizeof here);
     if (!here) continue;
-    uint64_t k = run_rom_case_key(t->rc[ty]);
+    uint64_t k = run_rom_case_key(t->rc[c]);
     h = hb_fnv1a(h, &k, sizeof k);
     h = hb_fnv1a(h, &t->inst[ty], sizeof t->inst[ty]);
     h = hb_fnv1a(h, &t->fscale[ty], sizeof t->fscale[ty]);
@@ -467,10 +525,17 @@ static int service_day(const fleet_train *t, run_rom_series *ser, double **buf, 
   return HB_OK;
 }
 
+/* The model classes of car type ty present. */
+static int classes_of_type(const fleet_train *t, fleet_car_type ty) {
+  int k = 0;
+  for (int c = 0; c < NCLASS; c++) k += t->rc[c] && fleet_class_type((fleet_class)c) == ty;
+  return k;
+}
+
 static int pod_build(fleet_train *t, fem_rom **out, FILE *log, hb_error *err) {
   const fem_rom *rom = run_rom_model(t->rom);
   int r = fem_rom_dim(rom), q = r < POD_MAX ? r : POD_MAX, ntype = 0;
-  for (int ty = 0; ty < NTYPE; ty++) ntype += t->rc[ty] != NULL;
+  for (int c = 0; c < NCLASS; c++) ntype += t->rc[c] != NULL;
   run_rom_series ser;
   double *day = NULL, *snap = NULL, *v = NULL, *sv = NULL;
   HB_CALL(service_day(t, &ser, &day, err));
@@ -480,21 +545,27 @@ static int pod_build(fleet_train *t, fem_rom **out, FILE *log, hb_error *err) {
   sv = hb_calloc((size_t)r, sizeof *sv, err);
   int rc = snap && v && sv ? HB_OK : HB_ERR_MEM;
   long k = 0;
-  for (int ty = 0; rc == HB_OK && ty < NTYPE; ty++) {
-    if (!t->rc[ty]) continue;
+  for (int c = 0; rc == HB_OK && c < NCLASS; c++) {
+    if (!t->rc[c]) continue;
+    int ty = fleet_class_type((fleet_class)c);
     for (int p = 0; rc == HB_OK && p < NCORNER; p++, k++) {
       double inst, fs;
-      pod_corner(t, (fleet_car_type)ty, p, &inst, &fs);
+      pod_corner(t, (fleet_class)c, p, &inst, &fs);
       if (log)
         fprintf(log,
-                "train: sensor model: %s cars' service day at installation %.2f, friction "
+                "train: sensor model: %s service day at installation %.2f, friction "
                 "%.2f\n",
-                type_name((fleet_car_type)ty), inst, fs);
+                fleet_train_class_name(t, (fleet_class)c), inst, fs);
       ser.state = snap + per * k;
-      rc = run_case_set_calibration(t->rc[ty], inst, fs, err);
-      if (rc == HB_OK) rc = run_rom_simulate(t->rc[ty], t->rom, &ser, NULL, NULL, NULL, err);
+      rc = run_case_set_calibration(t->rc[c], inst, fs, err);
+      if (rc == HB_OK) rc = run_rom_simulate(t->rc[c], t->rom, &ser, NULL, NULL, NULL, err);
+      /* each car type weighs alike in the POD: a motor car's two classes (trajectories a
+       * fraction of a kelvin apart) at 1 / sqrt(2) each, so that they do not push the
+       * trailer's own directions down the ranking */
+      double wgt = 1 / sqrt((double)classes_of_type(t, (fleet_car_type)ty));
+      for (size_t i = 0; rc == HB_OK && wgt != 1 && i < per; i++) ser.state[i] *= wgt;
     }
-    if (rc == HB_OK) rc = run_case_set_calibration(t->rc[ty], t->inst[ty], t->fscale[ty], err);
+    if (rc == HB_OK) rc = run_case_set_calibration(t->rc[c], t->inst[ty], t->fscale[ty], err);
   }
   if (rc == HB_OK) rc = fem_rom_pod_basis(rom, (long)ser.n * k, snap, v, sv, err);
   if (rc == HB_OK) rc = fem_rom_project(rom, v, q, out, err);
@@ -535,15 +606,16 @@ static int run_sensor_at(fleet_train *t, run_case *rc, double inst, double fscal
   return HB_OK;
 }
 
-/* run_sensor_at at type ty's calibration. */
-static int run_sensor(fleet_train *t, run_case *rc, fleet_car_type ty, const run_rom *model,
-                      int dim, double rtol, double fm, const fleet_perturb *p, long n, double *z,
+/* run_sensor_at at class c's calibration (its type's). */
+static int run_sensor(fleet_train *t, run_case *rc, fleet_class c, const run_rom *model, int dim,
+                      double rtol, double fm, const fleet_perturb *p, long n, double *z,
                       double *out, hb_error *err) {
+  fleet_car_type ty = fleet_class_type(c);
   return run_sensor_at(t, rc, t->inst[ty], t->fscale[ty], model, dim, rtol, fm, p, n, z, out, err);
 }
 
 /* The largest |sensor(model, dim) - ref| of type ty over n samples. */
-static int sensor_gap(fleet_train *t, fleet_car_type ty, const run_rom *model, int dim, long n,
+static int sensor_gap(fleet_train *t, fleet_class ty, const run_rom *model, int dim, long n,
                       const double *ref, double *sim, double *gap_k, hb_error *err) {
   HB_CALL(run_sensor(t, t->rc[ty], ty, model, dim, SENSOR_RTOL, 1, NULL, n, t->probe_k, sim, err));
   *gap_k = 0;
@@ -560,15 +632,15 @@ static long check_samples(const fleet_train *t) {
   return n < 2 && t->n >= 2 ? 2 : n;
 }
 
-/* The largest sensor_gap over the present types at size dim, refs n x NTYPE. */
+/* The largest sensor_gap over the present classes at size dim, refs n x NCLASS. */
 static int types_gap(fleet_train *t, int dim, long n, const double *ref, double *sim, double *gap_k,
                      hb_error *err) {
   *gap_k = 0;
-  for (int ty = 0; ty < NTYPE; ty++) {
+  for (int ty = 0; ty < NCLASS; ty++) {
     double g = 0;
     if (t->rc[ty])
-      HB_CALL(sensor_gap(t, (fleet_car_type)ty, t->sensor_rom, dim, n, ref + (size_t)n * ty, sim,
-                         &g, err));
+      HB_CALL(sensor_gap(t, (fleet_class)ty, t->sensor_rom, dim, n, ref + (size_t)n * ty, sim, &g,
+                         err));
     *gap_k = fmax(*gap_k, g);
   }
   return HB_OK;
@@ -576,7 +648,7 @@ static int types_gap(fleet_train *t, int dim, long n, const double *ref, double 
 
 typedef struct ref_job {
   fleet_train *t;
-  fleet_car_type ty;
+  fleet_class ty;
   long n;
   double *ref, *z;
   int rc;
@@ -591,29 +663,31 @@ static void *ref_thread(void *arg) {
   return NULL;
 }
 
-/* The ROM's sensors of the present types over n samples into ref (n x NTYPE), sim room for n.
- * Each type simulates on its own run_case and state buffer: with two types and two cores, on
- * a thread each, BLAS on one thread meanwhile (the full ROM over a day is the slow part of
- * the sensor model's checks). */
+/* The ROM's sensors of the present classes over n samples into ref (n x NCLASS), sim room
+ * for n. Each class simulates on its own run_case and state buffer: with two cores, two at a
+ * time on a thread each, BLAS on one thread meanwhile (the full ROM over a day is the slow
+ * part of the sensor model's checks). */
 static int check_buffers(fleet_train *t, long n, double **ref, double **sim, hb_error *err) {
-  *ref = hb_calloc((size_t)n * NTYPE, sizeof **ref, err);
+  *ref = hb_calloc((size_t)n * NCLASS, sizeof **ref, err);
   *sim = hb_calloc((size_t)n, sizeof **sim, err);
   if (!*ref || !*sim) return HB_ERR_MEM;
-  ref_job job[NTYPE];
+  ref_job job[NCLASS];
   int nj = 0;
-  for (int ty = 0; ty < NTYPE; ty++)
+  for (int ty = 0; ty < NCLASS; ty++)
     if (t->rc[ty])
       job[nj++] = (ref_job){.t = t,
-                            .ty = (fleet_car_type)ty,
+                            .ty = (fleet_class)ty,
                             .n = n,
                             .ref = *ref + (size_t)n * ty,
                             .z = t->type_probe_k[ty]};
-  if (nj == 2 && hb_num_cpus() > 1) {
+  int k0 = 0;
+  if (nj >= 2 && hb_num_cpus() > 1) {
     int nb = fem_blas_threads(1);
     hb_run_pair(ref_thread, &job[0], &job[1]);
     if (nb > 1) fem_blas_threads(nb);
-  } else
-    for (int k = 0; k < nj; k++) ref_thread(&job[k]);
+    k0 = 2;
+  }
+  for (int k = k0; k < nj; k++) ref_thread(&job[k]);
   for (int k = 0; k < nj; k++)
     if (job[k].rc < 0) {
       *err = job[k].err;
@@ -724,11 +798,9 @@ static int build(fleet_train *t, const char *case_path, int nset, const char *co
     present[ty] = 1;
   }
   HB_CALL(bridge_inputs(t, log, err));
-  for (int ty = NTYPE - 1; ty >= 0; ty--) /* the trailer first: the ROM's case */
-    if (present[ty]) {
-      HB_CALL(load_type(t, case_path, nset, sets, (fleet_car_type)ty, log, &t->rc[ty], err));
-      run_case_get_calibration(t->rc[ty], &t->inst[ty], &t->fscale[ty]);
-    }
+  HB_CALL(load_classes(t, present, log, err));
+  for (int ty = 0; ty < NTYPE; ty++)
+    if (present[ty]) run_case_get_calibration(t->rc[ty], &t->inst[ty], &t->fscale[ty]);
   HB_CALL(find_probes(t, err));
   fleet_car_type rom_type = present[FLEET_TRAILER] ? FLEET_TRAILER : FLEET_MOTOR;
   run_opts o = {.log = log};
@@ -739,14 +811,13 @@ static int build(fleet_train *t, const char *case_path, int nset, const char *co
             run_rom_path(t->rom)[0] ? run_rom_path(t->rom) : "(not stored)",
             run_rom_from_cache(t->rom) ? "loaded" : "built", run_rom_time_s(t->rom));
   t->nprobe = run_rom_num_probes(t->rom);
-  for (int ty = 0; ty < NTYPE; ty++)
-    if (present[ty]) HB_CALL(prepare_type(t, (fleet_car_type)ty, log, err));
+  for (int c = 0; c < NCLASS; c++)
+    if (t->rc[c]) HB_CALL(prepare_type(t, (fleet_class)c, log, err));
   size_t nz = (size_t)t->n * (size_t)t->nprobe;
   t->probe_k = hb_calloc(nz, sizeof *t->probe_k, err);
   if (!t->probe_k) return HB_ERR_MEM;
-  for (int ty = 0; ty < NTYPE; ty++)
-    if (present[ty] && !(t->type_probe_k[ty] = hb_calloc(nz, sizeof(double), err)))
-      return HB_ERR_MEM;
+  for (int c = 0; c < NCLASS; c++)
+    if (t->rc[c] && !(t->type_probe_k[c] = hb_calloc(nz, sizeof(double), err))) return HB_ERR_MEM;
   if (model == FLEET_MODEL_ROM) return sensor_dim(t, t->rc[rom_type], log, err);
   HB_CALL(sensor_model(t, log, err));
   return t->sensor_rom ? HB_OK : sensor_dim(t, t->rc[rom_type], log, err);
@@ -790,13 +861,13 @@ void fleet_train_destroy(fleet_train **t) {
   fleet_train *q = *t;
   run_rom_destroy(&q->sensor_rom);
   run_rom_destroy(&q->rom);
-  for (int ty = 0; ty < NTYPE; ty++) run_case_destroy(&q->rc[ty]), run_case_destroy(&q->wrc[ty]);
-  for (int ty = 0; ty < NTYPE; ty++) free(q->wprobe_k[ty]);
+  for (int c = 0; c < NCLASS; c++) run_case_destroy(&q->rc[c]), run_case_destroy(&q->wrc[c]);
+  for (int c = 0; c < NCLASS; c++) free(q->wprobe_k[c]);
   for (int i = 0; i < q->nset; i++) free(q->sets[i]);
   free(q->sets), free(q->case_path);
   fleet_train_cfg_destroy(&q->cfg);
   free(q->speed_m_s), free(q->ambient_k), free(q->usable), free(q->probe_k), free(q->gaps);
-  for (int ty = 0; ty < NTYPE; ty++) free(q->type_probe_k[ty]);
+  for (int c = 0; c < NCLASS; c++) free(q->type_probe_k[c]);
   free(q);
   *t = NULL;
 }
@@ -807,9 +878,14 @@ static int check_type(const fleet_train *t, fleet_car_type ty, hb_error *err) {
                  type_name(ty) ? type_name(ty) : "such");
 }
 
-/* The [train] sensor of car type ty over samples 0..n-1 with friction factor fm, no offset, on
+static int check_class(const fleet_train *t, fleet_class c, hb_error *err) {
+  if (fleet_train_has_class(t, c)) return HB_OK;
+  return hb_fail(err, HB_ERR_VALUE, "the recording has no sensors of model class %d", (int)c);
+}
+
+/* The [train] sensor of class ty over samples 0..n-1 with friction factor fm, no offset, on
  * worker w's run_case and buffer, at the calibration (inst, fscale). */
-static int simulate_type_at(fleet_train *t, int w, fleet_car_type ty, double inst, double fscale,
+static int simulate_type_at(fleet_train *t, int w, fleet_class ty, double inst, double fscale,
                             double fm, const fleet_perturb *p, long n, double *sim_k,
                             hb_error *err) {
   double t0 = hb_time_s();
@@ -824,20 +900,20 @@ static int simulate_type_at(fleet_train *t, int w, fleet_car_type ty, double ins
   return HB_OK;
 }
 
-/* simulate_type_at at the type's calibration. */
-static int simulate_type(fleet_train *t, int w, fleet_car_type ty, double fm,
-                         const fleet_perturb *p, long n, double *sim_k, hb_error *err) {
-  return simulate_type_at(t, w, ty, t->inst[ty], t->fscale[ty], fm, p, n, sim_k, err);
+/* simulate_type_at at the class's calibration (its type's). */
+static int simulate_type(fleet_train *t, int w, fleet_class c, double fm, const fleet_perturb *p,
+                         long n, double *sim_k, hb_error *err) {
+  fleet_car_type ty = fleet_class_type(c);
+  return simulate_type_at(t, w, c, t->inst[ty], t->fscale[ty], fm, p, n, sim_k, err);
 }
 
 int fleet_train_add_worker(fleet_train *t, hb_error *err) {
   if (t->nworker >= FLEET_MAX_WORKERS) return HB_OK;
   size_t nz = (size_t)t->n * (size_t)t->nprobe;
-  for (int ty = 0; ty < NTYPE; ty++) {
-    if (!t->rc[ty]) continue;
-    HB_CALL(load_type(t, t->case_path, t->nset, (const char *const *)t->sets, (fleet_car_type)ty,
-                      NULL, &t->wrc[ty], err));
-    if (!(t->wprobe_k[ty] = hb_calloc(nz, sizeof(double), err))) return HB_ERR_MEM;
+  for (int c = 0; c < NCLASS; c++) {
+    if (!t->rc[c]) continue;
+    HB_CALL(load_class(t, (fleet_class)c, NULL, &t->wrc[c], err));
+    if (!(t->wprobe_k[c] = hb_calloc(nz, sizeof(double), err))) return HB_ERR_MEM;
   }
   t->nworker = FLEET_MAX_WORKERS;
   return HB_OK;
@@ -920,7 +996,7 @@ int fleet_train_simulate_perturbed(fleet_train *t, int sensor, const fleet_beari
   fleet_bearing_params b = {1, 0};
   HB_CALL(check_sensor_params(t, sensor, bp, p, &b, err));
   const fleet_sensor *s = fleet_rec_sensor(t->rec, sensor);
-  if (simulate_type(t, 0, s->type, b.friction_mult, p, t->n, sim_k, err) < 0)
+  if (simulate_type(t, 0, fleet_sensor_class(t, s), b.friction_mult, p, t->n, sim_k, err) < 0)
     return hb_error_prefix(err, "sensor %s", s->id);
   for (long i = 0; i < t->n; i++) sim_k[i] += b.offset_k;
   return HB_OK;
@@ -931,47 +1007,48 @@ int fleet_train_simulate(fleet_train *t, int sensor, const fleet_bearing_params 
   return fleet_train_simulate_perturbed(t, sensor, bp, NULL, sim_k, err);
 }
 
-/* The public type simulations: worker, type, samples and friction factor checked, then
+/* The public class simulations: worker, class, samples and friction factor checked, then
  * simulate_type_at at (inst, fscale). */
-static int checked_type_at(fleet_train *t, int worker, fleet_car_type type, double inst,
-                           double fscale, double friction_mult, const fleet_perturb *p,
-                           long n_samples, double *sim_k, hb_error *err) {
-  HB_CALL(check_type(t, type, err));
+static int checked_type_at(fleet_train *t, int worker, fleet_class c, double inst, double fscale,
+                           double friction_mult, const fleet_perturb *p, long n_samples,
+                           double *sim_k, hb_error *err) {
+  HB_CALL(check_class(t, c, err));
   if (worker < 0 || worker >= t->nworker || n_samples < 2 || n_samples > t->n ||
       !(friction_mult >= 0) || !isfinite(friction_mult))
     return hb_fail(err, HB_ERR_VALUE,
-                   "fleet_train_simulate_type: worker %d of %d, %ld samples of %ld, friction "
+                   "fleet_train_simulate_class: worker %d of %d, %ld samples of %ld, friction "
                    "factor %g",
                    worker, t->nworker, n_samples, t->n, friction_mult);
-  if (simulate_type_at(t, worker, type, inst, fscale, friction_mult, p, n_samples, sim_k, err) < 0)
-    return hb_error_prefix(err, "%s cars", type_name(type));
+  if (simulate_type_at(t, worker, c, inst, fscale, friction_mult, p, n_samples, sim_k, err) < 0)
+    return hb_error_prefix(err, "%s", fleet_train_class_name(t, c));
   return HB_OK;
 }
 
-int fleet_train_simulate_type_perturbed(fleet_train *t, fleet_car_type type, double friction_mult,
-                                        const fleet_perturb *p, long n_samples, double *sim_k,
-                                        hb_error *err) {
-  return fleet_train_simulate_type_on(t, 0, type, friction_mult, p, n_samples, sim_k, err);
+int fleet_train_simulate_class_perturbed(fleet_train *t, fleet_class c, double friction_mult,
+                                         const fleet_perturb *p, long n_samples, double *sim_k,
+                                         hb_error *err) {
+  return fleet_train_simulate_class_on(t, 0, c, friction_mult, p, n_samples, sim_k, err);
 }
 
-int fleet_train_simulate_type_on(fleet_train *t, int worker, fleet_car_type type,
-                                 double friction_mult, const fleet_perturb *p, long n_samples,
-                                 double *sim_k, hb_error *err) {
-  HB_CALL(check_type(t, type, err));
-  return checked_type_at(t, worker, type, t->inst[type], t->fscale[type], friction_mult, p,
-                         n_samples, sim_k, err);
-}
-
-int fleet_train_simulate_type_at(fleet_train *t, int worker, fleet_car_type type,
-                                 double installation_factor, double friction_scale, long n_samples,
-                                 double *sim_k, hb_error *err) {
-  return checked_type_at(t, worker, type, installation_factor, friction_scale, 1, NULL, n_samples,
+int fleet_train_simulate_class_on(fleet_train *t, int worker, fleet_class c, double friction_mult,
+                                  const fleet_perturb *p, long n_samples, double *sim_k,
+                                  hb_error *err) {
+  HB_CALL(check_class(t, c, err));
+  fleet_car_type ty = fleet_class_type(c);
+  return checked_type_at(t, worker, c, t->inst[ty], t->fscale[ty], friction_mult, p, n_samples,
                          sim_k, err);
 }
 
-int fleet_train_simulate_type(fleet_train *t, fleet_car_type type, double friction_mult,
-                              long n_samples, double *sim_k, hb_error *err) {
-  return fleet_train_simulate_type_perturbed(t, type, friction_mult, NULL, n_samples, sim_k, err);
+int fleet_train_simulate_class_at(fleet_train *t, int worker, fleet_class c,
+                                  double installation_factor, double friction_scale, long n_samples,
+                                  double *sim_k, hb_error *err) {
+  return checked_type_at(t, worker, c, installation_factor, friction_scale, 1, NULL, n_samples,
+                         sim_k, err);
+}
+
+int fleet_train_simulate_class(fleet_train *t, fleet_class c, double friction_mult, long n_samples,
+                               double *sim_k, hb_error *err) {
+  return fleet_train_simulate_class_perturbed(t, c, friction_mult, NULL, n_samples, sim_k, err);
 }
 
 int fleet_train_set_type_calibration(fleet_train *t, fleet_car_type ty, double installation_factor,
@@ -1013,8 +1090,8 @@ void fleet_train_sim_stats(const fleet_train *t, long *calls, double *seconds, d
   long c = 0;
   double s = 0, d = 0;
   for (int w = 0; w < FLEET_MAX_WORKERS; w++)
-    for (int ty = 0; ty < NTYPE; ty++)
-      c += t->calls[w][ty], s += t->sim_s[w][ty], d += t->sim_days[w][ty];
+    for (int k = 0; k < NCLASS; k++)
+      c += t->calls[w][k], s += t->sim_s[w][k], d += t->sim_days[w][k];
   if (calls) *calls = c;
   if (seconds) *seconds = s;
   if (days) *days = d;

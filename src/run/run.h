@@ -68,6 +68,13 @@ int run_case_set_calibration(run_case *rc, double installation_factor, double fr
 /* The mass an axle carries and is: (car body + 2 bogies + 4 wheelsets + 8 boxes) / 4, kg. */
 double run_case_axle_mass_kg(const run_case *rc);
 double run_case_wheel_radius_m(const run_case *rc); /* [vehicle] wheel_radius_m */
+/* The axle box whose loads the case's bearing carries ([heat] box: 2 wheelset + side, side 0
+ * left) and the side of its wheelset's gearbox: 0 left, 1 right, -1 without a traction drive
+ * ([drive] enabled = 0, a trailer). */
+int run_case_box(const run_case *rc);
+int run_case_gear_side(const run_case *rc);
+/* The case's dynamics parameters (vehicle, drive, ...), valid while rc lives. */
+const dyn_model_params *run_case_dyn_params(const run_case *rc);
 void run_case_get_calibration(const run_case *rc, double *installation_factor,
                               double *friction_scale);
 /* Temperature (K) of the named observation node of the case in a field, NaN if absent. */

@@ -317,6 +317,11 @@ const case_def *run_case_thermal(const run_case *rc) { return rc->thermal; }
 double run_case_speed_m_s(const run_case *rc) { return rc->dyn.speed_m_s; }
 double run_case_ambient_k(const run_case *rc) { return rc->heat.ambient_k; }
 double run_case_wheel_radius_m(const run_case *rc) { return rc->dyn.model.vehicle.wheel_radius_m; }
+int run_case_box(const run_case *rc) { return rc->heat.box; }
+const dyn_model_params *run_case_dyn_params(const run_case *rc) { return &rc->dyn.model; }
+int run_case_gear_side(const run_case *rc) {
+  return rc->dyn.model.use_drive ? rc->dyn.model.drive.gear_side : -1;
+}
 double run_case_axle_mass_kg(const run_case *rc) {
   const dyn_vehicle_params *v = &rc->dyn.model.vehicle;
   return (v->car_mass_kg + 2 * v->bogie_mass_kg + 4 * v->wheelset_mass_kg +
