@@ -9,6 +9,8 @@
 # diagnosis.json files. Not a ctest test: synthesising the 16 recordings takes about 90 min
 # on 2 cores (they are kept in WORK and reused), the diagnoses about 25 min.
 #   WORK=/tmp/proof tests/bench/diagnose_proof.sh      (SYNTH=0: diagnose only the recordings in WORK)
+#   ONLY="gear_side_load null20" OUT=results/validation/diagnose_motor.md ...: those datasets
+#   only, the table into OUT (default results/validation/diagnose.md)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 BUILD=${BUILD:-build}
@@ -34,6 +36,13 @@ DATASETS=(
   "null13|--train M01:motor:2,T01:trailer:2" "null14|--train M01:motor:2,T01:trailer:2"
   "null15|--train M01:motor:2,T01:trailer:2"
 )
+if [ -n "${ONLY:-}" ]; then
+  keep=()
+  for d in "${DATASETS[@]}"; do
+    case " $ONLY " in *" ${d%%|*} "*) keep+=("$d") ;; esac
+  done
+  DATASETS=("${keep[@]}")
+fi
 for d in "${DATASETS[@]}"; do
   name=${d%%|*}; opt=${d#*|}
   seed=20; case $name in null1*) seed=${name#null} ;; esac
@@ -57,12 +66,12 @@ for d in "${DATASETS[@]}"; do
 done
 # the airflow recording again with the best 22 candidates of the scan fitted (every one on the
 # motor car): how its own candidates fare when fitted (findings)
-if [ -f "$W/airflow_shielding.csv" ] && ! { [ -f "$W/d_airflow_all/diagnosis.json" ] &&
+if [ -z "${ONLY:-}" ] && [ -f "$W/airflow_shielding.csv" ] && ! { [ -f "$W/d_airflow_all/diagnosis.json" ] &&
   [ "$W/d_airflow_all/diagnosis.json" -nt "$B/hotbox" ]; }; then
   "$B/hotbox" diagnose cases/default.ini "${S[@]}" --recordings "$W/airflow_shielding.csv" \
     --max-fits 22 --out "$W/d_airflow_all" > "$W/log_airflow_all" 2>&1 || [ $? -eq 4 ]
 fi
-out=results/validation/diagnose.md
+out=${OUT:-results/validation/diagnose.md}
 mkdir -p results/validation
 # the hand-written findings between the markers survive a rerun
 findings=""
@@ -71,7 +80,7 @@ findings=""
   echo "# hotbox diagnose: the proof on concealed effects"
   echo
   echo "Machine: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //'), $(nproc) cores; $(date -u +%Y-%m-%d); commit $(git rev-parse --short HEAD)."
-  echo "Command: \`WORK=$W tests/bench/diagnose_proof.sh\` (recordings: \`hotbox synth cases/default.ini --set case.mesh_level=coarse --days 14 --seed 20 --effect ...\`; 7 days fitted, 7 held out)."
+  echo "Command: \`${ONLY:+ONLY=\"$ONLY\" OUT=$out }WORK=$W tests/bench/diagnose_proof.sh\` (recordings: \`hotbox synth cases/default.ini --set case.mesh_level=coarse --days 14 --seed 20 --effect ...\`; 7 days fitted, 7 held out)."
   echo
   if [ -n "$findings" ]; then echo "$findings"; echo; fi
   echo "Truth and acceptance: the planted effect must be accepted first, at its target, its parameter within ±30 % of the truth, and the held-out RMSE of its sensors (of hourly means, where it acts, against the model without it refitted alike) must fall by >= 30 %. Concealment against the same seed without the effect: peak |with - without| on the worst sensor against that sensor's sd of daily maxima and the motor-trailer difference."
@@ -118,7 +127,7 @@ findings=""
     echo "- **$name**: $(jq -r '[.rejected[] | select(.failed | startswith("ranking") or startswith("signature") | not) | "\(.id) at \(.target) (\(.failed))"][0:3] | join("; ")' "$j")"
   done
   j="$W/d_airflow_all/diagnosis.json"
-  if [ -f "$j" ]; then
+  if [ -z "${ONLY:-}" ] && [ -f "$j" ]; then
     echo
     echo "The airflow recording with \`--max-fits 22\` (every candidate on the motor car fitted), its airflow candidates: film factor (the type's installation factor refitted with it), ΔBIC, held-out RMSE of hourly means before → after, the test failed:"
     echo
