@@ -24,6 +24,7 @@ S=(--set case.mesh_level=coarse --set "heat.cache_dir=$CACHE")
 DATASETS=(
   "wheel_flat|--effect wheel_flat:at=T01:3,heat_w_300=30,onset_day=3"
   "gear_side_load|--effect gear_side_load:at=M01,friction_per_kn=0.001"
+  "gear_side_load6|--effect gear_side_load:at=M01,friction_per_kn=0.0006"
   "lubricant_degradation2|--effect lubricant_degradation:at=T01:2:1,rate_pct_day=0.15,onset_day=2"
   "brake_heat|--effect brake_heat:at=T01:4,fraction=0.008"
   "solar_load|--effect solar_load:at=bearing2,peak_w=12"
