@@ -145,10 +145,12 @@ static sim_entry *claim(fit_ctx *c, const sim_entry *keep) {
   return e;
 }
 
-/* F of every class of the type at a calibration, on worker w. */
-static int simulate_classes(fit_ctx *c, int w, double eta, double f, double *F, hb_error *err) {
+/* F of every class of the type over the first n samples at a calibration, on worker w: class
+ * k's at F + k n. */
+static int simulate_classes(const fit_ctx *c, int w, double eta, double f, long n, double *F,
+                            hb_error *err) {
   for (int k = 0; k < c->ncls; k++)
-    HB_CALL(fleet_train_simulate_class_at(c->t, w, c->cls[k], eta, f, c->n, F + k * c->n, err));
+    HB_CALL(fleet_train_simulate_class_at(c->t, w, c->cls[k], eta, f, n, F + k * n, err));
   return HB_OK;
 }
 
@@ -162,7 +164,7 @@ static const double *sim_at(fit_ctx *c, double leta, double lf) {
   double eta, f;
   bounded(leta, lf, &eta, &f);
   if (!(e = claim(c, NULL)) || fleet_train_set_type_calibration(c->t, c->ty, eta, f, c->err) < 0 ||
-      simulate_classes(c, 0, eta, f, e->F, c->err) < 0)
+      simulate_classes(c, 0, eta, f, c->n, e->F, c->err) < 0)
     return NULL;
   e->leta = log(eta), e->lf = log(f), e->used = ++c->clock;
   c->sims++;
@@ -180,7 +182,7 @@ typedef struct pair_job {
 
 static void *pair_thread(void *arg) {
   pair_job *j = arg;
-  j->rc = simulate_classes(j->c, j->w, j->eta, j->f, j->e->F, &j->err);
+  j->rc = simulate_classes(j->c, j->w, j->eta, j->f, j->c->n, j->e->F, &j->err);
   return NULL;
 }
 
@@ -434,13 +436,9 @@ static int fill_series(fleet_calib *cal, fit_ctx *c, const gsl_vector *x, hb_err
   double *Fb = hb_calloc(m, sizeof *Fb, err), *S = hb_calloc(m, sizeof *S, err);
   double *S2 = hb_calloc(m, sizeof *S2, err);
   int rc = F && Fa && Fb && S && S2 ? HB_OK : HB_ERR_MEM;
-  for (int k = 0; rc == HB_OK && k < c->ncls; k++) {
-    fleet_class cl = c->cls[k];
-    double *o = F + k * n, *oa = Fa + k * n, *ob = Fb + k * n;
-    rc = fleet_train_simulate_class_at(c->t, 0, cl, eta, f * exp(a), n, oa, err);
-    if (rc == HB_OK) rc = fleet_train_simulate_class_at(c->t, 0, cl, eta, f * exp(b), n, ob, err);
-    if (rc == HB_OK) rc = fleet_train_simulate_class_at(c->t, 0, cl, eta, f, n, o, err);
-  }
+  if (rc == HB_OK) rc = simulate_classes(c, 0, eta, f * exp(a), n, Fa, err);
+  if (rc == HB_OK) rc = simulate_classes(c, 0, eta, f * exp(b), n, Fb, err);
+  if (rc == HB_OK) rc = simulate_classes(c, 0, eta, f, n, F, err);
   if (rc == HB_OK) rc = fleet_train_set_type_calibration(c->t, c->ty, eta, f, err); /* last */
   if (rc == HB_OK) {
     c->sims += 3;

@@ -1033,8 +1033,7 @@ int fleet_train_simulate_class_perturbed(fleet_train *t, fleet_class c, double f
 int fleet_train_simulate_class_on(fleet_train *t, int worker, fleet_class c, double friction_mult,
                                   const fleet_perturb *p, long n_samples, double *sim_k,
                                   hb_error *err) {
-  HB_CALL(check_class(t, c, err));
-  fleet_car_type ty = fleet_class_type(c);
+  fleet_car_type ty = fleet_class_type(c); /* checked_type_at checks c */
   return checked_type_at(t, worker, c, t->inst[ty], t->fscale[ty], friction_mult, p, n_samples,
                          sim_k, err);
 }
