@@ -238,7 +238,7 @@ typedef struct fem_stats {
  * connected region without film or radiation (undetermined temperature, names the part),
  * non-positive initial temperature on a radiating surface, cell with det J <= 0, NaN/Inf
  * in data or solution, non-positive-definite tangent (names the node). Prints a warning
- * to stderr when |imbalance_rel| > 1e-8. */
+ * to stderr when |imbalance_rel| > max(1e-8, 10 rtol). */
 int fem_solve_steady(fem_problem *p, const fem_steady_opts *opts, double *temp_k,
                      fem_stats *st, hb_error *err);
 

@@ -304,7 +304,7 @@ int fem_solve_steady(fem_problem *p, const fem_steady_opts *opts, double *temp_k
   stats_fill(p, st);
   fem_energy_balance(p, temp_k, st);
   st->t_total_s = hb_time_s() - t0;
-  if (!(fabs(st->imbalance_rel) <= 1e-8))
+  if (!(fabs(st->imbalance_rel) <= fmax(1e-8, 10 * o.rtol))) /* a loose solve balances less */
     fprintf(stderr,
             "hotbox: warning: steady energy imbalance %.3e (in %.9g W, out %.9g W)%s\n",
             st->imbalance_rel, st->power_in_w, st->power_out_w,

@@ -142,6 +142,9 @@ typedef struct run_opts {
   int fresh_factor; /* run_steady: factor anew at the first solve instead of letting the
                      * problem's last factor precondition it (the result then does not depend
                      * on what the problem solved before: a study's cases are reproducible) */
+  int exact_inner;  /* run_steady: every coupling iteration factors anew and solves to the
+                     * [solver] tolerances (the reference for the default, which reuses the
+                     * factor and stops the early iterations' FE solves sooner) */
 } run_opts;
 
 /* Steady run at the case's speed and ambient: temp_k (fem_num_dofs of the case's problem)

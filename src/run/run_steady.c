@@ -97,6 +97,26 @@ int run_steady(run_case *rc, const run_opts *o, double *temp_k, run_steady_resul
   return r;
 }
 
+/* The FE solve of coupling iteration it. While the last iteration moved the field by more
+ * than 100 tol_k, its own Newton error need not be below 1e-10: it stops at |R|/P <= 1e-7
+ * and max|dT| <= 1 % of that change (1 K at the cold start), an inexact fixed point whose
+ * inner error is two orders below the outer step (results/bench/coupled-run.md: 32 -> 22
+ * Newton steps on the default case). The last iterations solve at the [solver] tolerances,
+ * so the converged field is the exact one's within tol_k (test_run_coupling); a loose solve
+ * never ends the coupling. Returns 1 when loose. */
+static int inner_tolerances(const run_case *rc, const run_opts *o, int it, double change_k,
+                            fem_steady_opts *so) {
+  const fem_steady_opts *d = case_steady_opts(rc->thermal);
+  double prev = it > 0 ? change_k : INFINITY;
+  int reuse = so->reuse_factor;
+  *so = *d;
+  so->reuse_factor = reuse;
+  if ((o && o->exact_inner) || !(prev > 100 * rc->heat.tol_k)) return 0;
+  so->rtol = fmax(so->rtol, 1e-7);
+  so->utol_k = fmax(so->utol_k, 0.01 * (it > 0 ? prev : 100));
+  return 1;
+}
+
 static int steady(run_case *rc, const run_opts *o, double *temp_k, run_steady_result *res,
                   hb_error *err) {
   double t0 = hb_time_s(), speed = rc->dyn.speed_m_s, ta = rc->heat.ambient_k;
@@ -136,7 +156,8 @@ static int steady(run_case *rc, const run_opts *o, double *temp_k, run_steady_re
     }
     rc_ = run_model_update(rc, speed, ta, t_loads, res, err);
     double ts = hb_time_s();
-    so.reuse_factor = !(it == 0 && o && o->fresh_factor);
+    so.reuse_factor = !(o && (o->exact_inner || (it == 0 && o->fresh_factor)));
+    int loose = inner_tolerances(rc, o, it, res->change_k, &so);
     if (rc_ == HB_OK) rc_ = fem_solve_steady(p, &so, temp_k, &res->fem, err);
     res->t_solve_s += hb_time_s() - ts;
     if (rc_ == HB_OK && !res->fem.converged)
@@ -146,7 +167,7 @@ static int steady(run_case *rc, const run_opts *o, double *temp_k, run_steady_re
     if (rc_ < 0) break;
     res->iterations = it + 1;
     res->change_k = field_change(rc, res, temp_k);
-    res->converged = res->change_k < rc->heat.tol_k;
+    res->converged = res->change_k < rc->heat.tol_k && !loose;
     if (it > 0) w = aitken(n, temp_k, t_loads, r_prev, w);
     for (hb_int i = 0; i < n; i++) {
       r_prev[i] = temp_k[i] - t_loads[i];
