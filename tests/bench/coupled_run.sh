@@ -5,11 +5,13 @@
 # build of an earlier commit, e.g. the one before the heat-path changes; its own
 # cases/default.ini is used, BASE_SRC). Writes results/bench/coupled-run.md. Not a test:
 # about 10 minutes on 2 cores.
+# BASE_LABEL and NEW_LABEL name the two rows (defaults: issue 9's); OUT= another output file.
 #   BASE_SRC=/tmp/old_src BASE_BUILD=/tmp/old_src/build tests/bench/coupled_run.sh
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 SRC=$(pwd)
 BUILD=${BUILD:-build}
+case $BUILD in /*) ;; *) BUILD=$SRC/$BUILD ;; esac
 RUNS=${RUNS:-3}
 cmake --build "$BUILD" -j"$(nproc)" --target hotbox >/dev/null
 W=$(mktemp -d)
@@ -31,24 +33,24 @@ report() { # label, what
   local f=$W/$1.times
   echo "| $2 | $(cut -d' ' -f1 "$f" | median) | $(cut -d' ' -f1 "$f" | tr '\n' ' ') | $(cut -d' ' -f4 "$f" | median) | $(cut -d' ' -f3 "$f" | median) | $(cut -d' ' -f2 "$f" | median | xargs printf %.0f) |"
 }
-timed new "$SRC" "$SRC/$BUILD/hotbox"
-timed band "$SRC" "$SRC/$BUILD/hotbox" --band
+timed new "$SRC" "$BUILD/hotbox"
+timed band "$SRC" "$BUILD/hotbox" --band
 if [ -n "${BASE_BUILD:-}" ]; then
   timed base "${BASE_SRC:?set BASE_SRC with BASE_BUILD}" "$BASE_BUILD/hotbox"
 fi
-out=results/bench/coupled-run.md
+out=${OUT:-results/bench/coupled-run.md}
 {
   echo "# The default case's steady coupled run (issue 9): wall time as a user runs it"
   echo
   echo "- command: \`tests/bench/coupled_run.sh\` (\`hotbox run cases/default.ini\`, medium mesh: 150 108 cells; the dynamics cache warm; medians of $RUNS runs)"
   echo "- machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //'), $(free -g | awk '/Mem/{print $2}') GiB; load average at the end: $(cut -d' ' -f1-3 /proc/loadavg)"
-  echo "- $("$SRC/$BUILD/hotbox" --version | sed -n 2p | sed 's/^ *//')"
+  echo "- $("$BUILD/hotbox" --version | sed -n 2p | sed 's/^ *//')"
   [ -n "${BASE_BUILD:-}" ] && echo "- peer: \`$BASE_BUILD/hotbox\` built from $(git -C "$BASE_SRC" log -1 --format='%h (%s)' | cut -c1-90), run in the same session on its own cases/default.ini"
   echo
   echo "| run | median wall s | runs s | FE solves s | coupling iterations | friction W |"
   echo "|---|---|---|---|---|---|"
-  [ -n "${BASE_BUILD:-}" ] && report base "before (×52 film factor, contact viscosity, grease-gap contacts)"
-  report new "now (standard films, SKF at the outer ring, Hertz contacts, damping)"
+  [ -n "${BASE_BUILD:-}" ] && report base "${BASE_LABEL:-before (×52 film factor, contact viscosity, grease-gap contacts)}"
+  report new "${NEW_LABEL:-now (standard films, SKF at the outer ring, Hertz contacts, damping)}"
   report band "now, \`--band\` (nominal + low + high)"
   echo
   if [ -n "${BASE_BUILD:-}" ]; then
@@ -57,6 +59,7 @@ out=results/bench/coupled-run.md
   fi
   awk -v a="$(cut -d' ' -f1 "$W/band.times" | median)" -v b="$(cut -d' ' -f1 "$W/new.times" | median)" \
     'BEGIN{printf "Ratio --band / one run = %.2f (the goal: at most 3).\n", a/b}'
+  echo "Issue 14's goal for one run: at most 8 s wall (now $(cut -d' ' -f1 "$W/new.times" | median) s)."
 } > "$out.tmp"
 mv "$out.tmp" "$out"
 cat "$out"
