@@ -35,6 +35,15 @@ typedef struct fem_material {
 int fem_problem_create(const mesh *m, fem_problem **p, hb_error *err);
 void fem_problem_destroy(fem_problem **p); /* accepts NULL and *p == NULL; sets *p = NULL */
 
+/* Directory where the fill-reducing ordering of the symbolic analysis is kept (NULL or ""
+ * : none, the default), in order_<key>.bin keyed by a hash of the sparsity pattern and the
+ * ordering and factor options; a later problem with the same pattern gives CHOLMOD that
+ * permutation (CHOLMOD_GIVEN) and skips METIS. A file that does not match (another
+ * pattern, truncated, corrupt, not a permutation) is never used: the ordering is computed
+ * and the file rewritten (temporary name, then rename). The directory is created at the
+ * first write; a cache that cannot be written is skipped silently. */
+int fem_problem_set_ordering_cache(fem_problem *p, const char *dir, hb_error *err);
+
 /* Material of every cell of part (copied, tables too). Every part that has cells needs one
  * before solving; setting it again replaces it. */
 int fem_set_material(fem_problem *p, int part, const fem_material *mat, hb_error *err);
@@ -206,6 +215,7 @@ typedef struct fem_stats {
   int iterations;      /* nonlinear iterations (updates of T) */
   int factorizations;
   int analyses;        /* symbolic analyses done by this solve (0 when reused) */
+  int ordering_cached; /* analyses whose permutation came from the ordering cache */
   int pcg_iterations;  /* total inner PCG iterations when the old factor preconditions */
   int line_search_cuts; /* step halvings */
   double residual_rel; /* final ||R||_2 / power scale */

@@ -123,6 +123,7 @@ struct fem_problem {
   int L_numeric;            /* L holds a numeric factorisation (of the steady tangent or
                              * of K + c_j C: whatever factorised last) */
   const char *L_ordering_name;
+  char order_dir[4096]; /* fem_problem_set_ordering_cache ("" none) */
   double L_flops, L_lnz;
 };
 
