@@ -47,6 +47,8 @@ find_library(GSL_LIB gsl REQUIRED)
 find_library(GSLCBLAS_LIB gslcblas REQUIRED)
 find_library(CSV_LIB csv REQUIRED)
 find_package(Threads REQUIRED) # the car types' calibrations side by side (fleet_calib.c)
+# the FE assembly's element kernels in parallel (fem_assemble.c; serial without OpenMP)
+find_package(OpenMP COMPONENTS C)
 
 file(GLOB HOTBOX_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*/*.c)
 add_library(hotbox_lib STATIC ${HOTBOX_LIB_SOURCES})
@@ -59,6 +61,9 @@ target_link_libraries(hotbox_lib PUBLIC PkgConfig::ASSIMP PkgConfig::INIH PkgCon
                       ${SUITESPARSECONFIG_LIB} ${OPENBLAS_LIB} ${SUNDIALS_IDA_LIB}
                       ${SUNDIALS_CVODE_LIB} ${SUNDIALS_DENSE_LIB} ${SUNDIALS_DENSEMAT_LIB}
                       ${SUNDIALS_NVECSERIAL_LIB} ${GSL_LIB} ${OPENBLAS_LIB} ${CSV_LIB} Threads::Threads m)
+if(OpenMP_C_FOUND)
+  target_link_libraries(hotbox_lib PUBLIC OpenMP::OpenMP_C)
+endif()
 
 # hotbox study under mpirun (README "Studies"): optional, OpenMPI from Debian
 option(HOTBOX_MPI "build hotbox study with MPI (OpenMPI)" OFF)
@@ -83,6 +88,8 @@ foreach(src ${HOTBOX_TESTS})
   set_tests_properties(${name} PROPERTIES TIMEOUT 900
     ENVIRONMENT "HOTBOX=$<TARGET_FILE:hotbox>;HOTBOX_SRC=${CMAKE_SOURCE_DIR};HOTBOX_BUILD=${CMAKE_BINARY_DIR}")
 endforeach()
+# without OpenMP the assembly is serial and test_fem_threads has nothing to compare
+set_tests_properties(test_fem_threads PROPERTIES SKIP_RETURN_CODE 77)
 # The fleet tests share the ROM stored in fleet-test-cache: built by the first, loaded by the rest
 set_tests_properties(test_fleet_synth test_fleet_compare test_diag_indep test_run_rom
   PROPERTIES RESOURCE_LOCK fleet_cache)

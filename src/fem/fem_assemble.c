@@ -2,6 +2,7 @@
  * vectors into R and element matrices into the CSC value array through the precomputed
  * cell maps (fem_pattern.c). */
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "fem/fem_impl.h"
@@ -13,23 +14,60 @@ static void scatter_pair(double *Kx, const hb_int *map, const hb_int *n, int a, 
   Kx[map[fem_pair(a, b)]] += (a != b && n[a] == n[b]) ? 2 * v : v;
 }
 
+/* Conduction, in blocks of cells: the element matrices of a block computed in parallel
+ * (OpenMP; each cell's kernel reads only the problem), then scattered in cell order by one
+ * thread, so R, S and Kx are the same bits for any number of threads. A failing cell (det J
+ * <= 0) is reported as the serial loop would: the first in cell order, its message made
+ * again by one call. */
+#define CONDUCTION_BLOCK 2048
+typedef struct cell_out {
+  double Ke[FEM_NPAIR], re[8], se[8];
+  int rc;
+} cell_out;
+
+static void conduction_block(const fem_problem *p, hb_int c0, hb_int nb, const double *T,
+                             int want_k, int want_s, cell_out *out) {
+#pragma omp parallel for schedule(static)
+  for (hb_int i = 0; i < nb; i++) {
+    double X[8][3], Te[8];
+    hb_error local;
+    fem_cell_gather(p, c0 + i, T, X, Te);
+    out[i].rc = fem_cell_conduction(p, c0 + i, X, Te, want_k ? out[i].Ke : NULL, out[i].re,
+                                    want_s ? out[i].se : NULL, &local);
+  }
+}
+
 static int assemble_conduction(const fem_problem *p, const double *T, double *R, double *S,
                                double *Kx, hb_error *err) {
   const hb_int *cells = mesh_cells(p->m);
-  for (hb_int c = 0; c < p->nc; c++) {
-    double X[8][3], Te[8], Ke[FEM_NPAIR], re[8], se[8];
-    fem_cell_gather(p, c, T, X, Te);
-    HB_CALL(fem_cell_conduction(p, c, X, Te, Kx ? Ke : NULL, re, S ? se : NULL, err));
-    const hb_int *n = cells + 8 * c;
-    for (int a = 0; a < 8; a++) R[n[a]] += re[a];
-    if (S)
-      for (int a = 0; a < 8; a++) S[n[a]] += se[a];
-    if (!Kx) continue;
-    const hb_int *map = p->cellmap + FEM_NPAIR * c;
-    for (int b = 0; b < 8; b++)
-      for (int a = 0; a <= b; a++) scatter_pair(Kx, map, n, a, b, Ke[fem_pair(a, b)]);
+  cell_out *out = hb_calloc(CONDUCTION_BLOCK, sizeof *out, err);
+  if (!out) return HB_ERR_MEM;
+  int rc = HB_OK;
+  for (hb_int c0 = 0; c0 < p->nc && rc == HB_OK; c0 += CONDUCTION_BLOCK) {
+    hb_int nb = p->nc - c0 < CONDUCTION_BLOCK ? p->nc - c0 : CONDUCTION_BLOCK;
+    conduction_block(p, c0, nb, T, Kx != NULL, S != NULL, out);
+    for (hb_int i = 0; i < nb && rc == HB_OK; i++) {
+      hb_int c = c0 + i;
+      if (out[i].rc < 0) { /* the message, from one serial call */
+        double X[8][3], Te[8], re[8];
+        fem_cell_gather(p, c, T, X, Te);
+        rc = fem_cell_conduction(p, c, X, Te, NULL, re, NULL, err);
+        if (rc >= 0) rc = hb_fail(err, HB_ERR_NUMERIC, "conduction failed at cell %lld",
+                                  (long long)c);
+        break;
+      }
+      const hb_int *n = cells + 8 * c;
+      for (int a = 0; a < 8; a++) R[n[a]] += out[i].re[a];
+      if (S)
+        for (int a = 0; a < 8; a++) S[n[a]] += out[i].se[a];
+      if (!Kx) continue;
+      const hb_int *map = p->cellmap + FEM_NPAIR * c;
+      for (int b = 0; b < 8; b++)
+        for (int a = 0; a <= b; a++) scatter_pair(Kx, map, n, a, b, out[i].Ke[fem_pair(a, b)]);
+    }
   }
-  return HB_OK;
+  free(out);
+  return rc;
 }
 
 static int assemble_source(const fem_problem *p, const fem_load *ld, double *R, double *S,

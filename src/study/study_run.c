@@ -22,8 +22,19 @@
 
 #include "report/report.h"
 #include "study/study_impl.h"
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 void openblas_set_num_threads(int n);
+
+/* A worker's share of the cores, for OpenBLAS and for the assembly's OpenMP threads. */
+static void set_threads(int n) {
+  openblas_set_num_threads(n);
+#ifdef _OPENMP
+  omp_set_num_threads(n);
+#endif
+}
 
 typedef struct coord {
   study_ctx *x;
@@ -556,11 +567,11 @@ static int spawn(study_ctx *x, worker *w, hb_error *err) {
       if (c < -1) {
         /* a failure here shows again, with its message, when a case runs */
         hb_error e2 = {0};
-        openblas_set_num_threads(job[1]);
+        set_threads(job[1]);
         if (study_case_prepare(x, -2 - c, &e2) < 0) run_case_destroy(&x->rc);
         continue;
       }
-      openblas_set_num_threads(job[1]);
+      set_threads(job[1]);
       int msg[2] = {c, study_case_run(x, c)};
       if (write(b[1], msg, sizeof msg) != (ssize_t)sizeof msg) break;
     }
