@@ -5,7 +5,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <unistd.h>
 
 #include "fem/fem_impl.h"
 
@@ -121,25 +120,22 @@ static int read_order(const char *path, uint64_t key, hb_int n, hb_int *perm, in
   return ok;
 }
 
-/* Writes the analysis's permutation (creating dir); a failure only loses the cache (nothing
- * half-written is left under the final name). */
+/* Writes the analysis's permutation (creating dir) through hb_out; a failure only loses the
+ * cache (nothing half-written is left under the final name). */
 static void write_order(const char *dir, const char *path, uint64_t key, hb_int n,
                         const hb_int *perm, int method) {
   hb_error e;
-  if (hb_mkdir_p(dir, &e) < 0) return;
-  char tmp[4300];
-  snprintf(tmp, sizeof tmp, "%s.tmp%ld", path, (long)getpid());
-  FILE *f = fopen(tmp, "wb");
-  if (!f) return;
+  hb_out o;
+  if (hb_mkdir_p(dir, &e) < 0 || hb_out_open(&o, path, &e) < 0) return;
   int64_t nn = n;
   int32_t m = method;
   uint64_t h = hb_fnv1a(key, perm, (size_t)n * sizeof *perm);
-  int ok = fwrite(ORDER_MAGIC, 8, 1, f) == 1 && fwrite(&key, sizeof key, 1, f) == 1 &&
-           fwrite(&nn, sizeof nn, 1, f) == 1 && fwrite(&m, sizeof m, 1, f) == 1 &&
-           fwrite(perm, sizeof *perm, (size_t)n, f) == (size_t)n &&
-           fwrite(&h, sizeof h, 1, f) == 1;
-  ok = fclose(f) == 0 && ok;
-  if (!ok || rename(tmp, path) != 0) remove(tmp);
+  int ok = fwrite(ORDER_MAGIC, 8, 1, o.f) == 1 && fwrite(&key, sizeof key, 1, o.f) == 1 &&
+           fwrite(&nn, sizeof nn, 1, o.f) == 1 && fwrite(&m, sizeof m, 1, o.f) == 1 &&
+           fwrite(perm, sizeof *perm, (size_t)n, o.f) == (size_t)n &&
+           fwrite(&h, sizeof h, 1, o.f) == 1;
+  if (ok) hb_out_commit(&o, &e);
+  else hb_out_abort(&o);
 }
 
 /* The analysis with the cached permutation when there is one (1), else 0 and p->L NULL. */

@@ -100,17 +100,14 @@ int run_steady(run_case *rc, const run_opts *o, double *temp_k, run_steady_resul
 /* The FE solve of coupling iteration it. While the last iteration moved the field by more
  * than 100 tol_k, its own Newton error need not be below 1e-10: it stops at |R|/P <= 1e-7
  * and max|dT| <= 1 % of that change (1 K at the cold start), an inexact fixed point whose
- * inner error is two orders below the outer step (results/bench/coupled-run.md: 32 -> 22
+ * inner error is two orders below the outer step (results/bench/coupled-run-inner.md: 32 -> 22
  * Newton steps on the default case). The last iterations solve at the [solver] tolerances,
  * so the converged field is the exact one's within tol_k (test_run_coupling); a loose solve
  * never ends the coupling. Returns 1 when loose. */
 static int inner_tolerances(const run_case *rc, const run_opts *o, int it, double change_k,
                             fem_steady_opts *so) {
-  const fem_steady_opts *d = case_steady_opts(rc->thermal);
   double prev = it > 0 ? change_k : INFINITY;
-  int reuse = so->reuse_factor;
-  *so = *d;
-  so->reuse_factor = reuse;
+  *so = *case_steady_opts(rc->thermal);
   if ((o && o->exact_inner) || !(prev > 100 * rc->heat.tol_k)) return 0;
   so->rtol = fmax(so->rtol, 1e-7);
   so->utol_k = fmax(so->utol_k, 0.01 * (it > 0 ? prev : 100));
@@ -147,7 +144,7 @@ static int steady(run_case *rc, const run_opts *o, double *temp_k, run_steady_re
   memcpy(t_loads, temp_k, (size_t)n * sizeof *temp_k);
   /* each coupling iteration changes films and contacts a little: the last factor
    * preconditions the next solve (fem refactors when that is slow) */
-  fem_steady_opts so = *case_steady_opts(rc->thermal);
+  fem_steady_opts so; /* set per iteration: inner_tolerances */
   int rc_ = HB_OK;
   for (int it = 0; it < rc->heat.max_iter && !res->converged && rc_ == HB_OK; it++) {
     if (o && o->progress && o->progress("thermal", (double)it / rc->heat.max_iter, o->user)) {
@@ -156,8 +153,8 @@ static int steady(run_case *rc, const run_opts *o, double *temp_k, run_steady_re
     }
     rc_ = run_model_update(rc, speed, ta, t_loads, res, err);
     double ts = hb_time_s();
-    so.reuse_factor = !(o && (o->exact_inner || (it == 0 && o->fresh_factor)));
     int loose = inner_tolerances(rc, o, it, res->change_k, &so);
+    so.reuse_factor = !(o && (o->exact_inner || (it == 0 && o->fresh_factor)));
     if (rc_ == HB_OK) rc_ = fem_solve_steady(p, &so, temp_k, &res->fem, err);
     res->t_solve_s += hb_time_s() - ts;
     if (rc_ == HB_OK && !res->fem.converged)
