@@ -11,11 +11,10 @@
 
 #include "run/run_impl.h"
 
-#define ROM_VERSION 6
-/* Candidates kept at most: 6 training points x 3 shifts x (25 inputs + 5 state moments) + 1
- * = 541 before deflation (499 after, on the coarse default); fem_rom's default 400 would
- * drop the last training point's. */
-#define ROM_MAX_CANDIDATES 600
+#define ROM_VERSION 7
+/* Candidates kept at most: 6 training points x 3 shifts x (37 inputs + 5 state moments) + 1
+ * = 757 before deflation; fem_rom's default 400 would drop the last training points'. */
+#define ROM_MAX_CANDIDATES 800
 
 /* Terms (coefficients theta): the films to fixed sinks, the cavity films by role, the
  * interior films by surface, the contact pairs by row, contact and load pattern (a contact
@@ -23,16 +22,20 @@
 enum { T_EXT, T_AXLE, T_CUT, T_BORE, T_ROLE0, T_INT0 = T_ROLE0 + NROLE };
 #define T_CONTACT0(n_int) (T_INT0 + (n_int))
 #define T_CONTACT(n_int, r, c, k) (T_CONTACT0(n_int) + ((r) * NCONTACT + (c)) * RUN_GPAT + (k))
-/* Inputs: friction by row and face, the sinks of the four films, the extra heat inputs. */
-/* The outer raceway's friction in three azimuth patterns (run_coeffs.az_mix): the flux input
- * uniform, then q^e and q at the reference loads per row. */
-enum { U_FLUX0 = 0, U_RACEPAT0 = U_FLUX0 + RUN_ROWS * NSINK, U_SINK0 = U_RACEPAT0 + 2 * RUN_ROWS,
-       U_EXTRA0 = U_SINK0 + 4, U_N = U_EXTRA0 + RUN_ROM_NEXTRA };
-/* Outputs after the probes: run_model_temps in this order, then the exterior's radiation
- * zones (RAD_AZ sectors of azimuth x RAD_AX axial bands, heat_map_surface_zones). */
+/* The exterior's radiation zones: RAD_AZ sectors of azimuth x RAD_AX axial bands
+ * (heat_map_surface_zones), each its own term and sink (rad_zone_terms). */
 #define RAD_AZ 4
 #define RAD_AX 3
 #define NRADZ (RAD_AZ * RAD_AX)
+#define T_RAD0(n_int) (T_CONTACT0(n_int) + RUN_ROWS * NCONTACT * RUN_GPAT)
+/* Inputs: friction by row and face, the sinks of the four films, the extra heat inputs, the
+ * radiation zones' sinks. */
+/* The outer raceway's friction in three azimuth patterns (run_coeffs.az_mix): the flux input
+ * uniform, then q^e and q at the reference loads per row. */
+enum { U_FLUX0 = 0, U_RACEPAT0 = U_FLUX0 + RUN_ROWS * NSINK, U_SINK0 = U_RACEPAT0 + 2 * RUN_ROWS,
+       U_EXTRA0 = U_SINK0 + 4, U_RAD0 = U_EXTRA0 + RUN_ROM_NEXTRA, U_N = U_RAD0 + NRADZ };
+/* Outputs after the probes: run_model_temps in this order, then the radiation zones' mean
+ * temperatures. */
 enum { Z_CONTACT, Z_RACE = Z_CONTACT + RUN_ROWS, Z_BMEAN = Z_RACE + RUN_ROWS,
        Z_INCAV = Z_BMEAN + RUN_ROWS, Z_OUTCAV = Z_INCAV + RUN_ROWS, Z_CAV, Z_INT, Z_EXT, Z_AXLE,
        Z_CUT, Z_INTSURF0 };
@@ -46,7 +49,7 @@ struct run_rom {
   char path[4200];
 };
 
-static int num_terms(int n_int) { return T_CONTACT0(n_int) + RUN_ROWS * NCONTACT * RUN_GPAT; }
+static int num_terms(int n_int) { return T_RAD0(n_int) + NRADZ; }
 
 /* ---- the key ----------------------------------------------------------------------------- */
 
@@ -79,29 +82,20 @@ static void temps_from_outputs(const run_rom *rr, const double *z, run_model_tem
   for (int i = 0; i < rr->n_int; i++) t->int_surf_k[i] = q[Z_INTSURF0 + i];
 }
 
-/* The exterior's radiation as one film h (T - T_a) that radiates the zones' total:
- * h = sum A_z h_z (T_z - T_a) / sum A_z (T_z - T_a), h_z = eps sigma (T_z^2 + T_a^2)(T_z + T_a)
- * at each zone's mean T_z (z: its outputs). Linearised on the exterior's mean alone, a
- * non-uniform exterior radiated too little (T^4 is convex: 0.2 K warm at standstill,
- * results/validation/rom.md). Where the zones straddle T_a, the area-and-|dT|-weighted mean of
- * the h_z (the film stays positive); at a uniform T_a, h_r there. */
-static double radiation_h(const run_case *rc, const run_rom *rr, const double *zt, double t_ext,
-                          double ta) {
-  double eps = rc->heat.emissivity_exterior, num = 0, den = 0, num_abs = 0, den_abs = 0;
-  if (!(eps > 0)) return 0;
-  for (int z = 0; z < NRADZ; z++) {
-    double a = rr->zone_area_m2[z], d = zt[z] - ta, h = heat_radiation_h(eps, zt[z], ta);
-    num += a * h * d, den += a * d, num_abs += a * h * fabs(d), den_abs += a * fabs(d);
-  }
-  if (!(den_abs > 1e-9)) return heat_radiation_h(eps, t_ext, ta);
-  return fabs(den) >= 0.5 * den_abs ? num / den : num_abs / den_abs;
+/* The exterior's radiation linearised per zone about the zone's mean T_z (z: its outputs):
+ * h_z = eps sigma (T_z^2 + T_a^2)(T_z + T_a). One film h for the whole exterior left the
+ * box 0.14 K off at standstill, where its hotter faces radiate more (T^4 is convex;
+ * results/validation/rom.md §2e). */
+static void radiation_h(const run_case *rc, const double *zt, double ta, double *h) {
+  double eps = rc->heat.emissivity_exterior;
+  for (int z = 0; z < NRADZ; z++) h[z] = eps > 0 ? heat_radiation_h(eps, zt[z], ta) : 0;
 }
 
-/* theta and u from the coupled model's coefficients (radiation: radiation_h). */
-static void theta_u(const run_rom *rr, const run_coeffs *co, double ta, double h_rad,
+/* theta and u from the coupled model's coefficients (radiation: radiation_h by zone). */
+static void theta_u(const run_rom *rr, const run_coeffs *co, double ta, const double *h_rad,
                     double friction_mult, const double *extra, double seal_w, double *th,
                     double *u) {
-  th[T_EXT] = co->h_ext + h_rad, th[T_AXLE] = co->h_axle, th[T_CUT] = co->h_cut;
+  th[T_EXT] = co->h_ext, th[T_AXLE] = co->h_axle, th[T_CUT] = co->h_cut;
   th[T_BORE] = co->h_bore;
   for (int k = 0; k < NROLE; k++) th[T_ROLE0 + k] = co->h_role[k];
   for (int i = 0; i < rr->n_int; i++) th[T_INT0 + i] = co->h_int[i];
@@ -128,6 +122,10 @@ static void theta_u(const run_rom *rr, const run_coeffs *co, double ta, double h
   for (int k = 0; k < 4; k++) u[U_SINK0 + k] = th[T_EXT + k] * ta;
   for (int k = 0; k < RUN_ROM_NEXTRA; k++) u[U_EXTRA0 + k] = extra ? extra[k] : 0;
   u[U_EXTRA0 + 2] += co->cut_flux_w; /* a motor car's gearbox heat, spread on the cut */
+  for (int z = 0; z < NRADZ; z++) {
+    th[T_RAD0(rr->n_int) + z] = h_rad[z];
+    u[U_RAD0 + z] = h_rad[z] * ta;
+  }
 }
 
 /* The coefficients at speed v, ambient ta and the temperatures of outputs z. */
@@ -143,7 +141,8 @@ static int coeffs_at(run_case *rc, const run_rom *rr, const run_speed_table *tab
   HB_CALL(run_model_coeffs(rc, v, ta, &t, &res, &co, err));
   /* extra bearing heat spread as the friction power: its share raises the factor */
   if (bearing_w != 0 && res.power_w > 1e-9) friction_mult += bearing_w / res.power_w;
-  double h_rad = radiation_h(rc, rr, z + rr->nprobe + Z_INTSURF0 + rr->n_int, t.ext_k, ta);
+  double h_rad[NRADZ];
+  radiation_h(rc, z + rr->nprobe + Z_INTSURF0 + rr->n_int, ta, h_rad);
   theta_u(rr, &co, ta, h_rad, friction_mult, extra, seal_w, th, u);
   if (power_w) *power_w = friction_mult * res.power_w;
   return HB_OK;
@@ -244,13 +243,47 @@ static int term_matrices(run_case *rc, const run_coeffs *ref, const double *t_re
   run_coeffs z, co;
   zero_coeffs(ref, &z);
   HB_CALL(tangent_with(rc, &z, rc->heat.ambient_k, 0, t_ref, &o->k0, err));
-  for (int i = 0; i < o->nk; i++) {
+  for (int i = 0; i < T_RAD0(rc->model.n_int); i++) { /* the zones: rad_zone_terms */
     co = z;
     unit_term(rc, ref, i, &co);
     HB_CALL(tangent_with(rc, &co, rc->heat.ambient_k, 0, t_ref, &o->k[i], err));
     for (hb_int p = 0; p < o->nnz; p++) o->k[i][p] -= o->k0[p];
   }
   return HB_OK;
+}
+
+/* The exterior film matrix split by radiation zone: K_z = 1/2 (D_z K_ext + K_ext D_z), D_z the
+ * node's share of its film area in zone z (the zone outputs' weights times the zone areas),
+ * so that sum_z K_z = K_ext exactly and each K_z is symmetric; the zones' sinks K_z 1. */
+static int rad_zone_terms(const run_case *rc, const run_rom *rr, ops *o, hb_error *err) {
+  hb_int n = o->n;
+  const double *kext = o->k[T_EXT];
+  double *const *w = o->c + rr->nprobe + Z_INTSURF0 + rr->n_int;
+  double *tot = hb_calloc((size_t)n, sizeof *tot, err), *d = hb_calloc((size_t)n, sizeof *d, err);
+  int r = tot && d ? HB_OK : HB_ERR_MEM;
+  for (int z = 0; r == HB_OK && z < NRADZ; z++)
+    for (hb_int i = 0; i < n; i++) tot[i] += rr->zone_area_m2[z] * w[z][i];
+  double ta = rc->heat.ambient_k;
+  double h_ta = fmax(heat_radiation_h(fmax(rc->heat.emissivity_exterior, 0), ta, ta), 1);
+  for (int z = 0; r == HB_OK && z < NRADZ; z++) {
+    double *k = o->k[T_RAD0(rr->n_int) + z] = hb_calloc((size_t)o->nnz, sizeof *k, err);
+    double *b = o->b[U_RAD0 + z];
+    if (!k) {
+      r = HB_ERR_MEM;
+      break;
+    }
+    for (hb_int i = 0; i < n; i++) d[i] = tot[i] > 0 ? rr->zone_area_m2[z] * w[z][i] / tot[i] : 0;
+    for (hb_int j = 0; j < n; j++)
+      for (hb_int p = o->colptr[j]; p < o->colptr[j + 1]; p++) {
+        hb_int i = o->rowidx[p];
+        k[p] = 0.5 * (d[i] + d[j]) * kext[p];
+        b[i] += k[p];
+        if (i != j) b[j] += k[p]; /* the lower triangle's mirror */
+      }
+    o->u_ref[U_RAD0 + z] = h_ta * 10; /* a 10 K change of the ambient */
+  }
+  free(tot), free(d);
+  return r;
 }
 
 static int input_vectors(run_case *rc, const run_coeffs *ref, ops *o, hb_error *err) {
@@ -421,6 +454,7 @@ static int build(run_case *rc, const run_opts *o, const run_rom_opts *ro, run_ro
   }
   if (r == HB_OK) r = input_vectors(rc, &ref, &op, err);
   if (r == HB_OK) r = output_vectors(rc, &op, err);
+  if (r == HB_OK) r = rad_zone_terms(rc, rr, &op, err);
   if (r == HB_OK && !(z_ref = hb_calloc((size_t)rr->nz, sizeof *z_ref, err))) r = HB_ERR_MEM;
   for (int k = 0; r == HB_OK && k < rr->nz; k++) {
     double s = 0;
