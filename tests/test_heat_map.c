@@ -75,11 +75,43 @@ static double top_half_share(const mesh *m, const heat_map *hm, int surface) {
 /* Contact maps: a second ring outside the first (its own nodes), a field pair between the
  * rings' touching faces; the pair's total conductance equals the total set, uniform or by
  * load-zone weights, to 1e-12. */
-static void test_contact(void) {
+/* The pair with weights w at total G carries what the sum over bins b of s_b G times the pair
+ * of bin b alone at 1 W/K carries (heat_map_contact_bin_shares), to rounding, on a field that
+ * varies round the ring and jumps across the pair; on a mesh whose faces do not align with the bins (n_az = 50) the
+ * shares differ from w / sum w. */
+static void bin_superposition(const mesh *m, hb_int n_first, fem_problem *p, heat_map *hm, int h,
+                              const double *w, int n_az) {
+  hb_error err = {0};
+  hb_int nn = mesh_num_nodes(m);
+  double *t = calloc((size_t)nn, sizeof *t), s[HEAT_MAP_BINS], e[HEAT_MAP_BINS], wsum = 0;
+  for (hb_int i = 0; i < nn; i++) {
+    const double *x = mesh_coords(m) + 3 * i;
+    t[i] = 300 + 40 * (sqrt(x[1] * x[1] + x[2] * x[2]) - 0.1) / 0.02 + 5 * x[2] / 0.1 + 3 * x[1] / 0.1;
+    t[i] += i >= n_first ? 20 : 0; /* the second ring warmer: heat crosses the pair */
+  }
+  CHECK_OK(heat_map_set_contact(hm, h, 80.0, w, &err), &err);
+  double full = fem_pair_power(p, 0, t, NULL), sum = 0, off = 0;
+  heat_map_contact_bin_shares(hm, h, w, s);
+  for (int b = 0; b < HEAT_MAP_BINS; b++) wsum += w[b];
+  for (int b = 0; b < HEAT_MAP_BINS; b++) {
+    if (s[b] == 0) continue;
+    for (int k = 0; k < HEAT_MAP_BINS; k++) e[k] = k == b;
+    CHECK_OK(heat_map_set_contact(hm, h, 1.0, e, &err), &err);
+    sum += s[b] * 80.0 * fem_pair_power(p, 0, t, NULL);
+    off = fmax(off, fabs(s[b] - w[b] / wsum));
+  }
+  CHECK(fabs(full) > 10, "bins: the pair carries heat (%g W)", full);
+  CHECK_NEAR(sum / full, 1, 1e-12, n_az == 50 ? "bins: sum of s_b G P_b / P(w), 50 faces round"
+                                               : "bins: sum of s_b G P_b / P(w), 72 faces round");
+  if (n_az == 50) CHECK(off > 1e-3, "bins: shares differ from w / sum w (%g)", off);
+  free(t);
+}
+
+static void test_contact(int n_az) {
   hb_error err = {0};
   mesh *a, *b;
-  CHECK_OK(mesh_annulus(2, 72, 3, 0.08, 0.1, 0.03, &a, &err), &err);
-  CHECK_OK(mesh_annulus(2, 72, 3, 0.1, 0.12, 0.03, &b, &err), &err);
+  CHECK_OK(mesh_annulus(2, n_az, 3, 0.08, 0.1, 0.03, &a, &err), &err);
+  CHECK_OK(mesh_annulus(2, n_az, 3, 0.1, 0.12, 0.03, &b, &err), &err);
   mesh *m;
   CHECK_OK(mesh_create(&m, &err), &err);
   const mesh *src[2] = {a, b};
@@ -130,6 +162,7 @@ static void test_contact(void) {
   CHECK_OK(heat_map_set_contact(hm, h, 80.0, w, &err), &err);
   CHECK_OK(fem_get_pair_stats(p, 0, &st, &err), &err);
   CHECK_NEAR(st.conductance_w_k / 80.0, 1, 1e-12, "contact map, load zone: total conductance");
+  bin_superposition(m, mesh_num_nodes(a), p, hm, h, w, n_az);
   CHECK_OK(heat_map_set_contact(hm, h, 0.0, w, &err), &err);
   CHECK_OK(fem_get_pair_stats(p, 0, &st, &err), &err);
   CHECK_NEAR(st.conductance_w_k, 0, 0, "contact map: zero");
@@ -220,6 +253,7 @@ int main(void) {
   heat_map_destroy(&hm);
   fem_problem_destroy(&p);
   mesh_destroy(&m);
-  test_contact();
+  test_contact(72);
+  test_contact(50);
   return test_summary();
 }

@@ -493,7 +493,11 @@ typedef struct fem_rom_spec {
   const hb_int *colptr, *rowidx; /* the shared pattern (lower triangle) */
   const double *m_val, *k0_val;  /* capacity and K_0 values in it */
   int nk;
-  const double *const *k_val;    /* nk unit matrices K_i */
+  const double *const *k_val;    /* nk unit matrices K_i (values in the pattern) */
+  /* or sparse terms: k_pos[i] (NULL: K_i dense in the pattern) lists the k_len[i] positions
+   * in the pattern (0..colptr[n]-1, increasing) of k_val[i]'s values; k_pos NULL: all dense */
+  const hb_int *const *k_pos;
+  const hb_int *k_len;
   int nb;
   const double *const *b;        /* nb input vectors (n each) */
   const double *u_ref;           /* nb typical magnitudes (> 0) */

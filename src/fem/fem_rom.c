@@ -159,7 +159,26 @@ static int check_spec(const fem_rom_spec *s, hb_error *err) {
       return hb_fail(err, HB_ERR_VALUE, "fem_rom_build: coefficient %g of a training or check "
                      "point is not finite and >= 0", t);
   }
+  for (int t = 0; s->k_pos && t < s->nk; t++)
+    for (hb_int q = 0; s->k_pos[t] && q < s->k_len[t]; q++)
+      if (s->k_pos[t][q] < 0 || s->k_pos[t][q] >= s->colptr[s->n] ||
+          (q > 0 && s->k_pos[t][q] <= s->k_pos[t][q - 1]))
+        return hb_fail(err, HB_ERR_VALUE, "fem_rom_build: term %d's position %ld is not in the "
+                       "pattern or not increasing", t, (long)s->k_pos[t][q]);
   return HB_OK;
+}
+
+static int is_sparse(const fem_rom_spec *s, int t) { return s->k_pos && s->k_pos[t]; }
+
+/* a += alpha K_t over the pattern's values. */
+static void term_axpy(const fem_rom_spec *s, int t, double alpha, double *a) {
+  const double *v = s->k_val[t];
+  if (is_sparse(s, t)) {
+    const hb_int *pos = s->k_pos[t];
+    for (hb_int q = 0; q < s->k_len[t]; q++) a[pos[q]] += alpha * v[q];
+  } else {
+    for (hb_int q = 0; q < s->colptr[s->n]; q++) a[q] += alpha * v[q];
+  }
 }
 
 /* Factors K(theta) + sigma M. */
@@ -169,8 +188,7 @@ static int factor_at(builder *bd, const double *theta, double sigma, hb_error *e
   double *a = bd->A->x;
   for (hb_int p = 0; p < nnz; p++) a[p] = s->k0_val[p] + sigma * s->m_val[p];
   for (int t = 0; t < s->nk; t++)
-    if (theta[t] != 0)
-      for (hb_int p = 0; p < nnz; p++) a[p] += theta[t] * s->k_val[t][p];
+    if (theta[t] != 0) term_axpy(s, t, theta[t], a);
   if (!bd->L) {
     bd->L = cholmod_l_analyze(bd->A, &bd->cc);
     if (!bd->L) return hb_fail(err, HB_ERR_LIB, "fem_rom: CHOLMOD analysis failed");
@@ -285,8 +303,7 @@ static void coeff_jump(const fem_rom_spec *s, int t, int p, const double *xp, do
   memset(a, 0, (size_t)nnz * sizeof *a);
   for (int i = 0; i < s->nk; i++) {
     double d = s->theta_train[(size_t)t * s->nk + i] - s->theta_train[(size_t)p * s->nk + i];
-    if (d != 0)
-      for (hb_int q = 0; q < nnz; q++) a[q] += d * s->k_val[i][q];
+    if (d != 0) term_axpy(s, i, d, a);
   }
   sym_matvec(s->n, s->colptr, s->rowidx, a, xp, x);
 }
@@ -364,27 +381,77 @@ static int pod(builder *bd, hb_error *err) {
   return rc;
 }
 
+/* out = V' K_t V for a sparse term, over the rows it touches only: X (r x nr) the basis at
+ * those rows, Y = (K_t X')' there, out = X Y'. loc: n entries of -1 (left so). */
+static int project_sparse(const fem_rom_spec *s, const hb_int *colof, const double *V, int r,
+                          int t, hb_int *loc, double *out, hb_error *err) {
+  hb_int n = s->n, len = s->k_len[t], nr = 0;
+  const hb_int *pos = s->k_pos[t];
+  hb_int *rows = hb_calloc((size_t)(2 * len + 1), sizeof *rows, err);
+  for (hb_int q = 0; rows && q < len; q++) {
+    hb_int ij[2] = {s->rowidx[pos[q]], colof[pos[q]]};
+    for (int e = 0; e < 2; e++)
+      if (loc[ij[e]] < 0) loc[ij[e]] = nr, rows[nr++] = ij[e];
+  }
+  double *X = rows ? hb_calloc((size_t)r * (nr + 1), sizeof *X, err) : NULL;
+  double *Y = X ? hb_calloc((size_t)r * (nr + 1), sizeof *Y, err) : NULL;
+  if (Y) {
+    for (hb_int a = 0; a < nr; a++)
+      for (int k = 0; k < r; k++) X[(size_t)a * r + k] = V[(size_t)k * n + rows[a]];
+    for (hb_int q = 0; q < len; q++) {
+      hb_int a = loc[s->rowidx[pos[q]]], b = loc[colof[pos[q]]];
+      double v = s->k_val[t][q], *ya = Y + (size_t)a * r, *yb = Y + (size_t)b * r;
+      const double *xa = X + (size_t)a * r, *xb = X + (size_t)b * r;
+      for (int k = 0; k < r; k++) ya[k] += v * xb[k];
+      if (a != b)
+        for (int k = 0; k < r; k++) yb[k] += v * xa[k];
+    }
+    cblas_dgemm(CblasColMajor, CblasNoTrans, CblasTrans, r, r, (int)nr, 1, X, r, Y, r, 0, out, r);
+  }
+  for (hb_int a = 0; rows && a < nr; a++) loc[rows[a]] = -1;
+  int rc = Y ? HB_OK : HB_ERR_MEM;
+  free(rows), free(X), free(Y);
+  return rc;
+}
+
 /* Reduced matrices of the whole candidate basis. */
 static int project(builder *bd, fem_rom *m, hb_error *err) {
   const fem_rom_spec *s = bd->s;
   hb_int n = s->n;
   int r = m->r;
   double *AV = hb_calloc((size_t)n * r, sizeof *AV, err);
-  if (!AV) return HB_ERR_MEM;
+  hb_int *colof = hb_calloc((size_t)s->colptr[n] + 1, sizeof *colof, err);
+  hb_int *loc = hb_calloc((size_t)n, sizeof *loc, err);
+  if (!AV || !colof || !loc) {
+    free(AV), free(colof), free(loc);
+    return HB_ERR_MEM;
+  }
+  for (hb_int j = 0; j < n; j++) {
+    loc[j] = -1;
+    for (hb_int p = s->colptr[j]; p < s->colptr[j + 1]; p++) colof[p] = j;
+  }
   for (int t = -1; t < s->nk; t++) {
-    const double *val = t < 0 ? s->k0_val : s->k_val[t];
-    for (int j = 0; j < r; j++)
-      sym_matvec(n, s->colptr, s->rowidx, val, bd->V + (size_t)j * n, AV + (size_t)j * n);
     double *out = t < 0 ? m->k0 : m->k + (size_t)t * r * r; /* symmetric: row = column major */
-    cblas_dgemm(CblasColMajor, CblasTrans, CblasNoTrans, r, r, (int)n, 1, bd->V, (int)n, AV,
-                (int)n, 0, out, r);
+    if (t >= 0 && is_sparse(s, t)) {
+      int rc = project_sparse(s, colof, bd->V, r, t, loc, out, err);
+      if (rc != HB_OK) {
+        free(AV), free(colof), free(loc);
+        return rc;
+      }
+    } else {
+      const double *val = t < 0 ? s->k0_val : s->k_val[t];
+      for (int j = 0; j < r; j++)
+        sym_matvec(n, s->colptr, s->rowidx, val, bd->V + (size_t)j * n, AV + (size_t)j * n);
+      cblas_dgemm(CblasColMajor, CblasTrans, CblasNoTrans, r, r, (int)n, 1, bd->V, (int)n, AV,
+                  (int)n, 0, out, r);
+    }
     for (int i = 0; i < r; i++) /* symmetrise the rounding */
       for (int j = 0; j < i; j++) {
         double a = 0.5 * (out[(size_t)i * r + j] + out[(size_t)j * r + i]);
         out[(size_t)i * r + j] = out[(size_t)j * r + i] = a;
       }
   }
-  free(AV);
+  free(AV), free(colof), free(loc);
   for (int i = 0; i < r; i++) {
     const double *v = bd->V + (size_t)i * n, *mv = bd->MV + (size_t)i * n;
     for (int j = 0; j < s->nb; j++) m->b[(size_t)i * s->nb + j] = dot(n, v, s->b[j]);

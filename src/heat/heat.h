@@ -537,6 +537,14 @@ double heat_map_flux_power(const heat_map *hm, int handle);
 int heat_map_add_contact(heat_map *hm, int pair, int *handle, hb_error *err);
 int heat_map_set_contact(heat_map *hm, int handle, double total_w_k, const double *weights,
                          hb_error *err);
+/* The shares of the contact's total in each bin's weight under those weights (as
+ * heat_map_set_contact's): s_b = w_b I_b / sum w I, I_b the pair integral of bin b's hat
+ * function (the bins' overlaps are unequal on a mesh whose faces do not align with them), so
+ * that the pair with weights w is the sum over b of s_b times the pair of weights e_b at 1
+ * W/K: what a model with one term per bin needs to match it exactly. NULL or all-0 weights:
+ * the uniform pair's shares. */
+void heat_map_contact_bin_shares(const heat_map *hm, int handle, const double *weights,
+                                 double *shares);
 /* Area-weighted mean of a nodal field over a surface (corner mean per face), NaN for an
  * empty surface; *area_m2 (may be NULL) its area. */
 double heat_map_surface_mean(const heat_map *hm, int surface, const double *field,

@@ -30,6 +30,7 @@ typedef struct map_contact {
   double density[NB];
   double scale;
   double total_w_k;
+  double bin_integral[NB]; /* of each bin's hat function over the pair (m^2) */
 } map_contact;
 
 struct heat_map {
@@ -216,6 +217,11 @@ int heat_map_add_contact(heat_map *hm, int pair, int *handle, hb_error *err) {
   map_contact *c = &hm->contact[hm->n_contact];
   memset(c, 0, sizeof *c);
   c->pair = pair;
+  for (int b = 0; b < NB; b++) {
+    map_contact hat = {.pair = pair, .scale = 1};
+    hat.density[b] = 1;
+    c->bin_integral[b] = fem_pair_field_integral(hm->p, pair, contact_fn, &hat);
+  }
   *handle = (int)hm->n_contact++;
   return HB_OK;
 }
@@ -240,6 +246,16 @@ int heat_map_set_contact(heat_map *hm, int handle, double total_w_k, const doubl
   c->scale = unit > 0 ? total_w_k / unit : 0;
   c->total_w_k = total_w_k;
   return fem_pair_set_h(hm->p, c->pair, contact_fn, c, err);
+}
+
+void heat_map_contact_bin_shares(const heat_map *hm, int handle, const double *weights,
+                                 double *shares) {
+  const map_contact *c = &hm->contact[handle];
+  double wsum = 0, total = 0;
+  for (int b = 0; weights && b < NB; b++) wsum += weights[b];
+  for (int b = 0; b < NB; b++)
+    total += shares[b] = (weights && wsum > 0 ? weights[b] : 1.0) * c->bin_integral[b];
+  for (int b = 0; b < NB; b++) shares[b] = total > 0 ? shares[b] / total : 1.0 / NB;
 }
 
 double heat_map_flux_power(const heat_map *hm, int handle) {

@@ -89,13 +89,13 @@ typedef struct run_model_temps {
   double int_surf_k[RUN_MAX_FILMS]; /* interior_* surfaces */
 } run_model_temps;
 
-/* A contact's conductance over azimuth as a mix of RUN_GPAT patterns of the roller loads q per
- * bin, each summing to 1: 1[q > 0] (a standing contact, hardly load-dependent), sqrt(q) and q
- * (rolling contacts). The mix follows speed and temperature where a single frozen pattern
- * does not. All uniform when no bin is loaded. */
-#define RUN_GPAT 3
-void run_contact_patterns(const double q[HEAT_AZIMUTH_BINS],
-                          double p[RUN_GPAT][HEAT_AZIMUTH_BINS]);
+/* A contact's conductance over azimuth by bin: RUN_GPAT shares of its total, one per azimuth
+ * bin (heat_map_contact_bin_shares), or (1, 0, ...) for a contact uniform in azimuth. A
+ * reduced model's contact terms are these bins, so it matches the full model's conductance
+ * exactly (three load patterns missed the load zone's edges: results/validation/rom.md §2e). */
+#define RUN_GPAT HEAT_AZIMUTH_BINS
+/* Whether row r's contact c takes its conductance by azimuth from the loads. */
+int run_contact_by_load(const run_case *rc, int c);
 
 /* Every coefficient the run sets on the FE problem (run_model_apply). */
 typedef struct run_coeffs {
@@ -108,8 +108,8 @@ typedef struct run_coeffs {
   double g_w_k[RUN_ROWS][NCONTACT];
   int g_by_load[RUN_ROWS][NCONTACT];
   double g_bins[RUN_ROWS][NCONTACT][HEAT_AZIMUTH_BINS];
-  /* g_w_k's shares in the load patterns (run_contact_patterns; >= 0, sum 1; (1, 0, 0) where
-   * the contact is uniform): a reduced model's term per pattern */
+  /* g_w_k's shares by bin (RUN_GPAT; >= 0, sum 1; (1, 0, ...) where the contact is uniform):
+   * a reduced model's term per bin */
   double g_mix[RUN_ROWS][NCONTACT][RUN_GPAT];
   double h_role[NROLE];            /* cavity films by role */
   double h_cav[RUN_MAX_FILMS], h_int[RUN_MAX_FILMS];

@@ -270,66 +270,14 @@ static double table_g(const run_contact_table *t, double v, double tk, int r, in
          (1 - a) * b * t->g[i][j + 1][r][c][k] + a * b * t->g[i + 1][j + 1][r][c][k];
 }
 
-void run_contact_patterns(const double q[HEAT_AZIMUTH_BINS],
-                          double p[RUN_GPAT][HEAT_AZIMUTH_BINS]) {
-  double sum[RUN_GPAT] = {0, 0, 0};
-  for (int b = 0; b < HEAT_AZIMUTH_BINS; b++) {
-    double x = q[b] > 0 ? q[b] : 0;
-    p[0][b] = x > 0, p[1][b] = sqrt(x), p[2][b] = x;
-    for (int k = 0; k < RUN_GPAT; k++) sum[k] += p[k][b];
-  }
-  for (int k = 0; k < RUN_GPAT; k++)
-    for (int b = 0; b < HEAT_AZIMUTH_BINS; b++)
-      p[k][b] = sum[k] > 0 ? p[k][b] / sum[k] : 1.0 / HEAT_AZIMUTH_BINS;
+static void uniform_mix(double s[RUN_GPAT]) {
+  s[0] = 1;
+  for (int k = 1; k < RUN_GPAT; k++) s[k] = 0;
 }
 
-static void uniform_mix(double s[RUN_GPAT]) { s[0] = 1, s[1] = s[2] = 0; }
-
-/* The shares s >= 0, sum 1, of the pattern w (sum 1) in the patterns p that fit it best in
- * least squares over the bins. A non-negative least squares by enumeration: each subset of
- * the three patterns solved with the constraint eliminated against its last member, the best
- * feasible one kept (a single pattern always is). */
-static void pattern_shares(const double w[HEAT_AZIMUTH_BINS],
-                           const double p[RUN_GPAT][HEAT_AZIMUTH_BINS], double s[RUN_GPAT]) {
-  double best = INFINITY;
-  uniform_mix(s);
-  for (int set = 1; set < 1 << RUN_GPAT; set++) {
-    int idx[RUN_GPAT], m = 0;
-    for (int k = 0; k < RUN_GPAT; k++)
-      if (set >> k & 1) idx[m++] = k;
-    int last = idx[m - 1];
-    double g[2][2] = {{0, 0}, {0, 0}}, rhs[2] = {0, 0}, a[2] = {0, 0};
-    for (int b = 0; b < HEAT_AZIMUTH_BINS; b++) {
-      double d[2], e = w[b] - p[last][b];
-      for (int i = 0; i < m - 1; i++) d[i] = p[idx[i]][b] - p[last][b];
-      for (int i = 0; i < m - 1; i++) {
-        rhs[i] += d[i] * e;
-        for (int j = 0; j < m - 1; j++) g[i][j] += d[i] * d[j];
-      }
-    }
-    if (m == 2) {
-      if (!(g[0][0] > 1e-14)) continue; /* the two patterns coincide */
-      a[0] = rhs[0] / g[0][0];
-    } else if (m == 3) {
-      double det = g[0][0] * g[1][1] - g[0][1] * g[1][0];
-      if (!(det > 1e-10 * g[0][0] * g[1][1])) continue;
-      a[0] = (rhs[0] * g[1][1] - rhs[1] * g[0][1]) / det;
-      a[1] = (g[0][0] * rhs[1] - g[1][0] * rhs[0]) / det;
-    }
-    double t[RUN_GPAT] = {0, 0, 0}, rest = 1;
-    for (int i = 0; i < m - 1; i++) t[idx[i]] = a[i], rest -= a[i];
-    t[last] = rest;
-    int ok = 1;
-    for (int k = 0; k < RUN_GPAT; k++) ok &= t[k] >= 0;
-    if (!ok) continue;
-    double res = 0;
-    for (int b = 0; b < HEAT_AZIMUTH_BINS; b++) {
-      double e = w[b];
-      for (int k = 0; k < RUN_GPAT; k++) e -= t[k] * p[k][b];
-      res += e * e;
-    }
-    if (res < best) best = res, memcpy(s, t, sizeof t);
-  }
+int run_contact_by_load(const run_case *rc, int c) {
+  return c == CONTACT_OUTER ? rc->heat.distribution != RUN_DIST_UNIFORM
+                            : rc->heat.distribution == RUN_DIST_AZIMUTH_ALL;
 }
 
 static int update_contacts(run_case *rc, int r, double omega, double t_contact_k,
@@ -376,16 +324,12 @@ static int update_contacts(run_case *rc, int r, double omega, double t_contact_k
     out->g_contact_w_k[c] = md->contact[r][c] >= 0
                                 ? bp->rollers_per_row * sum[c] / HEAT_AZIMUTH_BINS : 0;
     co->g_w_k[r][c] = out->g_contact_w_k[c];
-    co->g_by_load[r][c] = (c == CONTACT_OUTER ? rc->heat.distribution != RUN_DIST_UNIFORM
-                                              : rc->heat.distribution == RUN_DIST_AZIMUTH_ALL) &&
-                          rc->have_bins;
+    co->g_by_load[r][c] = run_contact_by_load(rc, c) && rc->have_bins;
     uniform_mix(co->g_mix[r][c]);
-    if (co->g_by_load[r][c] && sum[c] > 0) {
-      double pat[RUN_GPAT][HEAT_AZIMUTH_BINS], w[HEAT_AZIMUTH_BINS];
-      run_contact_patterns(q, pat);
-      for (int b = 0; b < HEAT_AZIMUTH_BINS; b++) w[b] = gb[c][b] / sum[c];
-      pattern_shares(w, pat, co->g_mix[r][c]);
-    }
+    if (run_contact_by_load(rc, c) && md->contact[r][c] >= 0) /* by bin, uniform when unloaded */
+      heat_map_contact_bin_shares(md->map, md->contact[r][c],
+                                  co->g_by_load[r][c] && sum[c] > 0 ? gb[c] : NULL,
+                                  co->g_mix[r][c]);
   }
   return HB_OK;
 }

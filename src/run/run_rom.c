@@ -11,23 +11,22 @@
 
 #include "run/run_impl.h"
 
-#define ROM_VERSION 7
+#define ROM_VERSION 8
 /* Candidates kept at most: 6 training points x 3 shifts x (37 inputs + 5 state moments) + 1
  * = 757 before deflation; fem_rom's default 400 would drop the last training points'. */
 #define ROM_MAX_CANDIDATES 800
 
 /* Terms (coefficients theta): the films to fixed sinks, the cavity films by role, the
- * interior films by surface, the contact pairs by row, contact and load pattern (a contact
- * whose conductance is uniform in azimuth uses the first only). */
+ * interior films by surface, the contact pairs by row and contact, one term for a contact
+ * uniform in azimuth and one per loaded azimuth bin for a contact by load (run_rom.cterm),
+ * then the exterior's radiation zones. Every term is stored sparse (its nonzeros only). */
 enum { T_EXT, T_AXLE, T_CUT, T_BORE, T_ROLE0, T_INT0 = T_ROLE0 + NROLE };
 #define T_CONTACT0(n_int) (T_INT0 + (n_int))
-#define T_CONTACT(n_int, r, c, k) (T_CONTACT0(n_int) + ((r) * NCONTACT + (c)) * RUN_GPAT + (k))
 /* The exterior's radiation zones: RAD_AZ sectors of azimuth x RAD_AX axial bands
  * (heat_map_surface_zones), each its own term and sink (rad_zone_terms). */
 #define RAD_AZ 4
 #define RAD_AX 3
 #define NRADZ (RAD_AZ * RAD_AX)
-#define T_RAD0(n_int) (T_CONTACT0(n_int) + RUN_ROWS * NCONTACT * RUN_GPAT)
 /* Inputs: friction by row and face, the sinks of the four films, the extra heat inputs, the
  * radiation zones' sinks. */
 /* The outer raceway's friction in three azimuth patterns (run_coeffs.az_mix): the flux input
@@ -44,12 +43,50 @@ struct run_rom {
   fem_rom *rom;
   int nprobe, n_int, nk, nz;
   double zone_area_m2[NRADZ]; /* of the exterior's radiation zones */
+  /* the contact terms: cterm[r][c][k] the term of row r's contact c in bin k (k = 0 alone for
+   * a uniform contact), -1 for none; per term its row, contact and bin (-1: uniform) */
+  int cterm[RUN_ROWS][NCONTACT][RUN_GPAT];
+  int n_cterm, t_rad0;
+  int term_row[RUN_ROWS * NCONTACT * RUN_GPAT], term_contact[RUN_ROWS * NCONTACT * RUN_GPAT],
+      term_bin[RUN_ROWS * NCONTACT * RUN_GPAT];
   int from_cache;
   double t_build_s;
   char path[4200];
 };
 
-static int num_terms(int n_int) { return T_RAD0(n_int) + NRADZ; }
+/* The contact terms: a uniform contact one, a contact by load one per bin loaded at any
+ * speed of the table (all bins when none is: its uniform shares spread over them). */
+static void contact_terms(const run_case *rc, const run_speed_table *tab, run_rom *rr) {
+  int nt = 0;
+  for (int r = 0; r < RUN_ROWS; r++)
+    for (int c = 0; c < NCONTACT; c++) {
+      for (int k = 0; k < RUN_GPAT; k++) rr->cterm[r][c][k] = -1;
+      if (rc->model.contact[r][c] < 0) continue;
+      int by_load = run_contact_by_load(rc, c), loaded[RUN_GPAT] = {0}, any = 0;
+      for (int i = 0; by_load && i < tab->n; i++)
+        for (int k = 0; k < RUN_GPAT; k++)
+          if (tab->e[i].rows[r].bins[k] > 0) loaded[k] = 1, any = 1;
+      for (int k = 0; k < (by_load ? RUN_GPAT : 1); k++) {
+        if (by_load && any && !loaded[k]) continue;
+        rr->term_row[nt] = r, rr->term_contact[nt] = c, rr->term_bin[nt] = by_load ? k : -1;
+        rr->cterm[r][c][k] = T_CONTACT0(rr->n_int) + nt++;
+      }
+    }
+  rr->n_cterm = nt;
+  rr->t_rad0 = T_CONTACT0(rr->n_int) + nt;
+  rr->nk = rr->t_rad0 + NRADZ;
+}
+
+/* The term holding row r's contact c's share in bin k: its own, else the nearest bin's with
+ * a term (a share where no table speed loads the bin: none at the table's speeds). */
+static int contact_term_of(const run_rom *rr, int r, int c, int k) {
+  for (int d = 0; d <= RUN_GPAT / 2; d++) {
+    int a = rr->cterm[r][c][(k + d) % RUN_GPAT], b = rr->cterm[r][c][(k - d + RUN_GPAT) % RUN_GPAT];
+    if (a >= 0) return a;
+    if (b >= 0) return b;
+  }
+  return -1;
+}
 
 /* ---- the key ----------------------------------------------------------------------------- */
 
@@ -99,10 +136,14 @@ static void theta_u(const run_rom *rr, const run_coeffs *co, double ta, const do
   th[T_BORE] = co->h_bore;
   for (int k = 0; k < NROLE; k++) th[T_ROLE0 + k] = co->h_role[k];
   for (int i = 0; i < rr->n_int; i++) th[T_INT0 + i] = co->h_int[i];
+  for (int i = 0; i < rr->n_cterm; i++) th[T_CONTACT0(rr->n_int) + i] = 0;
   for (int r = 0; r < RUN_ROWS; r++)
     for (int c = 0; c < NCONTACT; c++)
-      for (int k = 0; k < RUN_GPAT; k++)
-        th[T_CONTACT(rr->n_int, r, c, k)] = co->g_w_k[r][c] * co->g_mix[r][c][k];
+      for (int k = 0; k < RUN_GPAT; k++) {
+        double g = co->g_w_k[r][c] * co->g_mix[r][c][k];
+        int t = g != 0 ? contact_term_of(rr, r, c, k) : -1;
+        if (t >= 0) th[t] += g;
+      }
   for (int r = 0; r < RUN_ROWS; r++) {
     for (int k = 0; k < NSINK; k++) u[U_FLUX0 + r * NSINK + k] = friction_mult * co->flux_w[r][k];
     double p_out = friction_mult * co->flux_w[r][SINK_RACE_OUT];
@@ -123,7 +164,7 @@ static void theta_u(const run_rom *rr, const run_coeffs *co, double ta, const do
   for (int k = 0; k < RUN_ROM_NEXTRA; k++) u[U_EXTRA0 + k] = extra ? extra[k] : 0;
   u[U_EXTRA0 + 2] += co->cut_flux_w; /* a motor car's gearbox heat, spread on the cut */
   for (int z = 0; z < NRADZ; z++) {
-    th[T_RAD0(rr->n_int) + z] = h_rad[z];
+    th[rr->t_rad0 + z] = h_rad[z];
     u[U_RAD0 + z] = h_rad[z] * ta;
   }
 }
@@ -154,7 +195,8 @@ typedef struct ops {
   hb_int n, nnz;
   hb_int *colptr, *rowidx;
   double *m_val, *k0;
-  double **k;   /* nk */
+  double **k;   /* nk sparse terms: klen[i] values at positions kpos[i] */
+  hb_int **kpos, *klen;
   double **b;   /* U_N */
   double **c;   /* nz */
   double u_ref[U_N];
@@ -163,10 +205,28 @@ typedef struct ops {
 
 static void ops_free(ops *o) {
   free(o->colptr), free(o->rowidx), free(o->m_val), free(o->k0);
-  for (int i = 0; o->k && i < o->nk; i++) free(o->k[i]);
+  for (int i = 0; o->k && i < o->nk; i++) free(o->k[i]), free(o->kpos[i]);
   for (int i = 0; o->b && i < U_N; i++) free(o->b[i]);
   for (int i = 0; o->c && i < o->nz; i++) free(o->c[i]);
-  free(o->k), free(o->b), free(o->c);
+  free(o->k), free(o->kpos), free(o->klen), free(o->b), free(o->c);
+}
+
+/* Term i from its values over the whole pattern (freed): its nonzeros only. */
+static int keep_sparse(ops *o, int i, double *val, hb_error *err) {
+  hb_int len = 0;
+  for (hb_int p = 0; p < o->nnz; p++) len += val[p] != 0;
+  o->kpos[i] = hb_calloc((size_t)len + 1, sizeof **o->kpos, err);
+  o->k[i] = hb_calloc((size_t)len + 1, sizeof **o->k, err);
+  if (!o->kpos[i] || !o->k[i]) {
+    free(val);
+    return HB_ERR_MEM;
+  }
+  len = 0;
+  for (hb_int p = 0; p < o->nnz; p++)
+    if (val[p] != 0) o->kpos[i][len] = p, o->k[i][len++] = val[p];
+  o->klen[i] = len;
+  free(val);
+  return HB_OK;
 }
 
 /* The tangent's values at temp_k with the coefficients co applied (t_sink the films' sink). */
@@ -209,10 +269,9 @@ static void zero_coeffs(const run_coeffs *ref, run_coeffs *z) {
   z->cut_flux_w = 0;
 }
 
-/* Term i's unit coefficient in co (a zeroed copy of the reference): a contact pair's 1 W/K in
- * its load pattern at the reference loads; none for the second and third pattern of a contact
- * uniform in azimuth (its K_i is zero, of rank 0 in the factored form: no cost). */
-static void unit_term(const run_case *rc, const run_coeffs *ref, int i, run_coeffs *co) {
+/* Term i's unit coefficient in co (a zeroed copy of the reference): a contact pair's 1 W/K,
+ * uniform or in its bin's hat function (heat_map_set_contact). */
+static void unit_term(const run_case *rc, const run_rom *rr, int i, run_coeffs *co) {
   const run_model *md = &rc->model;
   int n_int = md->n_int;
   if (i == T_EXT) co->h_ext = 1;
@@ -225,29 +284,29 @@ static void unit_term(const run_case *rc, const run_coeffs *ref, int i, run_coef
   } else if (i < T_CONTACT0(n_int)) {
     co->h_int[i - T_INT0] = 1;
   } else {
-    int j = i - T_CONTACT0(n_int), k = j % RUN_GPAT, r = j / RUN_GPAT / NCONTACT;
-    int c = j / RUN_GPAT % NCONTACT;
-    if (k > 0 && !ref->g_by_load[r][c]) return; /* a uniform contact: the term is zero */
+    int j = i - T_CONTACT0(n_int), r = rr->term_row[j], c = rr->term_contact[j];
+    int k = rr->term_bin[j];
     co->g_w_k[r][c] = 1;
-    co->g_by_load[r][c] = ref->g_by_load[r][c];
-    if (co->g_by_load[r][c]) {
-      double pat[RUN_GPAT][HEAT_AZIMUTH_BINS];
-      run_contact_patterns(rc->rows[r].bins, pat);
-      memcpy(co->g_bins[r][c], pat[k], sizeof pat[k]);
+    co->g_by_load[r][c] = k >= 0;
+    if (k >= 0) {
+      memset(co->g_bins[r][c], 0, sizeof co->g_bins[r][c]);
+      co->g_bins[r][c][k] = 1;
     }
   }
 }
 
-static int term_matrices(run_case *rc, const run_coeffs *ref, const double *t_ref, ops *o,
-                         hb_error *err) {
+static int term_matrices(run_case *rc, const run_rom *rr, const run_coeffs *ref,
+                         const double *t_ref, ops *o, hb_error *err) {
   run_coeffs z, co;
   zero_coeffs(ref, &z);
   HB_CALL(tangent_with(rc, &z, rc->heat.ambient_k, 0, t_ref, &o->k0, err));
-  for (int i = 0; i < T_RAD0(rc->model.n_int); i++) { /* the zones: rad_zone_terms */
+  for (int i = 0; i < rr->t_rad0; i++) { /* the zones: rad_zone_terms */
+    double *val = NULL;
     co = z;
-    unit_term(rc, ref, i, &co);
-    HB_CALL(tangent_with(rc, &co, rc->heat.ambient_k, 0, t_ref, &o->k[i], err));
-    for (hb_int p = 0; p < o->nnz; p++) o->k[i][p] -= o->k0[p];
+    unit_term(rc, rr, i, &co);
+    HB_CALL(tangent_with(rc, &co, rc->heat.ambient_k, 0, t_ref, &val, err));
+    for (hb_int p = 0; p < o->nnz; p++) val[p] -= o->k0[p];
+    HB_CALL(keep_sparse(o, i, val, err));
   }
   return HB_OK;
 }
@@ -257,7 +316,6 @@ static int term_matrices(run_case *rc, const run_coeffs *ref, const double *t_re
  * so that sum_z K_z = K_ext exactly and each K_z is symmetric; the zones' sinks K_z 1. */
 static int rad_zone_terms(const run_case *rc, const run_rom *rr, ops *o, hb_error *err) {
   hb_int n = o->n;
-  const double *kext = o->k[T_EXT];
   double *const *w = o->c + rr->nprobe + Z_INTSURF0 + rr->n_int;
   double *tot = hb_calloc((size_t)n, sizeof *tot, err), *d = hb_calloc((size_t)n, sizeof *d, err);
   int r = tot && d ? HB_OK : HB_ERR_MEM;
@@ -265,23 +323,30 @@ static int rad_zone_terms(const run_case *rc, const run_rom *rr, ops *o, hb_erro
     for (hb_int i = 0; i < n; i++) tot[i] += rr->zone_area_m2[z] * w[z][i];
   double ta = rc->heat.ambient_k;
   double h_ta = fmax(heat_radiation_h(fmax(rc->heat.emissivity_exterior, 0), ta, ta), 1);
+  const hb_int *pos = o->kpos[T_EXT], len = o->klen[T_EXT];
+  const double *kext = o->k[T_EXT];
+  hb_int *col = hb_calloc((size_t)len + 1, sizeof *col, err);
+  if (!col) r = HB_ERR_MEM;
+  for (hb_int j = 0, q = 0; col && j < n; j++)
+    for (; q < len && pos[q] < o->colptr[j + 1]; q++) col[q] = j;
   for (int z = 0; r == HB_OK && z < NRADZ; z++) {
-    double *k = o->k[T_RAD0(rr->n_int) + z] = hb_calloc((size_t)o->nnz, sizeof *k, err);
+    double *k = hb_calloc((size_t)o->nnz, sizeof *k, err);
     double *b = o->b[U_RAD0 + z];
     if (!k) {
       r = HB_ERR_MEM;
       break;
     }
     for (hb_int i = 0; i < n; i++) d[i] = tot[i] > 0 ? rr->zone_area_m2[z] * w[z][i] / tot[i] : 0;
-    for (hb_int j = 0; j < n; j++)
-      for (hb_int p = o->colptr[j]; p < o->colptr[j + 1]; p++) {
-        hb_int i = o->rowidx[p];
-        k[p] = 0.5 * (d[i] + d[j]) * kext[p];
-        b[i] += k[p];
-        if (i != j) b[j] += k[p]; /* the lower triangle's mirror */
-      }
+    for (hb_int q = 0; q < len; q++) {
+      hb_int p = pos[q], i = o->rowidx[p], j = col[q];
+      k[p] = 0.5 * (d[i] + d[j]) * kext[q];
+      b[i] += k[p];
+      if (i != j) b[j] += k[p]; /* the lower triangle's mirror */
+    }
     o->u_ref[U_RAD0 + z] = h_ta * 10; /* a 10 K change of the ambient */
+    r = keep_sparse(o, rr->t_rad0 + z, k, err);
   }
+  free(col);
   free(tot), free(d);
   return r;
 }
@@ -313,7 +378,7 @@ static int input_vectors(run_case *rc, const run_coeffs *ref, ops *o, hb_error *
     }
   for (int k = 0; k < 4; k++) {
     co = z;
-    unit_term(rc, ref, T_EXT + k, &co);
+    unit_term(rc, NULL, T_EXT + k, &co);
     HB_CALL(load_with(rc, &co, 1.0, o->b[U_SINK0 + k], err));
     double h[4] = {ref->h_ext, ref->h_axle, ref->h_cut, ref->h_bore};
     o->u_ref[U_SINK0 + k] = fmax(h[k], 1) * 10; /* a 10 K change of the ambient */
@@ -390,9 +455,11 @@ static int output_vectors(run_case *rc, ops *o, hb_error *err) {
 static int ops_alloc(ops *o, hb_int n, int nk, int nz, hb_error *err) {
   o->n = n, o->nk = nk, o->nz = nz;
   o->k = hb_calloc((size_t)nk, sizeof *o->k, err);
+  o->kpos = hb_calloc((size_t)nk, sizeof *o->kpos, err);
+  o->klen = hb_calloc((size_t)nk, sizeof *o->klen, err);
   o->b = hb_calloc(U_N, sizeof *o->b, err);
   o->c = hb_calloc((size_t)nz, sizeof *o->c, err);
-  if (!o->k || !o->b || !o->c) return HB_ERR_MEM;
+  if (!o->k || !o->kpos || !o->klen || !o->b || !o->c) return HB_ERR_MEM;
   for (int i = 0; i < U_N; i++)
     if (!(o->b[i] = hb_calloc((size_t)n, sizeof(double), err))) return HB_ERR_MEM;
   for (int i = 0; i < nz; i++)
@@ -450,7 +517,7 @@ static int build(run_case *rc, const run_opts *o, const run_rom_opts *ro, run_ro
     op.nnz = op.colptr[n];
     if (o && o->log) fprintf(o->log, "reduced model: %d term matrices, %d inputs, %d outputs\n",
                              rr->nk, U_N, rr->nz);
-    r = term_matrices(rc, &ref, t_ref, &op, err);
+    r = term_matrices(rc, rr, &ref, t_ref, &op, err);
   }
   if (r == HB_OK) r = input_vectors(rc, &ref, &op, err);
   if (r == HB_OK) r = output_vectors(rc, &op, err);
@@ -469,6 +536,7 @@ static int build(run_case *rc, const run_opts *o, const run_rom_opts *ro, run_ro
   if (r == HB_OK) {
     fem_rom_spec s = {.n = n, .colptr = op.colptr, .rowidx = op.rowidx, .m_val = op.m_val,
                       .k0_val = op.k0, .nk = rr->nk, .k_val = (const double *const *)op.k,
+                      .k_pos = (const hb_int *const *)op.kpos, .k_len = op.klen,
                       .nb = U_N, .b = (const double *const *)op.b, .u_ref = op.u_ref,
                       .nc = rr->nz, .c = (const double *const *)op.c, .ns = ns,
                       .theta_train = train, .u_train = u_train, .nv = nv,
@@ -493,8 +561,14 @@ int run_rom_get(run_case *rc, const run_opts *o, const run_rom_opts *ro_in, run_
   if (!rr) return HB_ERR_MEM;
   rr->nprobe = case_num_probes(rc->thermal);
   rr->n_int = rc->model.n_int;
-  rr->nk = num_terms(rr->n_int);
   rr->nz = rr->nprobe + Z_INTSURF0 + rr->n_int + NRADZ;
+  const run_speed_table *tab;
+  int rt = run_case_table(rc, o, &tab, err);
+  if (rt != HB_OK) {
+    free(rr);
+    return rt;
+  }
+  contact_terms(rc, tab, rr);
   if (heat_map_surface_zones(rc->model.map, rc->model.surf_ext, RAD_AZ, RAD_AX, NULL,
                              rr->zone_area_m2) < 0)
     memset(rr->zone_area_m2, 0, sizeof rr->zone_area_m2);
