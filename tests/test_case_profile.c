@@ -83,8 +83,30 @@ static void check_service_day(void) {
   case_profile_destroy(&p);
 }
 
+/* A profile from arrays (SI): linear between its points, as a file's; bad points named. */
+static void check_create(void) {
+  hb_error err = {0};
+  case_profile *p = NULL;
+  double t[3] = {0, 100, 400}, v[3] = {0, 50, 50}, ta[3] = {283.15, 283.15, 293.15}, sv, sa;
+  CHECK_OK(case_profile_create(3, t, v, ta, &p, &err), &err);
+  case_profile_at(p, 50, &sv, &sa);
+  CHECK_NEAR(sv, 25, 1e-12, "created profile: speed halfway up (m/s)");
+  case_profile_at(p, 250, &sv, &sa);
+  CHECK_NEAR(sa, 288.15, 1e-12, "created profile: ambient halfway (K)");
+  CHECK_NEAR(case_profile_duration_s(p), 400, 0, "created profile: duration (s)");
+  case_profile_destroy(&p);
+  t[2] = 100;
+  CHECK(case_profile_create(3, t, v, ta, &p, &err) < 0 && strstr(err.msg, "point 2") && !p,
+        "created profile: repeated time is an error naming the point: %s", err.msg);
+  t[2] = 400, v[1] = -1;
+  CHECK(case_profile_create(3, t, v, ta, &p, &err) < 0 && strstr(err.msg, "point 1"),
+        "created profile: negative speed is an error: %s", err.msg);
+  CHECK(case_profile_create(1, t, v, ta, &p, &err) < 0, "created profile: one point is an error");
+}
+
 int main(void) {
   check_interpolation();
+  check_create();
   check_bad("time_s,speed_kmh\n0,0\n1,10\n", "no column 'ambient_c'");
   check_bad("time_s,speed_kmh,ambient_c\n0,0,10\n10,abc,10\n", ":3: column speed_kmh");
   check_bad("time_s,speed_kmh,ambient_c\n0,0,10\n10,50,10\n10,60,10\n", ":4: time_s = 10");

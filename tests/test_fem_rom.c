@@ -97,7 +97,10 @@ static int rom_coef(double t, const double *z, double *theta, double *u, void *u
 }
 
 /* Operators by differences of tangents and residuals (as run_rom does). */
-static fem_rom *build_rom(bar *b, int state_moments) {
+/* flags: ROM_STATE_MOMENTS (u_train given), ROM_SPARSE (the film's term as its nonzeros) */
+enum { ROM_STATE_MOMENTS = 1, ROM_SPARSE = 2 };
+static fem_rom *build_rom(bar *b, int flags) {
+  int state_moments = flags & ROM_STATE_MOMENTS;
   hb_error err;
   hb_int n = mesh_num_nodes(b->m), *cp, *ri, *cp2, *ri2;
   double *mval, *k0, *k1, *T = calloc((size_t)n, sizeof *T), *zero = calloc((size_t)n, sizeof *zero);
@@ -117,18 +120,45 @@ static fem_rom *build_rom(bar *b, int state_moments) {
   CHECK_OK(fem_tangent(b->p, zero, bq, NULL, NULL, NULL, &err), &err);
   for (hb_int p = 0; p < cp[n]; p++) k1[p] -= k0[p];
   for (hb_int i = 0; i < n; i++) bq[i] = -bq[i], bs[i] = -bs[i];
-  const double *kv[1] = {k1}, *bv[2] = {bq, bs}, *cv[2] = {b->w_in, b->w_out};
+  hb_int *pos = calloc((size_t)cp[n] + 1, sizeof *pos), len = 0;
+  double *ks = calloc((size_t)cp[n] + 1, sizeof *ks);
+  for (hb_int p = 0; p < cp[n]; p++)
+    if (k1[p] != 0) pos[len] = p, ks[len++] = k1[p];
+  const hb_int *kp[1] = {pos};
+  const double *kv[1] = {flags & ROM_SPARSE ? ks : k1}, *bv[2] = {bq, bs},
+               *cv[2] = {b->w_in, b->w_out};
   double u_ref[2] = {2e4, 60 * 10}, train[3] = {15, 60, 90}, check[2] = {30, 75};
   /* the inputs at the training points: the running flux and each film's sink */
   double u_train[6] = {2e4, 15 * TA0, 2e4, 60 * TA0, 2e4, 90 * TA0};
   fem_rom_spec s = {.n = n, .colptr = cp, .rowidx = ri, .m_val = mval, .k0_val = k0, .nk = 1,
                     .k_val = kv, .nb = 2, .b = bv, .u_ref = u_ref, .nc = 2, .c = cv, .ns = 3,
                     .theta_train = train, .u_train = state_moments ? u_train : NULL, .nv = 2,
-                    .theta_check = check, .tol_k = 0.01};
+                    .theta_check = check, .tol_k = 0.01,
+                    .k_pos = flags & ROM_SPARSE ? kp : NULL, .k_len = &len};
   fem_rom *rom = NULL;
   CHECK_OK(fem_rom_build(&s, &rom, &err), &err);
   free(cp), free(ri), free(mval), free(k0), free(k1), free(T), free(zero), free(bq), free(bs);
+  free(pos), free(ks);
   return rom;
+}
+
+/* The film's term given as its nonzeros only (fem_rom_spec.k_pos) gives the model of the
+ * dense term: the same steady outputs at three film coefficients to 1e-9 K (rounding of a
+ * different summation order in the projection), and only the film's surface rows touched. */
+static void check_sparse_terms(bar *b, const fem_rom *dense) {
+  hb_error err = {0};
+  fem_rom *sp = build_rom(b, ROM_SPARSE);
+  CHECK(fem_rom_dim(sp) == fem_rom_dim(dense), "sparse term: basis size %d (dense %d)",
+        fem_rom_dim(sp), fem_rom_dim(dense));
+  double worst = 0;
+  for (int k = 0; k < 3; k++) {
+    double th = 20.0 + 30 * k, u[2] = {1.5e4, th * TA0}, z0[2], z1[2];
+    CHECK_OK(fem_rom_steady(dense, &th, u, z0, &err), &err);
+    CHECK_OK(fem_rom_steady(sp, &th, u, z1, &err), &err);
+    for (int i = 0; i < 2; i++) worst = fmax(worst, fabs(z1[i] - z0[i]));
+  }
+  CHECK_NEAR(worst, 0, 1e-9, "sparse term: steady outputs as the dense term's (K)");
+  fem_rom_destroy(&sp);
 }
 
 /* The full transient and nr reduced models from the same cold start, compared at t0, t0 + dt,
@@ -180,7 +210,7 @@ static void against_full(bar *b, const fem_rom *const *rom, int nr, double t0, d
  * ordered by other snapshots). Where the state moments matter (a contact collapsing under
  * a hot roller) is tests/test_run_rom.c's. */
 static void check_state_moments(bar *b, const fem_rom *plain) {
-  fem_rom *rom = build_rom(b, 1);
+  fem_rom *rom = build_rom(b, ROM_STATE_MOMENTS);
   fem_rom_info a, c;
   fem_rom_get_info(plain, &a), fem_rom_get_info(rom, &c);
   const fem_rom *both[MAX_ROMS] = {plain, rom};
@@ -468,6 +498,7 @@ int main(void) {
   CHECK(in.est_err <= 0.01, "estimate %.3g K <= tol 0.01 K", in.est_err);
   CHECK_NEAR(in.steady_err, 0, 0.01, "exact steady error at the check points (K)");
   check_steady(&b, rom);
+  check_sparse_terms(&b, rom);
   check_transient(&b, rom);
   check_state_moments(&b, rom);
   check_solver_parts(&b, rom);

@@ -4,19 +4,14 @@
  * run-up to 300 km/h in 10 min, 20 min cruising, braking to standstill in 5 min and 10 min
  * standing (15 C). Both from the same cold start, compared at every minute:
  * - at the sensor's nodes (r3, r13, the top of the box: what compare and diagnose fit) within
- *   0.2 K;
- * - at every one of the 36 observation nodes within 0.4 K (measured 0.28 K; 0.61 K, at the
- *   rollers at the instant the bearing stops, before the basis had the state moments of
- *   fem_rom.c; 1.5-1.9 K before the contacts had their load patterns).
- * The issue's goal, 0.1 K at every node, is not met. The stop's error was the rollers' fast
- * response (seconds) when the rolling contacts' conductance collapses ~25-fold to the
- * standing contact's within the last km/h (heat_contact.c): the running field relaxing under
- * the standing coefficients, a direction no input moment spans (more and faster input
- * moments did not change it; the state moments did). At standstill the box exterior and the
- * sensor run ~0.2 K warm, from the radiation's distribution over the exterior
- * (results/validation/rom.md sections 2a, 2b). The ROM is stored in
- * $HOTBOX_BUILD/fleet-test-cache (first run: its build, about 4 min; the full transient about
- * 1.5 min).
+ *   0.05 K (measured 0.020 / 0.025 K);
+ * - at every one of the 36 observation nodes within 0.1 K, the issue's goal (measured 0.069 K,
+ *   a7 at the stop; results/validation/rom.md §2f). It was 0.28 K with one radiation film for
+ *   the whole exterior, three load patterns for the cup contact and the flux weights divided
+ *   by lumpy bin areas, 0.61 K before the state moments, 1.5-1.9 K before the contacts had
+ *   their load patterns.
+ * The ROM is stored in $HOTBOX_BUILD/fleet-test-cache (first run: its build, about 5 min with
+ * its 55-minute training transient; the full transient about 1 min).
  * Recorded inputs are rounded (0.01 km/h, 0.01 K): a sample off the chord of its neighbours
  * by no more than that is not a kink to stop at (run_rom_series *_quantum). Over 12 h of
  * minute samples with a rounded diurnal ambient, the ROM with and without that allowance
@@ -118,7 +113,7 @@ int main(void) {
   CHECK_OK(run_rom_profile(rc, rom, prof, 60, dir_rom, hist, &max_err_k, probe_err_k, &err), &err);
   printf("ROM over the profile: %.2f s\n", hb_time_s() - t0);
   CHECK(max_err_k >= 0, "the ROM and the full history share no time (max error %g)", max_err_k);
-  CHECK_NEAR(max_err_k, 0, 0.4, "max |ROM - full| at any observation node (K)");
+  CHECK_NEAR(max_err_k, 0, 0.1, "max |ROM - full| at any observation node (K)");
   static const char *const sensor[2] = {"r3", "r13"};
   const case_def *cd = run_case_thermal(rc);
   for (int k = 0; k < 2; k++) {
@@ -127,7 +122,7 @@ int main(void) {
       if (!strcmp(case_probes(cd)[i].name, sensor[k])) e = probe_err_k[i];
     char what[80];
     snprintf(what, sizeof what, "max |ROM - full| at the sensor node %s (K)", sensor[k]);
-    CHECK_NEAR(e, 0, 0.2, what);
+    CHECK_NEAR(e, 0, 0.05, what);
   }
 
   rounding_check(rc, rom, np);

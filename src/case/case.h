@@ -53,6 +53,9 @@ double case_import_s(const case_def *cd);
  * column. Converted to SI (m/s, K) when read. */
 typedef struct case_profile case_profile;
 int case_profile_read(const char *path, case_profile **p, hb_error *err);
+/* A profile of n points given in SI (the same rules as a file's; errors name the point). */
+int case_profile_create(int n, const double *t_s, const double *speed_m_s,
+                        const double *ambient_k, case_profile **p, hb_error *err);
 void case_profile_destroy(case_profile **p);
 double case_profile_duration_s(const case_profile *p);
 int case_profile_num_points(const case_profile *p);

@@ -1,5 +1,6 @@
 /* case/profile — operating profiles: CSV time_s,speed_kmh,ambient_c, linear in between. */
 #include <gsl/gsl_errno.h>
+#include <math.h>
 #include <gsl/gsl_interp.h>
 #include <stdlib.h>
 #include <string.h>
@@ -96,6 +97,39 @@ int case_profile_read(const char *path, case_profile **out, hb_error *err) {
     rc = hb_fail(err, HB_ERR_PARSE, "%s:2: the first time_s must be 0, got %g", path, p->t_s[0]);
   if (rc == HB_OK) rc = build_interp(p, err);
   p->path = NULL; /* not kept beyond the read */
+  if (rc < 0) {
+    case_profile_destroy(&p);
+    return rc;
+  }
+  *out = p;
+  return HB_OK;
+}
+
+int case_profile_create(int n, const double *t_s, const double *speed_m_s,
+                        const double *ambient_k, case_profile **out, hb_error *err) {
+  *out = NULL;
+  if (n < 2) return hb_fail(err, HB_ERR_VALUE, "profile: %d points, at least 2 needed", n);
+  for (int i = 0; i < n; i++)
+    if (!isfinite(t_s[i]) || !(speed_m_s[i] >= 0) || !(ambient_k[i] > 0) ||
+        (i == 0 ? t_s[0] != 0 : !(t_s[i] > t_s[i - 1])))
+      return hb_fail(err, HB_ERR_VALUE, "profile: point %d (t %g s, speed %g m/s, ambient %g K): "
+                     "times from 0 strictly increasing, speed >= 0, ambient > 0 K expected",
+                     i, t_s[i], speed_m_s[i], ambient_k[i]);
+  case_profile *p = hb_calloc(1, sizeof *p, err);
+  if (!p) return HB_ERR_MEM;
+  p->n = p->cap = n;
+  p->t_s = hb_calloc((size_t)n, sizeof *p->t_s, err);
+  p->speed_m_s = hb_calloc((size_t)n, sizeof *p->speed_m_s, err);
+  p->ambient_k = hb_calloc((size_t)n, sizeof *p->ambient_k, err);
+  int rc = p->t_s && p->speed_m_s && p->ambient_k ? HB_OK : HB_ERR_MEM;
+  if (rc == HB_OK) {
+    memcpy(p->t_s, t_s, (size_t)n * sizeof *t_s);
+    memcpy(p->speed_m_s, speed_m_s, (size_t)n * sizeof *t_s);
+    memcpy(p->ambient_k, ambient_k, (size_t)n * sizeof *t_s);
+    p->path = "profile";
+    rc = build_interp(p, err);
+    p->path = NULL;
+  }
   if (rc < 0) {
     case_profile_destroy(&p);
     return rc;

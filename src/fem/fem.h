@@ -470,7 +470,8 @@ int fem_get_pair_opts(const fem_problem *p, int i, fem_pair_opts *o, hb_error *e
  * oil temperature, films on surface temperatures) are the caller's: it evaluates theta and
  * u from the outputs at each step (fem_rom_sim).
  * Basis V (n x r, V' M V = I): the uniform field first (exact when every film to a fixed
- * sink has its sink vector among the inputs: K(theta) 1 = sum theta_i f_i), then multi-point
+ * sink has its sink vector among the inputs: K(theta) 1 = sum theta_i f_i), then the
+ * caller's extra states (snapshots of a training trajectory, if any), then multi-point
  * rational moment matching: at each training point theta^s and real shift sigma in
  * {0, 1/1 h, 1/10 min, 1/2 min, 1/30 s} (the first `moments`) the block (K(theta^s) +
  * sigma M)^-1 B, factored by CHOLMOD, each input's
@@ -511,6 +512,8 @@ typedef struct fem_rom_spec {
   int moments;                   /* shifts per training point, 1..5; default (0) 4 */
   double tol_k;                  /* default (0) 0.01 (output units per u_ref) */
   int max_dim;                   /* candidates kept at most; default (0) 400 */
+  long n_extra;                  /* states of the model (a trajectory's fields), n_extra x n, */
+  const double *extra;           /* candidates after the uniform field, before the moments */
 } fem_rom_spec;
 
 #define FEM_ROM_MAX_CURVE 64

@@ -159,6 +159,9 @@ static int check_spec(const fem_rom_spec *s, hb_error *err) {
       return hb_fail(err, HB_ERR_VALUE, "fem_rom_build: coefficient %g of a training or check "
                      "point is not finite and >= 0", t);
   }
+  if (s->n_extra < 0 || (s->n_extra > 0 && !s->extra))
+    return hb_fail(err, HB_ERR_VALUE, "fem_rom_build: %ld extra states without their values",
+                   s->n_extra);
   for (int t = 0; s->k_pos && t < s->nk; t++)
     for (hb_int q = 0; s->k_pos[t] && q < s->k_len[t]; q++)
       if (s->k_pos[t][q] < 0 || s->k_pos[t][q] >= s->colptr[s->n] ||
@@ -316,7 +319,7 @@ static int krylov(builder *bd, hb_error *err) {
   const fem_rom_spec *s = bd->s;
   hb_int n = s->n;
   int nb = s->nb, npair = s->u_train ? s->ns - 1 : 0;
-  bd->snap_cap = 1 + s->ns * s->moments * (nb + npair);
+  bd->snap_cap = 1 + (int)s->n_extra + s->ns * s->moments * (nb + npair);
   double *X = hb_calloc((size_t)n * nb, sizeof *X, err), *x = hb_calloc((size_t)n, sizeof *x, err),
          *mx = hb_calloc((size_t)n, sizeof *mx, err);
   double *xs = npair ? hb_calloc((size_t)n * s->ns, sizeof *xs, err) : NULL;
@@ -327,6 +330,10 @@ static int krylov(builder *bd, hb_error *err) {
   if (rc == HB_OK) rc = grow_basis(bd, err);
   for (hb_int i = 0; i < n && rc == HB_OK; i++) x[i] = 1;
   if (rc == HB_OK) rc = add_snapshot(bd, x, mx, err);
+  for (long e = 0; e < s->n_extra && rc == HB_OK; e++) {
+    memcpy(x, s->extra + (size_t)e * n, (size_t)n * sizeof *x);
+    rc = add_snapshot(bd, x, mx, err);
+  }
   for (int t = 0; t < s->ns && rc == HB_OK; t++) {
     for (int p = 0, q = 0; p < s->ns && npair; p++) /* the same at every shift */
       if (p != t) coeff_jump(s, t, p, xs + (size_t)p * n, a, jump + (size_t)q++ * n);

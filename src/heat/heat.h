@@ -524,8 +524,9 @@ double heat_map_azimuth(const double x[3]);
 /* Adds a (zero) flux load on the named surface; *handle names it for heat_map_set_flux. */
 int heat_map_add_flux(heat_map *hm, const char *surface, int *handle, hb_error *err);
 /* Sets the load's total power (W, into the body) and its azimuthal distribution: weights
- * (HEAT_MAP_BINS values, any scale; NULL: uniform per area) are the shares of the power per
- * bin, spread smoothly (linear between bin centres). The FE integral of the flux equals
+ * (HEAT_MAP_BINS values, any scale; NULL: uniform per area) are the flux densities at the
+ * bin centres, linear in between: on a surface of revolution the shares of the power per
+ * bin, whatever the faces. The FE integral of the flux equals
  * power_w to rounding. Cheap: call it at every change of the powers. */
 int heat_map_set_flux(heat_map *hm, int handle, double power_w, const double *weights,
                       hb_error *err);

@@ -156,27 +156,6 @@ int heat_map_add_flux(heat_map *hm, const char *surface, int *handle, hb_error *
   return HB_OK;
 }
 
-/* Bins without faces (density < 0) take the nearest non-empty bin's value on each side,
- * averaged, so the interpolation stays continuous across them. */
-static void fill_empty_bins(double d[NB]) {
-  double src[NB];
-  memcpy(src, d, sizeof src);
-  for (int b = 0; b < NB; b++) {
-    if (src[b] >= 0) continue;
-    double v = 0;
-    int n = 0;
-    for (int dir = -1; dir <= 1; dir += 2)
-      for (int k = 1; k < NB; k++) {
-        int j = ((b + dir * k) % NB + NB) % NB;
-        if (src[j] >= 0) {
-          v += src[j], n++;
-          break;
-        }
-      }
-    d[b] = n ? v / n : 0;
-  }
-}
-
 int heat_map_set_flux(heat_map *hm, int handle, double power_w, const double *weights,
                       hb_error *err) {
   if (handle < 0 || handle >= hm->n)
@@ -184,17 +163,15 @@ int heat_map_set_flux(heat_map *hm, int handle, double power_w, const double *we
   if (!isfinite(power_w))
     return hb_fail(err, HB_ERR_VALUE, "heat map: power %g W is not finite", power_w);
   map_flux *f = hm->flux[handle];
-  double total = 0, wsum = 0;
+  double wsum = 0;
   for (int b = 0; weights && b < NB; b++)
     if (f->area_bin[b] > 0) wsum += weights[b];
   if (weights && !(wsum > 0)) weights = NULL; /* no load anywhere on S: uniform */
-  for (int b = 0; b < NB; b++) total += f->area_bin[b];
-  for (int b = 0; b < NB; b++) {
-    /* bins without faces of S take their neighbours' value through the interpolation */
-    double w = weights ? weights[b] : f->area_bin[b] / total;
-    f->density[b] = f->area_bin[b] > 0 ? w / f->area_bin[b] : -1;
-  }
-  fill_empty_bins(f->density);
+  /* the weights are densities: a 10-degree sector of a surface of revolution has the same
+   * area in every bin, so power per bin and density agree; dividing by the area of the faces
+   * whose centroid falls in the bin (lumpy where the faces do not align with the bins) made
+   * an even weight a density alternating bin to bin (results/validation/rom.md §2e) */
+  for (int b = 0; b < NB; b++) f->density[b] = weights ? weights[b] : 1;
   f->scale = 1;
   f->power_w = power_w;
   if (power_w == 0) {

@@ -66,6 +66,12 @@ int run_speed_table_build(run_case *rc, const run_opts *o, run_speed_table *t, h
 void run_speed_table_apply(run_case *rc, const run_speed_table *t, double v);
 void run_speed_table_free(run_speed_table *t);
 
+/* The coupled transient over prof from a cold start at its first ambient (run_transient's
+ * model, no files): *fields gets the field (fem_num_dofs values) at every dt_s, *n_fields of
+ * them (the caller frees). o's progress may interrupt it (HB_ERR_INTERRUPT). */
+int run_transient_fields(run_case *rc, const run_opts *o, const case_profile *prof, double dt_s,
+                         long *n_fields, double **fields, hb_error *err);
+
 /* rc's speed table, built at the first call (freed with rc, dropped by a reload). */
 int run_case_table(run_case *rc, const run_opts *o, const run_speed_table **t, hb_error *err);
 

@@ -11,10 +11,11 @@
 
 #include "run/run_impl.h"
 
-#define ROM_VERSION 8
-/* Candidates kept at most: 6 training points x 3 shifts x (37 inputs + 5 state moments) + 1
- * = 757 before deflation; fem_rom's default 400 would drop the last training points'. */
-#define ROM_MAX_CANDIDATES 800
+#define ROM_VERSION 9
+/* Candidates kept at most: 1 + 55 training fields + 6 training points x 3 shifts x (37 inputs
+ * + 5 state moments) = 812 before deflation; fem_rom's default 400 would drop the last
+ * training points'. */
+#define ROM_MAX_CANDIDATES 900
 
 /* Terms (coefficients theta): the films to fixed sinks, the cavity films by role, the
  * interior films by surface, the contact pairs by row and contact, one term for a contact
@@ -497,6 +498,26 @@ static int sample_points(run_case *rc, run_rom *rr, const run_speed_table *tab, 
   return r;
 }
 
+/* The fields of a training transient every minute, candidates of the basis: the directions
+ * of a stop's and a run-up's relaxing field that the moments miss (results/validation/rom.md
+ * §2e). From a cold start at the case's ambient: up to the case's speed in 5 min, 15 min
+ * there, a stop in 3 min, 10 min standing, up to 60 % of the speed in 5 min, 10 min there, a
+ * stop in 2 min, 5 min standing (55 min; the validation profiles differ from it). */
+static int training_fields(run_case *rc, const run_opts *o, long *n, double **f, hb_error *err) {
+  static const double t_min[] = {0, 5, 20, 23, 33, 38, 48, 50, 55};
+  static const double v_rel[] = {0, 1, 1, 0, 0, 0.6, 0.6, 0, 0};
+  enum { NP = sizeof t_min / sizeof *t_min };
+  double t[NP], v[NP], ta[NP];
+  for (int i = 0; i < NP; i++)
+    t[i] = 60 * t_min[i], v[i] = v_rel[i] * rc->dyn.speed_m_s, ta[i] = rc->heat.ambient_k;
+  case_profile *prof = NULL;
+  HB_CALL(case_profile_create(NP, t, v, ta, &prof, err));
+  if (o && o->log) fprintf(o->log, "reduced model: a training transient (55 min from cold)\n");
+  int r = run_transient_fields(rc, o, prof, 60, n, f, err);
+  case_profile_destroy(&prof);
+  return r;
+}
+
 /* The reference: the steady field at the case's speed and ambient. */
 static int build(run_case *rc, const run_opts *o, const run_rom_opts *ro, run_rom *rr,
                  hb_error *err) {
@@ -531,6 +552,9 @@ static int build(run_case *rc, const run_opts *o, const run_rom_opts *ro, run_ro
   if (r == HB_OK) r = run_case_table(rc, o, &tab, err);
   int ns = 0, nv = 0;
   if (r == HB_OK) r = sample_points(rc, rr, tab, z_ref, &train, &u_train, &ns, &check, &nv, err);
+  long n_extra = 0;
+  double *extra = NULL;
+  if (r == HB_OK) r = training_fields(rc, o, &n_extra, &extra, err);
   /* the problem back at the reference (outputs and later runs see the coupled loads) */
   if (r == HB_OK) r = run_model_update(rc, rc->dyn.speed_m_s, rc->heat.ambient_k, t_ref, res, err);
   if (r == HB_OK) {
@@ -541,12 +565,12 @@ static int build(run_case *rc, const run_opts *o, const run_rom_opts *ro, run_ro
                       .nc = rr->nz, .c = (const double *const *)op.c, .ns = ns,
                       .theta_train = train, .u_train = u_train, .nv = nv,
                       .theta_check = check, .moments = ro->moments, .tol_k = ro->tol_k,
-                      .max_dim = ROM_MAX_CANDIDATES};
+                      .max_dim = ROM_MAX_CANDIDATES, .n_extra = n_extra, .extra = extra};
     if (o && o->log) fprintf(o->log, "reduced model: the basis (moment matching, POD)\n");
     r = fem_rom_build(&s, &rr->rom, err);
   }
   ops_free(&op);
-  free(t_ref), free(z_ref), free(res), free(train), free(check), free(u_train);
+  free(t_ref), free(z_ref), free(res), free(train), free(check), free(u_train), free(extra);
   return r;
 }
 

@@ -400,3 +400,59 @@ int run_transient(run_case *rc, const case_profile *prof, const run_transient_op
   free(t_init), free(probe), free(tout), free(is_row);
   return r;
 }
+
+/* ---- a transient's fields, no files (run_impl.h) ------------------------------------------ */
+
+typedef struct fields_ctx {
+  tr_ctx *c;
+  const run_opts *o;
+  const unsigned char *is_row;
+  long k_out, n, n_dof;
+  double *fields, duration_s;
+} fields_ctx;
+
+static int on_field(double t_s, const double *temp_k, const fem_transient_stats *st, void *user,
+                    hb_error *err) {
+  (void)st;
+  fields_ctx *x = user;
+  if (!x->is_row[x->k_out++]) return HB_OK;
+  memcpy(x->fields + (size_t)x->n++ * x->n_dof, temp_k, (size_t)x->n_dof * sizeof *temp_k);
+  if (x->o && x->o->progress && x->o->progress("transient", t_s / x->duration_s, x->o->user))
+    return hb_fail(err, HB_ERR_INTERRUPT, "interrupted at t = %.0f s", t_s);
+  return HB_OK;
+}
+
+int run_transient_fields(run_case *rc, const run_opts *o, const case_profile *prof, double dt_s,
+                         long *n_fields, double **fields, hb_error *err) {
+  fem_problem *p = case_problem(rc->thermal);
+  hb_int n = fem_num_dofs(p);
+  tr_ctx c = {.rc = rc, .prof = prof, .err = err};
+  fields_ctx x = {.c = &c, .o = o, .n_dof = n, .duration_s = case_profile_duration_s(prof)};
+  double *t_init = hb_calloc((size_t)n, sizeof *t_init, err), *tout = NULL, v0, ta0;
+  unsigned char *is_row = NULL;
+  fem_transient *tr = NULL;
+  long n_out = 0, n_rows = 0;
+  *n_fields = 0, *fields = NULL;
+  int r = t_init ? run_speed_table_build(rc, o, &c.table, err) : HB_ERR_MEM;
+  case_profile_at(prof, 0, &v0, &ta0);
+  for (hb_int i = 0; t_init && i < n; i++) t_init[i] = ta0; /* cold start at the first ambient */
+  fem_transient_opts fo = {.rtol = rc->tr.rtol, .atol_k = rc->tr.atol_k,
+                           .lsetup_dcj = rc->tr.jacobian_dcj, .tdep = tdep, .tdep_user = &c};
+  if (r == HB_OK) r = tdep(0, t_init, p, &c);
+  if (r == HB_OK) r = fem_transient_create(p, &fo, 0, t_init, &tr, err);
+  if (r == HB_OK) r = run_profile_times(prof, 0, dt_s, x.duration_s, &tout, &is_row, &n_out, err);
+  for (long i = 0; r == HB_OK && i < n_out; i++) n_rows += is_row[i];
+  if (r == HB_OK && !(x.fields = hb_calloc((size_t)n_rows * n + 1, sizeof *x.fields, err)))
+    r = HB_ERR_MEM;
+  x.is_row = is_row;
+  if (r == HB_OK && n_out > 0) r = fem_transient_run(tr, tout, (int)n_out, on_field, &x, err);
+  fem_transient_destroy(&tr);
+  run_speed_table_free(&c.table);
+  free(t_init), free(tout), free(is_row);
+  if (r < 0) {
+    free(x.fields);
+    return r;
+  }
+  *n_fields = x.n, *fields = x.fields;
+  return HB_OK;
+}
