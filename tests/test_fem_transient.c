@@ -178,6 +178,87 @@ static void energy_profile(int lumped) {
   bar_free(&b);
 }
 
+/* Dense output (fem_transient_run_dense): outputs every 30 s over the hour of the profile,
+ * the integrator stopping only at its kinks (600, 1800, 2400 s), against stopping at every
+ * output. Both within 2e-3 K of a reference at rtol 1e-10 at every output (rtol 1e-6, a 71 K
+ * rise; measured 1.3e-3 K dense with its longer steps, 0.6e-3 K stopping), the dense run in
+ * fewer steps (235 against 379); an interrupt at an interpolated output still delivers every
+ * output up to the integrator's time. */
+typedef struct dense_rec {
+  hb_int n;
+  int k, stop_at;
+  double *T; /* 120 x n */
+} dense_rec;
+
+static int record(double t_s, const double *temp_k, const fem_transient_stats *st, void *user,
+                  hb_error *err) {
+  (void)t_s, (void)st;
+  dense_rec *r = user;
+  memcpy(r->T + (size_t)r->k++ * r->n, temp_k, (size_t)r->n * sizeof *temp_k);
+  if (r->stop_at && r->k == r->stop_at) return hb_fail(err, HB_ERR_INTERRUPT, "interrupted");
+  return HB_OK;
+}
+
+static void dense_output(void) {
+  hb_error err;
+  bar b = make_bar();
+  hb_int n = fem_num_dofs(b.p);
+  enum { NO = 120 };
+  double *T = calloc((size_t)n, sizeof *T), touts[NO];
+  unsigned char stop[NO];
+  for (hb_int i = 0; i < n; i++) T[i] = 300;
+  for (int i = 0; i < NO; i++) {
+    touts[i] = 30.0 * (i + 1);
+    stop[i] = touts[i] == 600 || touts[i] == 1800 || touts[i] == 2400;
+  }
+  fem_transient_opts o = {.rtol = 1e-6, .atol_k = 1e-5, .tdep = profile, .tdep_user = &b};
+  dense_rec ra = {n, 0, 0, calloc((size_t)NO * n, sizeof(double))};
+  dense_rec rb = {n, 0, 0, calloc((size_t)NO * n, sizeof(double))};
+  fem_transient *a = start(b.p, &o, T), *c = start(b.p, &o, T);
+  CHECK_OK(fem_transient_run(a, touts, NO, record, &ra, &err), &err);
+  CHECK_OK(fem_transient_run_dense(c, touts, stop, NO, record, &rb, &err), &err);
+  /* the reference: tight tolerances, stopping at every output */
+  fem_transient_opts ot = o;
+  ot.rtol = 1e-10, ot.atol_k = 1e-9;
+  dense_rec rr = {n, 0, 0, calloc((size_t)NO * n, sizeof(double))};
+  fem_transient *ref = start(b.p, &ot, T);
+  CHECK_OK(fem_transient_run(ref, touts, NO, record, &rr, &err), &err);
+  fem_transient_destroy(&ref);
+  double ea = 0, ec = 0, rise = 0;
+  for (size_t i = 0; i < (size_t)NO * n; i++) {
+    ea = fmax(ea, fabs(ra.T[i] - rr.T[i]));
+    ec = fmax(ec, fabs(rb.T[i] - rr.T[i]));
+    rise = fmax(rise, rr.T[i] - 300);
+  }
+  free(rr.T);
+  fem_transient_stats sa, sc;
+  fem_transient_get_stats(a, &sa);
+  fem_transient_get_stats(c, &sc);
+  printf("     dense output: %ld steps against %ld stopping at every output; rise %.1f K; "
+         "error against rtol 1e-10: %.2g K dense, %.2g K stopping\n", sc.steps, sa.steps, rise,
+         ec, ea);
+  CHECK(ra.k == NO && rb.k == NO, "dense output: every output delivered (%d, %d)", ra.k, rb.k);
+  CHECK(rise > 20, "dense output: the bar heats (%.1f K)", rise);
+  CHECK_NEAR(ec, 0, 2e-3, "dense output: max |T_dense - T_ref| over 120 outputs (K)");
+  CHECK_NEAR(ea, 0, 2e-3, "stopping at every output: max |T - T_ref| (K)");
+  CHECK(sc.steps < 0.8 * sa.steps, "dense output: fewer steps (%ld against %ld)", sc.steps,
+        sa.steps);
+  fem_transient_destroy(&c);
+  /* interrupted at output 50 (1500 s, interpolated) */
+  c = start(b.p, &o, T);
+  rb.k = 0, rb.stop_at = 50;
+  int rc = fem_transient_run_dense(c, touts, stop, NO, record, &rb, &err);
+  double tc = fem_transient_time(c);
+  int upto = 0;
+  while (upto < NO && touts[upto] <= tc) upto++;
+  CHECK(rc == HB_ERR_INTERRUPT, "dense output: the interrupt is returned (%d)", rc);
+  CHECK(rb.k == upto && rb.k >= 50, "dense output: %d outputs delivered up to t = %.0f s (%d "
+        "there)", rb.k, tc, upto);
+  fem_transient_destroy(&a), fem_transient_destroy(&c);
+  free(T), free(ra.T), free(rb.T);
+  bar_free(&b);
+}
+
 static void checkpoint(void) {
   hb_error err;
   bar b = make_bar();
@@ -239,6 +320,7 @@ int main(void) {
   steady_limit();
   energy_profile(0);
   energy_profile(1);
+  dense_output();
   checkpoint();
   errors();
   return test_summary();

@@ -386,6 +386,15 @@ typedef int (*fem_output_fn)(double t_s, const double *temp_k, const fem_transie
  * (may be NULL) there. */
 int fem_transient_run(fem_transient *tr, const double *t_out_s, int n_out, fem_output_fn out,
                       void *user, hb_error *err);
+/* The same with dense output: where stop[i] is 0 the integrator does not stop at t_out_s[i]
+ * but steps on (to the next stop at most) and out gets the state interpolated there on IDA's
+ * polynomial (IDAGetDky), with the problem's data set at that time; where stop[i] is nonzero
+ * (a kink of the inputs, a checkpoint; stop NULL: everywhere) and at the last time it stops
+ * there. An interrupt (out returning HB_ERR_INTERRUPT) at an interpolated output still
+ * delivers the outputs up to fem_transient_time (out's returns then ignored), so that they
+ * and the state there agree, and returns HB_ERR_INTERRUPT. */
+int fem_transient_run_dense(fem_transient *tr, const double *t_out_s, const unsigned char *stop,
+                            int n_out, fem_output_fn out, void *user, hb_error *err);
 
 double fem_transient_time(const fem_transient *tr);
 /* Current temperatures (fem_num_dofs), valid until the next advance. */

@@ -32,6 +32,7 @@ struct fem_transient {
   SUNContext sun;
   void *ida;
   N_Vector y, yp, yg;  /* state, derivative, interpolated state at a Gauss time */
+  N_Vector yo;         /* interpolated state at a dense output time */
   SUNMatrix J;
   SUNLinearSolver LS;
   double *C;           /* capacity values: nnz (consistent) or n (lumped) */
@@ -383,8 +384,9 @@ static int alloc_vectors(fem_transient *tr, hb_error *err) {
   tr->y = N_VNew_Serial((sunindextype)tr->n, tr->sun);
   tr->yp = N_VNew_Serial((sunindextype)tr->n, tr->sun);
   tr->yg = N_VNew_Serial((sunindextype)tr->n, tr->sun);
+  tr->yo = N_VNew_Serial((sunindextype)tr->n, tr->sun);
   tr->R = hb_calloc((size_t)tr->n, sizeof *tr->R, err);
-  if (!tr->y || !tr->yp || !tr->yg) return hb_fail(err, HB_ERR_MEM, "transient: out of memory");
+  if (!tr->y || !tr->yp || !tr->yg || !tr->yo) return hb_fail(err, HB_ERR_MEM, "transient: out of memory");
   return tr->R ? HB_OK : HB_ERR_MEM;
 }
 
@@ -440,6 +442,7 @@ void fem_transient_destroy(fem_transient **ptr) {
   if (tr->y) N_VDestroy(tr->y);
   if (tr->yp) N_VDestroy(tr->yp);
   if (tr->yg) N_VDestroy(tr->yg);
+  if (tr->yo) N_VDestroy(tr->yo);
   if (tr->p && tr->p->cc_started) {
     cholmod_l_free_dense(&tr->X, &tr->p->cc);
     cholmod_l_free_dense(&tr->Y, &tr->p->cc);
@@ -481,6 +484,23 @@ static int step_energy(fem_transient *tr, hb_error *err) {
   return HB_OK;
 }
 
+/* Internal steps until the integrator has reached t, never beyond the stop time t_stop >= t. */
+static int step_past(fem_transient *tr, double t, double t_stop, hb_error *err) {
+  if (tr->t >= t) return HB_OK;
+  if (IDASetStopTime(tr->ida, t_stop)) return ida_failed(tr, "IDASetStopTime", 0, err);
+  for (long k = 0;; k++) {
+    if (k >= tr->o.max_steps)
+      return hb_fail(err, HB_ERR_NUMERIC, "transient: more than %ld steps before t = %.9g s "
+                     "(at %.9g s)", tr->o.max_steps, t, tr->t);
+    double tret = tr->t;
+    int f = IDASolve(tr->ida, t_stop, &tret, tr->y, tr->yp, IDA_ONE_STEP);
+    if (f < 0) return ida_failed(tr, "IDASolve", f, err);
+    tr->t = tret;
+    HB_CALL(step_energy(tr, err));
+    if (f == IDA_TSTOP_RETURN || tret >= t) return HB_OK;
+  }
+}
+
 int fem_transient_advance(fem_transient *tr, double t_out_s, hb_error *err) {
   if (!(t_out_s > tr->t) || !isfinite(t_out_s))
     return hb_fail(err, HB_ERR_VALUE, "transient: output time %.9g s must be finite and after "
@@ -488,47 +508,78 @@ int fem_transient_advance(fem_transient *tr, double t_out_s, hb_error *err) {
   double t0 = hb_time_s();
   tr->cb_rc = 0;
   tr->ida_msg[0] = 0;
-  int rc = HB_OK;
-  if (IDASetStopTime(tr->ida, t_out_s)) {
-    rc = ida_failed(tr, "IDASetStopTime", 0, err);
-    goto done;
-  }
-  for (long k = 0;; k++) {
-    if (k >= tr->o.max_steps) {
-      rc = hb_fail(err, HB_ERR_NUMERIC, "transient: more than %ld steps before t = %.9g s "
-                   "(at %.9g s)", tr->o.max_steps, t_out_s, tr->t);
-      goto done;
+  int rc = step_past(tr, t_out_s, t_out_s, err);
+  if (rc == HB_OK) {
+    tr->t = t_out_s;
+    /* leave the data of the output time in the problem (the last call was a Gauss point) */
+    if (apply_tdep(tr, tr->t, N_VGetArrayPointer(tr->y)) < 0) {
+      *err = tr->cb_err;
+      rc = tr->cb_rc;
     }
-    double tret = tr->t;
-    int f = IDASolve(tr->ida, t_out_s, &tret, tr->y, tr->yp, IDA_ONE_STEP);
-    if (f < 0) {
-      rc = ida_failed(tr, "IDASolve", f, err);
-      goto done;
-    }
-    tr->t = tret;
-    HB_TRY(step_energy(tr, err));
-    if (f == IDA_TSTOP_RETURN || tret >= t_out_s) break;
   }
-  tr->t = t_out_s;
-  /* leave the data of the output time in the problem (the last call was a Gauss point) */
-  if (apply_tdep(tr, tr->t, N_VGetArrayPointer(tr->y)) < 0) {
-    *err = tr->cb_err;
-    rc = tr->cb_rc;
-  }
-done:
   tr->t_total += hb_time_s() - t0;
   return rc;
 }
 
 int fem_transient_run(fem_transient *tr, const double *t_out_s, int n_out, fem_output_fn out,
                       void *user, hb_error *err) {
+  return fem_transient_run_dense(tr, t_out_s, NULL, n_out, out, user, err);
+}
+
+/* Output i interpolated on the last internal step, the problem's data set there. */
+static int dense_output(fem_transient *tr, double t, hb_error *err) {
+  if (IDAGetDky(tr->ida, t, 0, tr->yo)) return ida_failed(tr, "interpolation", 0, err);
+  if (apply_tdep(tr, t, N_VGetArrayPointer(tr->yo)) < 0) {
+    *err = tr->cb_err;
+    return tr->cb_rc;
+  }
+  return HB_OK;
+}
+
+int fem_transient_run_dense(fem_transient *tr, const double *t_out_s, const unsigned char *stop,
+                            int n_out, fem_output_fn out, void *user, hb_error *err) {
+  int interrupted = 0;
+  hb_error ierr = {0};
   for (int i = 0; i < n_out; i++) {
-    HB_CALL(fem_transient_advance(tr, t_out_s[i], err));
+    double t = t_out_s[i];
+    if (!isfinite(t) || (i > 0 && !(t > t_out_s[i - 1])) || (i == 0 && !(t > tr->t)))
+      return hb_fail(err, HB_ERR_VALUE, "transient: output time %.9g s must be finite and "
+                     "increasing", t);
+    const double *T;
+    if (!stop || stop[i] || i == n_out - 1) {
+      if (tr->t < t) {
+        if (interrupted) break; /* the rows up to the integrator's time are out */
+        HB_CALL(fem_transient_advance(tr, t, err));
+      } else if (apply_tdep(tr, t, N_VGetArrayPointer(tr->y)) < 0) { /* reached as a stop */
+        *err = tr->cb_err;
+        return tr->cb_rc;
+      }
+      T = N_VGetArrayPointer(tr->y);
+    } else {
+      if (interrupted && t > tr->t) break;
+      int j = i + 1;
+      while (j < n_out - 1 && !stop[j]) j++;
+      double t0 = hb_time_s();
+      tr->cb_rc = 0;
+      int rc = step_past(tr, t, t_out_s[j], err);
+      if (rc == HB_OK) rc = dense_output(tr, t, err);
+      tr->t_total += hb_time_s() - t0;
+      if (rc != HB_OK) return rc;
+      T = N_VGetArrayPointer(tr->yo);
+    }
     if (!out) continue;
     fem_transient_stats st;
     fem_transient_get_stats(tr, &st);
-    int rc = out(tr->t, N_VGetArrayPointer(tr->y), &st, user, err);
-    if (rc < 0) return rc;
+    int rc = out(t, T, &st, user, interrupted ? &(hb_error){0} : err);
+    if (rc == HB_ERR_INTERRUPT && !interrupted) {
+      interrupted = 1, ierr = *err;
+      continue;
+    }
+    if (rc < 0 && !interrupted) return rc;
+  }
+  if (interrupted) {
+    *err = ierr;
+    return HB_ERR_INTERRUPT;
   }
   return HB_OK;
 }

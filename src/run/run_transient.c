@@ -341,6 +341,36 @@ int run_profile_times(const case_profile *prof, double t, double dt, double dur,
   return HB_OK;
 }
 
+/* Where the integrator stops: the profile's points (its kinks) and the rows that write a
+ * snapshot and checkpoint (the state there must be the integrator's); the other rows are
+ * interpolated (fem_transient_run_dense). */
+static unsigned char *profile_stops(const case_profile *prof, const double *tout,
+                                     const unsigned char *is_row, long n_out, double dt,
+                                     hb_error *err) {
+  unsigned char *stop = hb_calloc((size_t)n_out + 1, 1, err);
+  int np = case_profile_num_points(prof), k = 0;
+  for (long i = 0; stop && i < n_out; i++) {
+    double tp = -1, v, ta;
+    while (k < np && (case_profile_point(prof, k, &tp, &v, &ta), tp < tout[i] - 1e-9 * dt)) k++;
+    /* a profile point, or a row on one (run_profile_times keeps one output there) */
+    stop[i] = !is_row[i] || (k < np && tp <= tout[i] + 1e-9 * dt);
+  }
+  return stop;
+}
+
+static unsigned char *stops(const out_ctx *x, const double *tout, long n_out, hb_error *err) {
+  unsigned char *stop = profile_stops(x->c->prof, tout, x->is_row, n_out,
+                                      x->c->rc->tr.history_every_s, err);
+  double next = x->next_snapshot_s;
+  for (long i = 0; stop && i < n_out; i++) {
+    if (x->is_row[i] && x->snapshot_every_s > 0 && tout[i] + 1e-6 >= next) {
+      stop[i] = 1;
+      next += x->snapshot_every_s;
+    }
+  }
+  return stop;
+}
+
 int run_transient(run_case *rc, const case_profile *prof, const run_transient_opts *to,
                   fem_transient_stats *st, hb_error *err) {
   double t0 = hb_time_s();
@@ -381,7 +411,11 @@ int run_transient(run_case *rc, const case_profile *prof, const run_transient_op
     r = run_profile_times(prof, fem_transient_time(tr), rc->tr.history_every_s, x.duration_s,
                           &tout, &is_row, &n_out, err);
   x.is_row = is_row;
-  if (r == HB_OK && n_out > 0) r = fem_transient_run(tr, tout, (int)n_out, on_output, &x, err);
+  unsigned char *stop = r == HB_OK ? stops(&x, tout, n_out, err) : NULL;
+  if (r == HB_OK && !stop) r = HB_ERR_MEM;
+  if (r == HB_OK && n_out > 0)
+    r = fem_transient_run_dense(tr, tout, stop, (int)n_out, on_output, &x, err);
+  free(stop);
   if (r == HB_ERR_INTERRUPT) {
     interrupted = 1;
     hb_error e2 = {0};
@@ -445,7 +479,11 @@ int run_transient_fields(run_case *rc, const run_opts *o, const case_profile *pr
   if (r == HB_OK && !(x.fields = hb_calloc((size_t)n_rows * n + 1, sizeof *x.fields, err)))
     r = HB_ERR_MEM;
   x.is_row = is_row;
-  if (r == HB_OK && n_out > 0) r = fem_transient_run(tr, tout, (int)n_out, on_field, &x, err);
+  unsigned char *stop = r == HB_OK ? profile_stops(prof, tout, is_row, n_out, dt_s, err) : NULL;
+  if (r == HB_OK && !stop) r = HB_ERR_MEM;
+  if (r == HB_OK && n_out > 0)
+    r = fem_transient_run_dense(tr, tout, stop, (int)n_out, on_field, &x, err);
+  free(stop);
   fem_transient_destroy(&tr);
   run_speed_table_free(&c.table);
   free(t_init), free(tout), free(is_row);
