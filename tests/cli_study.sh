@@ -73,8 +73,11 @@ cmp -s "$T/serial/study.csv" "$T/kill/study.csv" && ok "after SIGKILL + rerun: s
 
 if "$HOTBOX" --version | grep -q "MPI: *built in"; then
   export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1
+  # against a serial study on one BLAS thread too: CHOLMOD's supernodal BLAS rounds differently
+  # with another thread count (1e-12 K, enough to flip a printed 1e-9 K digit)
+  OPENBLAS_NUM_THREADS=1 "$HOTBOX" study "${A[@]}" --out "$T/serial1" || bad "serial study, 1 BLAS thread"
   mpirun --oversubscribe -np 2 -x OPENBLAS_NUM_THREADS=1 "$HOTBOX" study "${A[@]}" --out "$T/mpi" &&
-    cmp -s "$T/serial/study.csv" "$T/mpi/study.csv" && ok "mpirun -np 2: study.csv identical to serial" || bad "mpirun differs"
+    cmp -s "$T/serial1/study.csv" "$T/mpi/study.csv" && ok "mpirun -np 2: study.csv identical to serial" || bad "mpirun differs"
 else
   echo "skip mpirun: MPI not built in"
 fi
