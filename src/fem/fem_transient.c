@@ -187,6 +187,13 @@ static int apply_tdep(fem_transient *tr, double t, const double *T) {
   return callback_failed(tr, rc, t, &e);
 }
 
+/* apply_tdep outside IDA's callbacks: its failure as the caller's error. */
+static int set_data(fem_transient *tr, double t, const double *T, hb_error *err) {
+  if (apply_tdep(tr, t, T) >= 0) return HB_OK;
+  *err = tr->cb_err;
+  return tr->cb_rc;
+}
+
 /* IDA residual: F = C T' + R(t, T). Returns 1 (recoverable: IDA cuts the step) when a
  * radiating Gauss point is at T <= 0 or F is not finite; -1 on errors. */
 static int residual_fn(double t, N_Vector y, N_Vector yp, N_Vector rr, void *user) {
@@ -337,10 +344,7 @@ static int consistent_rate(fem_transient *tr, double t, const double *T, double 
                            hb_error *err) {
   fem_problem *p = tr->p;
   tr->cb_rc = 0;
-  if (apply_tdep(tr, t, T) < 0) {
-    *err = tr->cb_err;
-    return tr->cb_rc;
-  }
+  HB_CALL(set_data(tr, t, T, err));
   fem_eval ev;
   HB_CALL(fem_assemble(p, T, tr->R, NULL, NULL, &ev, err));
   if (ev.bad_radiation)
@@ -469,10 +473,7 @@ static int step_energy(fem_transient *tr, hb_error *err) {
   for (int k = 0; k < 2; k++) {
     if (IDAGetDky(tr->ida, tg[k], 0, tr->yg)) return ida_failed(tr, "interpolation", 0, err);
     const double *T = N_VGetArrayPointer(tr->yg);
-    if (apply_tdep(tr, tg[k], T) < 0) {
-      *err = tr->cb_err;
-      return tr->cb_rc;
-    }
+    HB_CALL(set_data(tr, tg[k], T, err));
     double in, out;
     fem_balance_in_out(tr->p, T, &in, &out);
     tr->e_in += w * in;
@@ -512,10 +513,7 @@ int fem_transient_advance(fem_transient *tr, double t_out_s, hb_error *err) {
   if (rc == HB_OK) {
     tr->t = t_out_s;
     /* leave the data of the output time in the problem (the last call was a Gauss point) */
-    if (apply_tdep(tr, tr->t, N_VGetArrayPointer(tr->y)) < 0) {
-      *err = tr->cb_err;
-      rc = tr->cb_rc;
-    }
+    rc = set_data(tr, tr->t, N_VGetArrayPointer(tr->y), err);
   }
   tr->t_total += hb_time_s() - t0;
   return rc;
@@ -529,11 +527,7 @@ int fem_transient_run(fem_transient *tr, const double *t_out_s, int n_out, fem_o
 /* Output i interpolated on the last internal step, the problem's data set there. */
 static int dense_output(fem_transient *tr, double t, hb_error *err) {
   if (IDAGetDky(tr->ida, t, 0, tr->yo)) return ida_failed(tr, "interpolation", 0, err);
-  if (apply_tdep(tr, t, N_VGetArrayPointer(tr->yo)) < 0) {
-    *err = tr->cb_err;
-    return tr->cb_rc;
-  }
-  return HB_OK;
+  return set_data(tr, t, N_VGetArrayPointer(tr->yo), err);
 }
 
 int fem_transient_run_dense(fem_transient *tr, const double *t_out_s, const unsigned char *stop,
@@ -550,9 +544,8 @@ int fem_transient_run_dense(fem_transient *tr, const double *t_out_s, const unsi
       if (tr->t < t) {
         if (interrupted) break; /* the rows up to the integrator's time are out */
         HB_CALL(fem_transient_advance(tr, t, err));
-      } else if (apply_tdep(tr, t, N_VGetArrayPointer(tr->y)) < 0) { /* reached as a stop */
-        *err = tr->cb_err;
-        return tr->cb_rc;
+      } else { /* reached as the last segment's stop */
+        HB_CALL(set_data(tr, t, N_VGetArrayPointer(tr->y), err));
       }
       T = N_VGetArrayPointer(tr->y);
     } else {

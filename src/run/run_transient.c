@@ -31,6 +31,25 @@ static int tdep(double t, const double *temp_k, fem_problem *p, void *user) {
   return run_model_update(c->rc, v, ta, temp_k, &c->scratch, c->err);
 }
 
+/* The speed table, then the integrator from a cold start at the profile's first ambient with
+ * the case's [transient] tolerances and every load set at t = 0. */
+static int start_cold(tr_ctx *c, const run_opts *o, fem_transient **tr, hb_error *err) {
+  fem_problem *p = case_problem(c->rc->thermal);
+  hb_int n = fem_num_dofs(p);
+  double *t_init = hb_calloc((size_t)n, sizeof *t_init, err), v0, ta0;
+  if (!t_init) return HB_ERR_MEM;
+  int r = run_speed_table_build(c->rc, o, &c->table, err);
+  case_profile_at(c->prof, 0, &v0, &ta0);
+  for (hb_int i = 0; i < n; i++) t_init[i] = ta0;
+  const run_transient_cfg *cf = &c->rc->tr;
+  fem_transient_opts fo = {.rtol = cf->rtol, .atol_k = cf->atol_k, .lsetup_dcj = cf->jacobian_dcj,
+                           .tdep = tdep, .tdep_user = c};
+  if (r == HB_OK) r = tdep(0, t_init, p, c);
+  if (r == HB_OK) r = fem_transient_create(p, &fo, 0, t_init, tr, err);
+  free(t_init);
+  return r;
+}
+
 /* ---- history, snapshots, checkpoints ---------------------------------------------------- */
 
 typedef struct history {
@@ -375,30 +394,20 @@ int run_transient(run_case *rc, const case_profile *prof, const run_transient_op
                   fem_transient_stats *st, hb_error *err) {
   double t0 = hb_time_s();
   const run_opts *o = to->run;
-  fem_problem *p = case_problem(rc->thermal);
   tr_ctx c = {.rc = rc, .prof = prof, .err = err};
   out_ctx x = {.c = &c, .o = o, .dir = to->dir, .duration_s = case_profile_duration_s(prof),
                .snapshot_every_s = rc->tr.snapshot_every_s};
   x.next_snapshot_s = x.snapshot_every_s;
   x.h.nprobe = case_num_probes(rc->thermal);
-  hb_int n = fem_num_dofs(p);
-  double *t_init = hb_calloc((size_t)n, sizeof *t_init, err),
-         *probe = hb_calloc((size_t)x.h.nprobe + 1, sizeof *probe, err), *tout = NULL;
+  double *probe = hb_calloc((size_t)x.h.nprobe + 1, sizeof *probe, err), *tout = NULL;
   fem_transient *tr = NULL;
-  int r = t_init && probe ? HB_OK : HB_ERR_MEM, interrupted = 0;
+  int r = probe ? HB_OK : HB_ERR_MEM, interrupted = 0;
   x.probe_k = probe;
   char path[4200];
   if (r == HB_OK) r = hb_mkdir_p(to->dir, err);
   snprintf(path, sizeof path, "%s/plots", to->dir);
   if (r == HB_OK) r = hb_mkdir_p(path, err);
-  if (r == HB_OK) r = run_speed_table_build(rc, o, &c.table, err);
-  double v0, ta0;
-  case_profile_at(prof, 0, &v0, &ta0);
-  for (hb_int i = 0; i < n; i++) t_init[i] = ta0; /* cold start at the first ambient */
-  fem_transient_opts fo = {.rtol = rc->tr.rtol, .atol_k = rc->tr.atol_k,
-                           .lsetup_dcj = rc->tr.jacobian_dcj, .tdep = tdep, .tdep_user = &c};
-  if (r == HB_OK) r = tdep(0, t_init, p, &c);
-  if (r == HB_OK) r = fem_transient_create(p, &fo, 0, t_init, &tr, err);
+  if (r == HB_OK) r = start_cold(&c, o, &tr, err);
   x.tr = tr;
   snprintf(path, sizeof path, "%s/history.csv.part", to->dir);
   if (r == HB_OK && !(x.f = fopen(path, "w")))
@@ -431,7 +440,7 @@ int run_transient(run_case *rc, const case_profile *prof, const run_transient_op
   fem_transient_destroy(&tr);
   hist_free(&x.h);
   run_speed_table_free(&c.table);
-  free(t_init), free(probe), free(tout), free(is_row);
+  free(probe), free(tout), free(is_row);
   return r;
 }
 
@@ -458,22 +467,15 @@ static int on_field(double t_s, const double *temp_k, const fem_transient_stats 
 
 int run_transient_fields(run_case *rc, const run_opts *o, const case_profile *prof, double dt_s,
                          long *n_fields, double **fields, hb_error *err) {
-  fem_problem *p = case_problem(rc->thermal);
-  hb_int n = fem_num_dofs(p);
+  hb_int n = fem_num_dofs(case_problem(rc->thermal));
   tr_ctx c = {.rc = rc, .prof = prof, .err = err};
   fields_ctx x = {.c = &c, .o = o, .n_dof = n, .duration_s = case_profile_duration_s(prof)};
-  double *t_init = hb_calloc((size_t)n, sizeof *t_init, err), *tout = NULL, v0, ta0;
+  double *tout = NULL;
   unsigned char *is_row = NULL;
   fem_transient *tr = NULL;
   long n_out = 0, n_rows = 0;
   *n_fields = 0, *fields = NULL;
-  int r = t_init ? run_speed_table_build(rc, o, &c.table, err) : HB_ERR_MEM;
-  case_profile_at(prof, 0, &v0, &ta0);
-  for (hb_int i = 0; t_init && i < n; i++) t_init[i] = ta0; /* cold start at the first ambient */
-  fem_transient_opts fo = {.rtol = rc->tr.rtol, .atol_k = rc->tr.atol_k,
-                           .lsetup_dcj = rc->tr.jacobian_dcj, .tdep = tdep, .tdep_user = &c};
-  if (r == HB_OK) r = tdep(0, t_init, p, &c);
-  if (r == HB_OK) r = fem_transient_create(p, &fo, 0, t_init, &tr, err);
+  int r = start_cold(&c, o, &tr, err);
   if (r == HB_OK) r = run_profile_times(prof, 0, dt_s, x.duration_s, &tout, &is_row, &n_out, err);
   for (long i = 0; r == HB_OK && i < n_out; i++) n_rows += is_row[i];
   if (r == HB_OK && !(x.fields = hb_calloc((size_t)n_rows * n + 1, sizeof *x.fields, err)))
@@ -486,7 +488,7 @@ int run_transient_fields(run_case *rc, const run_opts *o, const case_profile *pr
   free(stop);
   fem_transient_destroy(&tr);
   run_speed_table_free(&c.table);
-  free(t_init), free(tout), free(is_row);
+  free(tout), free(is_row);
   if (r < 0) {
     free(x.fields);
     return r;
