@@ -71,6 +71,12 @@ if(HOTBOX_MPI)
   find_package(MPI REQUIRED COMPONENTS C)
   target_link_libraries(hotbox_lib PUBLIC MPI::MPI_C)
   target_compile_definitions(hotbox_lib PUBLIC HOTBOX_MPI=1)
+  # [solver] method = amg: hypre's BoomerAMG (Debian libhypre-dev, an MPI library)
+  find_path(HYPRE_INCLUDE_DIR HYPRE.h PATH_SUFFIXES hypre REQUIRED)
+  find_library(HYPRE_LIB HYPRE REQUIRED)
+  target_include_directories(hotbox_lib PRIVATE ${HYPRE_INCLUDE_DIR})
+  target_link_libraries(hotbox_lib PUBLIC ${HYPRE_LIB})
+  target_compile_definitions(hotbox_lib PUBLIC HOTBOX_AMG=1)
 endif()
 
 add_executable(hotbox src/hotbox.c)
@@ -88,6 +94,16 @@ foreach(src ${HOTBOX_TESTS})
   set_tests_properties(${name} PROPERTIES TIMEOUT 900
     ENVIRONMENT "HOTBOX=$<TARGET_FILE:hotbox>;HOTBOX_SRC=${CMAKE_SOURCE_DIR};HOTBOX_BUILD=${CMAKE_BINARY_DIR}")
 endforeach()
+# The steady fem tests again through AMG-PCG ([solver] method = amg): each field within 1e-6 K
+# of the direct solve's, and the tests' own checks on it (tests/fem_testutil.h)
+if(HOTBOX_MPI)
+  foreach(name test_fem_slab test_fem_manufactured test_fem_pair test_fem_radiation
+               test_fem_cylinder test_fem_lumped)
+    add_test(NAME ${name}_amg COMMAND ${name} WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}/tests)
+    set_tests_properties(${name}_amg PROPERTIES TIMEOUT 900 ENVIRONMENT
+      "HOTBOX_TEST_FEM_METHOD=amg;HOTBOX=$<TARGET_FILE:hotbox>;HOTBOX_SRC=${CMAKE_SOURCE_DIR};HOTBOX_BUILD=${CMAKE_BINARY_DIR}")
+  endforeach()
+endif()
 # without OpenMP the assembly is serial and test_fem_threads has nothing to compare
 set_tests_properties(test_fem_threads PROPERTIES SKIP_RETURN_CODE 77)
 # The fleet tests share the ROM stored in fleet-test-cache: built by the first, loaded by the rest

@@ -67,6 +67,7 @@ awk -F, 'NR>1 && $1=="hot_end" {d=$6-42.5; exit (d<0?-d:d) > 1e-3}' "$T/out3/nod
 mk() { sed "$1" "$T/bar.ini" > "$T/$2"; }
 mk 's/^k_w_mk.*//' x.ini
 mk 's/h_w_m2k = 50/h_w_m2k = fifty/' badnum.ini
+expect_fail "unknown solver method" "--set solver.method: expected direct, amg or auto, got 'multigrid'" "nodes.csv" "$HOTBOX" solve "$T/bar.ini" --set solver.method=multigrid --out "$T/o"
 expect_fail "bad number" "badnum.ini:10: [patch:xmax] h_w_m2k: expected a number, got 'fifty'" "nodes.csv" "$HOTBOX" solve "$T/badnum.ini" --out "$T/o"
 sed 's/^flux_w_m2 = 1000/flux_w_m2 = 1000\npower_w = 2/' "$T/bar.ini" > "$T/both.ini"
 expect_fail "flux and power" "give flux_w_m2 or power_w, not both" "nodes.csv" "$HOTBOX" solve "$T/both.ini" --out "$T/o"

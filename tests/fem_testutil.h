@@ -1,19 +1,62 @@
 /* Helpers shared by the fem tests (tests/test_fem_*.c). */
 #ifndef HOTBOX_FEM_TESTUTIL_H
 #define HOTBOX_FEM_TESTUTIL_H
+#include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "fem/fem.h"
 #include "mesh/mesh.h"
 #include "testutil.h"
 
+/* HOTBOX_TEST_FEM_METHOD=amg (the *_amg variants of the fem tests, CMakeLists.txt): the
+ * steady solves of fem_test_solve go through AMG-PCG. */
+static inline int fem_test_amg(void) {
+  const char *m = getenv("HOTBOX_TEST_FEM_METHOD");
+  return m && strcmp(m, "amg") == 0;
+}
+
+/* Under HOTBOX_TEST_FEM_METHOD=amg: the field T solved by AMG equals the direct solve's
+ * within 1e-6 K (issue 14). */
+static inline void fem_test_agrees_with_direct(fem_problem *p, const mesh *m, double t0,
+                                               const double *T, const char *what) {
+  hb_error err;
+  fem_stats st;
+  hb_int n = fem_num_dofs(p);
+  double *Td = malloc((size_t)n * sizeof *Td), dmax = 0;
+  for (hb_int i = 0; i < n; i++) Td[i] = i < mesh_num_nodes(m) ? t0 : T[i];
+  fem_steady_opts od = {.method = FEM_METHOD_DIRECT};
+  CHECK_OK(fem_solve_steady(p, &od, Td, &st, &err), &err);
+  for (hb_int i = 0; i < n; i++) dmax = fmax(dmax, fabs(T[i] - Td[i]));
+  char label[200];
+  snprintf(label, sizeof label, "%s: AMG field - direct field, max over %lld unknowns (K)", what,
+           (long long)n);
+  CHECK_NEAR(dmax, 0, 1e-6, label);
+  free(Td);
+}
+
+/* What a path-specific check expects of fem_test_solve's path: fresh preconditioners (the
+ * factorisations, or the AMG hierarchies), symbolic analyses of a new pattern (AMG has
+ * none), Newton steps of a linear problem (the direct solve is exact: the second step only
+ * confirms; AMG-PCG stops each step at 1e-4 of the residual: 4), and how close a field the
+ * elements reproduce exactly comes out (the direct solve's rounding, or AMG's Newton
+ * tolerance utol_k = 1e-8 K). */
+static inline int fem_test_fresh(const fem_stats *st) {
+  return fem_test_amg() ? st->amg_setups : st->factorizations;
+}
+static inline int fem_test_analyses_per_pattern(void) { return fem_test_amg() ? 0 : 1; }
+static inline int fem_test_linear_iterations(void) { return fem_test_amg() ? 4 : 2; }
+static inline double fem_test_exact_tol_k(void) { return fem_test_amg() ? 1e-8 : 1e-9; }
+
 /* Steady solve from a uniform guess; asserts convergence and the energy balance (1e-8). */
 static inline fem_stats fem_test_solve(fem_problem *p, const mesh *m, double t0, double *T,
                                 const char *what) {
   hb_error err;
   fem_stats st;
+  fem_steady_opts o = {.method = fem_test_amg() ? FEM_METHOD_AMG : FEM_METHOD_DIRECT};
   for (hb_int i = 0; i < mesh_num_nodes(m); i++) T[i] = t0;
-  CHECK_OK(fem_solve_steady(p, NULL, T, &st, &err), &err);
+  CHECK_OK(fem_solve_steady(p, &o, T, &st, &err), &err);
+  if (o.method == FEM_METHOD_AMG) fem_test_agrees_with_direct(p, m, t0, T, what);
   printf("     %s: %d iterations, %d factorisations, %d pcg, |R|/P %.2e, max|dT| %.2e K, "
          "in %.6g W, out %.6g W\n",
          what, st.iterations, st.factorizations, st.pcg_iterations, st.residual_rel,

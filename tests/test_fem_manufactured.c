@@ -156,9 +156,9 @@ static double run(int scale, int ktab) {
            ny, nz);
   fem_stats st = fem_test_solve(p, m, T0, T, what);
   if (!ktab)
-    CHECK(st.factorizations == 1 && st.iterations <= 2,
-          "%s: linear: 1 factorisation (%d), <= 2 iterations (%d)", what, st.factorizations,
-          st.iterations);
+    CHECK(fem_test_fresh(&st) == 1 && st.iterations <= fem_test_linear_iterations(),
+          "%s: linear: 1 factorisation or AMG hierarchy (%d), <= %d iterations (%d)", what,
+          fem_test_fresh(&st), fem_test_linear_iterations(), st.iterations);
   double tlo = INFINITY, thi = -INFINITY;
   for (hb_int i = 0; i < n; i++) {
     tlo = fmin(tlo, T[i]);

@@ -184,8 +184,8 @@ static void run_series(const series_case *sc) {
   snprintf(label, sizeof label, "%s: interface jump (K) = q R_if", sc->what);
   CHECK_NEAR(interface_jump(m, na, T, sc->gap), Q * sc->r_if, 1e-7, label);
   snprintf(label, sizeof label, "%s: one pattern build, factorisations", sc->what);
-  CHECK(st.patterns == 1 && st.factorizations == 1, "%s (%d, %d)", label, st.patterns,
-        st.factorizations);
+  CHECK(st.patterns == 1 && fem_test_fresh(&st) == 1, "%s (%d, %d)", label, st.patterns,
+        fem_test_fresh(&st));
   check_power(p, T, &st, sc->what, sc->swap);
   free(T);
   fem_problem_destroy(&p);
@@ -290,14 +290,16 @@ static void test_add_after_solve(void) {
   hb_int n = mesh_num_nodes(m);
   double *T = calloc((size_t)n, sizeof *T);
   fem_stats st = fem_test_solve(p, m, 293.15, T, "two blocks, no pair yet");
-  CHECK(st.patterns == 1 && st.analyses == 1, "first solve: pattern and analysis built");
+  CHECK(st.patterns == 1 && st.analyses == fem_test_analyses_per_pattern(),
+        "first solve: pattern and analysis built");
   double tb = T[n - 1];
   st = fem_test_solve(p, m, 293.15, T, "two blocks, no pair, again");
   CHECK(st.patterns == 0 && st.analyses == 0, "second solve: pattern and analysis reused");
   const fem_pair_opts o = {.k_medium_w_mk = KM, .g_max_m = 1e-3};
   CHECK_OK(fem_add_pair(p, surf(m, "a_xmax"), surf(m, "b_xmin"), &o, &err), &err);
   st = fem_test_solve(p, m, 293.15, T, "two blocks, pair added after a solve");
-  CHECK(st.patterns == 1 && st.analyses == 1, "after fem_add_pair: pattern and analysis rebuilt");
+  CHECK(st.patterns == 1 && st.analyses == fem_test_analyses_per_pattern(),
+        "after fem_add_pair: pattern and analysis rebuilt");
   CHECK(st.pair_w > 0 && T[n - 1] > tb + 1,
         "the pair carries heat to b (%g W, b end %.3f K, "
         "was %.3f K)",

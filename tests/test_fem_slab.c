@@ -62,11 +62,11 @@ static void run(mesh *m, const char *what) {
   for (hb_int i = 0; i < n; i++) emax = fmax(emax, fabs(T[i] - exact(x[3 * i])));
   char label[128];
   snprintf(label, sizeof label, "%s: max nodal error (K)", what);
-  CHECK_NEAR(emax, 0, 1e-9, label);
-  snprintf(label, sizeof label, "%s: factorisations", what);
-  CHECK_NEAR(st.factorizations, 1, 0, label);
-  CHECK(st.iterations >= 1 && st.iterations <= 2, "%s: %d iterations (1-2)", what,
-        st.iterations);
+  CHECK_NEAR(emax, 0, fem_test_exact_tol_k(), label);
+  snprintf(label, sizeof label, "%s: factorisations (AMG: hierarchies)", what);
+  CHECK_NEAR(fem_test_fresh(&st), 1, 0, label);
+  CHECK(st.iterations >= 1 && st.iterations <= fem_test_linear_iterations(),
+        "%s: %d iterations (1-%d)", what, st.iterations, fem_test_linear_iterations());
   double area = LY * LZ;
   snprintf(label, sizeof label, "%s: flux power q A (W)", what);
   CHECK_NEAR(st.flux_w, Q * area, 1e-9 * Q * area, label);

@@ -78,6 +78,24 @@ static int read_case_section(case_def *cd, hb_error *err) {
   return HB_OK;
 }
 
+/* The index of value in names (NULL-ended), or an error naming the file, line and choices. */
+static int solver_choice(hb_cfg *c, const char *key, const char *value,
+                         const char *const *names, int *out, hb_error *err) {
+  char choices[256] = "";
+  for (int i = 0; names[i]; i++) {
+    if (strcmp(value, names[i]) == 0) {
+      *out = i;
+      return HB_OK;
+    }
+    size_t l = strlen(choices);
+    snprintf(choices + l, sizeof choices - l, "%s%s", i ? (names[i + 1] ? ", " : " or ") : "",
+             names[i]);
+  }
+  char where[1200];
+  hb_cfg_origin(c, "solver", key, where, sizeof where);
+  return hb_fail(err, HB_ERR_VALUE, "%s: expected %s, got '%s'", where, choices, value);
+}
+
 static int read_solver_section(case_def *cd, hb_error *err) {
   hb_cfg *c = cd->cfg;
   const char *ord;
@@ -87,16 +105,14 @@ static int read_solver_section(case_def *cd, hb_error *err) {
   HB_CALL(hb_cfg_int(c, "solver", "max_iter", 0, 50, 1, 10000, &max_iter, err));
   cd->opts.max_iter = (int)max_iter;
   HB_CALL(hb_cfg_string(c, "solver", "ordering", 0, "default", &ord, err));
-  static const char *const names[] = {"default", "amd", "metis", "nesdis", "cholmod"};
-  for (int i = 0; i < 5; i++)
-    if (strcmp(ord, names[i]) == 0) {
-      cd->opts.ordering = i;
-      return HB_OK;
-    }
-  char where[1200];
-  hb_cfg_origin(c, "solver", "ordering", where, sizeof where);
-  return hb_fail(err, HB_ERR_VALUE, "%s: expected default, amd, metis, nesdis or cholmod, got '%s'", where,
-                 ord);
+  static const char *const names[] = {"default", "amd", "metis", "nesdis", "cholmod", NULL};
+  static const char *const methods[] = {"direct", "amg", "auto", NULL};
+  HB_CALL(solver_choice(c, "ordering", ord, names, &cd->opts.ordering, err));
+  const char *method;
+  HB_CALL(hb_cfg_string(c, "solver", "method", 0, "direct", &method, err));
+  HB_CALL(hb_cfg_double(c, "solver", "amg_threshold", 0, 0.7, 0.01, 0.99,
+                        &cd->opts.amg_threshold, err));
+  return solver_choice(c, "method", method, methods, &cd->opts.method, err);
 }
 
 /* "20:46.6, 100:44" (temp_c:k) into a table in kelvin; strictly increasing temperatures. */

@@ -194,6 +194,10 @@ enum {
 };
 /* Factorisation: supernodal LL' through BLAS (default) or simplicial LDL'. */
 enum { FEM_FACTOR_SUPERNODAL = 0, FEM_FACTOR_SIMPLICIAL };
+/* Linear solver of the Newton steps: the CHOLMOD factor (exact, then PCG with it on later
+ * steps), conjugate gradients preconditioned by hypre's BoomerAMG, or the cheaper of the
+ * two by fem_method_choose's cost model. */
+enum { FEM_METHOD_DIRECT = 0, FEM_METHOD_AMG, FEM_METHOD_AUTO };
 
 typedef struct fem_steady_opts {
   double rtol;       /* ||R||_2 <= rtol * (power scale); default 1e-10 */
@@ -207,6 +211,10 @@ typedef struct fem_steady_opts {
                       * by the previous solve of this problem (a coupled iteration whose
                       * tangent changed a little then needs no factorisation); it refactors
                       * when PCG is slow, as any later step does */
+  int method;        /* FEM_METHOD_*; default direct */
+  double amg_threshold; /* BoomerAMG's strength threshold in (0, 1); default 0.7 */
+  int solves_expected; /* for auto: steady solves of this problem the caller expects (a
+                        * coupled run's iterations); <= 0: 1 */
   int verbose;       /* print iterations to stderr */
 } fem_steady_opts;
 
@@ -216,7 +224,10 @@ typedef struct fem_stats {
   int factorizations;
   int analyses;        /* symbolic analyses done by this solve (0 when reused) */
   int ordering_cached; /* analyses whose permutation came from the ordering cache */
-  int pcg_iterations;  /* total inner PCG iterations when the old factor preconditions */
+  int pcg_iterations;  /* total inner PCG iterations (the old factor's, or AMG's) */
+  int method_used;     /* FEM_METHOD_DIRECT or FEM_METHOD_AMG */
+  int amg_setups;      /* BoomerAMG hierarchies built */
+  double t_amg_setup_s; /* their time (part of t_total_s) */
   int line_search_cuts; /* step halvings */
   double residual_rel; /* final ||R||_2 / power scale */
   double update_k;     /* final max |dT| */
@@ -251,6 +262,19 @@ typedef struct fem_stats {
  * to stderr when |imbalance_rel| > max(1e-8, 10 rtol). */
 int fem_solve_steady(fem_problem *p, const fem_steady_opts *opts, double *temp_k,
                      fem_stats *st, hb_error *err);
+
+/* 1 when this hotbox was built with hypre (FEM_METHOD_AMG works). */
+int fem_amg_available(void);
+
+/* The cost model of FEM_METHOD_AUTO: predicted wall time (s) of `solves` steady solves of
+ * a linear problem of n unknowns and nnz stored lower-triangle entries whose factor would
+ * take factor_flops (0: not analysed), by the direct path and by AMG-PCG. The constants
+ * were measured on the 2-core machine (results/bench/fem-amg.md). */
+typedef struct fem_cost {
+  double direct_s, amg_s;
+  int method; /* the cheaper: FEM_METHOD_DIRECT or FEM_METHOD_AMG */
+} fem_cost;
+fem_cost fem_method_cost(double n, double nnz, double factor_flops, int solves);
 
 /* Builds the sparsity pattern and CHOLMOD's symbolic analysis for opts (NULL: defaults)
  * ahead of the first solve, which then only factors (a study's worker prepares its problem

@@ -29,6 +29,8 @@ enum {
   FEM_LOAD_NODE_POWER
 };
 
+typedef struct fem_amg fem_amg;
+
 typedef struct fem_load {
   int kind;          /* FEM_LOAD_* */
   int target;        /* part for a source, surface otherwise */
@@ -124,6 +126,8 @@ struct fem_problem {
                              * of K + c_j C: whatever factorised last) */
   const char *L_ordering_name;
   char order_dir[4096]; /* fem_problem_set_ordering_cache ("" none) */
+  fem_amg *amg;         /* BoomerAMG hierarchy of the last AMG setup (NULL: none) */
+  int amg_fresh_its;    /* PCG iterations it took when fresh (0: no usable hierarchy) */
   double L_flops, L_lnz;
 };
 
@@ -225,6 +229,14 @@ int fem_chol_factorize(fem_problem *p, fem_stats *st, hb_error *err);
  * free with cholmod_l_free_dense). */
 int fem_chol_solve(fem_problem *p, cholmod_dense **X, cholmod_dense **Y, cholmod_dense **E,
                    const double *b, double *x, hb_error *err);
+
+/* ---- fem_amg.c: BoomerAMG (hypre) ----------------------------------------------------- */
+/* Hierarchy of p->A (values as assembled) at this strength threshold; counts into
+ * st->amg_setups, t_amg_setup_s. */
+int fem_amg_setup(fem_problem *p, double threshold, fem_stats *st, hb_error *err);
+/* z = one V-cycle of the last hierarchy on r. */
+int fem_amg_apply(fem_problem *p, const double *r, double *z, hb_error *err);
+void fem_amg_free(fem_amg **a);
 
 /* ---- fem_lumped.c: lumped nodes -------------------------------------------------------- */
 /* Film-to-node load ld: residual into R (faces and the node), |terms| into S (may be NULL),

@@ -199,4 +199,5 @@ void fem_pattern_clear(fem_problem *p) {
     cholmod_l_free_sparse(&p->A, &p->cc);
   }
   p->L_ordering = p->L_factor = -1;
+  p->amg_fresh_its = 0; /* the hierarchy is of the old pattern: rebuilt at the next setup */
 }

@@ -43,6 +43,7 @@ done:
 void fem_problem_destroy(fem_problem **pp) {
   if (!pp || !*pp) return;
   fem_problem *p = *pp;
+  fem_amg_free(&p->amg);
   if (p->cc_started) {
     cholmod_l_free_factor(&p->L, &p->cc);
     p->L_numeric = 0;

@@ -8,7 +8,10 @@
  *   ||K dT + R|| <= max(ETA ||R||, 0.1 r_target)
  * and refactor when PCG needs more than pcg_fast_iter iterations (at the next step) or
  * fails within pcg_max_iter (now). Linear problems: one factorisation, the second step
- * confirms the update is below utol. alpha halves (backtracking) while ||R|| grows or a
+ * confirms the update is below utol. With method = amg the factor's place is taken by a
+ * BoomerAMG hierarchy: the first step sets it up and solves by PCG with one V-cycle as the
+ * preconditioner to the inner tolerance; later steps reuse it while PCG needs no more than
+ * twice the iterations of the fresh hierarchy (plus AMG_SLACK). alpha halves (backtracking) while ||R|| grows or a
  * radiating Gauss point has T <= 0.
  *
  * Converged when ||R||_2 <= r_target = max(rtol P, 64 eps ||S||_2) and max|dT| <= utol,
@@ -23,16 +26,25 @@
 
 #define ETA_INNER 1e-4
 #define MAX_CUTS 8
+#define AMG_MAX_ITER 500 /* PCG iterations on a fresh hierarchy before giving up */
+#define AMG_SLACK 5
+/* BoomerAMG's strength threshold: not hypre's default 0.25 nor the 0.5 it advises for 3-D
+ * Laplacians. On the coarse ABB smoke case (gap pairs, thin rings) PCG took 693 iterations
+ * at 0.25, 306 at 0.5, 19 at 0.6, 17 at 0.7 and 19 at 0.8; the block's are the same at 0.5
+ * and 0.7 (results/bench/fem-amg.md). */
+#define AMG_THRESHOLD 0.7
 
 typedef struct steady_ws {
   double *R, *Rt, *S, *St, *dT, *Tt, *r, *z, *pv, *q;
   cholmod_dense *X, *Y, *E;
+  int amg; /* precondition with the AMG hierarchy instead of the factor */
 } steady_ws;
 
 typedef struct newton_state {
   double rnorm, scale, floor; /* ||R||, P, rounding floor at the current T */
   double update;              /* max |alpha dT| of the last step */
-  int have_factor, refactor;
+  int have_factor, refactor; /* the factor, or the AMG hierarchy */
+  int fresh_its;              /* PCG iterations on the last fresh AMG hierarchy */
 } newton_state;
 
 static fem_steady_opts opts_defaults(const fem_steady_opts *o) {
@@ -44,6 +56,8 @@ static fem_steady_opts opts_defaults(const fem_steady_opts *o) {
   if (d.pcg_max_iter <= 0) d.pcg_max_iter = 25;
   if (d.pcg_fast_iter <= 0) d.pcg_fast_iter = 10;
   if (d.ordering == FEM_ORDER_DEFAULT) d.ordering = FEM_ORDER_METIS;
+  if (d.solves_expected <= 0) d.solves_expected = 1;
+  if (!(d.amg_threshold > 0 && d.amg_threshold < 1)) d.amg_threshold = AMG_THRESHOLD;
   return d;
 }
 
@@ -74,7 +88,13 @@ static hb_int first_nonfinite(hb_int n, const double *v) {
 
 /* ---- inner PCG ---------------------------------------------------------------------- */
 
-/* K x = b by conjugate gradients preconditioned with the factor; x = 0 initially, at least
+static int precondition(fem_problem *p, steady_ws *w, const double *r, double *z,
+                        hb_error *err) {
+  if (w->amg) return fem_amg_apply(p, r, z, err);
+  return fem_chol_solve(p, &w->X, &w->Y, &w->E, r, z, err);
+}
+
+/* K x = b by conjugate gradients preconditioned with the factor or AMG; x = 0 initially, at least
  * one iteration. Returns 1 when ||b - K x|| <= tol, 0 when not within maxit (or on
  * breakdown), < 0 on error. */
 static int pcg(fem_problem *p, steady_ws *w, const double *b, double *x, double tol, int maxit,
@@ -86,7 +106,7 @@ static int pcg(fem_problem *p, steady_ws *w, const double *b, double *x, double 
   *its = 0;
   if (norm2(n, b) == 0) return 1;
   memcpy(r, b, (size_t)n * sizeof *r);
-  HB_CALL(fem_chol_solve(p, &w->X, &w->Y, &w->E, r, z, err));
+  HB_CALL(precondition(p, w, r, z, err));
   memcpy(pv, z, (size_t)n * sizeof *pv);
   double rz = dotv(n, r, z);
   for (int k = 1; k <= maxit; k++) {
@@ -100,7 +120,7 @@ static int pcg(fem_problem *p, steady_ws *w, const double *b, double *x, double 
     }
     *its = k;
     if (norm2(n, r) <= tol) return 1;
-    HB_CALL(fem_chol_solve(p, &w->X, &w->Y, &w->E, r, z, err));
+    HB_CALL(precondition(p, w, r, z, err));
     double rz1 = dotv(n, r, z);
     double beta = rz1 / rz;
     rz = rz1;
@@ -128,20 +148,52 @@ static double target(const fem_steady_opts *o, const newton_state *ns) {
   return t > ns->floor ? t : ns->floor;
 }
 
+static double inner_tol(const fem_steady_opts *o, const newton_state *ns) {
+  double tol = ETA_INNER * ns->rnorm, tmin = 0.1 * target(o, ns);
+  return tol > tmin ? tol : tmin;
+}
+
+static int timed_pcg(fem_problem *p, const fem_steady_opts *o, steady_ws *w, newton_state *ns,
+                     int maxit, int *its, fem_stats *st, hb_error *err) {
+  double t0 = hb_time_s();
+  int ok = pcg(p, w, w->Rt, w->dT, inner_tol(o, ns), maxit, its, err);
+  st->t_solve_s += hb_time_s() - t0;
+  HB_CALL(ok);
+  st->pcg_iterations += *its;
+  if (o->verbose) fprintf(stderr, "fem:   pcg %d iterations%s\n", *its, ok ? "" : " (slow)");
+  return ok;
+}
+
+/* Newton direction by AMG-PCG: a fresh hierarchy when the last one has become slow. */
+static int direction_amg(fem_problem *p, const fem_steady_opts *o, steady_ws *w,
+                         newton_state *ns, fem_stats *st, hb_error *err) {
+  int its = 0;
+  if (ns->have_factor && !ns->refactor) {
+    int ok = timed_pcg(p, o, w, ns, 2 * ns->fresh_its + AMG_SLACK, &its, st, err);
+    HB_CALL(ok);
+    if (ok) return HB_OK;
+  }
+  HB_CALL(fem_amg_setup(p, o->amg_threshold, st, err));
+  int ok = timed_pcg(p, o, w, ns, AMG_MAX_ITER, &its, st, err);
+  HB_CALL(ok);
+  if (!ok)
+    return hb_fail(err, HB_ERR_NUMERIC,
+                   "fem: AMG-PCG did not reach the inner tolerance in %d iterations "
+                   "([solver] method = direct solves this problem)", AMG_MAX_ITER);
+  ns->have_factor = 1, ns->refactor = 0, ns->fresh_its = its;
+  return HB_OK;
+}
+
 /* Newton direction dT: PCG with the old factor when it is still fast, else refactor. */
 static int direction(fem_problem *p, const fem_steady_opts *o, steady_ws *w, newton_state *ns,
                      fem_stats *st, hb_error *err) {
   hb_int n = p->ndof;
   for (hb_int i = 0; i < n; i++) w->Rt[i] = -w->R[i]; /* Rt as the right-hand side */
+  if (w->amg) return direction_amg(p, o, w, ns, st, err);
   if (ns->have_factor && !ns->refactor) {
-    double tol = ETA_INNER * ns->rnorm, tmin = 0.1 * target(o, ns);
     int its = 0;
-    double t0 = hb_time_s();
-    int ok = pcg(p, w, w->Rt, w->dT, tol > tmin ? tol : tmin, o->pcg_max_iter, &its, err);
-    st->t_solve_s += hb_time_s() - t0;
+    int ok = timed_pcg(p, o, w, ns, o->pcg_max_iter, &its, st, err);
     HB_CALL(ok);
-    st->pcg_iterations += its;
-    if (o->verbose) fprintf(stderr, "fem:   pcg %d iterations%s\n", its, ok ? "" : " (slow)");
     if (ok) {
       ns->refactor = its > o->pcg_fast_iter;
       return HB_OK;
@@ -253,8 +305,13 @@ static int newton(fem_problem *p, const fem_steady_opts *o, steady_ws *w, double
                   fem_stats *st, hb_error *err) {
   newton_state ns = {0};
   HB_CALL(first_residual(p, w, T, &ns, st, err));
-  HB_CALL(fem_chol_analyze(p, o->ordering, o->factor, st, err));
-  ns.have_factor = o->reuse_factor && p->L_numeric;
+  if (w->amg) {
+    ns.have_factor = o->reuse_factor && p->amg && p->amg_fresh_its > 0;
+    ns.fresh_its = p->amg_fresh_its;
+  } else {
+    HB_CALL(fem_chol_analyze(p, o->ordering, o->factor, st, err));
+    ns.have_factor = o->reuse_factor && p->L_numeric;
+  }
   for (int it = 0;; it++) {
     report_iteration(o, it, &ns);
     if (ns.rnorm <= target(o, &ns) && ns.update <= o->utol_k) {
@@ -268,10 +325,42 @@ static int newton(fem_problem *p, const fem_steady_opts *o, steady_ws *w, double
     st->iterations++;
     if (rc == 1) break;
   }
+  if (w->amg) p->amg_fresh_its = ns.have_factor ? ns.fresh_its : 0;
   st->residual_rel = ns.scale > 0 ? ns.rnorm / ns.scale : ns.rnorm;
   st->update_k = ns.update;
   st->power_scale_w = ns.scale;
   return HB_OK;
+}
+
+/* ---- the choice of the linear solver ------------------------------------------------ */
+
+/* Wall-time model of the two paths, constants measured on the 2-core machine by
+ * tests/bench/fem_amg.sh (results/bench/fem-amg.md); n unknowns, nnz lower entries.
+ *   direct: analysis + one factorisation (power laws in n, METIS on 3-D meshes) and, per
+ *           further solve, a few PCG iterations with the factor (linear in the factor's
+ *           size, taken as nnz n^(1/3) when not analysed);
+ *   AMG:    per solve a setup and about 20 PCG iterations, linear in nnz. */
+/* provisional (order of magnitude from one run each); the measured fit replaces them */
+#define DIRECT_C 3.2e-9
+#define DIRECT_E 1.75
+#define DIRECT_SOLVE_C 2.0e-9
+#define AMG_C 1.0e-7
+
+fem_cost fem_method_cost(double n, double nnz, double factor_flops, int solves) {
+  fem_cost c;
+  if (solves < 1) solves = 1;
+  (void)factor_flops;
+  c.direct_s = DIRECT_C * pow(n, DIRECT_E) + (solves - 1) * DIRECT_SOLVE_C * nnz * cbrt(n);
+  c.amg_s = solves * AMG_C * nnz;
+  c.method = fem_amg_available() && c.amg_s < c.direct_s ? FEM_METHOD_AMG : FEM_METHOD_DIRECT;
+  return c;
+}
+
+static int resolve_method(const fem_problem *p, const fem_steady_opts *o, hb_error *err) {
+  if (o->method < FEM_METHOD_DIRECT || o->method > FEM_METHOD_AUTO)
+    return hb_fail(err, HB_ERR_VALUE, "fem: unknown solver method %d", o->method);
+  if (o->method != FEM_METHOD_AUTO) return o->method;
+  return fem_method_cost((double)p->ndof, (double)p->nnz, 0, o->solves_expected).method;
 }
 
 static void stats_fill(const fem_problem *p, fem_stats *st) {
@@ -296,7 +385,10 @@ int fem_solve_steady(fem_problem *p, const fem_steady_opts *opts, double *temp_k
   HB_CALL(fem_pattern_ensure(p, err));
   st->patterns = p->pattern_builds - builds;
   HB_CALL(fem_chol_matrix(p, err));
-  steady_ws w = {0};
+  int method = resolve_method(p, &o, err);
+  HB_CALL(method);
+  st->method_used = method;
+  steady_ws w = {.amg = method == FEM_METHOD_AMG};
   int rc = ws_alloc(&w, p->ndof, err);
   if (rc == HB_OK) rc = newton(p, &o, &w, temp_k, st, err);
   ws_free(&w, &p->cc);
@@ -311,11 +403,13 @@ int fem_solve_steady(fem_problem *p, const fem_steady_opts *opts, double *temp_k
             st->converged ? "" : " - not converged");
   if (o.verbose)
     fprintf(stderr,
-            "fem: %s after %d iterations, %d factorisations, %d pcg iterations; assembly %.3f "
-            "s, analysis %.3f s, factor %.3f s, solve %.3f s\n",
-            st->converged ? "converged" : "NOT converged", st->iterations, st->factorizations,
-            st->pcg_iterations, st->t_assembly_s, st->t_analysis_s, st->t_factor_s,
-            st->t_solve_s);
+            "fem: %s (%s) after %d iterations, %d factorisations, %d amg setups, %d pcg "
+            "iterations; assembly %.3f s, analysis %.3f s, factor %.3f s, amg setup %.3f s, "
+            "solve %.3f s\n",
+            st->converged ? "converged" : "NOT converged",
+            method == FEM_METHOD_AMG ? "amg" : "direct", st->iterations, st->factorizations,
+            st->amg_setups, st->pcg_iterations, st->t_assembly_s, st->t_analysis_s,
+            st->t_factor_s, st->t_amg_setup_s, st->t_solve_s);
   return HB_OK;
 }
 
@@ -327,5 +421,8 @@ int fem_steady_prepare(fem_problem *p, const fem_steady_opts *opts, hb_error *er
   memset(&st, 0, sizeof st);
   HB_CALL(fem_pattern_ensure(p, err));
   HB_CALL(fem_chol_matrix(p, err));
+  int method = resolve_method(p, &o, err);
+  HB_CALL(method);
+  if (method == FEM_METHOD_AMG) return HB_OK; /* the hierarchy needs the tangent's values */
   return fem_chol_analyze(p, o.ordering, o.factor, &st, err);
 }

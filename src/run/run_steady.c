@@ -83,6 +83,10 @@ static double aitken(hb_int n, const double *t_solved, const double *t_loads, co
   return w < 0.05 ? 0.05 : (w > AITKEN_MAX ? AITKEN_MAX : w);
 }
 
+/* The FE solves a coupled run expects, for [solver] method = auto: the default case
+ * converges in 6-7 coupling iterations (results/bench/coupled-run-inner.md). */
+#define RUN_COUPLING_SOLVES 7
+
 static int steady(run_case *rc, const run_opts *o, double *temp_k, run_steady_result *res,
                   hb_error *err);
 
@@ -155,6 +159,7 @@ static int steady(run_case *rc, const run_opts *o, double *temp_k, run_steady_re
     double ts = hb_time_s();
     int loose = inner_tolerances(rc, o, it, res->change_k, &so);
     so.reuse_factor = !(o && (o->exact_inner || (it == 0 && o->fresh_factor)));
+    so.solves_expected = RUN_COUPLING_SOLVES;
     if (rc_ == HB_OK) rc_ = fem_solve_steady(p, &so, temp_k, &res->fem, err);
     res->t_solve_s += hb_time_s() - ts;
     if (rc_ == HB_OK && !res->fem.converged)

@@ -3,7 +3,14 @@
  * run, medians of N runs; writes a markdown report.
  *
  * usage: bench_fem_steady [--n NX,NY,NZ] [--runs N] [--spooles-runs N] [--work DIR]
- *                         [--out FILE.md]
+ *                         [--out FILE.md] [--methods direct,amg] [--ccx 0|1]
+ * --methods: hotbox's linear solvers to time (fem_steady_opts.method), each in the same
+ * run; the ratio line is for the one [solver] method = auto picks at this size.
+ * --ccx 0: no CalculiX runs (a size series of hotbox alone).
+ * --csv FILE: append one line per method: nodes, stored entries, method, median total s.
+ * --fit FILE: no runs; fit the cost model's constants to such a file by least squares
+ *   (GSL): direct t = C n^E (log-log), AMG t = A0 + A1 nnz; print them and the fit's
+ *   residuals (tests/bench/fem_amg.sh).
  * (SPOOLES is some 20x slower than the other two: --spooles-runs 1 saves minutes and
  * does not change the ratio, which is against the fastest.)
  * Each hotbox repetition runs in a child process (import + problem + solve), so its peak
@@ -17,6 +24,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <gsl/gsl_fit.h>
+
 #include "fem/fem.h"
 #include "mesh/mesh.h"
 #include "bench_util.h"
@@ -24,8 +33,8 @@
 
 typedef struct run {
   double t_import, t_pattern, t_assembly, t_analysis, t_factor, t_solve, t_total;
-  double flops, nnz_l, imbalance, peak_mb;
-  int iterations, factorizations, pcg;
+  double t_amg_setup, flops, nnz_l, nnz_a, imbalance, peak_mb;
+  int iterations, factorizations, pcg, amg_setups, method;
 } run;
 
 static const double LX = 1.0, LY = 0.4, LZ = 0.4;
@@ -58,7 +67,7 @@ static void scatter_to_block(const mesh *m, const double *t, double *out) {
   }
 }
 
-static void solve_once(const char *obj, run *r, double *temp_out, hb_int nn) {
+static void solve_once(const char *obj, int method, run *r, double *temp_out, hb_int nn) {
   hb_error e;
   mesh *m = NULL;
   fem_problem *p = NULL;
@@ -70,7 +79,12 @@ static void solve_once(const char *obj, run *r, double *temp_out, hb_int nn) {
   double *t = malloc((size_t)mesh_num_nodes(m) * sizeof *t);
   for (hb_int i = 0; i < mesh_num_nodes(m); i++) t[i] = 293.15;
   fem_stats st;
-  if (fem_solve_steady(p, NULL, t, &st, &e) < 0) die(&e);
+  fem_steady_opts so = {.method = method};
+  if (fem_solve_steady(p, &so, t, &st, &e) < 0) die(&e);
+  r->t_amg_setup = st.t_amg_setup_s;
+  r->amg_setups = st.amg_setups;
+  r->method = st.method_used;
+  r->nnz_a = st.nnz_matrix;
   r->t_total = hb_time_s() - t0;
   r->t_pattern = st.t_pattern_s;
   r->t_assembly = st.t_assembly_s;
@@ -90,7 +104,7 @@ static void solve_once(const char *obj, run *r, double *temp_out, hb_int nn) {
 }
 
 /* Runs hotbox in a child; the run record (and, when temps, the field) come back by pipe. */
-static run child_solve(const char *obj, double *temps, hb_int nn) {
+static run child_solve(const char *obj, int method, double *temps, hb_int nn) {
   int fd[2];
   run r = {0};
   if (pipe(fd) != 0) exit(1);
@@ -98,7 +112,7 @@ static run child_solve(const char *obj, double *temps, hb_int nn) {
   if (pid == 0) {
     close(fd[0]);
     double *t = temps ? malloc((size_t)nn * sizeof *t) : NULL;
-    solve_once(obj, &r, t, nn);
+    solve_once(obj, method, &r, t, nn);
     r.peak_mb = hb_peak_rss_bytes() / 1048576.0;
     pipe_write_all(fd[1], &r, sizeof r);
     if (t) pipe_write_all(fd[1], t, (size_t)nn * sizeof *t);
@@ -150,15 +164,98 @@ static void limits(FILE *f, const run *runs, int nruns, double t_hb, double best
   (void)best;
 }
 
+static const char *method_name(int m) { return m == FEM_METHOD_AMG ? "amg" : "direct"; }
+
+/* The phases table, one column per timed method. */
+static void phases(FILE *f, run runs[][64], const int *methods, int nm, int nruns) {
+  fprintf(f, "\n## hotbox (import + problem + steady Newton solve)\n\n| phase (median s) |");
+  for (int k = 0; k < nm; k++) fprintf(f, " %s |", method_name(methods[k]));
+  fprintf(f, "\n|---|");
+  for (int k = 0; k < nm; k++) fprintf(f, "---|");
+  static const struct { const char *name; size_t off; } rows[] = {
+      {"import (assimp OBJ, merge)", offsetof(run, t_import)},
+      {"sparsity pattern", offsetof(run, t_pattern)},
+      {"assembly", offsetof(run, t_assembly)},
+      {"symbolic analysis", offsetof(run, t_analysis)},
+      {"numeric factorisation", offsetof(run, t_factor)},
+      {"AMG setup (BoomerAMG)", offsetof(run, t_amg_setup)},
+      {"solves (incl. PCG)", offsetof(run, t_solve)},
+      {"**total**", offsetof(run, t_total)},
+      {"peak RSS (MB)", offsetof(run, peak_mb)}};
+  for (size_t r = 0; r < sizeof rows / sizeof *rows; r++) {
+    fprintf(f, "\n| %s |", rows[r].name);
+    for (int k = 0; k < nm; k++) fprintf(f, " %.3f |", median_of(runs[k], nruns, rows[r].off));
+  }
+  fprintf(f, "\n\n");
+  for (int k = 0; k < nm; k++) {
+    const run *r0 = &runs[k][0];
+    fprintf(f, "- %s: Newton iterations %d, factorisations %d, AMG setups %d, PCG iterations "
+               "%d; energy imbalance %.2e", method_name(methods[k]), r0->iterations,
+            r0->factorizations, r0->amg_setups, r0->pcg, r0->imbalance);
+    if (r0->factorizations)
+      fprintf(f, "; nnz(L) %.3g; factorisation %.3g flop (CHOLMOD's count) -> %.1f GFlop/s",
+              r0->nnz_l, r0->flops,
+              r0->flops / median_of(runs[k], nruns, offsetof(run, t_factor)) /
+                  r0->factorizations / 1e9);
+    fprintf(f, ".\n");
+  }
+}
+
+static int parse_methods(const char *v, int *methods) {
+  int n = 0;
+  char buf[64];
+  snprintf(buf, sizeof buf, "%s", v);
+  for (char *save = NULL, *t = strtok_r(buf, ",", &save); t && n < 3; t = strtok_r(NULL, ",", &save))
+    methods[n++] = !strcmp(t, "amg") ? FEM_METHOD_AMG : FEM_METHOD_DIRECT;
+  return n;
+}
+
+/* --fit: the cost model's constants from a --csv file. */
+static int fit(const char *path, FILE *f) {
+  FILE *in = fopen(path, "r");
+  if (!in) {
+    fprintf(stderr, "bench_fem_steady: cannot open %s\n", path);
+    return 1;
+  }
+  double ln_n[64], ln_t[64], nz[64], ta[64], n, nnz, t;
+  int nd = 0, na = 0;
+  char m[16];
+  while (fscanf(in, "%lf,%lf,%15[a-z],%lf\n", &n, &nnz, m, &t) == 4) {
+    if (!strcmp(m, "direct") && nd < 64) ln_n[nd] = log(n), ln_t[nd++] = log(t);
+    if (!strcmp(m, "amg") && na < 64) nz[na] = nnz, ta[na++] = t;
+  }
+  fclose(in);
+  if (nd < 2 || na < 2) {
+    fprintf(stderr, "bench_fem_steady: %s: need two sizes of each method\n", path);
+    return 1;
+  }
+  double c0, c1, cov00, cov01, cov11, ssd, ssa, a0, a1;
+  gsl_fit_linear(ln_n, 1, ln_t, 1, (size_t)nd, &c0, &c1, &cov00, &cov01, &cov11, &ssd);
+  double sd_e = sqrt(cov11);
+  gsl_fit_linear(nz, 1, ta, 1, (size_t)na, &a0, &a1, &cov00, &cov01, &cov11, &ssa);
+  fprintf(f, "- direct: t = %.3g n^%.3f s (exponent +- %.3f; rms log residual %.3f over %d "
+             "sizes)\n", exp(c0), c1, sd_e, sqrt(ssd / nd), nd);
+  fprintf(f, "- AMG: t = %.3g + %.3g nnz s (rms residual %.3f s over %d sizes)\n", a0, a1,
+          sqrt(ssa / na), na);
+  return 0;
+}
+
 int main(int argc, char **argv) {
-  int nx = 100, ny = 40, nz = 40, nruns = 3, spooles_runs = 3;
-  const char *work = "/tmp/hotbox_bench_fem", *out = "results/bench/fem-steady.md";
+  for (int i = 1; i + 1 < argc; i++)
+    if (!strcmp(argv[i], "--fit")) return fit(argv[i + 1], stdout);
+  int nx = 100, ny = 40, nz = 40, nruns = 3, spooles_runs = 3, with_ccx = 1;
+  int methods[3] = {FEM_METHOD_DIRECT, FEM_METHOD_AMG}, nm = fem_amg_available() ? 2 : 1;
+  const char *work = "/tmp/hotbox_bench_fem", *out = "results/bench/fem-steady.md", *csv = NULL;
+  const char *methods_arg = nm == 2 ? "direct,amg" : "direct";
   for (int i = 1; i + 1 < argc; i += 2) {
     if (!strcmp(argv[i], "--n")) sscanf(argv[i + 1], "%d,%d,%d", &nx, &ny, &nz);
     else if (!strcmp(argv[i], "--runs")) nruns = atoi(argv[i + 1]);
     else if (!strcmp(argv[i], "--spooles-runs")) spooles_runs = atoi(argv[i + 1]);
     else if (!strcmp(argv[i], "--work")) work = argv[i + 1];
     else if (!strcmp(argv[i], "--out")) out = argv[i + 1];
+    else if (!strcmp(argv[i], "--ccx")) with_ccx = atoi(argv[i + 1]);
+    else if (!strcmp(argv[i], "--csv")) csv = argv[i + 1];
+    else if (!strcmp(argv[i], "--methods")) nm = parse_methods(methods_arg = argv[i + 1], methods);
   }
   if (nruns < 1 || nruns > 64) nruns = 3;
   if (spooles_runs < 1 || spooles_runs > 64) spooles_runs = nruns;
@@ -173,7 +270,7 @@ int main(int argc, char **argv) {
   hb_int nn = mesh_num_nodes(m), nc = mesh_num_cells(m);
   if (fem_problem_create(m, &p, &e) < 0 || setup(p, m, &e) < 0) die(&e);
   static const char *const jobs[2] = {"spooles", "itchol"};
-  for (int s = 0; s < 2; s++) {
+  for (int s = 0; with_ccx && s < 2; s++) {
     char inp[700];
     snprintf(inp, sizeof inp, "%s/%s.inp", work, jobs[s]);
     fem_ccx_opts co = {.solver = s ? FEM_CCX_ITERATIVE_CHOLESKY : FEM_CCX_SPOOLES, .t_init_k = 293.15};
@@ -182,52 +279,75 @@ int main(int argc, char **argv) {
   fem_problem_destroy(&p);
   mesh_destroy(&m);
 
-  run runs[64];
-  double *temps = malloc((size_t)nn * sizeof *temps);
-  for (int i = 0; i < nruns; i++) {
-    runs[i] = child_solve(obj, i == 0 ? temps : NULL, nn);
-    fprintf(stderr, "hotbox run %d: %.3f s\n", i + 1, runs[i].t_total);
+  static run runs[3][64];
+  double *temps = malloc((size_t)nn * sizeof *temps), *t_amg = malloc((size_t)nn * sizeof *t_amg);
+  double t_hb[3], d_amg = -1;
+  for (int k = 0; k < nm; k++) {
+    double *keep = methods[k] == FEM_METHOD_AMG ? t_amg : temps;
+    for (int i = 0; i < nruns; i++) {
+      runs[k][i] = child_solve(obj, methods[k], i == 0 ? keep : NULL, nn);
+      fprintf(stderr, "hotbox %s run %d: %.3f s\n", method_name(methods[k]), i + 1,
+              runs[k][i].t_total);
+    }
+    t_hb[k] = median_of(runs[k], nruns, offsetof(run, t_total));
   }
-  double ccx_t[2][64], ccx_mb[2][64], ccx_diff[2];
-  for (int s = 0; s < 2; s++) {
+  FILE *fc = csv ? fopen(csv, "a") : NULL;
+  for (int k = 0; fc && k < nm; k++)
+    fprintf(fc, "%lld,%.0f,%s,%.4f\n", (long long)nn, runs[k][0].nnz_a, method_name(methods[k]),
+            t_hb[k]);
+  if (fc) fclose(fc);
+  if (nm == 2) {
+    d_amg = 0;
+    for (hb_int i = 0; i < nn; i++) d_amg = fmax(d_amg, fabs(t_amg[i] - temps[i]));
+  }
+  fem_cost cost = fem_method_cost((double)nn, runs[0][0].nnz_a, 0, 1);
+  int pick = 0;
+  for (int k = 0; k < nm; k++)
+    if (methods[k] == cost.method) pick = k;
+  double ccx_t[2][64], ccx_mb[2][64], ccx_diff[2], t_cc[2] = {INFINITY, INFINITY};
+  for (int s = 0; with_ccx && s < 2; s++) {
     for (int i = 0; i < (s ? nruns : spooles_runs); i++) {
       ccx_t[s][i] = run_ccx(work, jobs[s], &ccx_mb[s][i]);
       fprintf(stderr, "ccx %s run %d: %.3f s\n", jobs[s], i + 1, ccx_t[s][i]);
     }
     ccx_diff[s] = ccx_max_diff(work, jobs[s], temps, nn);
+    t_cc[s] = median(ccx_t[s], s ? nruns : spooles_runs);
   }
-  double t_hb = MED(t_total), t_cc[2] = {median(ccx_t[0], spooles_runs), median(ccx_t[1], nruns)};
   double best = t_cc[0] < t_cc[1] ? t_cc[0] : t_cc[1];
   hb_out o;
   if (hb_out_open(&o, out, &e) < 0) die(&e);
   FILE *f = o.f;
-  fprintf(f, "# Steady FE benchmark: hotbox vs CalculiX\n\n");
+  fprintf(f, "# Steady FE benchmark: hotbox%s\n\n", with_ccx ? " vs CalculiX" : "");
   fprintf(f, "Block %dx%dx%d = %lld hexahedra, %lld nodes, %.1f x %.1f x %.1f m steel; flux "
              "20 kW/m² in at xmin; film 25 W/m²K + radiation (ε 0.5) to 20 °C at xmax and ymax.\n\n",
           nx, ny, nz, (long long)nc, (long long)nn, LX, LY, LZ);
-  fprintf(f, "Command: `tests/bench/fem_steady.sh` (runs `build/bench_fem_steady --n %d,%d,%d "
-             "--runs %d --spooles-runs %d`). Medians of %d runs (SPOOLES: %d), each in its own "
-             "process.\n\n", nx, ny, nz, nruns, spooles_runs, nruns, spooles_runs);
+  fprintf(f, "Command: `build/bench_fem_steady --n %d,%d,%d --runs %d --spooles-runs %d "
+             "--methods %s --ccx %d`. Medians of %d runs (SPOOLES: %d), each in its own "
+             "process.\n\n", nx, ny, nz, nruns, spooles_runs, methods_arg, with_ccx, nruns,
+          spooles_runs);
   machine(f);
-  fprintf(f, "\n## hotbox (import + problem + steady Newton solve)\n\n| phase | median s |\n|---|---|\n");
-  fprintf(f, "| import (assimp OBJ, merge) | %.3f |\n| sparsity pattern | %.3f |\n", MED(t_import), MED(t_pattern));
-  fprintf(f, "| assembly | %.3f |\n| symbolic analysis | %.3f |\n| numeric factorisation | %.3f |\n",
-          MED(t_assembly), MED(t_analysis), MED(t_factor));
-  fprintf(f, "| solves (incl. PCG) | %.3f |\n| **total** | **%.3f** |\n\n", MED(t_solve), t_hb);
-  double gf = runs[0].flops / MED(t_factor) / runs[0].factorizations / 1e9;
-  fprintf(f, "Newton iterations %d, factorisations %d, PCG iterations %d; energy imbalance %.2e; "
-             "nnz(L) %.3g; factorisation %.3g flop (CHOLMOD's count) -> %.1f GFlop/s; peak RSS %.0f MB.\n\n",
-          runs[0].iterations, runs[0].factorizations, runs[0].pcg, runs[0].imbalance, runs[0].nnz_l,
-          runs[0].flops, gf, MED(peak_mb));
-  fprintf(f, "## CalculiX 2.20 on the exported deck (`hotbox export-ccx`)\n\n");
-  fprintf(f, "| solver | median wall s | peak RSS MB | max |T_ccx - T_hotbox| K |\n|---|---|---|---|\n");
-  for (int s = 0; s < 2; s++)
-    fprintf(f, "| %s | %.3f | %.0f | %.2e |\n", s ? "ITERATIVE CHOLESKY" : "SPOOLES", t_cc[s],
-            median(ccx_mb[s], s ? nruns : spooles_runs), ccx_diff[s]);
-  fprintf(f, "\n**Ratio hotbox / ccx-fastest = %.3f** (goal <= 0.5).\n", t_hb / best);
-  limits(f, runs, nruns, t_hb, best);
-  free(temps);
+  phases(f, runs, methods, nm, nruns);
+  if (d_amg >= 0) fprintf(f, "- max |T_amg - T_direct| = %.2e K.\n", d_amg);
+  fprintf(f, "- [solver] method = auto's cost model (fem_method_cost, one solve): direct %.2f s, "
+             "AMG %.2f s -> %s.\n", cost.direct_s, cost.amg_s, method_name(cost.method));
+  if (with_ccx) {
+    fprintf(f, "\n## CalculiX 2.20 on the exported deck (`hotbox export-ccx`)\n\n");
+    fprintf(f, "| solver | median wall s | peak RSS MB | max |T_ccx - T_hotbox| K |\n|---|---|---|---|\n");
+    for (int s = 0; s < 2; s++)
+      fprintf(f, "| %s | %.3f | %.0f | %.2e |\n", s ? "ITERATIVE CHOLESKY" : "SPOOLES", t_cc[s],
+              median(ccx_mb[s], s ? nruns : spooles_runs), ccx_diff[s]);
+    for (int k = 0; k < nm; k++)
+      fprintf(f, "\nhotbox %s / ccx-fastest = %.3f; peak memory %s / ccx-fastest = %.2f\n",
+              method_name(methods[k]), t_hb[k] / best, method_name(methods[k]),
+              median_of(runs[k], nruns, offsetof(run, peak_mb)) /
+                  median(ccx_mb[t_cc[0] < t_cc[1] ? 0 : 1], t_cc[0] < t_cc[1] ? spooles_runs : nruns));
+    fprintf(f, "\n**Ratio hotbox / ccx-fastest = %.3f** (goal <= 0.5; hotbox with method = auto, "
+               "which picks %s here).\n", t_hb[pick] / best, method_name(methods[pick]));
+    if (methods[0] == FEM_METHOD_DIRECT) limits(f, runs[0], nruns, t_hb[0], best);
+  }
+  free(temps), free(t_amg);
   if (hb_out_commit(&o, &e) < 0) die(&e);
-  printf("wrote %s: hotbox %.3f s, ccx best %.3f s, ratio %.3f\n", out, t_hb, best, t_hb / best);
+  for (int k = 0; k < nm; k++)
+    printf("%s: hotbox %s %.3f s (ccx best %.3f s)\n", out, method_name(methods[k]), t_hb[k], best);
   return 0;
 }

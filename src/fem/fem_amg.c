@@ -1,0 +1,223 @@
+/* Algebraic multigrid for the steady solver: hypre's BoomerAMG on the tangent, one V-cycle
+ * as the preconditioner of fem_steady's conjugate gradients (the factor's alternative).
+ *
+ * hypre is an MPI library; hotbox runs it on MPI_COMM_SELF. MPI is initialised here at the
+ * first use when the process has not done it (a singleton: no mpirun needed) and finalised
+ * at exit; a study under mpirun has initialised it before any solve. That, and HYPRE_Init,
+ * are per process, not per problem: the one static flag of the fem module. */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fem/fem_impl.h"
+
+#ifdef HOTBOX_AMG
+#include <mpi.h>
+
+#include "HYPRE.h"
+#include "HYPRE_parcsr_ls.h"
+
+struct fem_amg {
+  hb_int n, nnz;       /* the pattern the CSR below was built for */
+  int pattern_builds;  /* p->pattern_builds then */
+  HYPRE_Int *ncols, *rows, *cols; /* full CSR of the symmetric lower CSC */
+  hb_int *src;         /* per CSR entry its position in p->A->x */
+  double *vals;
+  HYPRE_IJMatrix ij;
+  HYPRE_IJVector bi, xi;
+  HYPRE_Solver amg;
+  int ready;           /* amg holds a hierarchy */
+};
+
+static void finalize_mpi(void) {
+  int done = 0;
+  MPI_Finalized(&done);
+  if (!done) MPI_Finalize();
+}
+
+static int runtime_init(hb_error *err) {
+  static int started; /* per process: see the file comment */
+  if (started) return HB_OK;
+  int flag = 0;
+  MPI_Initialized(&flag);
+  if (!flag) {
+    int provided;
+    if (MPI_Init_thread(NULL, NULL, MPI_THREAD_FUNNELED, &provided) != MPI_SUCCESS)
+      return hb_fail(err, HB_ERR_LIB, "amg: MPI_Init failed (hypre needs MPI)");
+    atexit(finalize_mpi);
+  }
+  if (HYPRE_Init() != 0) return hb_fail(err, HB_ERR_LIB, "amg: HYPRE_Init failed");
+  started = 1;
+  return HB_OK;
+}
+
+int fem_amg_available(void) { return 1; }
+
+static void free_solver(fem_amg *a) {
+  if (a->amg) HYPRE_BoomerAMGDestroy(a->amg);
+  if (a->ij) HYPRE_IJMatrixDestroy(a->ij);
+  a->amg = NULL, a->ij = NULL, a->ready = 0;
+}
+
+static void free_csr(fem_amg *a) {
+  free_solver(a);
+  if (a->bi) HYPRE_IJVectorDestroy(a->bi);
+  if (a->xi) HYPRE_IJVectorDestroy(a->xi);
+  a->bi = a->xi = NULL;
+  free(a->ncols), free(a->rows), free(a->cols), free(a->src), free(a->vals);
+  a->ncols = a->rows = a->cols = NULL, a->src = NULL, a->vals = NULL;
+}
+
+void fem_amg_free(fem_amg **pa) {
+  if (!pa || !*pa) return;
+  free_csr(*pa);
+  free(*pa);
+  *pa = NULL;
+}
+
+static int make_vector(hb_int n, HYPRE_IJVector *v, hb_error *err) {
+  if (HYPRE_IJVectorCreate(MPI_COMM_SELF, 0, (HYPRE_BigInt)n - 1, v) ||
+      HYPRE_IJVectorSetObjectType(*v, HYPRE_PARCSR) || HYPRE_IJVectorInitialize(*v) ||
+      HYPRE_IJVectorAssemble(*v))
+    return hb_fail(err, HB_ERR_LIB, "amg: cannot create a hypre vector of %lld", (long long)n);
+  return HB_OK;
+}
+
+/* The full rows of the lower-triangle CSC pattern: row i holds (i, j) of column j and, off
+ * the diagonal, the mirror (j, i). */
+static int build_csr(fem_amg *a, const fem_problem *p, hb_error *err) {
+  hb_int n = p->ndof, nnz = p->nnz, full = 2 * nnz - n;
+  if (n > 2147483647 || full > 2147483647)
+    return hb_fail(err, HB_ERR_VALUE, "amg: %lld unknowns, %lld entries: too many for hypre's "
+                   "32-bit indices", (long long)n, (long long)full);
+  a->ncols = calloc((size_t)n, sizeof *a->ncols);
+  a->rows = malloc((size_t)n * sizeof *a->rows);
+  a->cols = malloc((size_t)full * sizeof *a->cols);
+  a->src = malloc((size_t)full * sizeof *a->src);
+  a->vals = malloc((size_t)full * sizeof *a->vals);
+  hb_int *start = malloc(((size_t)n + 1) * sizeof *start);
+  if (!a->ncols || !a->rows || !a->cols || !a->src || !a->vals || !start) {
+    free(start);
+    return hb_fail(err, HB_ERR_MEM, "amg: no memory for the %lld-entry matrix", (long long)full);
+  }
+  for (hb_int j = 0; j < n; j++)
+    for (hb_int k = p->colptr[j]; k < p->colptr[j + 1]; k++) {
+      hb_int i = p->rowidx[k];
+      a->ncols[i]++;
+      if (i != j) a->ncols[j]++;
+    }
+  start[0] = 0;
+  for (hb_int i = 0; i < n; i++) start[i + 1] = start[i] + a->ncols[i], a->rows[i] = (HYPRE_Int)i;
+  for (hb_int j = 0; j < n; j++)
+    for (hb_int k = p->colptr[j]; k < p->colptr[j + 1]; k++) {
+      hb_int i = p->rowidx[k];
+      a->cols[start[i]] = (HYPRE_Int)j, a->src[start[i]++] = k;
+      if (i != j) a->cols[start[j]] = (HYPRE_Int)i, a->src[start[j]++] = k;
+    }
+  free(start);
+  a->n = n, a->nnz = nnz, a->pattern_builds = p->pattern_builds;
+  HB_CALL(make_vector(n, &a->bi, err));
+  return make_vector(n, &a->xi, err);
+}
+
+static int make_matrix(fem_amg *a, const fem_problem *p, HYPRE_ParCSRMatrix *A, hb_error *err) {
+  const double *Ax = p->A->x;
+  hb_int full = 2 * a->nnz - a->n;
+  for (hb_int e = 0; e < full; e++) a->vals[e] = Ax[a->src[e]];
+  HYPRE_BigInt last = (HYPRE_BigInt)a->n - 1;
+  if (HYPRE_IJMatrixCreate(MPI_COMM_SELF, 0, last, 0, last, &a->ij) ||
+      HYPRE_IJMatrixSetObjectType(a->ij, HYPRE_PARCSR) ||
+      HYPRE_IJMatrixSetRowSizes(a->ij, a->ncols) || HYPRE_IJMatrixInitialize(a->ij) ||
+      HYPRE_IJMatrixSetValues(a->ij, (HYPRE_Int)a->n, a->ncols, a->rows, a->cols, a->vals) ||
+      HYPRE_IJMatrixAssemble(a->ij) || HYPRE_IJMatrixGetObject(a->ij, (void **)A))
+    return hb_fail(err, HB_ERR_LIB, "amg: cannot build the hypre matrix");
+  return HB_OK;
+}
+
+static HYPRE_ParVector par(HYPRE_IJVector v) {
+  HYPRE_ParVector x = NULL;
+  HYPRE_IJVectorGetObject(v, (void **)&x);
+  return x;
+}
+
+/* BoomerAMG as a preconditioner: one V-cycle from zero. HMIS coarsening with extended+i
+ * interpolation (hypre's advice for 3-D problems); the symmetric hybrid Gauss-Seidel
+ * smoother keeps the cycle symmetric, as CG needs. The strength threshold is the caller's
+ * (fem_steady_opts.amg_threshold, default 0.7: results/bench/fem-amg.md). */
+static void configure(HYPRE_Solver s, double threshold) {
+  HYPRE_BoomerAMGSetPrintLevel(s, 0);
+  HYPRE_BoomerAMGSetMaxIter(s, 1);
+  HYPRE_BoomerAMGSetTol(s, 0.0);
+  HYPRE_BoomerAMGSetCoarsenType(s, 10);
+  HYPRE_BoomerAMGSetInterpType(s, 6);
+  HYPRE_BoomerAMGSetPMaxElmts(s, 4);
+  HYPRE_BoomerAMGSetAggNumLevels(s, 1);
+  HYPRE_BoomerAMGSetStrongThreshold(s, threshold);
+  HYPRE_BoomerAMGSetRelaxType(s, 6);
+  HYPRE_BoomerAMGSetNumSweeps(s, 1);
+}
+
+int fem_amg_setup(fem_problem *p, double threshold, fem_stats *st, hb_error *err) {
+  double t0 = hb_time_s();
+  HB_CALL(runtime_init(err));
+  if (!p->amg) {
+    p->amg = calloc(1, sizeof *p->amg);
+    if (!p->amg) return hb_fail(err, HB_ERR_MEM, "amg: no memory");
+  }
+  fem_amg *a = p->amg;
+  if (a->n != p->ndof || a->nnz != p->nnz || a->pattern_builds != p->pattern_builds) {
+    free_csr(a);
+    HB_CALL(build_csr(a, p, err));
+  }
+  free_solver(a);
+  HYPRE_ParCSRMatrix A;
+  HB_CALL(make_matrix(a, p, &A, err));
+  if (HYPRE_BoomerAMGCreate(&a->amg))
+    return hb_fail(err, HB_ERR_LIB, "amg: cannot create BoomerAMG");
+  configure(a->amg, threshold);
+  if (HYPRE_BoomerAMGSetup(a->amg, A, par(a->bi), par(a->xi)))
+    return hb_fail(err, HB_ERR_LIB, "amg: BoomerAMG setup failed");
+  a->ready = 1;
+  st->amg_setups++;
+  st->t_amg_setup_s += hb_time_s() - t0;
+  return HB_OK;
+}
+
+/* z = one V-cycle of the last hierarchy applied to r (from z = 0). When the tangent has
+ * changed since the setup (a later Newton step), the cycle is still a fixed symmetric
+ * operator, so it still preconditions CG on the current tangent, only less well. */
+int fem_amg_apply(fem_problem *p, const double *r, double *z, hb_error *err) {
+  fem_amg *a = p->amg;
+  if (!a || !a->ready) return hb_fail(err, HB_ERR_VALUE, "amg: no hierarchy set up");
+  HYPRE_Int n = (HYPRE_Int)a->n;
+  memset(z, 0, (size_t)a->n * sizeof *z);
+  HYPRE_ParCSRMatrix A;
+  if (HYPRE_IJVectorSetValues(a->bi, n, a->rows, r) ||
+      HYPRE_IJVectorSetValues(a->xi, n, a->rows, z) ||
+      HYPRE_IJMatrixGetObject(a->ij, (void **)&A) ||
+      HYPRE_BoomerAMGSolve(a->amg, A, par(a->bi), par(a->xi)) ||
+      HYPRE_IJVectorGetValues(a->xi, n, a->rows, z)) {
+    HYPRE_ClearAllErrors();
+    return hb_fail(err, HB_ERR_LIB, "amg: the V-cycle failed");
+  }
+  return HB_OK;
+}
+
+#else /* built without hypre */
+
+int fem_amg_available(void) { return 0; }
+void fem_amg_free(fem_amg **pa) { (void)pa; }
+static int unavailable(hb_error *err) {
+  return hb_fail(err, HB_ERR_VALUE,
+                 "[solver] method = amg: this hotbox was built without hypre (cmake "
+                 "-DHOTBOX_MPI=ON with libhypre-dev)");
+}
+int fem_amg_setup(fem_problem *p, double threshold, fem_stats *st, hb_error *err) {
+  (void)p, (void)threshold, (void)st;
+  return unavailable(err);
+}
+int fem_amg_apply(fem_problem *p, const double *r, double *z, hb_error *err) {
+  (void)p, (void)r, (void)z;
+  return unavailable(err);
+}
+#endif
