@@ -60,7 +60,7 @@ static int auto_picks(int nx, int ny, int nz) {
   double *T = malloc((size_t)n * sizeof *T), *Td = malloc((size_t)n * sizeof *Td);
   fem_stats st, sd;
   double e_auto = solve(p, m, FEM_METHOD_AUTO, 0, T, &st);
-  fem_cost c = fem_method_cost((double)n, st.nnz_matrix, 0, 1);
+  fem_cost c = fem_method_cost((double)n, st.nnz_matrix, 1);
   printf("     %dx%dx%d block, %lld unknowns: model direct %.3g s, amg %.3g s; auto used %s "
          "(%d factorisations, %d AMG setups, %d PCG)\n",
          nx, ny, nz, (long long)n, c.direct_s, c.amg_s,

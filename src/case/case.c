@@ -109,7 +109,7 @@ static int read_solver_section(case_def *cd, hb_error *err) {
   static const char *const methods[] = {"direct", "amg", "auto", NULL};
   HB_CALL(solver_choice(c, "ordering", ord, names, &cd->opts.ordering, err));
   const char *method;
-  HB_CALL(hb_cfg_string(c, "solver", "method", 0, "direct", &method, err));
+  HB_CALL(hb_cfg_string(c, "solver", "method", 0, "auto", &method, err));
   HB_CALL(hb_cfg_double(c, "solver", "amg_threshold", 0, 0.7, 0.01, 0.99,
                         &cd->opts.amg_threshold, err));
   return solver_choice(c, "method", method, methods, &cd->opts.method, err);

@@ -267,14 +267,13 @@ int fem_solve_steady(fem_problem *p, const fem_steady_opts *opts, double *temp_k
 int fem_amg_available(void);
 
 /* The cost model of FEM_METHOD_AUTO: predicted wall time (s) of `solves` steady solves of
- * a linear problem of n unknowns and nnz stored lower-triangle entries whose factor would
- * take factor_flops (0: not analysed), by the direct path and by AMG-PCG. The constants
- * were measured on the 2-core machine (results/bench/fem-amg.md). */
+ * a problem of n unknowns and nnz stored lower-triangle entries, by the direct path and by
+ * AMG-PCG. The constants were measured on the 2-core machine (results/bench/fem-amg.md). */
 typedef struct fem_cost {
   double direct_s, amg_s;
   int method; /* the cheaper: FEM_METHOD_DIRECT or FEM_METHOD_AMG */
 } fem_cost;
-fem_cost fem_method_cost(double n, double nnz, double factor_flops, int solves);
+fem_cost fem_method_cost(double n, double nnz, int solves);
 
 /* Builds the sparsity pattern and CHOLMOD's symbolic analysis for opts (NULL: defaults)
  * ahead of the first solve, which then only factors (a study's worker prepares its problem

@@ -18,11 +18,13 @@
 #include "HYPRE_parcsr_ls.h"
 
 struct fem_amg {
-  hb_int n, nnz;       /* the pattern the CSR below was built for */
+  hb_int ndof, nnz;    /* the pattern the CSR below was built for */
+  hb_int n, full;      /* the hierarchy's unknowns (the mesh nodes) and matrix entries */
   int pattern_builds;  /* p->pattern_builds then */
   HYPRE_Int *ncols, *rows, *cols; /* full CSR of the symmetric lower CSC */
   hb_int *src;         /* per CSR entry its position in p->A->x */
   double *vals;
+  double *work;        /* ndof + lumped nodes: fem_amg_apply's */
   HYPRE_IJMatrix ij;
   HYPRE_IJVector bi, xi;
   HYPRE_Solver amg;
@@ -64,8 +66,8 @@ static void free_csr(fem_amg *a) {
   if (a->bi) HYPRE_IJVectorDestroy(a->bi);
   if (a->xi) HYPRE_IJVectorDestroy(a->xi);
   a->bi = a->xi = NULL;
-  free(a->ncols), free(a->rows), free(a->cols), free(a->src), free(a->vals);
-  a->ncols = a->rows = a->cols = NULL, a->src = NULL, a->vals = NULL;
+  free(a->ncols), free(a->rows), free(a->cols), free(a->src), free(a->vals), free(a->work);
+  a->ncols = a->rows = a->cols = NULL, a->src = NULL, a->vals = a->work = NULL;
 }
 
 void fem_amg_free(fem_amg **pa) {
@@ -83,10 +85,16 @@ static int make_vector(hb_int n, HYPRE_IJVector *v, hb_error *err) {
   return HB_OK;
 }
 
-/* The full rows of the lower-triangle CSC pattern: row i holds (i, j) of column j and, off
- * the diagonal, the mirror (j, i). */
+/* The full rows of the mesh nodes' block of the lower-triangle CSC pattern: row i holds
+ * (i, j) of column j and, off the diagonal, the mirror (j, i). The lumped nodes stay out:
+ * a cavity's node couples to every face of its films (a row of 43 000 entries on the
+ * medium ABB), and with it BoomerAMG's first coarse level had 234 million entries
+ * (operator complexity 59); fem_amg_apply treats them apart. */
 static int build_csr(fem_amg *a, const fem_problem *p, hb_error *err) {
-  hb_int n = p->ndof, nnz = p->nnz, full = 2 * nnz - n;
+  hb_int n = p->nn, full = 0;
+  for (hb_int j = 0; j < n; j++)
+    for (hb_int k = p->colptr[j]; k < p->colptr[j + 1]; k++)
+      if (p->rowidx[k] < n) full += p->rowidx[k] == j ? 1 : 2;
   if (n > 2147483647 || full > 2147483647)
     return hb_fail(err, HB_ERR_VALUE, "amg: %lld unknowns, %lld entries: too many for hypre's "
                    "32-bit indices", (long long)n, (long long)full);
@@ -95,14 +103,16 @@ static int build_csr(fem_amg *a, const fem_problem *p, hb_error *err) {
   a->cols = malloc((size_t)full * sizeof *a->cols);
   a->src = malloc((size_t)full * sizeof *a->src);
   a->vals = malloc((size_t)full * sizeof *a->vals);
+  a->work = malloc((size_t)(p->ndof + p->ndof - n) * sizeof *a->work);
   hb_int *start = malloc(((size_t)n + 1) * sizeof *start);
-  if (!a->ncols || !a->rows || !a->cols || !a->src || !a->vals || !start) {
+  if (!a->ncols || !a->rows || !a->cols || !a->src || !a->vals || !a->work || !start) {
     free(start);
     return hb_fail(err, HB_ERR_MEM, "amg: no memory for the %lld-entry matrix", (long long)full);
   }
   for (hb_int j = 0; j < n; j++)
     for (hb_int k = p->colptr[j]; k < p->colptr[j + 1]; k++) {
       hb_int i = p->rowidx[k];
+      if (i >= n) continue;
       a->ncols[i]++;
       if (i != j) a->ncols[j]++;
     }
@@ -111,19 +121,20 @@ static int build_csr(fem_amg *a, const fem_problem *p, hb_error *err) {
   for (hb_int j = 0; j < n; j++)
     for (hb_int k = p->colptr[j]; k < p->colptr[j + 1]; k++) {
       hb_int i = p->rowidx[k];
+      if (i >= n) continue;
       a->cols[start[i]] = (HYPRE_Int)j, a->src[start[i]++] = k;
       if (i != j) a->cols[start[j]] = (HYPRE_Int)i, a->src[start[j]++] = k;
     }
   free(start);
-  a->n = n, a->nnz = nnz, a->pattern_builds = p->pattern_builds;
+  a->n = n, a->full = full;
+  a->ndof = p->ndof, a->nnz = p->nnz, a->pattern_builds = p->pattern_builds;
   HB_CALL(make_vector(n, &a->bi, err));
   return make_vector(n, &a->xi, err);
 }
 
 static int make_matrix(fem_amg *a, const fem_problem *p, HYPRE_ParCSRMatrix *A, hb_error *err) {
   const double *Ax = p->A->x;
-  hb_int full = 2 * a->nnz - a->n;
-  for (hb_int e = 0; e < full; e++) a->vals[e] = Ax[a->src[e]];
+  for (hb_int e = 0; e < a->full; e++) a->vals[e] = Ax[a->src[e]];
   HYPRE_BigInt last = (HYPRE_BigInt)a->n - 1;
   if (HYPRE_IJMatrixCreate(MPI_COMM_SELF, 0, last, 0, last, &a->ij) ||
       HYPRE_IJMatrixSetObjectType(a->ij, HYPRE_PARCSR) ||
@@ -165,7 +176,7 @@ int fem_amg_setup(fem_problem *p, double threshold, fem_stats *st, hb_error *err
     if (!p->amg) return hb_fail(err, HB_ERR_MEM, "amg: no memory");
   }
   fem_amg *a = p->amg;
-  if (a->n != p->ndof || a->nnz != p->nnz || a->pattern_builds != p->pattern_builds) {
+  if (a->ndof != p->ndof || a->nnz != p->nnz || a->pattern_builds != p->pattern_builds) {
     free_csr(a);
     HB_CALL(build_csr(a, p, err));
   }
@@ -183,12 +194,8 @@ int fem_amg_setup(fem_problem *p, double threshold, fem_stats *st, hb_error *err
   return HB_OK;
 }
 
-/* z = one V-cycle of the last hierarchy applied to r (from z = 0). When the tangent has
- * changed since the setup (a later Newton step), the cycle is still a fixed symmetric
- * operator, so it still preconditions CG on the current tangent, only less well. */
-int fem_amg_apply(fem_problem *p, const double *r, double *z, hb_error *err) {
-  fem_amg *a = p->amg;
-  if (!a || !a->ready) return hb_fail(err, HB_ERR_VALUE, "amg: no hierarchy set up");
+/* z = one V-cycle of the hierarchy on r over the mesh nodes (from z = 0). */
+static int vcycle(fem_amg *a, const double *r, double *z, hb_error *err) {
   HYPRE_Int n = (HYPRE_Int)a->n;
   memset(z, 0, (size_t)a->n * sizeof *z);
   HYPRE_ParCSRMatrix A;
@@ -200,6 +207,52 @@ int fem_amg_apply(fem_problem *p, const double *r, double *z, hb_error *err) {
     HYPRE_ClearAllErrors();
     return hb_fail(err, HB_ERR_LIB, "amg: the V-cycle failed");
   }
+  return HB_OK;
+}
+
+/* (r - K z) at the lumped nodes, into out (nl entries), with the current tangent. */
+static void lumped_residual(const fem_problem *p, const double *r, const double *z,
+                            double *out) {
+  hb_int nn = p->nn, nl = p->ndof - nn;
+  const double *Ax = p->A->x;
+  for (hb_int l = 0; l < nl; l++) out[l] = r[nn + l];
+  /* entry (i, j), i >= j: K_ij z_j into row i, and K_ij z_i into row j off the diagonal;
+   * rows are sorted, so a column's lumped rows are its last entries */
+  for (hb_int j = 0; j < p->ndof; j++)
+    for (hb_int k = p->colptr[j + 1] - 1; k >= p->colptr[j] && p->rowidx[k] >= nn; k--) {
+      hb_int i = p->rowidx[k];
+      out[i - nn] -= Ax[k] * z[j];
+      if (i != j && j >= nn) out[j - nn] -= Ax[k] * z[i];
+    }
+}
+
+/* z = M r. Without lumped nodes M is one V-cycle. With them (a few dense rows), M is the
+ * symmetric block Gauss-Seidel sweep lumped -> mesh -> lumped: z_l = D_l^-1 r_l, then
+ * z_m = V(r_m - K_ml z_l), then z_l += D_l^-1 (r - K z)_l, D_l the lumped nodes' diagonal.
+ * Its error operator (I - P_l K)(I - P_m K)(I - P_l K) is K-self-adjoint, so M is a
+ * symmetric preconditioner for CG. When the tangent has changed since the setup (a later
+ * Newton step), the V-cycle's operator is the older one: M is still fixed and symmetric,
+ * only less close to K^-1. */
+int fem_amg_apply(fem_problem *p, const double *r, double *z, hb_error *err) {
+  fem_amg *a = p->amg;
+  if (!a || !a->ready) return hb_fail(err, HB_ERR_VALUE, "amg: no hierarchy set up");
+  hb_int nn = p->nn, nl = p->ndof - nn;
+  if (nl == 0) return vcycle(a, r, z, err);
+  const double *Ax = p->A->x;
+  double *dl = a->work, *rm = a->work + nl;
+  memset(z, 0, (size_t)p->ndof * sizeof *z);
+  for (hb_int l = 0; l < nl; l++) {
+    dl[l] = Ax[p->colptr[nn + l]]; /* sorted rows: the diagonal leads its column */
+    z[nn + l] = r[nn + l] / dl[l];
+  }
+  memcpy(rm, r, (size_t)nn * sizeof *rm);
+  for (hb_int j = 0; j < nn; j++) /* r_m - K_ml z_l: the lumped rows (last) of mesh columns */
+    for (hb_int k = p->colptr[j + 1] - 1; k >= p->colptr[j] && p->rowidx[k] >= nn; k--)
+      rm[j] -= Ax[k] * z[p->rowidx[k]];
+  HB_CALL(vcycle(a, rm, z, err));
+  double *res = rm; /* reused: nl entries */
+  lumped_residual(p, r, z, res);
+  for (hb_int l = 0; l < nl; l++) z[nn + l] += res[l] / dl[l];
   return HB_OK;
 }
 

@@ -37,7 +37,8 @@
 typedef struct steady_ws {
   double *R, *Rt, *S, *St, *dT, *Tt, *r, *z, *pv, *q;
   cholmod_dense *X, *Y, *E;
-  int amg; /* precondition with the AMG hierarchy instead of the factor */
+  int amg;        /* precondition with the AMG hierarchy instead of the factor */
+  int amg_failed; /* AMG-PCG missed the inner tolerance on a fresh hierarchy */
 } steady_ws;
 
 typedef struct newton_state {
@@ -176,6 +177,7 @@ static int direction_amg(fem_problem *p, const fem_steady_opts *o, steady_ws *w,
   HB_CALL(fem_amg_setup(p, o->amg_threshold, st, err));
   int ok = timed_pcg(p, o, w, ns, AMG_MAX_ITER, &its, st, err);
   HB_CALL(ok);
+  w->amg_failed = !ok;
   if (!ok)
     return hb_fail(err, HB_ERR_NUMERIC,
                    "fem: AMG-PCG did not reach the inner tolerance in %d iterations "
@@ -334,24 +336,29 @@ static int newton(fem_problem *p, const fem_steady_opts *o, steady_ws *w, double
 
 /* ---- the choice of the linear solver ------------------------------------------------ */
 
-/* Wall-time model of the two paths, constants measured on the 2-core machine by
- * tests/bench/fem_amg.sh (results/bench/fem-amg.md); n unknowns, nnz lower entries.
- *   direct: analysis + one factorisation (power laws in n, METIS on 3-D meshes) and, per
- *           further solve, a few PCG iterations with the factor (linear in the factor's
- *           size, taken as nnz n^(1/3) when not analysed);
- *   AMG:    per solve a setup and about 20 PCG iterations, linear in nnz. */
-/* provisional (order of magnitude from one run each); the measured fit replaces them */
-#define DIRECT_C 3.2e-9
-#define DIRECT_E 1.75
-#define DIRECT_SOLVE_C 2.0e-9
-#define AMG_C 1.0e-7
+/* Wall-time model of the two paths (s), n unknowns, nnz stored lower entries, `solves`
+ * steady solves of the problem, fitted by tests/bench/fem_amg.sh on the 2-core machine
+ * (results/bench/fem-amg.md):
+ *   first solve, the block series 3k-170k nodes (least squares, GSL): direct C n^E (pattern,
+ *   assembly, METIS analysis, factorisation, solves), AMG A0 + A1 nnz (A0: MPI's singleton
+ *   start and hypre's, once per process);
+ *   each further solve of a coupled run (the default case's iterations 2-7, nnz 5.06e6:
+ *   1.16 s direct, with its one refactorisation, 0.91 s AMG): X nnz.
+ * It leaves out the ordering cache (a repeated case's analysis is free) and the geometry (the
+ * ABB's thin rings fill less than the block: both of its paths ran about 2x under the
+ * model, the pick the same). */
+#define DIRECT_C 2.61e-5
+#define DIRECT_E 1.036
+#define DIRECT_X 2.28e-7
+#define AMG_A0 0.31
+#define AMG_A1 8.62e-7
+#define AMG_X 1.80e-7
 
-fem_cost fem_method_cost(double n, double nnz, double factor_flops, int solves) {
+fem_cost fem_method_cost(double n, double nnz, int solves) {
   fem_cost c;
   if (solves < 1) solves = 1;
-  (void)factor_flops;
-  c.direct_s = DIRECT_C * pow(n, DIRECT_E) + (solves - 1) * DIRECT_SOLVE_C * nnz * cbrt(n);
-  c.amg_s = solves * AMG_C * nnz;
+  c.direct_s = DIRECT_C * pow(n, DIRECT_E) + (solves - 1) * DIRECT_X * nnz;
+  c.amg_s = AMG_A0 + AMG_A1 * nnz + (solves - 1) * AMG_X * nnz;
   c.method = fem_amg_available() && c.amg_s < c.direct_s ? FEM_METHOD_AMG : FEM_METHOD_DIRECT;
   return c;
 }
@@ -360,7 +367,7 @@ static int resolve_method(const fem_problem *p, const fem_steady_opts *o, hb_err
   if (o->method < FEM_METHOD_DIRECT || o->method > FEM_METHOD_AUTO)
     return hb_fail(err, HB_ERR_VALUE, "fem: unknown solver method %d", o->method);
   if (o->method != FEM_METHOD_AUTO) return o->method;
-  return fem_method_cost((double)p->ndof, (double)p->nnz, 0, o->solves_expected).method;
+  return fem_method_cost((double)p->ndof, (double)p->nnz, o->solves_expected).method;
 }
 
 static void stats_fill(const fem_problem *p, fem_stats *st) {
@@ -391,6 +398,15 @@ int fem_solve_steady(fem_problem *p, const fem_steady_opts *opts, double *temp_k
   steady_ws w = {.amg = method == FEM_METHOD_AMG};
   int rc = ws_alloc(&w, p->ndof, err);
   if (rc == HB_OK) rc = newton(p, &o, &w, temp_k, st, err);
+  if (rc < 0 && w.amg_failed && o.method == FEM_METHOD_AUTO) {
+    /* auto's pick failed: the direct path, from where AMG's Newton steps got to */
+    fprintf(stderr, "hotbox: warning: %s; [solver] method = auto solves by the direct path\n",
+            err ? err->msg : "AMG-PCG failed");
+    w.amg = w.amg_failed = 0;
+    st->method_used = method = FEM_METHOD_DIRECT;
+    st->converged = 0;
+    rc = newton(p, &o, &w, temp_k, st, err);
+  }
   ws_free(&w, &p->cc);
   HB_CALL(rc);
   stats_fill(p, st);

@@ -30,9 +30,11 @@ void rep_part_temps(const mesh *m, int part, const double *t, double *tmin, doub
 static void json_stats(rep_json *j, const fem_stats *st, double import_s, double wall_s) {
   rep_json_object(j, "solver");
   rep_json_bool(j, "converged", st->converged);
+  rep_json_string(j, "method", st->method_used == FEM_METHOD_AMG ? "amg" : "direct");
   rep_json_int(j, "iterations", st->iterations);
   rep_json_int(j, "factorizations", st->factorizations);
   rep_json_int(j, "pcg_iterations", st->pcg_iterations);
+  rep_json_int(j, "amg_setups", st->amg_setups);
   rep_json_number(j, "residual_rel", st->residual_rel);
   rep_json_number(j, "update_k", st->update_k);
   rep_json_string(j, "ordering", st->ordering_used ? st->ordering_used : "");

@@ -6,6 +6,8 @@
  *
  * usage: bench_abb [--levels coarse,medium,fine] [--ccx-levels coarse,medium] [--runs N]
  *                  [--spooles-runs N] [--src DIR] [--work DIR] [--out FILE.md]
+ *                  [--method direct|amg|auto]
+ * --method: hotbox's [solver] method for every solve (default: the cases' own).
  * Each hotbox solve runs in its own child process (peak RSS is its own). */
 #define _DEFAULT_SOURCE /* wait4 */
 #include <stddef.h>
@@ -17,10 +19,12 @@
 
 typedef struct solve_run {
   double t_generate, t_assembly, t_analysis, t_factor, t_solve, t_total, peak_mb;
-  double imbalance, flops;
-  int iterations, factorizations, pairs;
+  double imbalance, flops, t_amg_setup;
+  int iterations, factorizations, pairs, pcg;
   long long nodes, cells;
 } solve_run;
+
+static const char *g_method; /* --method (NULL: the case's) */
 
 /* One smoke-case solve at level; temps (nodes) back through the pipe when wanted. */
 static void solve_case(const char *case_path, const char *level, solve_run *r, double **temps) {
@@ -28,9 +32,11 @@ static void solve_case(const char *case_path, const char *level, solve_run *r, d
   case_def *cd = NULL;
   char set[64];
   snprintf(set, sizeof set, "case.mesh_level=%s", level);
-  const char *sets[1] = {set};
+  char method[64];
+  snprintf(method, sizeof method, "solver.method=%s", g_method ? g_method : "");
+  const char *sets[2] = {set, method};
   double t0 = hb_time_s();
-  if (case_load(case_path, 1, sets, &cd, &e) < 0) die(&e);
+  if (case_load(case_path, g_method ? 2 : 1, sets, &cd, &e) < 0) die(&e);
   const mesh *m = case_mesh(cd);
   hb_int n = mesh_num_nodes(m);
   double *t = malloc((size_t)n * sizeof *t);
@@ -44,6 +50,7 @@ static void solve_case(const char *case_path, const char *level, solve_run *r, d
                    .t_solve = st.t_solve_s, .t_total = hb_time_s() - t0,
                    .imbalance = st.imbalance_rel, .flops = st.factor_flops,
                    .iterations = st.iterations, .factorizations = st.factorizations,
+                   .t_amg_setup = st.t_amg_setup_s, .pcg = st.pcg_iterations,
                    .pairs = fem_num_pairs(case_problem(cd)), .nodes = n,
                    .cells = mesh_num_cells(m)};
   if (temps) *temps = t;
@@ -191,6 +198,7 @@ int main(int argc, char **argv) {
     else if (!strcmp(argv[i], "--src")) src = argv[i + 1];
     else if (!strcmp(argv[i], "--work")) work = argv[i + 1];
     else if (!strcmp(argv[i], "--out")) out = argv[i + 1];
+    else if (!strcmp(argv[i], "--method")) g_method = argv[i + 1];
   }
   if (runs < 1 || runs > 64) runs = 3;
   if (spooles_runs < 1 || spooles_runs > 64) spooles_runs = 1;
@@ -204,13 +212,19 @@ int main(int argc, char **argv) {
   FILE *f = o.f;
   fprintf(f, "# ABB mesh benchmark: generation, smoke-case solve, CalculiX\n\n");
   fprintf(f, "Command: `tests/bench/mesh.sh` (runs `build/bench_abb --levels %s --ccx-levels %s "
-             "--runs %d --spooles-runs %d`). Medians of %d runs; each solve in its own process.\n\n",
-          levels, ccx_levels, runs, spooles_runs, runs);
+             "--runs %d --spooles-runs %d%s%s`). Medians of %d runs; each solve in its own "
+             "process.\n\n",
+          levels, ccx_levels, runs, spooles_runs, g_method ? " --method " : "",
+          g_method ? g_method : "", runs);
   machine(f);
   fprintf(f, "\n## Generation and the smoke case (`cases/abb_smoke.ini`, gap + bonded pairs)\n\n");
   fprintf(f, "| level | cells | nodes | generate s | assembly s | analysis s | factorisation s | "
-             "solves s | total s | Newton it. | factor GFlop | peak RSS MB | imbalance |\n");
-  fprintf(f, "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+             "AMG setup s | solves s | total s | Newton it. | PCG it. | factor GFlop | peak RSS "
+             "MB | imbalance |\n");
+  fprintf(f, "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  double lv_n[MESH_ABB_NUM_LEVELS], lv_t[MESH_ABB_NUM_LEVELS];
+  const char *lv_name[MESH_ABB_NUM_LEVELS];
+  int nlv = 0;
   for (int l = 0; l < MESH_ABB_NUM_LEVELS; l++) {
     const char *name = mesh_abb_level_name(l);
     if (!in_list(levels, name)) continue;
@@ -221,11 +235,19 @@ int main(int argc, char **argv) {
       r[i] = child_solve(smoke, name, NULL);
       fprintf(stderr, "  smoke %s run %d: %.2f s\n", name, i + 1, r[i].t_total);
     }
-    fprintf(f, "| %s | %lld | %lld | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f | %d | %.1f | %.0f | %.1e |\n",
+    fprintf(f, "| %s | %lld | %lld | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f | %d | %d | "
+               "%.1f | %.0f | %.1e |\n",
             name, cells, r[0].nodes, tg, MED(r, t_assembly, runs), MED(r, t_analysis, runs),
-            MED(r, t_factor, runs), MED(r, t_solve, runs), MED(r, t_total, runs), r[0].iterations,
-            r[0].flops / 1e9, MED(r, peak_mb, runs), r[0].imbalance);
+            MED(r, t_factor, runs), MED(r, t_amg_setup, runs), MED(r, t_solve, runs),
+            MED(r, t_total, runs), r[0].iterations, r[0].pcg, r[0].flops / 1e9,
+            MED(r, peak_mb, runs), r[0].imbalance);
+    lv_n[nlv] = (double)r[0].nodes, lv_t[nlv] = MED(r, t_total, runs), lv_name[nlv++] = name;
   }
+  /* cost ~ n^p between consecutive levels */
+  for (int k = 1; k < nlv; k++)
+    fprintf(f, "%sgrowth exponent %s -> %s: total ~ nodes^%.2f", k == 1 ? "\n" : "; ",
+            lv_name[k - 1], lv_name[k], log(lv_t[k] / lv_t[k - 1]) / log(lv_n[k] / lv_n[k - 1]));
+  if (nlv > 1) fprintf(f, ".\n");
   fprintf(f, "\n'total' is the whole case: parameters, generation, pair search, sparsity "
              "pattern, assembly, analysis, factorisation, Newton/PCG solves, energy balance.\n");
   fprintf(f, "\n## Bonded variant: hotbox against CalculiX 2.20\n\n");

@@ -7,7 +7,8 @@
  * --methods: hotbox's linear solvers to time (fem_steady_opts.method), each in the same
  * run; the ratio line is for the one [solver] method = auto picks at this size.
  * --ccx 0: no CalculiX runs (a size series of hotbox alone).
- * --csv FILE: append one line per method: nodes, stored entries, method, median total s.
+ * --csv FILE: append one line per method: nodes, stored entries, method, the median total
+ *   less the median import (s): the part the two methods can differ in.
  * --fit FILE: no runs; fit the cost model's constants to such a file by least squares
  *   (GSL): direct t = C n^E (log-log), AMG t = A0 + A1 nnz; print them and the fit's
  *   residuals (tests/bench/fem_amg.sh).
@@ -294,13 +295,13 @@ int main(int argc, char **argv) {
   FILE *fc = csv ? fopen(csv, "a") : NULL;
   for (int k = 0; fc && k < nm; k++)
     fprintf(fc, "%lld,%.0f,%s,%.4f\n", (long long)nn, runs[k][0].nnz_a, method_name(methods[k]),
-            t_hb[k]);
+            t_hb[k] - median_of(runs[k], nruns, offsetof(run, t_import)));
   if (fc) fclose(fc);
   if (nm == 2) {
     d_amg = 0;
     for (hb_int i = 0; i < nn; i++) d_amg = fmax(d_amg, fabs(t_amg[i] - temps[i]));
   }
-  fem_cost cost = fem_method_cost((double)nn, runs[0][0].nnz_a, 0, 1);
+  fem_cost cost = fem_method_cost((double)nn, runs[0][0].nnz_a, 1);
   int pick = 0;
   for (int k = 0; k < nm; k++)
     if (methods[k] == cost.method) pick = k;
