@@ -1,7 +1,8 @@
 /* The steady solver's two linear paths (issue 14): AMG-PCG (hypre's BoomerAMG) and the
  * CHOLMOD factor.
  *   (a) [solver] method = auto picks the path fem_method_cost says, checked on two sizes
- *       of a block whose picks differ (direct on the small one, AMG on the large one);
+ *       of a block whose picks differ (direct on the small one, AMG on the large one), and
+ *       on the large one with 5000 solves expected (direct);
  *   (b) the AMG field equals the direct field within 1e-6 K, and the block with flux in
  *       and film out at the two ends is the linear 1-D solution within the Newton
  *       tolerance (1e-8 K);
@@ -50,6 +51,27 @@ static double max_diff(hb_int n, const double *a, const double *b) {
   double d = 0;
   for (hb_int i = 0; i < n; i++) d = fmax(d, fabs(a[i] - b[i]));
   return d;
+}
+
+/* (a): many solves expected turn the large block's pick to direct (its further solves are
+ * cheaper: the model breaks even after a few thousand on this block). */
+static void many_solves(int nx, int ny, int nz, int solves) {
+  hb_error err;
+  mesh *m = NULL;
+  fem_problem *p = block(nx, ny, nz, &m);
+  double *T = malloc((size_t)mesh_num_nodes(m) * sizeof *T);
+  for (hb_int i = 0; i < mesh_num_nodes(m); i++) T[i] = 293.15;
+  fem_steady_opts o = {.method = FEM_METHOD_AUTO, .solves_expected = solves};
+  fem_stats st;
+  CHECK_OK(fem_solve_steady(p, &o, T, &st, &err), &err);
+  fem_cost c = fem_method_cost((double)mesh_num_nodes(m), st.nnz_matrix, solves);
+  printf("     %dx%dx%d block, %d solves expected: model direct %.3g s, amg %.3g s\n", nx, ny, nz,
+         solves, c.direct_s, c.amg_s);
+  CHECK(c.method == FEM_METHOD_DIRECT && st.method_used == FEM_METHOD_DIRECT,
+        "%d solves expected: the model and auto pick direct", solves);
+  free(T);
+  fem_problem_destroy(&p);
+  mesh_destroy(&m);
 }
 
 /* (a), (b): returns the method auto picked. */
@@ -128,6 +150,7 @@ int main(void) {
   int small = auto_picks(6, 3, 3), large = auto_picks(120, 24, 24);
   CHECK(small == FEM_METHOD_DIRECT && large == FEM_METHOD_AMG,
         "the two sizes exercise both picks (small: direct, large: amg)");
+  many_solves(120, 24, 24, 5000);
   reuse();
   return test_summary();
 }

@@ -336,23 +336,24 @@ static int newton(fem_problem *p, const fem_steady_opts *o, steady_ws *w, double
 
 /* ---- the choice of the linear solver ------------------------------------------------ */
 
-/* Wall-time model of the two paths (s), n unknowns, nnz stored lower entries, `solves`
- * steady solves of the problem, fitted by tests/bench/fem_amg.sh on the 2-core machine
- * (results/bench/fem-amg.md):
+/* Wall-time model of the two paths (s), n unknowns, nnz stored lower-triangle entries,
+ * `solves` steady solves of the problem, fitted by tests/bench/fem_amg.sh on the 2-core
+ * machine (results/bench/fem-amg.md, commit fe86f4e):
  *   first solve, the block series 3k-170k nodes (least squares, GSL): direct C n^E (pattern,
  *   assembly, METIS analysis, factorisation, solves), AMG A0 + A1 nnz (A0: MPI's singleton
  *   start and hypre's, once per process);
- *   each further solve of a coupled run (the default case's iterations 2-7, nnz 5.06e6:
- *   1.16 s direct, with its one refactorisation, 0.91 s AMG): X nnz.
- * It leaves out the ordering cache (a repeated case's analysis is free) and the geometry (the
- * ABB's thin rings fill less than the block: both of its paths ran about 2x under the
- * model, the pick the same). */
-#define DIRECT_C 2.61e-5
-#define DIRECT_E 1.036
-#define DIRECT_X 2.28e-7
-#define AMG_A0 0.31
-#define AMG_A1 8.62e-7
-#define AMG_X 1.80e-7
+ *   each further solve of a coupled run (the default case, iterations 5-7): X nnz, PCG with
+ *   the factor or with the hierarchy.
+ * The direct path's first solve costs more and its further ones less: on the default case
+ * (2.6e6 entries) it breaks even after about 200 solves. Left out: the ordering cache (a
+ * repeated case's analysis is free) and the geometry (the ABB's thin rings fill less than
+ * the block: both of its paths ran about 2x under the model, the pick the same). */
+#define DIRECT_C 6.3e-6
+#define DIRECT_E 1.162
+#define DIRECT_X 1.18e-7
+#define AMG_A0 0.319
+#define AMG_A1 8.32e-7
+#define AMG_X 1.31e-7
 
 fem_cost fem_method_cost(double n, double nnz, int solves) {
   fem_cost c;

@@ -40,6 +40,7 @@ static void json_stats(rep_json *j, const fem_stats *st, double import_s, double
   rep_json_string(j, "ordering", st->ordering_used ? st->ordering_used : "");
   rep_json_number(j, "factor_flops", st->factor_flops);
   rep_json_number(j, "nnz_factor", st->nnz_factor);
+  rep_json_number(j, "nnz_matrix", st->nnz_matrix);
   rep_json_end(j);
   rep_json_object(j, "energy_balance_w");
   rep_json_number(j, "sources", st->source_w);

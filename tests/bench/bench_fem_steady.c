@@ -141,7 +141,7 @@ static double median_of(const run *runs, int n, size_t off) {
 static void limits(FILE *f, const run *runs, int nruns, double t_hb, double best) {
   double fac = MED(t_factor), ana = MED(t_analysis), imp = MED(t_import);
   double gf = runs[0].flops / fac / runs[0].factorizations / 1e9;
-  fprintf(f, "\n## What limits it\n\n");
+  fprintf(f, "\n## What limits the direct path\n\n");
   fprintf(f, "- Numeric factorisation is %.0f %% of hotbox's time: %.3g flop (CHOLMOD's count for "
              "the METIS ordering; AMD needs about 3x more) at %.1f GFlop/s on %d OpenBLAS "
              "threads, a fraction of the two cores' AVX2-FMA peak (16 flop/cycle/core, about "

@@ -93,5 +93,27 @@ for m in direct amg auto; do
   s="$W/r_$m/summary.json"
   echo "| $m | $(printf '%s\n' "${ts[@]}" | median) | $(jq '.run_timings_s.fe_solves' "$s") | $(jq .coupling_iterations "$s") | $(jq .friction_power_w "$s") |" >>"$W/report.md"
 done
+{
+  echo
+  echo "### Further coupled solves: the constants X of fem_method_cost"
+  echo
+  echo "The same run stopped earlier (\`--set heat.tol_k=10\`, k1 coupling iterations) and to the end (k2); X = (FE s of k2 - FE s of k1) / ((k2 - k1) nnz): the cost per stored entry of each further solve (PCG with the factor or the hierarchy; the model's updates, the same on both paths, are in it)."
+  echo
+  echo "| method | k1 | FE s at k1 (median) | k2 | FE s at k2 (median) | nnz | X s |"
+  echo "|---|---|---|---|---|---|---|"
+} >>"$W/report.md"
+for m in direct amg; do
+  f2=(); f7=()
+  for i in $(seq "$RUNS"); do
+    "$B/hotbox" run cases/default.ini --set solver.method=$m --set heat.tol_k=10 --out "$W/x2" --quiet >/dev/null 2>&1
+    f2+=("$(jq .run_timings_s.fe_solves "$W/x2/summary.json")")
+    "$B/hotbox" run cases/default.ini --set solver.method=$m --out "$W/x7" --quiet >/dev/null 2>&1
+    f7+=("$(jq .run_timings_s.fe_solves "$W/x7/summary.json")")
+  done
+  a=$(printf '%s\n' "${f2[@]}" | median); b=$(printf '%s\n' "${f7[@]}" | median)
+  z=$(jq .solver.nnz_matrix "$W/x7/summary.json")
+  k1=$(jq .coupling_iterations "$W/x2/summary.json"); k2=$(jq .coupling_iterations "$W/x7/summary.json")
+  echo "| $m | $k1 | $a | $k2 | $b | $z | $(awk -v a="$a" -v b="$b" -v z="$z" -v k="$((k2 - k1))" 'BEGIN {printf "%.3g", (b - a) / (k * z)}') |" >>"$W/report.md"
+done
 mv "$W/report.md" "$OUT"
 echo "wrote $OUT"

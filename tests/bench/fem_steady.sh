@@ -4,7 +4,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 mkdir -p results/bench
-cmake --build build -j"$(nproc)" --target bench_fem_steady
+BUILD=${BUILD:-build}
+cmake --build "$BUILD" -j"$(nproc)" --target bench_fem_steady
 export OMP_NUM_THREADS=${OMP_NUM_THREADS:-$(nproc)}
-./build/bench_fem_steady --n "${BENCH_N:-100,40,40}" --runs "${BENCH_RUNS:-3}" --spooles-runs "${BENCH_SPOOLES_RUNS:-1}" \
+"$BUILD"/bench_fem_steady --n "${BENCH_N:-100,40,40}" --runs "${BENCH_RUNS:-3}" --spooles-runs "${BENCH_SPOOLES_RUNS:-1}" \
   --out results/bench/fem-steady.md
