@@ -4,8 +4,9 @@
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 mkdir -p results/bench
-cmake --build build -j"$(nproc)" --target bench_abb
+BUILD=${BUILD:-build}
+cmake --build "$BUILD" -j"$(nproc)" --target bench_abb
 export OMP_NUM_THREADS=${OMP_NUM_THREADS:-$(nproc)}
-./build/bench_abb --src "$PWD" --levels "${BENCH_LEVELS:-coarse,medium,fine}" \
+"$BUILD"/bench_abb --src "$PWD" --levels "${BENCH_LEVELS:-coarse,medium,fine}" \
   --ccx-levels "${BENCH_CCX_LEVELS:-coarse,medium}" --runs "${BENCH_RUNS:-3}" \
   --spooles-runs "${BENCH_SPOOLES_RUNS:-1}" --out results/bench/mesh.md
