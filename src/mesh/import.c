@@ -225,6 +225,9 @@ typedef struct importer {
   double tol;
   grid nodes;              /* merged nodes at assimp's coordinates; tag = bond class */
   grid vlines;             /* OBJ `v` lines in double; empty for other formats */
+  double *vx;              /* the `v` lines' coordinates read by check_obj_indices */
+  long long nvx;           /* their number (vx_read: all of the file's) */
+  int vx_read;
   hb_int *face_slot;       /* hash of cell faces: 6*cell+face+1, 0 = free */
   size_t face_nslot;
   int *face_taken;         /* per cell face: 1 + surface that has it (current surface) */
@@ -443,11 +446,19 @@ static int parse_vline(const char *s, double x[3]) {
   return 1;
 }
 
-/* The `v` lines of an OBJ file in double precision (assimp keeps floats). A file we cannot
- * re-read just keeps assimp's coordinates. */
+/* The `v` lines of an OBJ file in double precision (assimp keeps floats): those the index
+ * check read on its pass over the file, or, when it left the file to assimp, the file read
+ * again. A file we cannot re-read just keeps assimp's coordinates. */
 static int read_vlines(importer *im) {
   HB_CALL(grid_init(&im->vlines, im->tol, im->err));
   if (!is_obj(im->path)) return HB_OK;
+  if (im->vx_read) {
+    for (long long i = 0; i < im->nvx; i++) {
+      hb_int id = grid_add(&im->vlines, im->vx + 3 * i, 0, im->err);
+      if (id < 0) return (int)id;
+    }
+    return HB_OK;
+  }
   FILE *f = fopen(im->path, "rb");
   if (!f) return HB_OK;
   char *line = NULL;
@@ -784,6 +795,9 @@ typedef struct obj_scan {
   int rel_corner;
   int has_vt, has_vn;  /* `vt` / `vn` statements so far */
   int give_up;         /* leave the file to assimp */
+  double *vx;          /* the `v` statements' coordinates in double (read_vlines') */
+  long long nvx, capvx;
+  int nomem;
 } obj_scan;
 
 static int obj_line_end(int c) { return c == '\n' || c == '\r' || c == '\f' || c == '\0'; }
@@ -843,6 +857,22 @@ static void obj_face(obj_scan *sc, const char *s, const char *end, long long lin
   }
 }
 
+/* The coordinates of `v` statement s (NUL-ended), as read_vlines would read its line. */
+static void obj_keep_vertex(obj_scan *sc, const char *s) {
+  double x[3];
+  if (sc->nomem || !parse_vline(s, x)) return;
+  if (sc->nvx == sc->capvx) {
+    long long cap = sc->capvx ? 2 * sc->capvx : 4096;
+    double *t = realloc(sc->vx, (size_t)cap * 3 * sizeof *t);
+    if (!t) {
+      sc->nomem = 1;
+      return;
+    }
+    sc->vx = t, sc->capvx = cap;
+  }
+  memcpy(sc->vx + 3 * sc->nvx++, x, sizeof x);
+}
+
 /* One statement s..end (as getNextDataLine returns it, without its final '\n'). */
 static void obj_statement(obj_scan *sc, const char *s, const char *end, long long line) {
   const char *e = s;
@@ -852,6 +882,7 @@ static void obj_statement(obj_scan *sc, const char *s, const char *end, long lon
     for (const char *b = s; b < end; b++) /* getNumComponents would read past a "\\\n" */
       if (*b == '\\' && (b + 1 == end || obj_line_end(b[1]))) sc->give_up = 1;
     obj_vertex(sc, s, e);
+    obj_keep_vertex(sc, s);
   } else if (s[0] == 'v' && e - s > 1) {
     sc->has_vt |= s[1] == 't';
     sc->has_vn |= s[1] == 'n';
@@ -888,7 +919,18 @@ static void obj_advance(obj_reader *r) {
   if (r->len >= 0 && ++r->pos >= r->len) obj_next_line(r);
 }
 
-static int check_obj_indices(const importer *im) {
+/* The rest of the current physical line as one statement when it is one: no backslash and
+ * no line end before its '\n' (almost every line of a file we wrote); its length, or -1. */
+static ssize_t obj_plain_line(const obj_reader *r) {
+  if (r->len < 0 || r->pos != 0 || r->len == 0 || r->buf[r->len - 1] != '\n') return -1;
+  for (ssize_t i = 0; i < r->len - 1; i++) {
+    char c = r->buf[i];
+    if (c == '\\' || c == '\r' || c == '\f' || c == '\0') return -1;
+  }
+  return r->len - 1;
+}
+
+static int check_obj_indices(importer *im) {
   if (!is_obj(im->path)) return HB_OK;
   obj_reader r = {.f = fopen(im->path, "rb")};
   if (!r.f) return HB_OK; /* open_scene reports it */
@@ -900,6 +942,13 @@ static int check_obj_indices(const importer *im) {
   for (int first = 1; r.len >= 0 && !sc.give_up && rc == HB_OK; first = 0) {
     size_t n = 0;
     long long line = r.line;
+    ssize_t plain = first ? -1 : obj_plain_line(&r);
+    if (plain >= 0) { /* the fast path: the line is the statement */
+      r.buf[plain] = 0; /* strtol and parse_vline stop there */
+      obj_statement(&sc, r.buf, r.buf + plain, line);
+      obj_next_line(&r);
+      continue;
+    }
     for (;;) {
       if (obj_peek(&r, 0) == '\\' && obj_line_end(obj_peek(&r, 1))) {
         obj_advance(&r);
@@ -929,6 +978,10 @@ static int check_obj_indices(const importer *im) {
   free(st);
   free(r.buf);
   fclose(r.f);
+  if (rc == HB_OK && !sc.give_up && !sc.nomem) /* read_vlines takes them */
+    im->vx = sc.vx, im->nvx = sc.nvx, im->vx_read = 1;
+  else
+    free(sc.vx);
   if (rc < 0 || sc.give_up) return rc;
   if (sc.max_idx > sc.nv)
     return hb_fail(im->err, HB_ERR_PARSE, "%s:%lld: face corner %d: vertex index %lld out of "
@@ -997,6 +1050,7 @@ int mesh_import(const char *path, const mesh_import_opts *opts, mesh **m, hb_err
   if (im.sc) aiReleaseImport(im.sc);
   grid_free(&im.nodes);
   grid_free(&im.vlines);
+  free(im.vx);
   free(im.g);
   free(im.surf_names);
   free(im.bond);

@@ -518,7 +518,7 @@ static void part_service(const args *a, FILE *f) {
              "case's [transient] speeds; run 1 on an empty dynamics cache\n", a->profile,
           case_profile_duration_s(prof) / 3600);
   fprintf(f, "- IDA tolerances: the case's [transient] rtol / atol_k; outputs (history rows) "
-             "every [transient] history_every_s, each an IDA stop time\n");
+             "every [transient] history_every_s, read off IDA's interpolating polynomial (dense output: IDA stops at the profile's points and the snapshots only)\n");
   double dur = case_profile_duration_s(prof);
   if (st[0].t_s < dur - 1e-6)
     fprintf(f, "- **not run to the end**: stopped by the wall-time budget of %.0f s "
