@@ -83,6 +83,14 @@ add_executable(hotbox src/hotbox.c)
 target_link_libraries(hotbox PRIVATE hotbox_lib)
 
 enable_testing()
+# The tests' environment. Sanitizer builds: OpenMPI's own allocations from MPI_Init (started
+# for hypre's AMG) are suppressed by tests/lsan.supp; full unwinding lets the suppression see
+# the MPI frames through the uninstrumented libraries.
+set(HOTBOX_TEST_ENV "HOTBOX=$<TARGET_FILE:hotbox>;HOTBOX_SRC=${CMAKE_SOURCE_DIR};HOTBOX_BUILD=${CMAKE_BINARY_DIR}")
+if(HOTBOX_SANITIZE)
+  list(APPEND HOTBOX_TEST_ENV "LSAN_OPTIONS=suppressions=${CMAKE_SOURCE_DIR}/tests/lsan.supp"
+       "ASAN_OPTIONS=fast_unwind_on_malloc=0")
+endif()
 # Every tests/test_*.c is one ctest test (an executable that exits non-zero on failure).
 file(GLOB HOTBOX_TESTS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/test_*.c)
 foreach(src ${HOTBOX_TESTS})
@@ -92,7 +100,7 @@ foreach(src ${HOTBOX_TESTS})
   target_link_libraries(${name} PRIVATE hotbox_lib)
   add_test(NAME ${name} COMMAND ${name} WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}/tests)
   set_tests_properties(${name} PROPERTIES TIMEOUT 900
-    ENVIRONMENT "HOTBOX=$<TARGET_FILE:hotbox>;HOTBOX_SRC=${CMAKE_SOURCE_DIR};HOTBOX_BUILD=${CMAKE_BINARY_DIR}")
+    ENVIRONMENT "${HOTBOX_TEST_ENV}")
 endforeach()
 # The steady fem tests again through AMG-PCG ([solver] method = amg): each field within 1e-6 K
 # of the direct solve's, and the tests' own checks on it (tests/fem_testutil.h)
@@ -101,7 +109,7 @@ if(HOTBOX_MPI)
                test_fem_cylinder test_fem_lumped)
     add_test(NAME ${name}_amg COMMAND ${name} WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}/tests)
     set_tests_properties(${name}_amg PROPERTIES TIMEOUT 900 ENVIRONMENT
-      "HOTBOX_TEST_FEM_METHOD=amg;HOTBOX=$<TARGET_FILE:hotbox>;HOTBOX_SRC=${CMAKE_SOURCE_DIR};HOTBOX_BUILD=${CMAKE_BINARY_DIR}")
+      "HOTBOX_TEST_FEM_METHOD=amg;${HOTBOX_TEST_ENV}")
   endforeach()
 endif()
 # without OpenMP the assembly is serial and test_fem_threads has nothing to compare
@@ -120,7 +128,7 @@ foreach(src ${HOTBOX_CLI_TESTS})
   get_filename_component(name ${src} NAME_WE)
   add_test(NAME ${name} COMMAND bash ${src} WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}/tests)
   set_tests_properties(${name} PROPERTIES TIMEOUT 900
-    ENVIRONMENT "HOTBOX=$<TARGET_FILE:hotbox>;HOTBOX_SRC=${CMAKE_SOURCE_DIR};HOTBOX_BUILD=${CMAKE_BINARY_DIR}")
+    ENVIRONMENT "${HOTBOX_TEST_ENV}")
 endforeach()
 
 # Benchmarks and validation records (not tests): tests/bench/bench_*.c, validate_*.c, run by
