@@ -79,8 +79,8 @@ static int read_case_section(case_def *cd, hb_error *err) {
 }
 
 /* The index of value in names (NULL-ended), or an error naming the file, line and choices. */
-static int solver_choice(hb_cfg *c, const char *key, const char *value,
-                         const char *const *names, int *out, hb_error *err) {
+static int cfg_choice(hb_cfg *c, const char *section, const char *key, const char *value,
+                      const char *const *names, int *out, hb_error *err) {
   char choices[256] = "";
   for (int i = 0; names[i]; i++) {
     if (strcmp(value, names[i]) == 0) {
@@ -92,7 +92,7 @@ static int solver_choice(hb_cfg *c, const char *key, const char *value,
              names[i]);
   }
   char where[1200];
-  hb_cfg_origin(c, "solver", key, where, sizeof where);
+  hb_cfg_origin(c, section, key, where, sizeof where);
   return hb_fail(err, HB_ERR_VALUE, "%s: expected %s, got '%s'", where, choices, value);
 }
 
@@ -107,12 +107,12 @@ static int read_solver_section(case_def *cd, hb_error *err) {
   HB_CALL(hb_cfg_string(c, "solver", "ordering", 0, "default", &ord, err));
   static const char *const names[] = {"default", "amd", "metis", "nesdis", "cholmod", NULL};
   static const char *const methods[] = {"direct", "amg", "auto", NULL};
-  HB_CALL(solver_choice(c, "ordering", ord, names, &cd->opts.ordering, err));
+  HB_CALL(cfg_choice(c, "solver", "ordering", ord, names, &cd->opts.ordering, err));
   const char *method;
   HB_CALL(hb_cfg_string(c, "solver", "method", 0, "auto", &method, err));
   HB_CALL(hb_cfg_double(c, "solver", "amg_threshold", 0, 0.7, 0.01, 0.99,
                         &cd->opts.amg_threshold, err));
-  return solver_choice(c, "method", method, methods, &cd->opts.method, err);
+  return cfg_choice(c, "solver", "method", method, methods, &cd->opts.method, err);
 }
 
 /* "20:46.6, 100:44" (temp_c:k) into a table in kelvin; strictly increasing temperatures. */
@@ -344,14 +344,14 @@ static int pair_surface(case_def *cd, const char *sec, const char *key, int *s, 
 /* kind = gap | bonded | contact (a field pair: h set per overlap by the coupled run's
  * contact model, h_contact_w_m2k before it does). */
 static int pair_kind(case_def *cd, const char *sec, fem_pair_opts *o, hb_error *err) {
+  static const char *const kinds[] = {"gap", "bonded", "contact", NULL};
   const char *kind;
+  int k = 0;
   HB_CALL(hb_cfg_string(cd->cfg, sec, "kind", 0, "gap", &kind, err));
-  o->bonded = strcmp(kind, "bonded") == 0;
-  o->field = strcmp(kind, "contact") == 0;
-  if (o->bonded || o->field || strcmp(kind, "gap") == 0) return HB_OK;
-  char where[1200];
-  hb_cfg_origin(cd->cfg, sec, "kind", where, sizeof where);
-  return hb_fail(err, HB_ERR_VALUE, "%s: expected gap, bonded or contact, got '%s'", where, kind);
+  HB_CALL(cfg_choice(cd->cfg, sec, "kind", kind, kinds, &k, err));
+  o->bonded = k == 1;
+  o->field = k == 2;
+  return HB_OK;
 }
 
 /* k of the gap medium: a material's k_w_mk (looked up like a part's), or k_medium_w_mk. */

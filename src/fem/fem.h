@@ -196,7 +196,7 @@ enum {
 enum { FEM_FACTOR_SUPERNODAL = 0, FEM_FACTOR_SIMPLICIAL };
 /* Linear solver of the Newton steps: the CHOLMOD factor (exact, then PCG with it on later
  * steps), conjugate gradients preconditioned by hypre's BoomerAMG, or the cheaper of the
- * two by fem_method_choose's cost model. */
+ * two by fem_method_cost's model. */
 enum { FEM_METHOD_DIRECT = 0, FEM_METHOD_AMG, FEM_METHOD_AUTO };
 
 typedef struct fem_steady_opts {

@@ -24,7 +24,7 @@ struct fem_amg {
   HYPRE_Int *ncols, *rows, *cols; /* full CSR of the symmetric lower CSC */
   hb_int *src;         /* per CSR entry its position in p->A->x */
   double *vals;
-  double *work;        /* ndof + lumped nodes: fem_amg_apply's */
+  double *work;        /* ndof: fem_amg_apply's lumped diagonal and mesh residual */
   HYPRE_IJMatrix ij;
   HYPRE_IJVector bi, xi;
   HYPRE_Solver amg;
@@ -103,7 +103,7 @@ static int build_csr(fem_amg *a, const fem_problem *p, hb_error *err) {
   a->cols = malloc((size_t)full * sizeof *a->cols);
   a->src = malloc((size_t)full * sizeof *a->src);
   a->vals = malloc((size_t)full * sizeof *a->vals);
-  a->work = malloc((size_t)(p->ndof + p->ndof - n) * sizeof *a->work);
+  a->work = malloc((size_t)p->ndof * sizeof *a->work);
   hb_int *start = malloc(((size_t)n + 1) * sizeof *start);
   if (!a->ncols || !a->rows || !a->cols || !a->src || !a->vals || !a->work || !start) {
     free(start);
@@ -197,10 +197,9 @@ int fem_amg_setup(fem_problem *p, double threshold, fem_stats *st, hb_error *err
 /* z = one V-cycle of the hierarchy on r over the mesh nodes (from z = 0). */
 static int vcycle(fem_amg *a, const double *r, double *z, hb_error *err) {
   HYPRE_Int n = (HYPRE_Int)a->n;
-  memset(z, 0, (size_t)a->n * sizeof *z);
   HYPRE_ParCSRMatrix A;
   if (HYPRE_IJVectorSetValues(a->bi, n, a->rows, r) ||
-      HYPRE_IJVectorSetValues(a->xi, n, a->rows, z) ||
+      HYPRE_ParVectorSetConstantValues(par(a->xi), 0.0) ||
       HYPRE_IJMatrixGetObject(a->ij, (void **)&A) ||
       HYPRE_BoomerAMGSolve(a->amg, A, par(a->bi), par(a->xi)) ||
       HYPRE_IJVectorGetValues(a->xi, n, a->rows, z)) {

@@ -11,8 +11,8 @@
  * confirms the update is below utol. With method = amg the factor's place is taken by a
  * BoomerAMG hierarchy: the first step sets it up and solves by PCG with one V-cycle as the
  * preconditioner to the inner tolerance; later steps reuse it while PCG needs no more than
- * twice the iterations of the fresh hierarchy (plus AMG_SLACK). alpha halves (backtracking) while ||R|| grows or a
- * radiating Gauss point has T <= 0.
+ * twice the iterations of the fresh hierarchy (plus AMG_SLACK). alpha halves (backtracking)
+ * while ||R|| grows or a radiating Gauss point has T <= 0.
  *
  * Converged when ||R||_2 <= r_target = max(rtol P, 64 eps ||S||_2) and max|dT| <= utol,
  * P = sum of |nodal load terms| (a power scale, W), S_a = sum of |terms| of R_a (the
