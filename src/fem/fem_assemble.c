@@ -144,6 +144,68 @@ static void assemble_node_power(const fem_problem *p, const fem_load *ld, double
   ev->power_scale += fabs(ld->value);
 }
 
+/* ---- the conduction matrix, when it does not depend on T ------------------------------- */
+
+static void symv_add(hb_int n, const hb_int *colptr, const hb_int *rowidx, const double *val,
+                     const double *x, double *y) {
+  for (hb_int j = 0; j < n; j++) {
+    double xj = x[j], yj = 0;
+    for (hb_int q = colptr[j]; q < colptr[j + 1]; q++) {
+      hb_int i = rowidx[q];
+      double a = val[q];
+      y[i] += a * xj;
+      if (i != j) yj += a * x[i];
+    }
+    y[j] += yj;
+  }
+}
+
+void fem_symv(hb_int n, const hb_int *colptr, const hb_int *rowidx, const double *val,
+              const double *x, double *y) {
+  memset(y, 0, (size_t)n * sizeof *y);
+  symv_add(n, colptr, rowidx, val, x, y);
+}
+
+void fem_conduction_clear(fem_problem *p) {
+  free(p->Kc);
+  p->Kc = NULL;
+}
+
+static int conduction_is_linear(const fem_problem *p) {
+  for (int i = 0; i < p->np; i++)
+    if (p->mat[i].set && p->mat[i].m.k_table_n > 0) return 0;
+  return p->cellmap != NULL;
+}
+
+/* The element matrices of every cell summed once into the pattern. Like the pattern, a cache
+ * of a const problem that changes no result beyond rounding (fem_pattern_ensure's cast). */
+static int conduction_matrix(const fem_problem *cp, hb_error *err) {
+  fem_problem *p = (fem_problem *)cp;
+  double *Kc = hb_calloc((size_t)p->nnz, sizeof *Kc, err);
+  double *T0 = hb_calloc((size_t)p->ndof, sizeof *T0, err);
+  double *R0 = hb_calloc((size_t)p->ndof, sizeof *R0, err);
+  int rc = Kc && T0 && R0 ? assemble_conduction(p, T0, R0, NULL, Kc, err) : HB_ERR_MEM;
+  free(T0), free(R0);
+  if (rc < 0) {
+    free(Kc);
+    return rc;
+  }
+  p->Kc = Kc;
+  return HB_OK;
+}
+
+/* Conduction's part of R (and of Kx): with k constant everywhere, R = K T by the stored K
+ * (a fifth of the element loop's time: the geometry is not recomputed), else cell by cell.
+ * S asks for the per-element magnitudes, which only the element loop has. */
+static int add_conduction(const fem_problem *p, const double *T, double *R, double *S,
+                          double *Kx, hb_error *err) {
+  if (S || !conduction_is_linear(p)) return assemble_conduction(p, T, R, S, Kx, err);
+  if (!p->Kc) HB_CALL(conduction_matrix(p, err));
+  symv_add(p->ndof, p->colptr, p->rowidx, p->Kc, T, R);
+  if (Kx) memcpy(Kx, p->Kc, (size_t)p->nnz * sizeof *Kx);
+  return HB_OK;
+}
+
 int fem_assemble(const fem_problem *p, const double *T, double *R, double *S, double *Kx,
                  fem_eval *ev, hb_error *err) {
   memset(R, 0, (size_t)p->ndof * sizeof *R);
@@ -151,7 +213,7 @@ int fem_assemble(const fem_problem *p, const double *T, double *R, double *S, do
   if (Kx) memset(Kx, 0, (size_t)p->nnz * sizeof *Kx);
   ev->power_scale = 0;
   ev->bad_radiation = 0;
-  HB_CALL(assemble_conduction(p, T, R, S, Kx, err));
+  HB_CALL(add_conduction(p, T, R, S, Kx, err));
   assemble_pairs(p, T, R, S, Kx);
   for (int i = 0; i < p->nloads; i++) {
     const fem_load *ld = &p->loads[i];
@@ -165,19 +227,4 @@ int fem_assemble(const fem_problem *p, const double *T, double *R, double *S, do
       HB_CALL(assemble_face_load(p, ld, T, R, S, Kx, ev, err));
   }
   return HB_OK;
-}
-
-void fem_symv(hb_int n, const hb_int *colptr, const hb_int *rowidx, const double *val,
-              const double *x, double *y) {
-  memset(y, 0, (size_t)n * sizeof *y);
-  for (hb_int j = 0; j < n; j++) {
-    double xj = x[j], yj = 0;
-    for (hb_int q = colptr[j]; q < colptr[j + 1]; q++) {
-      hb_int i = rowidx[q];
-      double a = val[q];
-      y[i] += a * xj;
-      if (i != j) yj += a * x[i];
-    }
-    y[j] += yj;
-  }
 }

@@ -129,6 +129,9 @@ struct fem_problem {
   fem_amg *amg;         /* BoomerAMG hierarchy of the last AMG setup (NULL: none) */
   int amg_fresh_its;    /* PCG iterations it took when fresh (0: no usable hierarchy) */
   double L_flops, L_lnz;
+  /* the conduction matrix's values in the pattern when every material's k is constant
+   * (built at the first residual that can use it; NULL: not built) */
+  double *Kc;
 };
 
 /* ---- fem_pattern.c ------------------------------------------------------------------- */
@@ -269,6 +272,8 @@ typedef struct fem_eval {
  * Kx (nnz, may be NULL) = tangent values in the pattern. */
 int fem_assemble(const fem_problem *p, const double *T, double *R, double *S, double *Kx,
                  fem_eval *ev, hb_error *err);
+/* Drops the cached conduction matrix (the pattern or a material changed). */
+void fem_conduction_clear(fem_problem *p);
 /* y = A x for the symmetric matrix whose lower triangle is (colptr, rowidx, val). */
 void fem_symv(hb_int n, const hb_int *colptr, const hb_int *rowidx, const double *val,
               const double *x, double *y);

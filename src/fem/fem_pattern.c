@@ -193,6 +193,7 @@ void fem_pattern_clear(fem_problem *p) {
   free(p->cellmap);
   p->colptr = p->rowidx = p->cellmap = NULL;
   p->nnz = 0;
+  fem_conduction_clear(p);
   if (p->cc_started) {
     cholmod_l_free_factor(&p->L, &p->cc);
     p->L_numeric = 0;

@@ -62,6 +62,7 @@ void fem_problem_destroy(fem_problem **pp) {
   free(p->colptr);
   free(p->rowidx);
   free(p->cellmap);
+  fem_conduction_clear(p);
   free(p);
   *pp = NULL;
 }
@@ -139,6 +140,7 @@ int fem_set_material(fem_problem *p, int part, const fem_material *mat, hb_error
   pm->m.k_table_temp_k = t;
   pm->m.k_table_w_mk = k;
   pm->set = 1;
+  fem_conduction_clear(p);
   return HB_OK;
 }
 
