@@ -1,9 +1,10 @@
 /* The stored conduction matrix (fem_assemble.c: with every conductivity constant, R = K T
  * by the matrix summed once, not cell by cell) against the element loop, and the physics
  * K must have:
- * - a steel block with a flux, a film and radiation at a non-uniform field: residual and
- *   tangent equal those of the same block whose k is a (flat) table, which goes cell by
- *   cell, within 1e-12 of the residual's scale;
+ * - a steel block with a flux, a film and radiation at a non-uniform field: residual,
+ *   tangent and the rounding scale S (sum of |terms| per node, fem_assemble) equal those of
+ *   the same block whose k is a (flat) table, which goes cell by cell, within 1e-12 of their
+ *   scales;
  * - conservation: the rows of K sum to zero (1'K T = 0 for any T, no loads), and a field
  *   linear in x leaves every interior node in balance (the patch test);
  * - the stored matrix follows the problem: k changed by fem_set_material, and a lumped node
@@ -13,6 +14,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "fem/fem_impl.h" /* fem_assemble: the rounding scale S */
 #include "fem_testutil.h"
 
 static const double K0 = 46.6;
@@ -33,18 +35,25 @@ static fem_problem *block(const mesh *m, double k, int table, int loads, hb_erro
 
 typedef struct tangent {
   hb_int n, *cp, *ri;
-  double *R, *val;
+  double *R, *val, *S;
 } tangent;
 
 static tangent tangent_at(const fem_problem *p, const double *T) {
   hb_error err;
-  tangent t = {fem_num_dofs(p), NULL, NULL, NULL, NULL};
+  tangent t = {fem_num_dofs(p), NULL, NULL, NULL, NULL, NULL};
   t.R = calloc((size_t)t.n, sizeof *t.R);
   CHECK_OK(fem_tangent(p, T, t.R, &t.cp, &t.ri, &t.val, &err), &err);
+  double *R2 = calloc((size_t)t.n, sizeof *R2);
+  t.S = calloc((size_t)t.n, sizeof *t.S);
+  fem_eval ev;
+  CHECK_OK(fem_assemble(p, T, R2, t.S, NULL, &ev, &err), &err);
+  free(R2);
   return t;
 }
 
-static void tangent_free(tangent *t) { free(t->cp), free(t->ri), free(t->R), free(t->val); }
+static void tangent_free(tangent *t) {
+  free(t->cp), free(t->ri), free(t->R), free(t->val), free(t->S);
+}
 
 static double max_abs(const double *x, hb_int n) {
   double s = 0;
@@ -55,8 +64,11 @@ static double max_abs(const double *x, hb_int n) {
 /* stored (a) against cell by cell (b): residual and tangent, relative to their scales */
 static void same(const tangent *a, const tangent *b, const char *what) {
   CHECK(a->n == b->n && a->cp[a->n] == b->cp[b->n], "%s: same pattern", what);
-  double dr = 0, dk = 0;
-  for (hb_int i = 0; i < a->n; i++) dr = fmax(dr, fabs(a->R[i] - b->R[i]));
+  double dr = 0, dk = 0, ds = 0;
+  for (hb_int i = 0; i < a->n; i++) {
+    dr = fmax(dr, fabs(a->R[i] - b->R[i]));
+    ds = fmax(ds, fabs(a->S[i] - b->S[i]));
+  }
   hb_int nnz = b->cp[b->n];
   for (hb_int q = 0; q < nnz; q++) dk = fmax(dk, fabs(a->val[q] - b->val[q]));
   char label[160];
@@ -64,6 +76,8 @@ static void same(const tangent *a, const tangent *b, const char *what) {
   CHECK_NEAR(dr / max_abs(b->R, b->n), 0, 1e-12, label);
   snprintf(label, sizeof label, "%s: tangent, stored K - cell loop / max|K|", what);
   CHECK_NEAR(dk / max_abs(b->val, nnz), 0, 1e-12, label);
+  snprintf(label, sizeof label, "%s: rounding scale S, stored - cell loop / max S", what);
+  CHECK_NEAR(ds / max_abs(b->S, b->n), 0, 1e-12, label);
 }
 
 static void conservation(const mesh *m, const double *T) {

@@ -38,7 +38,7 @@ static void conduction_block(const fem_problem *p, hb_int c0, hb_int nb, const d
 }
 
 static int assemble_conduction(const fem_problem *p, const double *T, double *R, double *S,
-                               double *Kx, hb_error *err) {
+                               double *Kx, double *Ka, hb_error *err) {
   const hb_int *cells = mesh_cells(p->m);
   cell_out *out = hb_calloc(CONDUCTION_BLOCK, sizeof *out, err);
   if (!out) return HB_ERR_MEM;
@@ -63,7 +63,11 @@ static int assemble_conduction(const fem_problem *p, const double *T, double *R,
       if (!Kx) continue;
       const hb_int *map = p->cellmap + FEM_NPAIR * c;
       for (int b = 0; b < 8; b++)
-        for (int a = 0; a <= b; a++) scatter_pair(Kx, map, n, a, b, out[i].Ke[fem_pair(a, b)]);
+        for (int a = 0; a <= b; a++) {
+          double v = out[i].Ke[fem_pair(a, b)];
+          scatter_pair(Kx, map, n, a, b, v);
+          if (Ka) scatter_pair(Ka, map, n, a, b, fabs(v));
+        }
     }
   }
   free(out);
@@ -146,15 +150,16 @@ static void assemble_node_power(const fem_problem *p, const fem_load *ld, double
 
 /* ---- the conduction matrix, when it does not depend on T ------------------------------- */
 
+/* y += A x, or y += A |x| (absolute), A symmetric by its lower triangle. */
 static void symv_add(hb_int n, const hb_int *colptr, const hb_int *rowidx, const double *val,
-                     const double *x, double *y) {
+                     const double *x, int absolute, double *y) {
   for (hb_int j = 0; j < n; j++) {
-    double xj = x[j], yj = 0;
+    double xj = absolute ? fabs(x[j]) : x[j], yj = 0;
     for (hb_int q = colptr[j]; q < colptr[j + 1]; q++) {
       hb_int i = rowidx[q];
       double a = val[q];
       y[i] += a * xj;
-      if (i != j) yj += a * x[i];
+      if (i != j) yj += a * (absolute ? fabs(x[i]) : x[i]);
     }
     y[j] += yj;
   }
@@ -163,12 +168,13 @@ static void symv_add(hb_int n, const hb_int *colptr, const hb_int *rowidx, const
 void fem_symv(hb_int n, const hb_int *colptr, const hb_int *rowidx, const double *val,
               const double *x, double *y) {
   memset(y, 0, (size_t)n * sizeof *y);
-  symv_add(n, colptr, rowidx, val, x, y);
+  symv_add(n, colptr, rowidx, val, x, 0, y);
 }
 
 void fem_conduction_clear(fem_problem *p) {
   free(p->Kc);
-  p->Kc = NULL;
+  free(p->Ka);
+  p->Kc = p->Ka = NULL;
 }
 
 static int conduction_is_linear(const fem_problem *p) {
@@ -177,31 +183,36 @@ static int conduction_is_linear(const fem_problem *p) {
   return p->cellmap != NULL;
 }
 
-/* The element matrices of every cell summed once into the pattern. Like the pattern, a cache
- * of a const problem that changes no result beyond rounding (fem_pattern_ensure's cast). */
+/* The element matrices of every cell summed once into the pattern, and their magnitudes
+ * (Ka = sum over cells of |Ke|). Like the pattern, a cache of a const problem that changes
+ * no result beyond rounding (fem_pattern_ensure's cast). */
 static int conduction_matrix(const fem_problem *cp, hb_error *err) {
   fem_problem *p = (fem_problem *)cp;
   double *Kc = hb_calloc((size_t)p->nnz, sizeof *Kc, err);
+  double *Ka = hb_calloc((size_t)p->nnz, sizeof *Ka, err);
   double *T0 = hb_calloc((size_t)p->ndof, sizeof *T0, err);
   double *R0 = hb_calloc((size_t)p->ndof, sizeof *R0, err);
-  int rc = Kc && T0 && R0 ? assemble_conduction(p, T0, R0, NULL, Kc, err) : HB_ERR_MEM;
+  int rc = Kc && Ka && T0 && R0 ? assemble_conduction(p, T0, R0, NULL, Kc, Ka, err) : HB_ERR_MEM;
   free(T0), free(R0);
   if (rc < 0) {
-    free(Kc);
+    free(Kc), free(Ka);
     return rc;
   }
   p->Kc = Kc;
+  p->Ka = Ka;
   return HB_OK;
 }
 
-/* Conduction's part of R (and of Kx): with k constant everywhere, R = K T by the stored K
- * (a fifth of the element loop's time: the geometry is not recomputed), else cell by cell.
- * S asks for the per-element magnitudes, which only the element loop has. */
+/* Conduction's part of R, S and Kx. With k constant everywhere, by the stored matrices:
+ * R = K T, S = Ka |T| (the cell loop's sum over cells and nodes of |Ke_ab T_b|, exactly, as
+ * |Ke_ab T_b| = |Ke_ab| |T_b|), Kx = K; the cell loop recomputed every cell's geometry (five
+ * times the cost). Else cell by cell. */
 static int add_conduction(const fem_problem *p, const double *T, double *R, double *S,
                           double *Kx, hb_error *err) {
-  if (S || !conduction_is_linear(p)) return assemble_conduction(p, T, R, S, Kx, err);
+  if (!conduction_is_linear(p)) return assemble_conduction(p, T, R, S, Kx, NULL, err);
   if (!p->Kc) HB_CALL(conduction_matrix(p, err));
-  symv_add(p->ndof, p->colptr, p->rowidx, p->Kc, T, R);
+  symv_add(p->ndof, p->colptr, p->rowidx, p->Kc, T, 0, R);
+  if (S) symv_add(p->ndof, p->colptr, p->rowidx, p->Ka, T, 1, S);
   if (Kx) memcpy(Kx, p->Kc, (size_t)p->nnz * sizeof *Kx);
   return HB_OK;
 }

@@ -129,9 +129,10 @@ struct fem_problem {
   fem_amg *amg;         /* BoomerAMG hierarchy of the last AMG setup (NULL: none) */
   int amg_fresh_its;    /* PCG iterations it took when fresh (0: no usable hierarchy) */
   double L_flops, L_lnz;
-  /* the conduction matrix's values in the pattern when every material's k is constant
-   * (built at the first residual that can use it; NULL: not built) */
-  double *Kc;
+  /* the conduction matrix's values in the pattern when every material's k is constant,
+   * and the sum over cells of their magnitudes (built at the first assembly that can use
+   * them; NULL: not built) */
+  double *Kc, *Ka;
 };
 
 /* ---- fem_pattern.c ------------------------------------------------------------------- */
