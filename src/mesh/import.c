@@ -231,6 +231,7 @@ typedef struct importer {
   hb_int *face_slot;       /* hash of cell faces: 6*cell+face+1, 0 = free */
   size_t face_nslot;
   int *face_taken;         /* per cell face: 1 + surface that has it (current surface) */
+  struct memo_slot *memo;  /* recent corners (merge_corner); NULL: none */
 } importer;
 
 static const struct aiMesh *group_mesh(const importer *im, const group *g, unsigned k) {
@@ -476,8 +477,9 @@ static int read_vlines(importer *im) {
   return rc;
 }
 
-/* Node id of corner p in bond class cls: an existing node within tol, or a new one. */
-static int merge_corner(importer *im, const double p[3], int cls, hb_int *id) {
+/* Node id of corner p in bond class cls by the spatial hash: an existing node within tol,
+ * or a new one. */
+static int merge_corner_grid(importer *im, const double p[3], int cls, hb_int *id) {
   *id = grid_nearest(&im->nodes, p, cls);
   if (*id >= 0) return HB_OK;
   const double *x = p;
@@ -489,6 +491,48 @@ static int merge_corner(importer *im, const double p[3], int cls, hb_int *id) {
   hb_int gid = grid_add(&im->nodes, p, cls, im->err);
   return gid < 0 ? (int)gid : HB_OK;
 }
+
+/* Recent corners, direct-mapped by their coordinates' bits: a hexahedron's 24 face corners
+ * are its 8 nodes three times each, and neighbours in file order share nodes, so most
+ * corners repeat one seen a moment ago. A hit is a node of the same class at exactly p,
+ * which is what grid_nearest's exact probe returns (a class has one node per point: a
+ * second one within tol is never made); the memo only spares the spatial hash's cache
+ * misses. */
+#define MEMO_SLOTS 8192 /* a power of two; 40 bytes each */
+typedef struct memo_slot {
+  double x[3];
+  int cls; /* -1: empty */
+  hb_int id;
+} memo_slot;
+
+static size_t memo_index(const double p[3], int cls) {
+  uint64_t b[3], h = (uint64_t)cls * 0x9e3779b97f4a7c15ULL;
+  memcpy(b, p, sizeof b);
+  for (int i = 0; i < 3; i++) h = (h ^ b[i]) * 0xff51afd7ed558ccdULL, h ^= h >> 29;
+  return (size_t)(h & (MEMO_SLOTS - 1));
+}
+
+static int memo_init(importer *im) {
+  im->memo = hb_calloc(MEMO_SLOTS, sizeof *im->memo, im->err);
+  if (!im->memo) return HB_ERR_MEM;
+  for (int i = 0; i < MEMO_SLOTS; i++) im->memo[i].cls = -1;
+  return HB_OK;
+}
+
+/* Node id of corner p in bond class cls: an existing node within tol, or a new one. */
+static int merge_corner(importer *im, const double p[3], int cls, hb_int *id) {
+  memo_slot *ms = im->memo + memo_index(p, cls);
+  if (ms->cls == cls && memcmp(ms->x, p, sizeof ms->x) == 0) {
+    *id = ms->id;
+    return HB_OK;
+  }
+  HB_CALL(merge_corner_grid(im, p, cls, id));
+  memcpy(ms->x, p, sizeof ms->x);
+  ms->cls = cls;
+  ms->id = *id;
+  return HB_OK;
+}
+
 
 /* ---- cells from runs of six faces ----------------------------------------------------- */
 
@@ -1034,6 +1078,7 @@ static int run(importer *im) {
   HB_CALL(make_bonds(im));
   HB_CALL(read_vlines(im));
   HB_CALL(grid_init(&im->nodes, im->tol, im->err));
+  HB_CALL(memo_init(im));
   for (int i = 0; i < im->ng; i++)
     if (im->g[i].part >= 0) HB_CALL(read_cells(im, &im->g[i]));
   HB_CALL(read_surfaces(im));
@@ -1056,6 +1101,7 @@ int mesh_import(const char *path, const mesh_import_opts *opts, mesh **m, hb_err
   free(im.bond);
   free(im.face_slot);
   free(im.face_taken);
+  free(im.memo);
   if (rc < 0) {
     mesh_destroy(&im.m);
     return rc;
