@@ -7,20 +7,29 @@
 
 static const char B64[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
 
+#define B64_BUF 4096 /* encoded bytes written per fwrite (a multiple of 4) */
 typedef struct b64 {
   FILE *f;
   unsigned char pend[3];
   int npend;
+  char out[B64_BUF];
+  int nout;
 } b64;
+
+static void b64_drain(b64 *s) {
+  if (s->nout) fwrite(s->out, 1, (size_t)s->nout, s->f);
+  s->nout = 0;
+}
 
 static void b64_flush3(b64 *s) {
   unsigned char *p = s->pend;
-  char out[4] = {B64[p[0] >> 2], B64[((p[0] & 3) << 4) | (p[1] >> 4)],
-                 B64[((p[1] & 15) << 2) | (p[2] >> 6)], B64[p[2] & 63]};
-  if (s->npend < 3) out[3] = '=';
-  if (s->npend < 2) out[2] = '=';
-  fwrite(out, 1, 4, s->f);
+  char *o = s->out + s->nout;
+  o[0] = B64[p[0] >> 2];
+  o[1] = B64[((p[0] & 3) << 4) | (p[1] >> 4)];
+  o[2] = s->npend < 2 ? '=' : B64[((p[1] & 15) << 2) | (p[2] >> 6)];
+  o[3] = s->npend < 3 ? '=' : B64[p[2] & 63];
   s->npend = 0;
+  if ((s->nout += 4) == B64_BUF) b64_drain(s);
 }
 
 static void b64_put(b64 *s, const void *data, size_t n) {
@@ -36,6 +45,7 @@ static void b64_end(b64 *s) {
     for (int i = s->npend; i < 3; i++) s->pend[i] = 0;
     b64_flush3(s);
   }
+  b64_drain(s);
 }
 
 /* One DataArray: UInt64 byte count, then the values, all in one base64 stream. */
@@ -45,6 +55,7 @@ static void array_begin(FILE *f, const char *type, const char *name, int ncomp, 
              "format=\"binary\">\n          ", type, name, ncomp);
   s->f = f;
   s->npend = 0;
+  s->nout = 0;
   b64_put(s, &nbytes, sizeof nbytes);
 }
 
