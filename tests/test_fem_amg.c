@@ -7,7 +7,8 @@
  *       and film out at the two ends is the linear 1-D solution within the Newton
  *       tolerance (1e-8 K);
  *   (c) a second solve of a changed problem with reuse_factor reuses the hierarchy (no
- *       setup) and still agrees within 1e-6 K; a new pattern (a pair added) sets up again;
+ *       setup) and still agrees within 1e-6 K; a film 100 times stronger (the diagonal
+ *       moved by more than AMG_DRIFT_MAX) and a new pattern (a pair added) set up again;
  *   (d) method = amg in a hotbox built without hypre is an error that says so.
  * The slab, MMS, pair, radiation, cylinder and lumped tests run through AMG as well
  * (their *_amg variants, tests/fem_testutil.h). */
@@ -120,6 +121,20 @@ static void reuse(void) {
   CHECK(st.amg_setups == 0 && st.patterns == 0, "same pattern: the hierarchy is reused");
   solve(p, m, FEM_METHOD_DIRECT, 0, Td, &sd);
   CHECK_NEAR(max_diff(n, T, Td), 0, 1e-6, "with radiation, reused hierarchy: amg - direct (K)");
+  /* the film 100 times stronger: the diagonal at xmax moves far beyond AMG_DRIFT_MAX (0.5),
+   * so the stale hierarchy is not tried */
+  CHECK_OK(fem_problem_set_film(p, 1, 100 * H, TS, &err), &err);
+  solve(p, m, FEM_METHOD_AMG, 1, T, &st);
+  fem_stats sf;
+  solve(p, m, FEM_METHOD_AMG, 0, Td, &sf); /* a fresh hierarchy from the start */
+  CHECK(st.amg_setups == 1 && st.patterns == 0,
+        "diagonal moved: a new hierarchy on the same pattern (%d setups, %d patterns)",
+        st.amg_setups, st.patterns);
+  CHECK(st.pcg_iterations == sf.pcg_iterations,
+        "diagonal moved: no PCG on the stale hierarchy (%d iterations, fresh %d)",
+        st.pcg_iterations, sf.pcg_iterations);
+  solve(p, m, FEM_METHOD_DIRECT, 0, Td, &sd);
+  CHECK_NEAR(max_diff(n, T, Td), 0, 1e-6, "film x100, new hierarchy: amg - direct (K)");
   /* a surface pair makes a new pattern: a new hierarchy */
   CHECK_OK(fem_add_pair(p, mesh_find_surface(m, "ymin"), mesh_find_surface(m, "ymax"),
                         &(fem_pair_opts){.h_contact_w_m2k = 50, .g_max_m = 1.0}, &err),

@@ -6,6 +6,7 @@
  * at exit; a study under mpirun has initialised it before any solve. That, and HYPRE_Init,
  * are per process, not per problem: the one static flag of the fem module. */
 #include <stdio.h>
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -25,6 +26,7 @@ struct fem_amg {
   hb_int *src;         /* per CSR entry its position in p->A->x */
   double *vals;
   double *work;        /* ndof: fem_amg_apply's lumped diagonal and mesh residual */
+  double *diag0;       /* n: the matrix's diagonal when the hierarchy was built */
   HYPRE_IJMatrix ij;
   HYPRE_IJVector bi, xi;
   HYPRE_Solver amg;
@@ -43,6 +45,13 @@ static int runtime_init(hb_error *err) {
   int flag = 0;
   MPI_Initialized(&flag);
   if (!flag) {
+    /* A singleton (not started by mpirun) talks to itself only: OpenMPI's shared-memory
+     * and network transports are not probed (UCX's probe is 0.2 s of a 0.32 s start).
+     * Settings the user made win (no overwrite). */
+    if (!getenv("OMPI_COMM_WORLD_SIZE") && !getenv("PMIX_RANK")) {
+      setenv("OMPI_MCA_pml", "ob1", 0);
+      setenv("OMPI_MCA_btl", "self", 0);
+    }
     int provided;
     if (MPI_Init_thread(NULL, NULL, MPI_THREAD_FUNNELED, &provided) != MPI_SUCCESS)
       return hb_fail(err, HB_ERR_LIB, "amg: MPI_Init failed (hypre needs MPI)");
@@ -67,7 +76,8 @@ static void free_csr(fem_amg *a) {
   if (a->xi) HYPRE_IJVectorDestroy(a->xi);
   a->bi = a->xi = NULL;
   free(a->ncols), free(a->rows), free(a->cols), free(a->src), free(a->vals), free(a->work);
-  a->ncols = a->rows = a->cols = NULL, a->src = NULL, a->vals = a->work = NULL;
+  free(a->diag0);
+  a->ncols = a->rows = a->cols = NULL, a->src = NULL, a->vals = a->work = a->diag0 = NULL;
 }
 
 void fem_amg_free(fem_amg **pa) {
@@ -104,8 +114,10 @@ static int build_csr(fem_amg *a, const fem_problem *p, hb_error *err) {
   a->src = malloc((size_t)full * sizeof *a->src);
   a->vals = malloc((size_t)full * sizeof *a->vals);
   a->work = malloc((size_t)p->ndof * sizeof *a->work);
+  a->diag0 = malloc((size_t)n * sizeof *a->diag0);
   hb_int *start = malloc(((size_t)n + 1) * sizeof *start);
-  if (!a->ncols || !a->rows || !a->cols || !a->src || !a->vals || !a->work || !start) {
+  if (!a->ncols || !a->rows || !a->cols || !a->src || !a->vals || !a->work || !a->diag0 ||
+      !start) {
     free(start);
     return hb_fail(err, HB_ERR_MEM, "amg: no memory for the %lld-entry matrix", (long long)full);
   }
@@ -188,10 +200,24 @@ int fem_amg_setup(fem_problem *p, double threshold, fem_stats *st, hb_error *err
   configure(a->amg, threshold);
   if (HYPRE_BoomerAMGSetup(a->amg, A, par(a->bi), par(a->xi)))
     return hb_fail(err, HB_ERR_LIB, "amg: BoomerAMG setup failed");
+  const double *Ax = p->A->x;
+  for (hb_int j = 0; j < a->n; j++) a->diag0[j] = Ax[p->colptr[j]];
   a->ready = 1;
   st->amg_setups++;
   st->t_amg_setup_s += hb_time_s() - t0;
   return HB_OK;
+}
+
+double fem_amg_drift(const fem_problem *p) {
+  const fem_amg *a = p->amg;
+  if (!a || !a->ready || !a->diag0) return INFINITY;
+  const double *Ax = p->A->x;
+  double d = 0;
+  for (hb_int j = 0; j < a->n; j++) {
+    double r = fabs(Ax[p->colptr[j]] / a->diag0[j] - 1);
+    if (!(r <= d)) d = r; /* NaN propagates as a drift too large */
+  }
+  return d;
 }
 
 /* z = one V-cycle of the hierarchy on r over the mesh nodes (from z = 0). */
@@ -258,6 +284,10 @@ int fem_amg_apply(fem_problem *p, const double *r, double *z, hb_error *err) {
 #else /* built without hypre */
 
 int fem_amg_available(void) { return 0; }
+double fem_amg_drift(const fem_problem *p) {
+  (void)p;
+  return INFINITY;
+}
 void fem_amg_free(fem_amg **pa) { (void)pa; }
 static int unavailable(hb_error *err) {
   return hb_fail(err, HB_ERR_VALUE,

@@ -240,6 +240,9 @@ int fem_chol_solve(fem_problem *p, cholmod_dense **X, cholmod_dense **Y, cholmod
 int fem_amg_setup(fem_problem *p, double threshold, fem_stats *st, hb_error *err);
 /* z = one V-cycle of the last hierarchy on r. */
 int fem_amg_apply(fem_problem *p, const double *r, double *z, hb_error *err);
+/* max over the mesh nodes of |a_jj / a_jj(setup) - 1|: how far the matrix's diagonal moved
+ * since the hierarchy was built (INFINITY: no hierarchy). */
+double fem_amg_drift(const fem_problem *p);
 void fem_amg_free(fem_amg **a);
 
 /* ---- fem_lumped.c: lumped nodes -------------------------------------------------------- */

@@ -11,7 +11,8 @@
  * confirms the update is below utol. With method = amg the factor's place is taken by a
  * BoomerAMG hierarchy: the first step sets it up and solves by PCG with one V-cycle as the
  * preconditioner to the inner tolerance; later steps reuse it while PCG needs no more than
- * twice the iterations of the fresh hierarchy (plus AMG_SLACK). alpha halves (backtracking)
+ * twice the iterations of the fresh hierarchy (plus AMG_SLACK) and the matrix's diagonal has
+ * not moved by more than AMG_DRIFT_MAX since the setup. alpha halves (backtracking)
  * while ||R|| grows or a radiating Gauss point has T <= 0.
  *
  * Converged when ||R||_2 <= r_target = max(rtol P, 64 eps ||S||_2) and max|dT| <= utol,
@@ -28,6 +29,11 @@
 #define MAX_CUTS 8
 #define AMG_MAX_ITER 500 /* PCG iterations on a fresh hierarchy before giving up */
 #define AMG_SLACK 5
+/* A hierarchy whose matrix diagonal has since moved by more than this (max relative change
+ * over the nodes, fem_amg_drift) is rebuilt without trying it. In the default case's
+ * coupling the second solve's drift is 1.04 (cold start to hot: PCG failed at 23
+ * iterations, then rebuilt), the later ones' 0.04-0.16 (reused, 1-11 iterations). */
+#define AMG_DRIFT_MAX 0.5
 /* BoomerAMG's strength threshold: not hypre's default 0.25 nor the 0.5 it advises for 3-D
  * Laplacians. On the coarse ABB smoke case (gap pairs, thin rings) PCG took 693 iterations
  * at 0.25, 306 at 0.5, 19 at 0.6, 17 at 0.7 and 19 at 0.8; the block's are the same at 0.5
@@ -169,7 +175,7 @@ static int timed_pcg(fem_problem *p, const fem_steady_opts *o, steady_ws *w, new
 static int direction_amg(fem_problem *p, const fem_steady_opts *o, steady_ws *w,
                          newton_state *ns, fem_stats *st, hb_error *err) {
   int its = 0;
-  if (ns->have_factor && !ns->refactor) {
+  if (ns->have_factor && !ns->refactor && fem_amg_drift(p) <= AMG_DRIFT_MAX) {
     int ok = timed_pcg(p, o, w, ns, 2 * ns->fresh_its + AMG_SLACK, &its, st, err);
     HB_CALL(ok);
     if (ok) return HB_OK;
