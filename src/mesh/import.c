@@ -231,7 +231,7 @@ typedef struct importer {
   hb_int *face_slot;       /* hash of cell faces: 6*cell+face+1, 0 = free */
   size_t face_nslot;
   int *face_taken;         /* per cell face: 1 + surface that has it (current surface) */
-  struct memo_slot *memo;  /* recent corners (merge_corner); NULL: none */
+  struct memo_slot *memo;  /* recent corners (merge_corner; set before the cells are read) */
 } importer;
 
 static const struct aiMesh *group_mesh(const importer *im, const group *g, unsigned k) {
@@ -532,7 +532,6 @@ static int merge_corner(importer *im, const double p[3], int cls, hb_int *id) {
   ms->id = *id;
   return HB_OK;
 }
-
 
 /* ---- cells from runs of six faces ----------------------------------------------------- */
 
