@@ -9,7 +9,9 @@
  *   (c) a second solve of a changed problem with reuse_factor reuses the hierarchy (no
  *       setup) and still agrees within 1e-6 K; a film 100 times stronger (the diagonal
  *       moved by more than AMG_DRIFT_MAX) and a new pattern (a pair added) set up again;
- *   (d) method = amg in a hotbox built without hypre is an error that says so.
+ *   (d) method = amg in a hotbox built without hypre is an error that says so;
+ *   (e) a loose rtol (1e-6) with the default utol converges in a few Newton steps: once
+ *       ||R|| is below the target, the inner solve must still make the update small.
  * The slab, MMS, pair, radiation, cylinder and lumped tests run through AMG as well
  * (their *_amg variants, tests/fem_testutil.h). */
 #include <math.h>
@@ -149,6 +151,30 @@ static void reuse(void) {
   mesh_destroy(&m);
 }
 
+/* (e): before the fix, PCG stopped at 0.1 r_target after one iteration once ||R|| was below
+ * r_target, so max|dT| never fell under utol and Newton ran to max_iter unconverged. */
+static void loose_rtol(void) {
+  hb_error err;
+  mesh *m = NULL;
+  fem_problem *p = block(60, 12, 12, &m);
+  hb_int n = mesh_num_nodes(m);
+  double *T = malloc((size_t)n * sizeof *T);
+  for (hb_int i = 0; i < n; i++) T[i] = 293.15;
+  fem_steady_opts o = {.method = FEM_METHOD_AMG, .rtol = 1e-6};
+  fem_stats st = {0};
+  CHECK_OK(fem_solve_steady(p, &o, T, &st, &err), &err);
+  printf("loose rtol: %d Newton steps, %d PCG iterations, converged %d\n", st.iterations,
+         st.pcg_iterations, st.converged);
+  CHECK(st.converged && st.iterations <= 6, "rtol 1e-6: converged within 6 Newton steps");
+  double emax = 0;
+  const double *x = mesh_coords(m);
+  for (hb_int i = 0; i < n; i++) emax = fmax(emax, fabs(T[i] - exact(x[3 * i])));
+  CHECK(emax <= 1e-6, "rtol 1e-6: the 1-D solution within 1e-6 K (%.2e)", emax);
+  free(T);
+  fem_problem_destroy(&p);
+  mesh_destroy(&m);
+}
+
 int main(void) {
   if (!fem_amg_available()) {
     hb_error err;
@@ -167,5 +193,6 @@ int main(void) {
         "the two sizes exercise both picks (small: direct, large: amg)");
   many_solves(120, 24, 24, 5000);
   reuse();
+  loose_rtol();
   return test_summary();
 }

@@ -5,7 +5,7 @@
  * The first step factors K (CHOLMOD supernodal LL', symbolic analysis once per problem,
  * reused by every numeric factorisation). Later steps solve with PCG on the current K,
  * preconditioned by the last factor, to the inner tolerance
- *   ||K dT + R|| <= max(ETA ||R||, 0.1 r_target)
+ *   ||K dT + R|| <= max(ETA ||R||, 0.1 r_target)   (0.1 of the rounding floor once ||R|| <= r_target)
  * and refactor when PCG needs more than pcg_fast_iter iterations (at the next step) or
  * fails within pcg_max_iter (now). Linear problems: one factorisation, the second step
  * confirms the update is below utol. With method = amg the factor's place is taken by a
@@ -155,8 +155,12 @@ static double target(const fem_steady_opts *o, const newton_state *ns) {
   return t > ns->floor ? t : ns->floor;
 }
 
+/* Below the target only the update test is left, and it needs the Newton correction itself:
+ * stopping at 0.1 r_target there would end PCG after one iteration, whose step says nothing
+ * of the error, and Newton would creep to max_iter (loose rtol with the default utol). */
 static double inner_tol(const fem_steady_opts *o, const newton_state *ns) {
-  double tol = ETA_INNER * ns->rnorm, tmin = 0.1 * target(o, ns);
+  double tol = ETA_INNER * ns->rnorm, r_target = target(o, ns);
+  double tmin = ns->rnorm <= r_target ? 0.1 * ns->floor : 0.1 * r_target;
   return tol > tmin ? tol : tmin;
 }
 
