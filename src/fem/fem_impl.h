@@ -116,6 +116,7 @@ struct fem_problem {
   hb_int *cellmap;     /* FEM_NPAIR * nc */
   double t_pattern_s;
   int pattern_builds;
+  int pattern_stale; /* couplings or unknowns added since the build: rebuilt when next needed */
   /* CHOLMOD: the tangent A (values assembled in place), its symbolic+numeric factor */
   cholmod_common cc;
   int cc_started;
@@ -136,13 +137,11 @@ struct fem_problem {
 };
 
 /* ---- fem_pattern.c ------------------------------------------------------------------- */
-/* Builds the pattern (cells and pair segments) and the scatter maps unless built. Takes a
- * const problem: the pattern is a cache derived from the mesh and the pairs. */
+/* Builds the pattern (cells and pair segments) and the scatter maps unless built and not
+ * stale; a stale one (p->pattern_stale, set by whoever adds couplings or unknowns) is
+ * dropped first, with the maps, CHOLMOD's matrix and factor and the conduction matrix.
+ * Takes a const problem: the pattern is a cache derived from the mesh and the pairs. */
 int fem_pattern_ensure(const fem_problem *p, hb_error *err);
-/* Drops the pattern, the maps and CHOLMOD's matrix and factor (pairs changed). */
-void fem_pattern_clear(fem_problem *p);
-/* Every cell refers to nodes 0..nn-1. */
-int fem_check_cell_nodes(const fem_problem *p, hb_error *err);
 /* Position of entry (i, j), i >= j, in the value array; -1 when not in the pattern. */
 hb_int fem_pattern_find(const fem_problem *p, hb_int i, hb_int j);
 
@@ -283,12 +282,18 @@ void fem_symv(hb_int n, const hb_int *colptr, const hb_int *rowidx, const double
               const double *x, double *y);
 
 /* ---- fem_problem.c ------------------------------------------------------------------- */
-/* Appends a load (grows the array). */
-int fem_push_load(fem_problem *p, const fem_load *ld, hb_error *err);
 /* Every part with cells has a material; else an error naming the part. */
 int fem_check_materials(const fem_problem *p, hb_error *err);
 /* Every connected region of the mesh has a film or a radiation face. */
 int fem_check_cooled(const fem_problem *p, hb_error *err);
+
+/* ---- fem_load.c (a leaf: calls no other fem file) ------------------------------------- */
+/* Appends a load (grows the array). */
+int fem_push_load(fem_problem *p, const fem_load *ld, hb_error *err);
+/* The part or surface (or lumped node) a load acts on, for messages. */
 const char *fem_load_name(const fem_problem *p, const fem_load *ld);
+/* part / surface is an index of the mesh; else an error saying how many there are. */
+int fem_check_part(const fem_problem *p, int part, hb_error *err);
+int fem_check_surface(const fem_problem *p, int surface, hb_error *err);
 
 #endif

@@ -41,7 +41,7 @@ int fem_problem_add_lumped_node(fem_problem *p, const char *name, double capacit
   memset(l, 0, sizeof *l);
   snprintf(l->name, sizeof l->name, "%s", name);
   l->capacity_j_k = capacity_j_k;
-  fem_pattern_clear(p); /* one more unknown */
+  p->pattern_stale = 1; /* one more unknown */
   if (index) *index = p->nlumped;
   p->nlumped++;
   p->ndof = p->nn + p->nlumped;
@@ -62,7 +62,7 @@ int fem_problem_add_film_to_node(fem_problem *p, int surface, double h_w_m2k, in
     return hb_fail(err, HB_ERR_VALUE, "%s: h = %g W/m2K must be >= 0", what, h_w_m2k);
   fem_load ld = {FEM_LOAD_FILM_NODE, surface, h_w_m2k, 0.0, NULL, NULL, node};
   HB_CALL(fem_push_load(p, &ld, err));
-  fem_pattern_clear(p); /* new couplings */
+  p->pattern_stale = 1; /* new couplings */
   return HB_OK;
 }
 

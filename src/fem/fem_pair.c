@@ -342,7 +342,7 @@ int fem_add_pair(fem_problem *p, int surface_a, int surface_b, const fem_pair_op
   if (sp->st.points_coupled == 0) sp->st.gap_min_m = sp->st.gap_max_m = NAN;
   sp->st.t_setup_s = hb_time_s() - t0;
   p->npairs++;
-  fem_pattern_clear(p); /* new couplings: pattern, maps and analysis are stale */
+  p->pattern_stale = 1; /* new couplings: pattern, maps and analysis are stale */
   return HB_OK;
 }
 

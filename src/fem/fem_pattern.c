@@ -146,14 +146,7 @@ static int fill_maps(fem_problem *p, hb_error *err) {
   return HB_OK;
 }
 
-int fem_check_cell_nodes(const fem_problem *p, hb_error *err) {
-  const hb_int *cells = mesh_cells(p->m);
-  for (hb_int i = 0; i < 8 * p->nc; i++)
-    if (cells[i] < 0 || cells[i] >= p->nn)
-      return hb_fail(err, HB_ERR_MESH, "fem: cell %lld refers to node %lld of %lld",
-                     (long long)(i / 8), (long long)cells[i], (long long)p->nn);
-  return HB_OK;
-}
+static void pattern_clear(fem_problem *p);
 
 static int build(fem_problem *p, hb_error *err) {
   double t0 = hb_time_s();
@@ -171,7 +164,7 @@ static int build(fem_problem *p, hb_error *err) {
   free(en);
   if (rc == HB_OK) rc = fill_maps(p, err);
   if (rc < 0) {
-    fem_pattern_clear(p);
+    pattern_clear(p);
     return rc;
   }
   p->t_pattern_s = hb_time_s() - t0;
@@ -180,14 +173,17 @@ static int build(fem_problem *p, hb_error *err) {
 }
 
 int fem_pattern_ensure(const fem_problem *cp, hb_error *err) {
-  if (cp->cellmap) return HB_OK;
+  if (cp->cellmap && !cp->pattern_stale) return HB_OK;
   /* The pattern is a cache derived from the mesh and the pairs (it changes no result), so
    * const users such as fem_capacity may fill it; every problem is a heap object created
    * non-const by fem_problem_create, which makes the cast well defined. */
-  return build((fem_problem *)cp, err);
+  fem_problem *p = (fem_problem *)cp;
+  pattern_clear(p);
+  p->pattern_stale = 0;
+  return build(p, err);
 }
 
-void fem_pattern_clear(fem_problem *p) {
+static void pattern_clear(fem_problem *p) {
   free(p->colptr);
   free(p->rowidx);
   free(p->cellmap);

@@ -1,4 +1,4 @@
-/* fem problem: creation, materials, loads and the checks done before a solve. */
+/* fem problem: creation, materials and the checks done before a solve (loads: fem_load.c). */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -11,6 +11,15 @@ static void cholmod_setup(fem_problem *p) {
   p->cc.print = 0; /* errors come back as hb_error messages, not printed by CHOLMOD */
   p->L_ordering = -1;
   p->L_factor = -1;
+}
+
+static int check_cell_nodes(const fem_problem *p, hb_error *err) {
+  const hb_int *cells = mesh_cells(p->m);
+  for (hb_int i = 0; i < 8 * p->nc; i++)
+    if (cells[i] < 0 || cells[i] >= p->nn)
+      return hb_fail(err, HB_ERR_MESH, "fem: cell %lld refers to node %lld of %lld",
+                     (long long)(i / 8), (long long)cells[i], (long long)p->nn);
+  return HB_OK;
 }
 
 int fem_problem_create(const mesh *m, fem_problem **pp, hb_error *err) {
@@ -32,7 +41,7 @@ int fem_problem_create(const mesh *m, fem_problem **pp, hb_error *err) {
     rc = HB_ERR_MEM;
     goto done;
   }
-  HB_TRY(fem_check_cell_nodes(p, err)); /* the pattern itself is built when first needed */
+  HB_TRY(check_cell_nodes(p, err)); /* the pattern itself is built when first needed */
 done:
   if (rc < 0)
     fem_problem_destroy(&p);
@@ -65,21 +74,6 @@ void fem_problem_destroy(fem_problem **pp) {
   fem_conduction_clear(p);
   free(p);
   *pp = NULL;
-}
-
-static int check_part(const fem_problem *p, int part, hb_error *err) {
-  if (part < 0 || part >= p->np)
-    return hb_fail(err, HB_ERR_VALUE, "fem: part %d does not exist (mesh has %d parts)", part,
-                   p->np);
-  return HB_OK;
-}
-
-static int check_surface(const fem_problem *p, int surface, hb_error *err) {
-  int ns = mesh_num_surfaces(p->m);
-  if (surface < 0 || surface >= ns)
-    return hb_fail(err, HB_ERR_VALUE, "fem: surface %d does not exist (mesh has %d surfaces)",
-                   surface, ns);
-  return HB_OK;
 }
 
 static int check_material(const fem_material *mat, const char *part, hb_error *err) {
@@ -115,7 +109,7 @@ static int check_material(const fem_material *mat, const char *part, hb_error *e
 }
 
 int fem_set_material(fem_problem *p, int part, const fem_material *mat, hb_error *err) {
-  HB_CALL(check_part(p, part, err));
+  HB_CALL(fem_check_part(p, part, err));
   const char *name = mesh_part_name(p->m, part);
   HB_CALL(check_material(mat, name, err));
   fem_part_mat *pm = &p->mat[part];
@@ -142,74 +136,6 @@ int fem_set_material(fem_problem *p, int part, const fem_material *mat, hb_error
   pm->set = 1;
   fem_conduction_clear(p);
   return HB_OK;
-}
-
-int fem_push_load(fem_problem *p, const fem_load *ld, hb_error *err) {
-  if (p->nloads == p->cap_loads) {
-    int cap = p->cap_loads ? 2 * p->cap_loads : 8;
-    fem_load *q = hb_realloc(p->loads, (size_t)cap, sizeof *q, err);
-    if (!q) return HB_ERR_MEM;
-    p->loads = q;
-    p->cap_loads = cap;
-  }
-  p->loads[p->nloads++] = *ld;
-  return HB_OK;
-}
-
-int fem_add_source(fem_problem *p, int part, double q_w_m3, fem_field_fn fn, void *ctx,
-                   hb_error *err) {
-  HB_CALL(check_part(p, part, err));
-  if (!fn && !isfinite(q_w_m3))
-    return hb_fail(err, HB_ERR_VALUE, "source in part '%s': value %g is not finite",
-                   mesh_part_name(p->m, part), q_w_m3);
-  fem_load ld = {FEM_LOAD_SOURCE, part, fn ? 0.0 : q_w_m3, 0.0, fn, ctx, -1};
-  return fem_push_load(p, &ld, err);
-}
-
-int fem_add_flux(fem_problem *p, int surface, double q_w_m2, fem_field_fn fn, void *ctx,
-                 hb_error *err) {
-  HB_CALL(check_surface(p, surface, err));
-  if (!fn && !isfinite(q_w_m2))
-    return hb_fail(err, HB_ERR_VALUE, "flux on surface '%s': value %g is not finite",
-                   mesh_surface_name(p->m, surface), q_w_m2);
-  fem_load ld = {FEM_LOAD_FLUX, surface, fn ? 0.0 : q_w_m2, 0.0, fn, ctx, -1};
-  return fem_push_load(p, &ld, err);
-}
-
-int fem_add_film(fem_problem *p, int surface, double h_w_m2k, double t_sink_k,
-                 fem_field_fn sink_fn, void *ctx, hb_error *err) {
-  HB_CALL(check_surface(p, surface, err));
-  const char *name = mesh_surface_name(p->m, surface);
-  if (!(h_w_m2k >= 0 && isfinite(h_w_m2k)))
-    return hb_fail(err, HB_ERR_VALUE, "film on surface '%s': h = %g W/m2K must be >= 0", name,
-                   h_w_m2k);
-  if (!sink_fn && !(t_sink_k >= 0 && isfinite(t_sink_k)))
-    return hb_fail(err, HB_ERR_VALUE, "film on surface '%s': sink %g K must be >= 0 K", name,
-                   t_sink_k);
-  fem_load ld = {FEM_LOAD_FILM, surface, h_w_m2k, sink_fn ? 0.0 : t_sink_k, sink_fn, ctx, -1};
-  return fem_push_load(p, &ld, err);
-}
-
-int fem_add_radiation(fem_problem *p, int surface, double emissivity, double t_amb_k,
-                      hb_error *err) {
-  HB_CALL(check_surface(p, surface, err));
-  const char *name = mesh_surface_name(p->m, surface);
-  if (!(emissivity >= 0 && emissivity <= 1))
-    return hb_fail(err, HB_ERR_VALUE, "radiation on surface '%s': emissivity %g not in [0, 1]",
-                   name, emissivity);
-  if (!(t_amb_k >= 0 && isfinite(t_amb_k)))
-    return hb_fail(err, HB_ERR_VALUE, "radiation on surface '%s': ambient %g K must be >= 0 K",
-                   name, t_amb_k);
-  fem_load ld = {FEM_LOAD_RADIATION, surface, emissivity, t_amb_k, NULL, NULL, -1};
-  return fem_push_load(p, &ld, err);
-}
-
-int fem_num_bcs(const fem_problem *p) { return p ? p->nloads : 0; }
-
-const char *fem_load_name(const fem_problem *p, const fem_load *ld) {
-  if (ld->kind == FEM_LOAD_NODE_POWER) return p->lumped[ld->node].name;
-  return ld->kind == FEM_LOAD_SOURCE ? mesh_part_name(p->m, ld->target)
-                                     : mesh_surface_name(p->m, ld->target);
 }
 
 int fem_check_materials(const fem_problem *p, hb_error *err) {
@@ -313,108 +239,8 @@ done:
 
 /* ---- cheap setters for time-dependent data ------------------------------------------- */
 
-/* The message goes to err and to p->set_err: the transient reports it when its
- * time-dependent callback fails (the callback has no error argument). */
-static int set_fail(fem_problem *p, hb_error *err, const char *msg) {
-  hb_fail(&p->set_err, HB_ERR_VALUE, "%s", msg);
-  return hb_fail(err, HB_ERR_VALUE, "%s", msg);
-}
-
-static fem_load *load_of_kind(fem_problem *p, int load, int kind, hb_error *err) {
-  static const char *names[] = {"source", "flux", "film", "radiation", "film to node",
-                                "node power"};
-  if (load < 0 || load >= p->nloads || p->loads[load].kind != kind) {
-    hb_fail(&p->set_err, HB_ERR_VALUE, "fem_problem_set: load %d is not a %s", load,
-            names[kind]);
-    if (err) *err = p->set_err;
-    return NULL;
-  }
-  return &p->loads[load];
-}
-
-int fem_problem_set_film(fem_problem *p, int load, double h_w_m2k, double t_sink_k,
-                         hb_error *err) {
-  fem_load *ld = load_of_kind(p, load, FEM_LOAD_FILM, err);
-  if (!ld) return HB_ERR_VALUE;
-  if (!(h_w_m2k >= 0 && isfinite(h_w_m2k)) || !(t_sink_k >= 0 && isfinite(t_sink_k)))
-  {
-    char m[200];
-    snprintf(m, sizeof m, "film (load %d): h = %g W/m2K must be >= 0, sink %g K >= 0 K", load,
-             h_w_m2k, t_sink_k);
-    return set_fail(p, err, m);
-  }
-  ld->value = h_w_m2k;
-  ld->t_ref_k = t_sink_k;
-  return HB_OK;
-}
-
-int fem_problem_set_film_to_node(fem_problem *p, int load, double h_w_m2k, hb_error *err) {
-  fem_load *ld = load_of_kind(p, load, FEM_LOAD_FILM_NODE, err);
-  if (!ld) return HB_ERR_VALUE;
-  if (!(h_w_m2k >= 0 && isfinite(h_w_m2k)))
-  {
-    char m[200];
-    snprintf(m, sizeof m, "film to node (load %d): h = %g W/m2K must be >= 0", load, h_w_m2k);
-    return set_fail(p, err, m);
-  }
-  ld->value = h_w_m2k;
-  return HB_OK;
-}
-
-static int set_value(fem_problem *p, int load, int kind, double v, const char *what,
-                     hb_error *err) {
-  fem_load *ld = load_of_kind(p, load, kind, err);
-  if (!ld) return HB_ERR_VALUE;
-  if (!isfinite(v)) {
-    char m[200];
-    snprintf(m, sizeof m, "%s (load %d): %g is not finite", what, load, v);
-    return set_fail(p, err, m);
-  }
-  ld->value = v;
-  return HB_OK;
-}
-
-int fem_problem_set_flux(fem_problem *p, int load, double q_w_m2, hb_error *err) {
-  return set_value(p, load, FEM_LOAD_FLUX, q_w_m2, "flux q_w_m2", err);
-}
-
-int fem_problem_set_source(fem_problem *p, int load, double q_w_m3, hb_error *err) {
-  return set_value(p, load, FEM_LOAD_SOURCE, q_w_m3, "source q_w_m3", err);
-}
-
-int fem_problem_set_node_power(fem_problem *p, int load, double power_w, hb_error *err) {
-  return set_value(p, load, FEM_LOAD_NODE_POWER, power_w, "node power_w", err);
-}
-
-int fem_problem_set_radiation(fem_problem *p, int load, double emissivity, double t_amb_k,
-                              hb_error *err) {
-  fem_load *ld = load_of_kind(p, load, FEM_LOAD_RADIATION, err);
-  if (!ld) return HB_ERR_VALUE;
-  if (!(emissivity >= 0 && emissivity <= 1) || !(t_amb_k >= 0 && isfinite(t_amb_k)))
-  {
-    char m[200];
-    snprintf(m, sizeof m, "radiation (load %d): emissivity %g not in [0, 1] or ambient %g K < 0 K",
-             load, emissivity, t_amb_k);
-    return set_fail(p, err, m);
-  }
-  ld->value = emissivity;
-  ld->t_ref_k = t_amb_k;
-  return HB_OK;
-}
-
-int fem_get_bc(const fem_problem *p, int i, fem_bc_info *bc, hb_error *err) {
-  static const char *const kinds[] = {"source", "flux", "film", "radiation", "film_node",
-                                      "node_power"};
-  if (i < 0 || i >= p->nloads)
-    return hb_fail(err, HB_ERR_VALUE, "fem_get_bc: no load %d (%d loads)", i, p->nloads);
-  const fem_load *ld = &p->loads[i];
-  *bc = (fem_bc_info){kinds[ld->kind], ld->kind == FEM_LOAD_NODE_POWER ? -1 : ld->target,
-                      ld->value, ld->t_ref_k, ld->fn, ld->ctx, ld->node};
-  return HB_OK;
-}
-
 int fem_get_material(const fem_problem *p, int part, fem_material *mat, hb_error *err) {
-  HB_CALL(check_part(p, part, err));
+  HB_CALL(fem_check_part(p, part, err));
   if (!p->mat[part].set)
     return hb_fail(err, HB_ERR_VALUE, "part '%s' has no material", mesh_part_name(p->m, part));
   *mat = p->mat[part].m;
