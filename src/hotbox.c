@@ -698,7 +698,6 @@ static int cmd_mesh(const cli *a) {
 
 /* ---- dynamics ------------------------------------------------------------------------ */
 
-#define DYN_BINS 36 /* roller-load azimuth bins, 10 degrees each */
 #define DYN_PEAKS 5 /* spectrum peaks reported */
 
 /* Set by SIGINT; the sample callback stops the run when it sees it. (A signal handler can
@@ -748,8 +747,8 @@ typedef struct dyn_acc {
   int rollers_box; /* -1: none */
   double out_every, next_out; /* with rollers: loads.csv decimation (0: every step) */
   double acc_abs_peak[DYN_MODEL_NWHEEL];
-  double bin_sum[DYN_MODEL_NWHEEL][2][DYN_BINS];
-  long bin_n[DYN_MODEL_NWHEEL][2][DYN_BINS];
+  double bin_sum[DYN_MODEL_NWHEEL][2][HB_AZIMUTH_BINS];
+  long bin_n[DYN_MODEL_NWHEEL][2][HB_AZIMUTH_BINS];
   double *acc0, *wr0; /* box 0 series for the spectra */
   /* motor car, per wheelset: mesh force, rotor torque and power, creep traction */
   dyn_stat mesh[DYN_MODEL_NWHEELSET], torque[DYN_MODEL_NWHEELSET], power[DYN_MODEL_NWHEELSET],
@@ -771,8 +770,8 @@ static int dyn_grow(dyn_acc *r) {
 static void dyn_bin_rollers(dyn_acc *r, int k, const dyn_model_sample *s) {
   for (int row = 0; row < r->rows; row++)
     for (int j = 0; j < r->z; j++) {
-      int b = (int)(s->psi_rad[k][j] / (2 * HB_PI) * DYN_BINS);
-      b = b < 0 ? 0 : b >= DYN_BINS ? DYN_BINS - 1 : b;
+      int b = (int)(s->psi_rad[k][j] / (2 * HB_PI) * HB_AZIMUTH_BINS);
+      b = b < 0 ? 0 : b >= HB_AZIMUTH_BINS ? HB_AZIMUTH_BINS - 1 : b;
       r->bin_sum[k][row][b] += s->roller_n[k][row * r->z + j];
       r->bin_n[k][row][b]++;
     }
@@ -921,12 +920,12 @@ static void dyn_json_box(rep_json *j, const dyn_acc *r, int k) {
   dyn_json_stat(j, "box_acc_m_s2", &r->acc[k], r->n);
   rep_json_number(j, "box_acc_abs_peak_m_s2", r->acc_abs_peak[k]);
   rep_json_object(j, "roller_load_by_azimuth_n");
-  rep_json_number(j, "bin_width_deg", 360.0 / DYN_BINS);
+  rep_json_number(j, "bin_width_deg", 360.0 / HB_AZIMUTH_BINS);
   rep_json_string(j, "azimuth", "bin b covers [10 b, 10 b + 10) deg from the top (psi = 0)");
   rep_json_array(j, "rows");
   for (int row = 0; row < r->rows; row++) {
     rep_json_array(j, NULL);
-    for (int b = 0; b < DYN_BINS; b++)
+    for (int b = 0; b < HB_AZIMUTH_BINS; b++)
       rep_json_number(j, NULL,
                       r->bin_n[k][row][b] ? r->bin_sum[k][row][b] / r->bin_n[k][row][b] : NAN);
     rep_json_end(j);

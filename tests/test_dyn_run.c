@@ -147,22 +147,22 @@ static void check_summary(const dyn_model_params *p, const dyn_load_summary *s, 
             s->row_rms_n[k][r], s->row_peak_n[k][r]);
       /* bins: b covers [10b, 10b+10) deg, its mirror about the top is 35 - b */
       const double *bin = s->bin_mean_n[k][r];
-      double top = 0.5 * (bin[0] + bin[DYN_RUN_BINS - 1]), bmax = 0, asym = 0;
+      double top = 0.5 * (bin[0] + bin[HB_AZIMUTH_BINS - 1]), bmax = 0, asym = 0;
       int imax = 0;
-      for (int b = 0; b < DYN_RUN_BINS; b++) {
+      for (int b = 0; b < HB_AZIMUTH_BINS; b++) {
         if (bin[b] > bmax) bmax = bin[b], imax = b;
-        double d = fabs(bin[b] - bin[DYN_RUN_BINS - 1 - b]);
+        double d = fabs(bin[b] - bin[HB_AZIMUTH_BINS - 1 - b]);
         if (d > asym) asym = d;
       }
       double bottom = 0.5 * (bin[17] + bin[18]);
       if (k == 0 && r == 0) {
         printf("  box 0 row 0 bins (N):");
-        for (int b = 0; b < DYN_RUN_BINS; b++) printf(" %.0f", bin[b]);
+        for (int b = 0; b < HB_AZIMUTH_BINS; b++) printf(" %.0f", bin[b]);
         printf("\n");
       }
       snprintf(what, sizeof what, "box %d row %d bin asymmetry / max bin", k, r);
       CHECK_NEAR(asym / bmax, 0, 0.05, what);
-      CHECK(imax == 0 || imax == DYN_RUN_BINS - 1, "box %d row %d: largest bin %d at the top", k, r,
+      CHECK(imax == 0 || imax == HB_AZIMUTH_BINS - 1, "box %d row %d: largest bin %d at the top", k, r,
             imax);
       CHECK(top > 0.9 * bmax && bottom < 0.01 * bmax,
             "box %d row %d: loaded at the top (%g N), not at the bottom (%g N)", k, r, top, bottom);

@@ -83,7 +83,7 @@ static void bin_superposition(const mesh *m, hb_int n_first, fem_problem *p, hea
                               const double *w, int n_az) {
   hb_error err = {0};
   hb_int nn = mesh_num_nodes(m);
-  double *t = calloc((size_t)nn, sizeof *t), s[HEAT_MAP_BINS], e[HEAT_MAP_BINS], wsum = 0;
+  double *t = calloc((size_t)nn, sizeof *t), s[HB_AZIMUTH_BINS], e[HB_AZIMUTH_BINS], wsum = 0;
   for (hb_int i = 0; i < nn; i++) {
     const double *x = mesh_coords(m) + 3 * i;
     t[i] = 300 + 40 * (sqrt(x[1] * x[1] + x[2] * x[2]) - 0.1) / 0.02 + 5 * x[2] / 0.1 + 3 * x[1] / 0.1;
@@ -92,10 +92,10 @@ static void bin_superposition(const mesh *m, hb_int n_first, fem_problem *p, hea
   CHECK_OK(heat_map_set_contact(hm, h, 80.0, w, &err), &err);
   double full = fem_pair_power(p, 0, t, NULL), sum = 0, off = 0;
   heat_map_contact_bin_shares(hm, h, w, s);
-  for (int b = 0; b < HEAT_MAP_BINS; b++) wsum += w[b];
-  for (int b = 0; b < HEAT_MAP_BINS; b++) {
+  for (int b = 0; b < HB_AZIMUTH_BINS; b++) wsum += w[b];
+  for (int b = 0; b < HB_AZIMUTH_BINS; b++) {
     if (s[b] == 0) continue;
-    for (int k = 0; k < HEAT_MAP_BINS; k++) e[k] = k == b;
+    for (int k = 0; k < HB_AZIMUTH_BINS; k++) e[k] = k == b;
     CHECK_OK(heat_map_set_contact(hm, h, 1.0, e, &err), &err);
     sum += s[b] * 80.0 * fem_pair_power(p, 0, t, NULL);
     off = fmax(off, fabs(s[b] - w[b] / wsum));
@@ -156,9 +156,9 @@ static void test_contact(int n_az) {
   CHECK_OK(heat_map_set_contact(hm, h, 50.0, NULL, &err), &err);
   CHECK_OK(fem_get_pair_stats(p, 0, &st, &err), &err);
   CHECK_NEAR(st.conductance_w_k / 50.0, 1, 1e-12, "contact map, uniform: total conductance");
-  double w[HEAT_MAP_BINS];
-  for (int b = 0; b < HEAT_MAP_BINS; b++)
-    w[b] = fmax(cos((b + 0.5) * 2 * HB_PI / HEAT_MAP_BINS), 0) * 3; /* top only */
+  double w[HB_AZIMUTH_BINS];
+  for (int b = 0; b < HB_AZIMUTH_BINS; b++)
+    w[b] = fmax(cos((b + 0.5) * 2 * HB_PI / HB_AZIMUTH_BINS), 0) * 3; /* top only */
   CHECK_OK(heat_map_set_contact(hm, h, 80.0, w, &err), &err);
   CHECK_OK(fem_get_pair_stats(p, 0, &st, &err), &err);
   CHECK_NEAR(st.conductance_w_k / 80.0, 1, 1e-12, "contact map, load zone: total conductance");
@@ -224,9 +224,9 @@ int main(void) {
     if (q[c] > 0) qmin = fmin(qmin, q[c]), qmax = fmax(qmax, q[c]);
   CHECK_NEAR(qmax / qmin, 1, 1e-12, "uniform: flux max / min");
 
-  double w[HEAT_MAP_BINS], wtop = 0, wsum = 0;
-  for (int b = 0; b < HEAT_MAP_BINS; b++) {
-    double psi = (b + 0.5) * 2 * HB_PI / HEAT_MAP_BINS;
+  double w[HB_AZIMUTH_BINS], wtop = 0, wsum = 0;
+  for (int b = 0; b < HB_AZIMUTH_BINS; b++) {
+    double psi = (b + 0.5) * 2 * HB_PI / HB_AZIMUTH_BINS;
     w[b] = 0.1 + fmax(cos(psi), 0) * 2; /* a load zone at the top on a floor */
     wsum += w[b];
     if (cos(psi) > 0) wtop += w[b];

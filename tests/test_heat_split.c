@@ -76,7 +76,7 @@ static void test_faces(void) {
 
 static double sum36(const double *w) {
   double s = 0;
-  for (int b = 0; b < HEAT_AZIMUTH_BINS; b++) s += w[b];
+  for (int b = 0; b < HB_AZIMUTH_BINS; b++) s += w[b];
   return s;
 }
 
@@ -84,7 +84,7 @@ static double sum36(const double *w) {
  * top rollers): Q(psi) = Q_max (1 - (1 - cos psi)/(2 eps))^(10/9), eps = 0.5 (Stribeck /
  * Harris line contact, zone +-90 deg), evaluated at the bin centres. */
 static void load_zone(double *q) {
-  for (int b = 0; b < HEAT_AZIMUTH_BINS; b++) {
+  for (int b = 0; b < HB_AZIMUTH_BINS; b++) {
     double psi = (10.0 * b + 5.0) * DEG, x = 1.0 - (1.0 - cos(psi)) / (2.0 * 0.5);
     q[b] = x > 0 ? 8000.0 * pow(x, 10.0 / 9.0) : 0.0;
   }
@@ -93,17 +93,17 @@ static void load_zone(double *q) {
 static void test_azimuth(void) {
   heat_friction_params p;
   heat_friction_params_default(&p);
-  double q[HEAT_AZIMUTH_BINS], w[HEAT_AZIMUTH_BINS];
+  double q[HB_AZIMUTH_BINS], w[HB_AZIMUTH_BINS];
   hb_error err;
-  for (int b = 0; b < HEAT_AZIMUTH_BINS; b++) q[b] = 3000.0;
+  for (int b = 0; b < HB_AZIMUTH_BINS; b++) q[b] = 3000.0;
   CHECK_OK(heat_azimuth_weights(&p, q, 0.3, 0.6, w, &err), &err);
   double dev = 0;
-  for (int b = 0; b < HEAT_AZIMUTH_BINS; b++) dev = fmax(dev, fabs(w[b] - 1.0 / 36));
+  for (int b = 0; b < HB_AZIMUTH_BINS; b++) dev = fmax(dev, fabs(w[b] - 1.0 / 36));
   CHECK_NEAR(dev, 0, 1e-15, "uniform loads: uniform weights");
   memset(q, 0, sizeof q);
   CHECK_OK(heat_azimuth_weights(&p, q, 0.3, 0.6, w, &err), &err);
   dev = 0;
-  for (int b = 0; b < HEAT_AZIMUTH_BINS; b++) dev = fmax(dev, fabs(w[b] - 1.0 / 36));
+  for (int b = 0; b < HB_AZIMUTH_BINS; b++) dev = fmax(dev, fabs(w[b] - 1.0 / 36));
   CHECK_NEAR(dev, 0, 0, "all loads zero: uniform weights");
   load_zone(q);
   double s = 0.0027, f = 0.68;
@@ -117,7 +117,7 @@ static void test_azimuth(void) {
   CHECK_NEAR(rel(w[1], w[34]), 0, 1e-12, "symmetric zone, symmetric weights");
   /* limits of the rule: all sliding -> w ~ Q; all load-free rolling -> uniform */
   double sq = 0;
-  for (int b = 0; b < HEAT_AZIMUTH_BINS; b++) sq += q[b];
+  for (int b = 0; b < HB_AZIMUTH_BINS; b++) sq += q[b];
   CHECK_OK(heat_azimuth_weights(&p, q, 1.0, 0.0, w, &err), &err);
   CHECK_NEAR(rel(w[3], q[3] / sq), 0, 1e-12, "sliding only: w = Q_b / sum Q");
   CHECK_OK(heat_azimuth_weights(&p, q, 0.0, 1.0, w, &err), &err);

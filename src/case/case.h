@@ -8,6 +8,7 @@
 #define HOTBOX_CASE_H
 
 #include "core/core.h"
+#include "dynamics/dynamics.h"
 #include "fem/fem.h"
 #include "mesh/mesh.h"
 
@@ -70,7 +71,6 @@ void case_profile_at(const case_profile *p, double t_s, double *speed_m_s, doubl
  * [vehicle] keys, override dyn_vehicle_params_default, [track], [bearing], [irregularity]
  * and [wheel:0..3]. Keys carry their units (speed_kmh, flat_length_mm, ...) and are
  * converted to SI here; unknown sections and keys are errors naming file and line. */
-#include "dynamics/dynamics.h"
 
 typedef struct case_dyn {
   char name[128];

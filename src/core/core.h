@@ -105,8 +105,10 @@ long hb_peak_rss_bytes(void);
 #define HB_PI 3.14159265358979323846
 #define HB_KELVIN_OFFSET 273.15
 #define HB_STEFAN_BOLTZMANN 5.670374419e-8 /* W m^-2 K^-4, CODATA 2018 */
-
-#endif
+/* Roller-load azimuth bins about the axle, bin b = [b, b + 1) 360/HB_AZIMUTH_BINS deg from
+ * the top: the dynamics' bin means, the heat split's weights and the flux map's bins are
+ * arrays of this length, copied between the modules. */
+#define HB_AZIMUTH_BINS 36
 
 /* ---- CSV (csv.c, libcsv strict mode) ------------------------------------------------
  * hb_csv_read calls row() for every non-blank row with its 1-based line number and fields
@@ -136,8 +138,6 @@ int hb_parse_double(const char *s, double *out);
  * name it. Keys read through hb_cfg_get* are marked used; hb_cfg_check_unused reports
  * the first key nobody read (a typo) as an error. Keys before any section belong to
  * section "case"; `--set key=value` without a dot also means [case]. */
-#ifndef HOTBOX_CFG_DECLARED
-#define HOTBOX_CFG_DECLARED
 typedef struct hb_cfg hb_cfg;
 int hb_cfg_load(const char *path, hb_cfg **c, hb_error *err);
 /* Parse INI text held in memory; name is used in messages. */

@@ -89,7 +89,7 @@ static void key_build(key_buf *k, const dyn_model_params *p, const dyn_run_opts 
   key_str(k, "hotbox dyn_run");
   key_int(k, DYN_RUN_CACHE_VERSION);
   key_str(k, HOTBOX_VERSION);
-  key_int(k, DYN_RUN_BINS), key_int(k, DYN_RUN_SERIES);
+  key_int(k, HB_AZIMUTH_BINS), key_int(k, DYN_RUN_SERIES);
   key_vehicle(k, &p->vehicle);
   key_track(k, &p->track);
   key_bearing(k, &p->bearing);
@@ -182,7 +182,7 @@ typedef struct run_acc {
   dyn_load_summary *s;
   double sum[DYN_MODEL_NBOX][2], sumsq[DYN_MODEL_NBOX][2];
   double asum[DYN_MODEL_NBOX][2], asumsq[DYN_MODEL_NBOX][2];
-  double bin_sum[DYN_MODEL_NBOX][2][DYN_RUN_BINS];
+  double bin_sum[DYN_MODEL_NBOX][2][HB_AZIMUTH_BINS];
   double mesh_sumsq[DYN_MODEL_NWHEELSET];
   double distance_m;
   dyn_run_progress_fn progress;
@@ -194,8 +194,8 @@ static void bin_rollers(run_acc *a, const dyn_model_sample *m, int k) {
   dyn_load_summary *s = a->s;
   int z = s->rollers_per_row;
   for (int j = 0; j < z; j++) {
-    int b = (int)(m->psi_rad[k][j] / (2 * HB_PI) * DYN_RUN_BINS);
-    b = b < 0 ? 0 : b >= DYN_RUN_BINS ? DYN_RUN_BINS - 1 : b;
+    int b = (int)(m->psi_rad[k][j] / (2 * HB_PI) * HB_AZIMUTH_BINS);
+    b = b < 0 ? 0 : b >= HB_AZIMUTH_BINS ? HB_AZIMUTH_BINS - 1 : b;
     for (int r = 0; r < s->rows; r++) {
       a->bin_sum[k][r][b] += m->roller_n[k][(size_t)r * z + j];
       s->bin_count[k][r][b]++;
@@ -278,7 +278,7 @@ static int run_model(const dyn_model_params *p, const dyn_run_opts *o, dyn_load_
       s->row_rms_n[k][r] = sqrt(a->sumsq[k][r] / s->n_samples);
       s->axial_mean_n[k][r] = a->asum[k][r] / s->n_samples;
       s->axial_rms_n[k][r] = sqrt(a->asumsq[k][r] / s->n_samples);
-      for (int b = 0; b < DYN_RUN_BINS; b++)
+      for (int b = 0; b < HB_AZIMUTH_BINS; b++)
         s->bin_mean_n[k][r][b] =
             s->bin_count[k][r][b] ? a->bin_sum[k][r][b] / s->bin_count[k][r][b] : 0;
     }

@@ -574,7 +574,6 @@ void dyn_model_get_info(const dyn_model *model, dyn_model_info *info);
  * the checksum to match. A missing, truncated, corrupt or foreign file is a miss: the run
  * is made and the file rewritten (status DYN_CACHE_REPLACED), never an error. Bump
  * DYN_RUN_CACHE_VERSION whenever the model's numerics change. */
-#define DYN_RUN_BINS 36     /* roller-load azimuth bins: bin b = [10 b, 10 b + 10) deg */
 #define DYN_RUN_SERIES 2048 /* decimated (radial, axial) samples per box and row */
 #define DYN_RUN_CACHE_VERSION 4
 
@@ -595,8 +594,8 @@ typedef struct dyn_load_summary {
   double damping_power_w[DYN_MODEL_NBOX][2];
   /* mean load of the rollers found in bin b over all samples (0 for a bin never visited),
    * and how many roller-samples fell in it */
-  double bin_mean_n[DYN_MODEL_NBOX][2][DYN_RUN_BINS];
-  long bin_count[DYN_MODEL_NBOX][2][DYN_RUN_BINS];
+  double bin_mean_n[DYN_MODEL_NBOX][2][HB_AZIMUTH_BINS];
+  long bin_count[DYN_MODEL_NBOX][2][HB_AZIMUTH_BINS];
   /* decimated series: entry i is the first output sample at or after t_i = i * series_dt_s,
    * series_dt_s = distance / (V DYN_RUN_SERIES); series_n <= DYN_RUN_SERIES entries (fewer
    * when the output rate is lower). For the SKF moment on instantaneous loads. */

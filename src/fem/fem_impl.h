@@ -18,6 +18,10 @@
 
 #include "fem/fem.h"
 
+/* hb_int arrays are handed to cholmod_l_* as its index arrays (Perm, p, i) without copies. */
+_Static_assert(sizeof(hb_int) == sizeof(SuiteSparse_long) && (hb_int)-1 < 0,
+               "hb_int must be CHOLMOD's signed cholmod_l_* index type (SuiteSparse_long)");
+
 /* FEM_LOAD_FILM_NODE: film whose sink is lumped node `node` (outflow h (T - T_node));
  * FEM_LOAD_NODE_POWER: power `value` (W) into lumped node `node` (target unused). */
 enum {

@@ -25,6 +25,10 @@
 
 #include "fem/fem_impl.h"
 
+/* Node counts go to N_VNew_Serial as sunindextype: 64-bit like hb_int, so no mesh is cut. */
+_Static_assert(sizeof(sunindextype) == sizeof(hb_int),
+               "SUNDIALS must be built with 64-bit indices (sunindextype), like hb_int");
+
 struct fem_transient {
   fem_problem *p;
   fem_transient_opts o;

@@ -16,6 +16,8 @@
 #define HOTBOX_HEAT_H
 
 #include "core/core.h"
+#include "fem/fem.h"
+#include "mesh/mesh.h"
 
 /* ---- SKF frictional moment of one tapered roller row (heat_friction.c) ---------------- */
 /* M = M_rr + M_sl + M_seal + M_drag (M_drag = 0 for grease), per row, n in r/min, nu in
@@ -257,9 +259,8 @@ int heat_row_power_split(const heat_friction_params *p, const heat_row_geometry 
  * share of its rolling part,
  *   w_b = (1 - s) [f / 36 + (1 - f) Q_b^e / sum Q^e] + s Q_b / sum Q,
  * e = p->azimuth_exponent. Uniform when every Q_b is 0. Sum 1. heat_split.c explains. */
-#define HEAT_AZIMUTH_BINS 36
-int heat_azimuth_weights(const heat_friction_params *p, const double q_bin_n[HEAT_AZIMUTH_BINS],
-                         double sliding_share, double load_free_share, double w[HEAT_AZIMUTH_BINS],
+int heat_azimuth_weights(const heat_friction_params *p, const double q_bin_n[HB_AZIMUTH_BINS],
+                         double sliding_share, double load_free_share, double w[HB_AZIMUTH_BINS],
                          hb_error *err);
 /* The two shares for a row: s = (1 - flange_fraction) M_sl / ((1 - flange_fraction) M_sl
  * + M_rr) from m; f = M0 / (M0 + M1) of the Palmgren model at the row's mean loads. */
@@ -513,10 +514,7 @@ int heat_lubricant_read(hb_cfg *cfg, const char *section, heat_lubricant *l, hb_
 /* ---- mapping (heat_map.c) -------------------------------------------------------------
  * Puts powers onto mesh surfaces as FE flux loads. Azimuth psi about the axle axis (mesh
  * frame: x axle, z up): psi = atan2(y, z) in [0, 2 pi), 0 at the top, the dynamics
- * module's roller azimuth; bin b covers [b, b + 1) 2 pi / HEAT_MAP_BINS. */
-#include "fem/fem.h"
-#include "mesh/mesh.h"
-#define HEAT_MAP_BINS 36
+ * module's roller azimuth; bin b covers [b, b + 1) 2 pi / HB_AZIMUTH_BINS. */
 typedef struct heat_map heat_map;
 int heat_map_create(fem_problem *p, const mesh *m, heat_map **out, hb_error *err);
 void heat_map_destroy(heat_map **hm);
@@ -524,7 +522,7 @@ double heat_map_azimuth(const double x[3]);
 /* Adds a (zero) flux load on the named surface; *handle names it for heat_map_set_flux. */
 int heat_map_add_flux(heat_map *hm, const char *surface, int *handle, hb_error *err);
 /* Sets the load's total power (W, into the body) and its azimuthal distribution: weights
- * (HEAT_MAP_BINS values, any scale; NULL: uniform per area) are the flux densities at the
+ * (HB_AZIMUTH_BINS values, any scale; NULL: uniform per area) are the flux densities at the
  * bin centres, linear in between: on a surface of revolution the shares of the power per
  * bin, whatever the faces. The FE integral of the flux equals
  * power_w to rounding. Cheap: call it at every change of the powers. */
@@ -532,7 +530,7 @@ int heat_map_set_flux(heat_map *hm, int handle, double power_w, const double *we
                       hb_error *err);
 double heat_map_flux_power(const heat_map *hm, int handle);
 /* A field (contact) pair's conductance around the circumference: h(x) = c f(psi(x)) with f
- * the periodic linear interpolation between bin centres of weights (HEAT_MAP_BINS values >=
+ * the periodic linear interpolation between bin centres of weights (HB_AZIMUTH_BINS values >=
  * 0, any scale; NULL or all 0: uniform), c such that the pair's total conductance sum h A
  * over its overlaps is total_w_k (W/K) exactly. Cheap: call it at every change. */
 int heat_map_add_contact(heat_map *hm, int pair, int *handle, hb_error *err);

@@ -14,7 +14,7 @@
 
 #include "heat/heat.h"
 
-#define NB HEAT_MAP_BINS
+#define NB HB_AZIMUTH_BINS
 
 typedef struct map_flux {
   int surface, load;    /* mesh surface, fem load index */

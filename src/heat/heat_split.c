@@ -77,8 +77,8 @@ static int check_share(double v, const char *name, hb_error *err) {
   return hb_fail(err, HB_ERR_VALUE, "azimuth weights: %s = %g must be in [0, 1]", name, v);
 }
 
-int heat_azimuth_weights(const heat_friction_params *p, const double q_bin_n[HEAT_AZIMUTH_BINS],
-                         double sliding_share, double load_free_share, double w[HEAT_AZIMUTH_BINS],
+int heat_azimuth_weights(const heat_friction_params *p, const double q_bin_n[HB_AZIMUTH_BINS],
+                         double sliding_share, double load_free_share, double w[HB_AZIMUTH_BINS],
                          hb_error *err) {
   HB_CALL(check_share(sliding_share, "sliding_share", err));
   HB_CALL(check_share(load_free_share, "load_free_share", err));
@@ -86,15 +86,15 @@ int heat_azimuth_weights(const heat_friction_params *p, const double q_bin_n[HEA
     return hb_fail(err, HB_ERR_VALUE, "azimuth weights: azimuth_exponent = %g must be >= 0",
                    p->azimuth_exponent);
   double sum_q = 0, sum_qe = 0;
-  for (int b = 0; b < HEAT_AZIMUTH_BINS; b++) {
+  for (int b = 0; b < HB_AZIMUTH_BINS; b++) {
     if (!(isfinite(q_bin_n[b]) && q_bin_n[b] >= 0))
       return hb_fail(err, HB_ERR_VALUE, "azimuth weights: bin %d load %g N must be finite and >= 0",
                      b, q_bin_n[b]);
     sum_q += q_bin_n[b];
     sum_qe += q_bin_n[b] > 0 ? pow(q_bin_n[b], p->azimuth_exponent) : 0.0;
   }
-  double uniform = 1.0 / HEAT_AZIMUTH_BINS;
-  for (int b = 0; b < HEAT_AZIMUTH_BINS; b++) {
+  double uniform = 1.0 / HB_AZIMUTH_BINS;
+  for (int b = 0; b < HB_AZIMUTH_BINS; b++) {
     if (!(sum_q > 0)) {
       w[b] = uniform;
       continue;

@@ -5,6 +5,7 @@
 #define HOTBOX_REPORT_H
 
 #include "core/core.h"
+#include "fem/fem.h"
 #include "mesh/mesh.h"
 
 /* nodes.csv: name,part,x_m,y_m,z_m,temp_c for located probes, interpolated from temp_k. */
@@ -43,7 +44,6 @@ int rep_json_close(rep_json **j, hb_error *err);
 void rep_json_abort(rep_json **j);
 
 /* ---- FE solve summaries (solve_json.c) ----------------------------------------------- */
-#include "fem/fem.h"
 /* Min, max (nodal) and volume-weighted mean (cell corner means) temperature of a part, K. */
 void rep_part_temps(const mesh *m, int part, const double *temp_k, double *tmin, double *tmax,
                     double *tmean);

@@ -91,7 +91,7 @@ typedef struct run_row_result {
   double viscosity_temp_k;  /* where the SKF viscosity is taken ([friction] viscosity_at) */
   double viscosity_m2_s;    /* base oil at viscosity_temp_k */
   double fr_mean_n, fa_mean_n, fr_rms_n;
-  double weights[HEAT_AZIMUTH_BINS]; /* outer-raceway azimuth weights used */
+  double weights[HB_AZIMUTH_BINS]; /* outer-raceway azimuth weights used */
   /* contact conductance of the row's roller set (W/K, the time average of its rollers: Z x
    * the mean over the azimuth bins), 0 where the case has no contact pair; the film and the
    * conductance of the most loaded roller's cone contact */

@@ -48,7 +48,7 @@ typedef struct run_transient_cfg {
 typedef struct run_row_state {
   heat_row_loads loads;
   heat_row_loads band[2][2]; /* the band's ends [low, high] x axial rule [induced, seed003] */
-  double bins[HEAT_AZIMUTH_BINS];
+  double bins[HB_AZIMUTH_BINS];
   double damping_w;
 } run_row_state;
 
@@ -99,7 +99,7 @@ typedef struct run_model_temps {
  * bin (heat_map_contact_bin_shares), or (1, 0, ...) for a contact uniform in azimuth. A
  * reduced model's contact terms are these bins, so it matches the full model's conductance
  * exactly (three load patterns missed the load zone's edges: results/validation/rom.md §2e). */
-#define RUN_GPAT HEAT_AZIMUTH_BINS
+#define RUN_GPAT HB_AZIMUTH_BINS
 /* Whether row r's contact c takes its conductance by azimuth from the loads. */
 int run_contact_by_load(const run_case *rc, int c);
 
@@ -107,13 +107,13 @@ int run_contact_by_load(const run_case *rc, int c);
 typedef struct run_coeffs {
   double flux_w[RUN_ROWS][NSINK];
   int flux_by_load[RUN_ROWS][NSINK];
-  double weights[RUN_ROWS][HEAT_AZIMUTH_BINS];
+  double weights[RUN_ROWS][HB_AZIMUTH_BINS];
   /* the outer raceway's weights = mix[0] uniform + mix[1] q^e / sum q^e + mix[2] q / sum q
    * (heat_azimuth_weights) */
   double az_mix[RUN_ROWS][3];
   double g_w_k[RUN_ROWS][NCONTACT];
   int g_by_load[RUN_ROWS][NCONTACT];
-  double g_bins[RUN_ROWS][NCONTACT][HEAT_AZIMUTH_BINS];
+  double g_bins[RUN_ROWS][NCONTACT][HB_AZIMUTH_BINS];
   /* g_w_k's shares by bin (RUN_GPAT; >= 0, sum 1; (1, 0, ...) where the contact is uniform):
    * a reduced model's term per bin */
   double g_mix[RUN_ROWS][NCONTACT][RUN_GPAT];

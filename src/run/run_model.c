@@ -306,10 +306,10 @@ static int update_contacts(run_case *rc, int r, double omega, double t_contact_k
   double v_rib = (omega - dyn_bearing_cage_speed(bp, omega)) * g->rib_radius_m,
          v_end = heat_roller_spin(omega, bp->pitch_diameter_m, bp->roller_diameter_m, a_m) *
                  g->rib_offset_m;
-  double (*gb)[HEAT_AZIMUTH_BINS] = co->g_bins[r];
+  double (*gb)[HB_AZIMUTH_BINS] = co->g_bins[r];
   double sum[NCONTACT] = {0, 0, 0}, qmax = 0;
   const double *q = rc->rows[r].bins;
-  for (int b = 0; b < HEAT_AZIMUTH_BINS; b++) {
+  for (int b = 0; b < HB_AZIMUTH_BINS; b++) {
     heat_contact_result ci, co_, cf;
     heat_line_contact(rc->contact_model, out->power.c_i * q[b], g->length_m, g->radius_inner_m, u,
                       &oil, &ci);
@@ -322,7 +322,7 @@ static int update_contacts(run_case *rc, int r, double omega, double t_contact_k
   }
   for (int c = 0; c < NCONTACT; c++) {
     out->g_contact_w_k[c] = md->contact[r][c] >= 0
-                                ? bp->rollers_per_row * sum[c] / HEAT_AZIMUTH_BINS : 0;
+                                ? bp->rollers_per_row * sum[c] / HB_AZIMUTH_BINS : 0;
     co->g_w_k[r][c] = out->g_contact_w_k[c];
     co->g_by_load[r][c] = run_contact_by_load(rc, c) && rc->have_bins;
     uniform_mix(co->g_mix[r][c]);
@@ -394,7 +394,7 @@ static int update_row(run_case *rc, int r, double omega, const run_model_temps *
     w = out->weights;
     co->az_mix[r][0] = (1 - s) * f, co->az_mix[r][1] = (1 - s) * (1 - f), co->az_mix[r][2] = s;
   } else {
-    for (int b = 0; b < HEAT_AZIMUTH_BINS; b++) out->weights[b] = 1.0 / HEAT_AZIMUTH_BINS;
+    for (int b = 0; b < HB_AZIMUTH_BINS; b++) out->weights[b] = 1.0 / HB_AZIMUTH_BINS;
     co->az_mix[r][0] = 1, co->az_mix[r][1] = co->az_mix[r][2] = 0;
   }
   const heat_row_power *pw = &out->power;

@@ -70,7 +70,7 @@ static void json_row(rep_json *j, const char *key, const run_row_result *r) {
   rep_json_number(j, "most_loaded_roller_film_um", r->film_peak_m * 1e6);
   rep_json_end(j);
   rep_json_array(j, "outer_raceway_weights");
-  for (int b = 0; b < HEAT_AZIMUTH_BINS; b++) rep_json_number(j, NULL, r->weights[b]);
+  for (int b = 0; b < HB_AZIMUTH_BINS; b++) rep_json_number(j, NULL, r->weights[b]);
   rep_json_end(j);
   rep_json_end(j);
 }

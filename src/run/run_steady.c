@@ -33,6 +33,8 @@ int run_rows_from_summary(const run_case *rc, const dyn_load_summary *s,
         HB_CALL(heat_row_load_moments(&q, &rc->geometry, s->series_n, fr, fa, rc->heat.moment,
                                       &rows[r].band[e][k], err));
       }
+    _Static_assert(sizeof rows[r].bins == sizeof s->bin_mean_n[box][r],
+                   "the dynamics' azimuth bins and the heat rows' are arrays of one length");
     memcpy(rows[r].bins, s->bin_mean_n[box][r], sizeof rows[r].bins);
     rows[r].damping_w = s->damping_power_w[box][r];
   }

@@ -35,7 +35,7 @@ void run_speed_table_apply(run_case *rc, const run_speed_table *t, double v) {
     lerp_loads(&sa->loads, &sb->loads, w, &st->loads);
     for (int e = 0; e < 2; e++)
       for (int k = 0; k < 2; k++) lerp_loads(&sa->band[e][k], &sb->band[e][k], w, &st->band[e][k]);
-    for (int k = 0; k < HEAT_AZIMUTH_BINS; k++)
+    for (int k = 0; k < HB_AZIMUTH_BINS; k++)
       st->bins[k] = lerp(a->rows[r].bins[k], b->rows[r].bins[k], w);
     st->damping_w = lerp(a->rows[r].damping_w, b->rows[r].damping_w, w);
   }
