@@ -1,4 +1,5 @@
-/* hotbox — command-line front end: parse arguments, call the modules, print. */
+/* hotbox — command-line front end: parse arguments, call the modules, print.
+ * Sources: docs/references.md. */
 #include <assimp/version.h>
 #include <cholmod.h>
 #include <ida/ida.h>

@@ -1,6 +1,7 @@
 /* dyncase — dynamics case file -> dyn_model_params + run options (case.h). Every key is
  * read through the typed hb_cfg getters with a range, in the unit its name carries, and
- * converted to SI here; the model never sees km/h or mm. */
+ * converted to SI here; the model never sees km/h or mm.
+ * Sources: docs/references.md. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>

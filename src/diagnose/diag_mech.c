@@ -31,7 +31,8 @@
  *    traction of each speed (bearing 1 on the gear-side box, fleet.h's model classes); this
  *    candidate is bearing 1's friction rising with the traction more than that model gives
  *    (a stiffer drive train, a misaligned gear, the seed's "structural stiffness"), k its
- *    size. A case without a drive takes the drive's defaults (the CRH3 curve). */
+ *    size. A case without a drive takes the drive's defaults (the CRH3 curve).
+ * Sources: docs/references.md. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>

@@ -23,7 +23,8 @@
  * relation needs it on both.) c_i = sin(a_o + a_f) / sin(a_i + a_f) (seed 004 eq. (2);
  * Harris) with the rib contact angle a_f = 90 deg - (a_i + a_o)/2 of the roller end face
  * normal to the roller axis (on-apex design, mesh.h); then c_i = 1 exactly. SI:
- * K[N/m^(10/9)] = K[N/mm^(10/9)] * 1000^(10/9). */
+ * K[N/m^(10/9)] = K[N/mm^(10/9)] * 1000^(10/9).
+ * Sources: docs/references.md. */
 #include <math.h>
 #include <stdint.h>
 #include <string.h>

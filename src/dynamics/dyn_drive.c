@@ -12,7 +12,8 @@
  *
  * The mesh deflection delta (dynamics.h) is linear in the DOFs, delta = G . q; its force F
  * acts on every DOF as -F G (virtual work), which makes the mesh's reaction on pinion,
- * housing, gear and axle consistent by construction. */
+ * housing, gear and axle consistent by construction.
+ * Sources: docs/references.md. */
 #include <math.h>
 #include <string.h>
 

@@ -15,7 +15,8 @@
  *   S(n) dn = S(Omega) dOmega with Omega = 2 pi n: S(n) = 2 pi S(Omega). The cross-level angle
  *   theta = dh / (2b) becomes the rail height difference: S_dh = (2b)^2 S_c.
  * Synthesis: x(s) = sum_k sqrt(2 S(n_k) dn) cos(2 pi n_k s + phi_k) (REFERENCE §6), each
- * cosine of amplitude a carrying variance a^2 / 2 = S(n_k) dn. */
+ * cosine of amplitude a carrying variance a^2 / 2 = S(n_k) dn.
+ * Sources: docs/references.md. */
 #include <gsl/gsl_rng.h>
 #include <math.h>
 #include <stdlib.h>

@@ -39,7 +39,8 @@
  *   the creep damping (2 c/m: AB2-like velocity update, stable for c dt/m < 1), contact
  *   stiffnesses at OVERLOAD times the static load.
  * Zhai (REFERENCE §7): X+ = X + V dt + (1/2 + psi) A dt^2 - psi A- dt^2,
- *   V+ = V + (1 + phi) A dt - phi A- dt, psi = phi = 0 on the first step, 1/2 after. */
+ *   V+ = V + (1 + phi) A dt - phi A- dt, psi = phi = 0 on the first step, 1/2 after.
+ * Sources: docs/references.md. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>

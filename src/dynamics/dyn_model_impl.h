@@ -1,5 +1,6 @@
 /* dyn_model_impl.h — what dyn_model.c and dyn_drive.c share: the DOF layout, body points,
- * spring-damper connections and the run's workspace. Not part of the public API. */
+ * spring-damper connections and the run's workspace. Not part of the public API.
+ * Sources: docs/references.md. */
 #ifndef HOTBOX_DYN_MODEL_IMPL_H
 #define HOTBOX_DYN_MODEL_IMPL_H
 

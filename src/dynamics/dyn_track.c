@@ -40,7 +40,8 @@
  * (C + I/k_e) F = Phi Lambda^-1 b, C = Phi Lambda^-1 Phi^T = c^2 S D' S^T, D'_r =
  * sum_{k->r} 1/lambda_k, then q = Lambda^-1 (b - Phi^T F): an n x n dense Cholesky shared by
  * both rails, then iterative refinement (k_e: the vertical fastener and CA mortar in series;
- * the slab z_s = k_v w / (k_v + k_ca)). */
+ * the slab z_s = k_v w / (k_v + k_ca)).
+ * Sources: docs/references.md. */
 #include <fftw3.h>
 #include <math.h>
 #include <stdlib.h>

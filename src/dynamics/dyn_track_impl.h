@@ -13,7 +13,8 @@
  * the slab displacements in the orthonormal sine basis of the fasteners, which decouples
  * them, same mass each; dyn_track_slab_displacement gives the displacements); the caller
  * integrates them with its own scheme. No allocation after dyn_track_create (but in
- * dyn_track_static, which runs once). */
+ * dyn_track_static, which runs once).
+ * Sources: docs/references.md. */
 #ifndef HOTBOX_DYN_TRACK_IMPL_H
 #define HOTBOX_DYN_TRACK_IMPL_H
 

@@ -24,7 +24,8 @@
  *   SEED003   r = D_f/2 [1 - cos(2 pi x'/L_f)], x' in [0, L_f] (seed 003 eq. (2)) is the
  *             ROUNDED shape with x = x' - L_f/2; it differs in the depth tied to a length:
  *             D_f = L_f^2/(16R), 2 pi^2/16 = 1.23 times the rounded flat's (centre slightly
- *             concave) and half the chord depth L^2/(8R). */
+ *             concave) and half the chord depth L^2/(8R).
+ * Sources: docs/references.md. */
 #include <math.h>
 
 #include "dynamics/dynamics.h"

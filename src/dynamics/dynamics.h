@@ -2,7 +2,8 @@
  * 002, 004; ../shared/REFERENCE.md §§1–7): double-row tapered roller bearings roller by
  * roller, wheel–rail contact (Hertz, Kalker creep with Shen–Hedrick–Elkins saturation),
  * wheel defects (flats, polygons), random track irregularity. Knows nothing of meshes or
- * temperatures. SI units throughout (m, N, s, rad). */
+ * temperatures. SI units throughout (m, N, s, rad).
+ * Sources: docs/references.md. */
 #ifndef HOTBOX_DYNAMICS_H
 #define HOTBOX_DYNAMICS_H
 

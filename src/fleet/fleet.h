@@ -1,7 +1,8 @@
 /* fleet — a train in service: its recordings (axle-box temperatures logged once a minute,
  * fleet_rec.c), the train of motor and trailer cars whose every sensor is simulated through the
  * case's reduced-order model (fleet_train.c), and synthetic recordings made from that model
- * (fleet_synth.c, `hotbox synth`). SI inside: time in s, speed in m/s, temperatures in K. */
+ * (fleet_synth.c, `hotbox synth`). SI inside: time in s, speed in m/s, temperatures in K.
+ * Sources: docs/references.md. */
 #ifndef HOTBOX_FLEET_H
 #define HOTBOX_FLEET_H
 

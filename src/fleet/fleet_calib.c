@@ -33,7 +33,8 @@
  * first pass at w = 1 / 0.3 K (then the prior barely acts), the second pass refits with them
  * and gives the covariance (J'J)^-1 of x, its standard errors and correlations. The
  * Jacobian's columns for eta and f are forward differences of simulations (step 0.02 in the
- * logarithm); the model's value at each x is one simulation of the training part. */
+ * logarithm); the model's value at each x is one simulation of the training part.
+ * Sources: docs/references.md. */
 #include <gsl/gsl_blas.h>
 #include <gsl/gsl_errno.h>
 #include <gsl/gsl_multifit_nlinear.h>

@@ -23,7 +23,8 @@
  * U{dropout_run_min..max} missing samples.
  *
  * Draws: GSL MT19937, one generator per stream seeded with FNV-1a(seed, stream name):
- * "service", "ambient", "bearing:<id>", "sensor:<id>". */
+ * "service", "ambient", "bearing:<id>", "sensor:<id>".
+ * Sources: docs/references.md. */
 #include <gsl/gsl_randist.h>
 #include <gsl/gsl_rng.h>
 #include <math.h>

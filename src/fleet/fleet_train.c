@@ -12,7 +12,8 @@
  * NaN. c is the sensor's model class (fleet.h: its car type, and on a motor car with a drive
  * its bearing: the gear-side box or the other). Symbols: f_s = bp->friction_mult, o_s =
  * bp->offset_k, P = cfg->probe, z = the class's t->type_probe_k. z comes from the ROM
- * (FLEET_MODEL_ROM) or from the sensor model below (FLEET_MODEL_SENSOR). */
+ * (FLEET_MODEL_ROM) or from the sensor model below (FLEET_MODEL_SENSOR).
+ * Sources: docs/references.md. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>

@@ -11,7 +11,8 @@
  * of the catalogue's empirical formulas (R1, S1, K_rs, ...) keep the catalogue's units.
  * Every constant has a default (the *_default functions) and a key with its source in a
  * commented file: loads/friction.ini, loads/films.ini, materials/air.ini, materials/grease.ini
- * ([lubricant]). */
+ * ([lubricant]).
+ * Sources: docs/references.md. */
 #ifndef HOTBOX_HEAT_H
 #define HOTBOX_HEAT_H
 

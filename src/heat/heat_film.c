@@ -23,7 +23,8 @@
  *   with sigma = 5.670374419e-8 (CODATA) and T in K (+273.15). The emissivity the seed
  *   leaves out is the surface's.
  * The constants of the standard correlations are the correlations' own (cited at each
- * function in heat.h), not parameters. Temperature differences enter Gr by magnitude. */
+ * function in heat.h), not parameters. Temperature differences enter Gr by magnitude.
+ * Sources: docs/references.md. */
 #include <gsl/gsl_sf_bessel.h>
 #include <math.h>
 #include <string.h>

@@ -25,7 +25,8 @@
  *   alpha; seed003 and none (F_a = 0) are alternatives (friction.ini).
  * - eq. (13): mu_EHL = 0.05 is the catalogue's general value for mineral oils; for tapered
  *   roller bearings the catalogue gives 0.002, our default (REFERENCE §8).
- * - eq. (5): P = M V/(3.6 R) is M omega with omega the axle speed. */
+ * - eq. (5): P = M V/(3.6 R) is M omega with omega the axle speed.
+ * Sources: docs/references.md. */
 #include <math.h>
 #include <string.h>
 

@@ -24,7 +24,8 @@
  * does not depend on load at all (viscous rolling/EHL loss of every roller, loaded or not):
  * the Palmgren model's M0 (seed 000 eq. (9)) against its M1 (eq. (10)) measures that share,
  * so f = M0/(M0 + M1) of the rolling power is spread evenly (the unloaded-zone floor) and the
- * rest follows Q_b^0.31; the sliding share follows Q_b. */
+ * rest follows Q_b^0.31; the sliding share follows Q_b.
+ * Sources: docs/references.md. */
 #include <math.h>
 #include <string.h>
 

@@ -18,7 +18,8 @@
  * Clearances (rib faces, cage side rings, cage bars) are solved for the *minimum* distance
  * to the roller solid over the revolved face, not the distance in the meridian: a flat
  * roller end against a revolved face that is normal to the roller axis in the meridian
- * comes closer off the meridian (by about y^2/(2r) sin(alpha_m), ~0.1 mm here). */
+ * comes closer off the meridian (by about y^2/(2r) sin(alpha_m), ~0.1 mm here).
+ * Sources: docs/references.md. */
 #include <math.h>
 #include <stdarg.h>
 #include <stddef.h>

@@ -1,5 +1,6 @@
 /* Shared by the files of the ABB generator (abb.c: parameters, geometry, probes;
- * abb_build.c: the meshing). Private to module mesh. */
+ * abb_build.c: the meshing). Private to module mesh.
+ * Sources: docs/references.md. */
 #ifndef HOTBOX_MESH_ABB_IMPL_H
 #define HOTBOX_MESH_ABB_IMPL_H
 #include <stddef.h>

@@ -3,7 +3,8 @@
  * (mesh/README.md) through assimp; structured generators; quality checks; the trilinear
  * shape functions shared by everything that interpolates on a cell.
  *
- * Coordinates are in metres. Knows nothing of physics. */
+ * Coordinates are in metres. Knows nothing of physics.
+ * Sources: docs/references.md. */
 #ifndef HOTBOX_MESH_H
 #define HOTBOX_MESH_H
 

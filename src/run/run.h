@@ -7,7 +7,8 @@
  * (cases/default.ini) holds every section: [case], [part:*], [pair:*], [probe:*], [solver]
  * (thermal), [run], [vehicle], [track], [bearing], [irregularity], [wheel:*], [flat]
  * (dynamics), [heat] and [transient] (this module; README.md lists the keys). SI inside;
- * temperatures in K. */
+ * temperatures in K.
+ * Sources: docs/references.md. */
 #ifndef HOTBOX_RUN_H
 #define HOTBOX_RUN_H
 

@@ -1,4 +1,5 @@
-/* run_impl.h — internal to src/run. */
+/* run_impl.h — internal to src/run.
+ * Sources: docs/references.md. */
 #ifndef HOTBOX_RUN_IMPL_H
 #define HOTBOX_RUN_IMPL_H
 

@@ -3,7 +3,8 @@
  * node and from the exterior to the ambient air, radiation to the surroundings, and the
  * boundaries the case file does not model (the axle's continuation into the wheel, the
  * axle bore, the box interior's air). Surface names are the ABB generator's (README.md,
- * "ABB mesh"): rows _i (inside, dynamics row 0) and _o (outside, row 1). */
+ * "ABB mesh"): rows _i (inside, dynamics row 0) and _o (outside, row 1).
+ * Sources: docs/references.md. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>

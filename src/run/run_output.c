@@ -1,6 +1,7 @@
 /* run_output — what a steady coupled run writes: nodes.csv, field.vtu (temperature, heat
  * flux, the friction flux as applied), summary.json, plots/components.png and
- * plots/section.png. Every file is written atomically by the report module. */
+ * plots/section.png. Every file is written atomically by the report module.
+ * Sources: docs/references.md. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>

@@ -4,7 +4,8 @@
  * profile at t and the field T set every load (friction at the viscosity of the current
  * contact temperature, films, radiation): fem_transient's tdep callback. Outputs: history
  * rows (appended to history.csv.part, renamed to history.csv at the end or on interrupt),
- * VTU snapshots, a checkpoint at each snapshot (and on interrupt) for --resume, plots. */
+ * VTU snapshots, a checkpoint at each snapshot (and on interrupt) for --resume, plots.
+ * Sources: docs/references.md. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>

@@ -8,7 +8,8 @@
  * and OpenBLAS's threads, the transient's profile keeps an interpolation accelerator, and
  * the run's error paths assume one case per process; a worker that crashes takes only its
  * case with it (recorded as failed, the worker replaced), and the same worker loop serves
- * the MPI ranks. */
+ * the MPI ranks.
+ * Sources: docs/references.md. */
 #include <errno.h>
 #include <math.h>
 #include <poll.h>
