@@ -2,7 +2,7 @@
  * the heat model: a two-car train (M01 motor, T01 trailer, 4 wheelsets each: 16 sensors), 7
  * days of one-minute samples, three trips a day (06:30-09:45, run-up 0.2 m/s^2 to 250-300
  * km/h), the simulation a constant 320 K and the recording the simulation plus AR(1) noise
- * (lag-1 0.8, marginal sd 0.3 K: the sensor noise of seed 000 §4 with some memory).
+ * (lag-1 0.8, marginal sd 0.3 K: an assumed sensor noise (seed 000 prints no accuracy) with some memory).
  *  - null: in 20 seeds at most 1 run with a mismatch (adjusted p < 0.01; expected 0);
  *  - +2 K step on T01:2:1 from day 5: scope bearing, that sensor alone, start within 3 h,
  *    magnitude within 0.2 K;

@@ -7,7 +7,7 @@
 #include "dynamics/dynamics.h"
 #include "testutil.h"
 
-#define R_TEST 0.43 /* m, seed 003/004 wheel */
+#define R_TEST 0.43 /* m, REFERENCE §4 wheel radius (seeds 003/004 print none) */
 
 static void expect_error(int rc, const hb_error *err, const char *needle) {
   int ok = rc < 0 && strstr(err->msg, needle) != NULL;

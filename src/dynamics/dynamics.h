@@ -416,7 +416,7 @@ int dyn_track_params_check(const dyn_track_params *t, hb_error *err);
  * module charges to the gearbox. Values: loads/vehicles/motor.ini (each cited or derived).
  * One table as DYN_VEHICLE_PARAMS (fields, defaults, check, [drive] keys, cache key). */
 #define DYN_DRIVE_PARAMS(X)                                                                     \
-  X(gear_teeth, 85, 10, 300, "z_g (seed 000: 2451 Hz at 300 km/h on a 0.92 m wheel)")           \
+  X(gear_teeth, 85, 10, 300, "z_g (seed 000: 2451 Hz at 300 km/h; with this model's 0.92 m wheel)")           \
   X(pinion_teeth, 35, 8, 200, "z_p (ours: ratio 2.43)")                                          \
   X(gear_module_m, 0.006, 1e-3, 0.05, "normal module m (ours)")                                  \
   X(pressure_angle_rad, 0.3490658503988659, 0.1, 0.6, "alpha, 20 deg (ISO 53 basic rack)")     \

@@ -47,7 +47,7 @@
 
 #define NTYPE 2
 #define FD_STEP 0.02   /* step in ln eta, ln f for the Jacobian's simulated columns */
-#define SIGMA0_K 0.3   /* first-pass residual scale: the sensor noise of seed 000 §4 */
+#define SIGMA0_K 0.3   /* first-pass residual scale, K: assumed (seed 000 §4 samples once a minute but prints no sensor accuracy) */
 #define PHI_MAX 0.99   /* cap of the residual lag-1 correlation in the weight */
 #define CONV_STEP 1e-3 /* convergence: a step in ln eta and ln f below this */
 #define NCACHE 8       /* simulations kept per type (the fit revisits points) */

@@ -128,10 +128,10 @@ dmt=$(awk -v a="$(sensor M1_300)" -v b="$(sensor T_300)" 'BEGIN { printf "%.1f",
   echo "|---|---|---|---|---|---|---|---|"
   row "trailer, 300 km/h, smooth" t_300
   row "motor, 300 km/h, smooth (traction transmission only)" m_300
-  echo "| *seed 000 §4, traction only, 300 km/h* | *65.5* | *61.7* | *+6.16 %* | | | | |"
+  echo "| *seed 000 §5.2, traction only, 300 km/h* | *65.5* | *61.7* | *+6.16 %* | | | | |"
   row "trailer, 300 km/h, irregularity" ti_300
   row "motor, 300 km/h, irregularity" mi_300
-  echo "| *seed 000 §4, traction + irregularity, 300 km/h* | *66.5* | *62.9* | *+5.72 %* | | | *+10.5 %* | |"
+  echo "| *seed 000 §5.2, traction + irregularity, 300 km/h* | *66.5* | *62.9* | *+5.72 %* | | | *+10.5 %* | |"
   row "trailer, 200 km/h, smooth" t_200
   row "motor, 200 km/h, smooth" m_200
   row "trailer, 200 km/h, irregularity" ti_200
@@ -180,7 +180,7 @@ dmt=$(awk -v a="$(sensor M1_300)" -v b="$(sensor T_300)" 'BEGIN { printf "%.1f",
   echo "|---|---|---|---|---|"
   split 200
   split 300
-  echo "| *seed 000 §7.2 (measured)* | *bearing 1 hotter, the gap larger at 300 km/h* | | | *motor maxima 82 °C, trailer 69.8 °C over 35 days* |"
+  echo "| *seed 000 §6.2, §7.2 (measured)* | *bearing 1 hotter, the gap larger at 300 km/h* | | | *motor maxima 82 °C, trailer 69.8 °C over 35 days* |"
   echo
   echo "## 5. Reading: ours beside the seed's"
   echo
