@@ -1,6 +1,9 @@
 /* heat_friction — SKF frictional moment of one tapered roller row (SKF Rolling bearings
  * catalogue 2016, pp. 100-106; REFERENCE §8; seed 003 eqs. (5)-(16)) and Palmgren's older
- * model (seed 000 eqs. (9)-(11)).
+ * model in REFERENCE §8's form (M0 as seed 000 eq. (9); M1 = f1 P1 d_m, P1 = max(2 Y F_a, F_r)).
+ * Seed 000 eqs. (10)-(11) print M1 = 2 f1 Y F_r D_m and a separate M2 = f2 F_a D_m with no
+ * value of f2: the axial factor Y multiplies the radial load there, which is not Palmgren's
+ * equivalent load, so hotbox follows REFERENCE §8 and has no M2.
  *
  * Symbols -> variables: n (r/min) n_rpm, nu (mm^2/s) nu, d, D, d_m, d_s (mm) from
  * heat_row_geometry, F_r, F_a (N) fr, fa, M (N mm) internally, N m at the interface. All
@@ -378,7 +381,7 @@ int heat_row_moment_avg(const heat_friction_params *p, const heat_row_geometry *
   return heat_row_moment_from_loads(p, g, &loads, omega_rad_s, nu_m2_s, out, err);
 }
 
-/* ---- Palmgren (seed 000 eqs. (9)-(11), REFERENCE §8) ---------------------------------- */
+/* ---- Palmgren (REFERENCE §8; M0 seed 000 eq. (9), M1 not seed 000's eq. (10): banner) -- */
 
 int heat_palmgren_moment(const heat_friction_params *p, const heat_row_geometry *g, double fr_n,
                          double fa_n, double omega_rad_s, double nu_m2_s, heat_palmgren *out,
