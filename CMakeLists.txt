@@ -114,6 +114,8 @@ if(HOTBOX_MPI)
 endif()
 # without OpenMP the assembly is serial and test_fem_threads has nothing to compare
 set_tests_properties(test_fem_threads PROPERTIES SKIP_RETURN_CODE 77)
+# the CalculiX cross-checks exit 77 when ccx is not on PATH: reported as skipped, not passed
+set_tests_properties(test_fem_ccx test_fem_transient_ccx PROPERTIES SKIP_RETURN_CODE 77)
 # The fleet tests share the ROM stored in fleet-test-cache: built by the first, loaded by the rest
 set_tests_properties(test_fleet_synth test_fleet_compare test_diag_indep test_run_rom
   PROPERTIES RESOURCE_LOCK fleet_cache)

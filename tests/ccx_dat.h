@@ -47,8 +47,10 @@ static inline int ccx_run_job(const char *dir, const char *name) {
   return system(cmd);
 }
 
-/* For a cross-check test: 0 and a SKIP line when ccx is not on PATH; else 1 with a fresh
+/* For a cross-check test: 0 and a SKIP line when ccx is not on PATH (the test then exits
+ * CCX_SKIP, which ctest reports as skipped: SKIP_RETURN_CODE); else 1 with a fresh
  * work directory made from the mkdtemp template dir (-1 if that fails). */
+#define CCX_SKIP 77
 static inline int ccx_test_begin(char *dir) {
   if (system("command -v ccx > /dev/null 2>&1") != 0) {
     printf("SKIP: ccx (CalculiX) not found on PATH\n");

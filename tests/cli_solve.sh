@@ -6,8 +6,13 @@ set -u
 . "$(dirname "$0")/testlib.sh"
 
 "$HOTBOX" --version | grep -q "BLAS:.*OpenBLAS" && ok "--version names OpenBLAS" || bad "--version BLAS"
-"$HOTBOX" --help | grep -q "export-ccx" && ok "--help lists commands" || bad "--help"
-for c in solve export-ccx mesh; do
+# every command the dispatcher knows (its strcmp(cmd, "...") table in src/hotbox.c) is listed
+# by the top-level --help and has its own usage
+cmds=$(grep -o 'strcmp(cmd, "[a-z-]*")' "$SRC/src/hotbox.c" | sed 's/.*"\(.*\)".*/\1/' | sort -u)
+[ "$(echo "$cmds" | wc -w)" -ge 11 ] && ok "the dispatcher has $(echo $cmds | wc -w) commands" || bad "command table not found in hotbox.c"
+help=$("$HOTBOX" --help)
+for c in $cmds; do
+  echo "$help" | grep -qE "^  $c( |$)" && ok "--help lists $c" || bad "--help does not list $c"
   "$HOTBOX" $c --help | grep -q "usage: hotbox $c" && ok "$c --help" || bad "$c --help"
 done
 

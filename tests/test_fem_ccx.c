@@ -15,7 +15,7 @@
  *    to 5e-5 K on both meshes, which confirms the cause. Tolerances: < 5e-3 K on 12x5x4,
  *    < 2e-3 K on 24x10x8, and the difference must fall by a factor > 2.5 between them.
  * Also hotbox's own energy balance < 1e-8 (fem_test_solve). When ccx is not on PATH the
- * test prints SKIP and passes (CI installs ccx). */
+ * test prints SKIP and exits 77, reported by ctest as skipped (CI installs ccx). */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -112,7 +112,7 @@ static double run(const char *dir, int ktab, int refine, double tol) {
 int main(void) {
   char dir[] = "/tmp/hotbox_test_ccx_XXXXXX";
   int begun = ccx_test_begin(dir);
-  if (begun <= 0) return begun < 0;
+  if (begun <= 0) return begun < 0 ? 1 : CCX_SKIP;
   printf("     ccx work directory %s\n", dir);
   run(dir, 0, 1, 1e-3);
   double d1 = run(dir, 1, 1, 5e-3), d2 = run(dir, 1, 2, 2e-3);

@@ -6,7 +6,7 @@
  * fem_write_ccx_opts writes. ccx's time error is removed by Richardson extrapolation of two
  * runs, dt = 4 s and 2 s: T_ccx = 2 T(2 s) - T(4 s) (second order); the raw dt = 2 s run is
  * printed too. Tolerance: max |T_hotbox - T_ccx| <= 0.05 K at every node at 600 s (the .dat
- * table has 7 significant digits, ~5e-5 K). Skipped (passes) without ccx on PATH. */
+ * table has 7 significant digits, ~5e-5 K). Skipped (exit 77, reported as skipped) without ccx on PATH. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -35,7 +35,7 @@ static int run_ccx(const fem_problem *p, const char *dir, const char *name, doub
 int main(void) {
   char dir[] = "/tmp/hotbox_test_tccx_XXXXXX";
   int begun = ccx_test_begin(dir);
-  if (begun <= 0) return begun < 0;
+  if (begun <= 0) return begun < 0 ? 1 : CCX_SKIP;
   hb_error err;
   mesh *m = NULL;
   CHECK_OK(mesh_block(12, 5, 4, 0.12, 0.05, 0.04, &m, &err), &err);
