@@ -1,9 +1,10 @@
 /* dynamics: time-step convergence (issue 4, test 5). 300 km/h with the default random
  * irregularity (China ballastless, seed 1), run-in 10 m, 25 m with output at every step,
- * once at the automatic step dt and once at dt/2: the RMS bearing force of every axle box
- * changes by less than 0.5 % (the issue's tolerance). Also printed, not asserted: the change
- * of the RMS about the mean (the dynamic part, which a change of the mean cannot hide), of
- * the peak bearing force and of the peak roller load. The output samples differ between the
+ * once at the automatic step dt and once at dt/2. For every axle box, asserted: the RMS about
+ * the mean of the bearing force (the dynamic part, which the static load, 98 % of the RMS,
+ * cannot hide) changes by less than 0.5 %, and is at least 300 N (a real excitation, so the
+ * check can fail); the peak bearing force changes by less than 1 %; the RMS itself by less
+ * than 0.5 % (the issue's tolerance). Printed: the change of the peak roller load. The output samples differ between the
  * two runs (every step of each), so the statistics compare two quadratures of the same
  * time integral, not sample by sample. */
 #include "dyn_testutil.h"
@@ -45,6 +46,12 @@ int main(void) {
     char label[120];
     snprintf(label, sizeof label, "box %d: RMS bearing force change dt -> dt/2, tol 0.5 %%", b);
     CHECK_NEAR(r, 0, 5e-3, label);
+    snprintf(label, sizeof label, "box %d: RMS(F - mean) change dt -> dt/2, tol 0.5 %%", b);
+    CHECK_NEAR(d, 0, 5e-3, label);
+    snprintf(label, sizeof label, "box %d: RMS(F - mean) >= 300 N (a dynamic load to compare)", b);
+    CHECK(dyn_stats_f_std(&s1, b) >= 300, "%s: %.1f N", label, dyn_stats_f_std(&s1, b));
+    snprintf(label, sizeof label, "box %d: peak bearing force change dt -> dt/2, tol 1 %%", b);
+    CHECK_NEAR(pk, 0, 1e-2, label);
     if (fabs(r) > fabs(worst)) worst = r;
     if (fabs(d) > fabs(worst_std)) worst_std = d;
     if (fabs(pk) > fabs(worst_peak)) worst_peak = pk;
