@@ -85,6 +85,39 @@ static inline void fem_test_grid_cell(hb_int base, int nx, int ny, int i, int j,
     n[a] = base + ((hb_int)(k + d[a][2]) * (ny + 1) + (j + d[a][1])) * (nx + 1) + (i + d[a][0]);
 }
 
+/* A structured grid of nx*ny*nz cells added to m (the one builder of the tests' grids):
+ * node (i, j, k) at point(i, j, k, ctx, x), called in storage order (x fastest, so a
+ * generator inside point() is deterministic); cell (i, j, k) in part(i, j, k, ctx), or in
+ * part0 when part is NULL; the cell faces on the grid's six sides (xmin, xmax, ymin, ymax,
+ * zmin, zmax = local faces 0..5) in the surfaces faces[0..5] when faces is not NULL (a NULL
+ * entry: none). Returns the id of node (0, 0, 0); every call is checked. */
+typedef void (*fem_test_point_fn)(int i, int j, int k, void *ctx, double x[3]);
+typedef int (*fem_test_part_fn)(int i, int j, int k, void *ctx);
+static inline hb_int fem_test_grid(mesh *m, int nx, int ny, int nz, fem_test_point_fn point,
+                                   fem_test_part_fn part, int part0,
+                                   const char *const faces[6], void *ctx) {
+  hb_error err;
+  hb_int base = mesh_num_nodes(m);
+  for (int k = 0; k <= nz; k++)
+    for (int j = 0; j <= ny; j++)
+      for (int i = 0; i <= nx; i++) {
+        double x[3];
+        point(i, j, k, ctx, x);
+        CHECK_OK(mesh_add_node(m, x, NULL, &err), &err);
+      }
+  for (int k = 0; k < nz; k++)
+    for (int j = 0; j < ny; j++)
+      for (int i = 0; i < nx; i++) {
+        hb_int n[8], c;
+        fem_test_grid_cell(base, nx, ny, i, j, k, n);
+        CHECK_OK(mesh_add_cell(m, part ? part(i, j, k, ctx) : part0, n, &c, &err), &err);
+        int on[6] = {i == 0, i == nx - 1, j == 0, j == ny - 1, k == 0, k == nz - 1};
+        for (int f = 0; f < 6 && faces; f++)
+          if (on[f] && faces[f]) CHECK_OK(mesh_add_surface_face(m, faces[f], c, f, &err), &err);
+      }
+  return base;
+}
+
 /* Order of convergence between two errors at sizes h1 > h2. */
 static inline double fem_test_order(double e1, double e2, double h1, double h2) {
   return log(e1 / e2) / log(h1 / h2);

@@ -86,33 +86,35 @@ static double urand(void) { /* in [-1, 1] */
 
 /* nx x ny x nz grid of [0,0.1]x[0,0.06]x[0,0.04], interior nodes moved by up to 25% of a
  * cell; cells with i < nx/2 in part "a", the rest in part "b" (sharing the nodes). */
+typedef struct {
+  int n[3], distort, pa, pb;
+} two_part_grid;
+
+static void two_part_point(int i, int j, int k, void *ctx, double x[3]) {
+  const two_part_grid *g = ctx;
+  const double L[3] = {0.1, 0.06, 0.04};
+  int idx[3] = {i, j, k};
+  for (int d = 0; d < 3; d++) {
+    double u = urand();
+    int interior = idx[d] > 0 && idx[d] < g->n[d];
+    x[d] = L[d] * (idx[d] + (g->distort && interior ? 0.25 * u : 0)) / g->n[d];
+  }
+}
+
+static int two_part_part(int i, int j, int k, void *ctx) {
+  const two_part_grid *g = ctx;
+  (void)j, (void)k;
+  return i < g->n[0] / 2 ? g->pa : g->pb;
+}
+
 static mesh *two_part_mesh(int nx, int ny, int nz, int distort) {
   hb_error err;
   mesh *m = NULL;
   CHECK_OK(mesh_create(&m, &err), &err);
-  int pa = mesh_add_part(m, "a", &err), pb = mesh_add_part(m, "b", &err);
-  CHECK_OK(pa, &err);
-  CHECK_OK(pb, &err);
-  const double L[3] = {0.1, 0.06, 0.04};
-  for (int k = 0; k <= nz; k++)
-    for (int j = 0; j <= ny; j++)
-      for (int i = 0; i <= nx; i++) {
-        int idx[3] = {i, j, k}, nn[3] = {nx, ny, nz};
-        double x[3];
-        for (int d = 0; d < 3; d++) {
-          double u = urand();
-          int interior = idx[d] > 0 && idx[d] < nn[d];
-          x[d] = L[d] * (idx[d] + (distort && interior ? 0.25 * u : 0)) / nn[d];
-        }
-        CHECK_OK(mesh_add_node(m, x, NULL, &err), &err);
-      }
-  for (int k = 0; k < nz; k++)
-    for (int j = 0; j < ny; j++)
-      for (int i = 0; i < nx; i++) {
-        hb_int n[8];
-        fem_test_grid_cell(0, nx, ny, i, j, k, n);
-        CHECK_OK(mesh_add_cell(m, i < nx / 2 ? pa : pb, n, NULL, &err), &err);
-      }
+  two_part_grid g = {{nx, ny, nz}, distort, mesh_add_part(m, "a", &err), mesh_add_part(m, "b", &err)};
+  CHECK_OK(g.pa, &err);
+  CHECK_OK(g.pb, &err);
+  fem_test_grid(m, nx, ny, nz, two_part_point, two_part_part, 0, NULL, &g);
   CHECK_OK(mesh_check(m, &err), &err);
   return m;
 }

@@ -75,30 +75,20 @@ static void map_point(const double X[3], double x[3]) {
 
 static const char *const FACE_NAMES[6] = {"xmin", "xmax", "ymin", "ymax", "zmin", "zmax"};
 
+static void mapped_point(int i, int j, int k, void *ctx, double x[3]) {
+  const int *n = ctx;
+  double X[3] = {LX * i / n[0], LY * j / n[1], LZ * k / n[2]};
+  map_point(X, x);
+}
+
 static mesh *mapped_block(int nx, int ny, int nz) {
   hb_error err;
   mesh *m = NULL;
   CHECK_OK(mesh_create(&m, &err), &err);
   int part = mesh_add_part(m, "block", &err);
   CHECK_OK(part, &err);
-  for (int k = 0; k <= nz; k++)
-    for (int j = 0; j <= ny; j++)
-      for (int i = 0; i <= nx; i++) {
-        double X[3] = {LX * i / nx, LY * j / ny, LZ * k / nz}, x[3];
-        map_point(X, x);
-        CHECK_OK(mesh_add_node(m, x, NULL, &err), &err);
-      }
-  for (int k = 0; k < nz; k++)
-    for (int j = 0; j < ny; j++)
-      for (int i = 0; i < nx; i++) {
-        hb_int n[8];
-        fem_test_grid_cell(0, nx, ny, i, j, k, n);
-        hb_int c;
-        CHECK_OK(mesh_add_cell(m, part, n, &c, &err), &err);
-        int on[6] = {i == 0, i == nx - 1, j == 0, j == ny - 1, k == 0, k == nz - 1};
-        for (int f = 0; f < 6; f++)
-          if (on[f]) CHECK_OK(mesh_add_surface_face(m, FACE_NAMES[f], c, f, &err), &err);
-      }
+  int n[3] = {nx, ny, nz};
+  fem_test_grid(m, nx, ny, nz, mapped_point, NULL, part, FACE_NAMES, n);
   CHECK_OK(mesh_check(m, &err), &err);
   return m;
 }

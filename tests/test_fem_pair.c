@@ -32,33 +32,30 @@ typedef struct blk {
 
 static double graded(double u, double grade) { return u + grade * u * (1 - u); }
 
+typedef struct {
+  const blk *b;
+  double x0, lx;
+} block_grid;
+
+static void block_point(int i, int j, int k, void *ctx, double x[3]) {
+  const block_grid *g = ctx;
+  x[0] = g->x0 + g->lx * i / g->b->nx;
+  x[1] = LY * graded((double)j / g->b->ny, g->b->grade);
+  x[2] = LZ * graded((double)k / g->b->nz, -g->b->grade);
+}
+
 /* Part `part` of nx*ny*nz cells over [x0, x0 + lx] x [0, LY] x [0, LZ] with its own nodes;
  * surfaces <part>_xmin, <part>_xmax. */
 static void add_block(mesh *m, const char *part, const blk *b, double x0, double lx) {
   hb_error err;
   int pid = mesh_add_part(m, part, &err);
   CHECK_OK(pid, &err);
-  hb_int base = mesh_num_nodes(m);
-  int nx = b->nx, ny = b->ny, nz = b->nz;
-  for (int k = 0; k <= nz; k++)
-    for (int j = 0; j <= ny; j++)
-      for (int i = 0; i <= nx; i++) {
-        double x[3] = {x0 + lx * i / nx, LY * graded((double)j / ny, b->grade),
-                       LZ * graded((double)k / nz, -b->grade)};
-        CHECK_OK(mesh_add_node(m, x, NULL, &err), &err);
-      }
   char smin[64], smax[64];
   snprintf(smin, sizeof smin, "%s_xmin", part);
   snprintf(smax, sizeof smax, "%s_xmax", part);
-  for (int k = 0; k < nz; k++)
-    for (int j = 0; j < ny; j++)
-      for (int i = 0; i < nx; i++) {
-        hb_int n[8], c;
-        fem_test_grid_cell(base, nx, ny, i, j, k, n);
-        CHECK_OK(mesh_add_cell(m, pid, n, &c, &err), &err);
-        if (i == 0) CHECK_OK(mesh_add_surface_face(m, smin, c, 0, &err), &err);
-        if (i == nx - 1) CHECK_OK(mesh_add_surface_face(m, smax, c, 1, &err), &err);
-      }
+  const char *const faces[6] = {smin, smax, NULL, NULL, NULL, NULL};
+  block_grid g = {b, x0, lx};
+  fem_test_grid(m, b->nx, b->ny, b->nz, block_point, NULL, pid, faces, &g);
 }
 
 static mesh *two_blocks(const blk *a, const blk *b, double gap) {

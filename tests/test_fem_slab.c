@@ -13,36 +13,32 @@ static double exact(double x) { return TS + Q / H + Q * (L - x) / K; }
 
 /* Block nx x ny x nz whose interior nodes are moved by up to 30% of a cell in each
  * direction (boundary nodes only within their planes); surfaces xmin, xmax. */
+typedef struct {
+  int n[3];
+  unsigned s; /* the jitter's linear congruential generator */
+} jitter_grid;
+
+static void jitter_point(int i, int j, int k, void *ctx, double x[3]) {
+  jitter_grid *g = ctx;
+  double d[3];
+  for (int c = 0; c < 3; c++) {
+    g->s = g->s * 1103515245u + 12345u;
+    d[c] = 0.3 * (((g->s >> 8) & 0xffff) / 65535.0 - 0.5) * 2;
+  }
+  x[0] = L * (i + (i > 0 && i < g->n[0] ? d[0] : 0)) / g->n[0];
+  x[1] = LY * (j + (j > 0 && j < g->n[1] ? d[1] : 0)) / g->n[1];
+  x[2] = LZ * (k + (k > 0 && k < g->n[2] ? d[2] : 0)) / g->n[2];
+}
+
 static mesh *distorted_block(int nx, int ny, int nz) {
   hb_error err;
   mesh *m = NULL;
   CHECK_OK(mesh_create(&m, &err), &err);
   int part = mesh_add_part(m, "slab", &err);
   CHECK_OK(part, &err);
-  unsigned s = 12345;
-  for (int k = 0; k <= nz; k++)
-    for (int j = 0; j <= ny; j++)
-      for (int i = 0; i <= nx; i++) {
-        double d[3];
-        for (int c = 0; c < 3; c++) {
-          s = s * 1103515245u + 12345u;
-          d[c] = 0.3 * (((s >> 8) & 0xffff) / 65535.0 - 0.5) * 2;
-        }
-        double x[3] = {L * (i + (i > 0 && i < nx ? d[0] : 0)) / nx,
-                       LY * (j + (j > 0 && j < ny ? d[1] : 0)) / ny,
-                       LZ * (k + (k > 0 && k < nz ? d[2] : 0)) / nz};
-        CHECK_OK(mesh_add_node(m, x, NULL, &err), &err);
-      }
-  for (int k = 0; k < nz; k++)
-    for (int j = 0; j < ny; j++)
-      for (int i = 0; i < nx; i++) {
-        hb_int n[8];
-        fem_test_grid_cell(0, nx, ny, i, j, k, n);
-        hb_int c;
-        CHECK_OK(mesh_add_cell(m, part, n, &c, &err), &err);
-        if (i == 0) CHECK_OK(mesh_add_surface_face(m, "xmin", c, 0, &err), &err);
-        if (i == nx - 1) CHECK_OK(mesh_add_surface_face(m, "xmax", c, 1, &err), &err);
-      }
+  static const char *const faces[6] = {"xmin", "xmax", NULL, NULL, NULL, NULL};
+  jitter_grid g = {{nx, ny, nz}, 12345};
+  fem_test_grid(m, nx, ny, nz, jitter_point, NULL, part, faces, &g);
   return m;
 }
 

@@ -101,25 +101,23 @@ static void test_sample_block(void) {
 
 /* Block [0,0.1] x [0,0.02] x [0,0.04] of 10 x 2 x 4 cells with shared nodes: part `left`
  * for x < 0.04, `right` beyond. */
+static void cm_point(int i, int j, int k, void *ctx, double x[3]) {
+  (void)ctx;
+  x[0] = 0.01 * i, x[1] = 0.01 * j, x[2] = 0.01 * k;
+}
+
+static int left_right(int i, int j, int k, void *ctx) {
+  const int *parts = ctx;
+  (void)j, (void)k;
+  return i < 4 ? parts[0] : parts[1];
+}
+
 static mesh *two_part_block(void) {
   hb_error err;
   mesh *m = NULL;
-  const int nx = 10, ny = 2, nz = 4;
   CHECK_OK(mesh_create(&m, &err), &err);
-  int left = mesh_add_part(m, "left", &err), right = mesh_add_part(m, "right", &err);
-  for (int k = 0; k <= nz; k++)
-    for (int j = 0; j <= ny; j++)
-      for (int i = 0; i <= nx; i++) {
-        double x[3] = {0.01 * i, 0.01 * j, 0.01 * k};
-        CHECK_OK(mesh_add_node(m, x, NULL, &err), &err);
-      }
-  for (int k = 0; k < nz; k++)
-    for (int j = 0; j < ny; j++)
-      for (int i = 0; i < nx; i++) {
-        hb_int n[8];
-        fem_test_grid_cell(0, nx, ny, i, j, k, n);
-        CHECK_OK(mesh_add_cell(m, i < 4 ? left : right, n, NULL, &err), &err);
-      }
+  int parts[2] = {mesh_add_part(m, "left", &err), mesh_add_part(m, "right", &err)};
+  fem_test_grid(m, 10, 2, 4, cm_point, left_right, 0, NULL, parts);
   return m;
 }
 
