@@ -356,12 +356,19 @@ static double outer_line_r(const mesh_abb_geom *g, double x) {
   return (g->x_apex - x) * tan(g->alpha_o);
 }
 
-static int derive(const mesh_abb_params *p, hb_cfg *c, mesh_abb_geom *g, hb_error *err) {
-  chk k = {c, err};
-  memset(g, 0, sizeof *g);
+/* Clearances the derived geometry must keep, so that every part meshes with positive
+ * cells and no two parts touch where the drawing has a gap. */
+#define ON_APEX_TOL_RAD (0.05 * DEG) /* roller half-angle vs the contact angles' half difference */
+#define MIN_GAP_M 0.5e-3             /* between parts: cage, ribs, seals, raceways, cup bore */
+#define MIN_BAR_M 0.5e-3             /* width of a cage bar between two pockets */
+#define MIN_WALL_M 1e-3              /* a wall under a raceway, seal, seat or cover */
+#define MIN_AXLE_WALL_M 2e-3         /* radial: the axle's bore and the housing's back wall */
+
+/* the roller and raceway cones of the inside row: angles, apex, pitch (on-apex check) */
+static int derive_cones(const mesh_abb_params *p, const chk *k, mesh_abb_geom *g) {
   g->z = p->rollers_per_row;
   if (!(p->alpha_outer > p->alpha_inner))
-    return bad(&k, "contact_angle_outer_deg",
+    return bad(k, "contact_angle_outer_deg",
                "must exceed contact_angle_inner_deg (%g deg): "
                "the roller tapers by their difference",
                p->alpha_inner / DEG);
@@ -373,8 +380,8 @@ static int derive(const mesh_abb_params *p, hb_cfg *c, mesh_abb_geom *g, hb_erro
   g->alpha_i = g->alpha_m - g->beta;
   g->alpha_o = g->alpha_m + g->beta;
   double half = 0.5 * (p->alpha_outer - p->alpha_inner);
-  if (fabs(g->beta - half) > 0.05 * DEG)
-    return bad(&k, "roller_mean_diameter_mm",
+  if (fabs(g->beta - half) > ON_APEX_TOL_RAD)
+    return bad(k, "roller_mean_diameter_mm",
                "with pitch_diameter_mm and the contact angles the bearing is not on-apex: "
                "raceway and roller cones sharing their apex need a roller half-angle of "
                "%.4f deg, the contact angles give %.4f deg (a difference above 0.05 deg)",
@@ -385,33 +392,40 @@ static int derive(const mesh_abb_params *p, hb_cfg *c, mesh_abb_geom *g, hb_erro
   g->n[1] = cos(g->alpha_m);
   g->xc = -p->row_spacing / 2;
   g->x_apex = g->xc + g->rm / tan(g->alpha_m);
-  double h = g->len / 2;
-  if (abb_rho(g, -h) <= 0)
-    return bad(&k, "roller_length_mm", "the roller cone closes before its small end");
+  if (abb_rho(g, -g->len / 2) <= 0)
+    return bad(k, "roller_length_mm", "the roller cone closes before its small end");
+  return HB_OK;
+}
 
-  /* ribs: faces normal to the roller axis in the meridian, minimum clearance rib_gap */
+/* the cone's ribs: faces normal to the roller axis in the meridian, clearance rib_gap */
+static int derive_ribs(const mesh_abb_params *p, const chk *k, mesh_abb_geom *g) {
+  double h = g->len / 2;
   face_rule large = {+1, 1, p->rib_large_height, 0, 0}, small = {-1, 1, p->rib_small_height, 0, 0};
   if (p->rib_large_height >= 2 * abb_rho(g, h))
-    return bad(&k, "rib_large_height_mm", "must be below the roller's large-end diameter");
+    return bad(k, "rib_large_height_mm", "must be below the roller's large-end diameter");
   if (p->rib_small_height >= 2 * abb_rho(g, -h))
-    return bad(&k, "rib_small_height_mm", "must be below the roller's small-end diameter");
+    return bad(k, "rib_small_height_mm", "must be below the roller's small-end diameter");
   g->t_large = h + solve_offset(g, &large, p->rib_gap);
   g->t_small = -h - solve_offset(g, &small, p->rib_gap);
   double top[2];
   abb_point(g, g->t_large, -abb_rho(g, g->t_large) + p->rib_large_height, top);
   g->r_rib_large = top[1];
-  double x_rib_large = g->x_rib_large = top[0];
+  g->x_rib_large = top[0];
   abb_point(g, g->t_small, -abb_rho(g, g->t_small) + p->rib_small_height, top);
   g->r_rib_small = top[1];
-  double x_rib_small = g->x_rib_small = top[0];
+  g->x_rib_small = top[0];
+  return HB_OK;
+}
 
-  /* cage: shell between heights h_in..h_out above the pitch line */
+/* the cage: a shell between heights h_in..h_out above the pitch line, pockets and bars */
+static int derive_cage(const mesh_abb_params *p, const chk *k, mesh_abb_geom *g) {
+  double h = g->len / 2;
   g->h_cage_in = p->cage_inner_offset;
   g->h_cage_out = p->cage_outer_offset;
   if (!(g->h_cage_out > g->h_cage_in))
-    return bad(&k, "cage_outer_offset_mm", "must exceed cage_inner_offset_mm");
-  if (g->h_cage_out > abb_rho(g, -h) - 1e-3)
-    return bad(&k, "cage_outer_offset_mm",
+    return bad(k, "cage_outer_offset_mm", "must exceed cage_inner_offset_mm");
+  if (g->h_cage_out > abb_rho(g, -h) - MIN_WALL_M)
+    return bad(k, "cage_outer_offset_mm",
                "the cage shell must stay 1 mm inside the outer "
                "raceway (roller small-end radius %.3f mm)",
                abb_rho(g, -h) / MM);
@@ -423,18 +437,21 @@ static int derive(const mesh_abb_params *p, hb_cfg *c, mesh_abb_geom *g, hb_erro
   g->t_cage_large = g->t_pocket_large + p->cage_ring_large;
   g->theta_pocket = solve_pocket(g, p->cage_clearance);
   if (g->theta_pocket < 0)
-    return bad(&k, "cage_inner_offset_mm",
+    return bad(k, "cage_inner_offset_mm",
                "no room for cage bars between the rollers with "
                "cage_clearance_mm = %g: raise the cage shell (cage_inner_offset_mm)",
                p->cage_clearance / MM);
   double bar = (HB_PI / g->z - g->theta_pocket) * 2 * (g->rm - h * g->d[1]);
-  if (bar < 0.5e-3)
-    return bad(&k, "cage_inner_offset_mm",
+  if (bar < MIN_BAR_M)
+    return bad(k, "cage_inner_offset_mm",
                "the cage bars would be %.3f mm wide (< 0.5 mm): "
                "raise the cage shell or lower cage_clearance_mm",
                bar / MM);
+  return HB_OK;
+}
 
-  /* rings, seals */
+/* the cone bore, cup and seals, and the clearances between raceways, ribs, cage and seals */
+static int derive_rings(const mesh_abb_params *p, const chk *k, mesh_abb_geom *g) {
   g->r_bore = p->bore / 2;
   g->r_cup = p->outer_diameter / 2;
   g->half_width = p->width / 2;
@@ -450,72 +467,85 @@ static int derive(const mesh_abb_params *p, hb_cfg *c, mesh_abb_geom *g, hb_erro
   abb_point(g, g->t_cage_small, g->h_cage_in, cb);
   abb_point(g, g->t_cage_large, g->h_cage_out, cc);
   abb_point(g, g->t_cage_large, g->h_cage_in, cd);
-  if (fmax(x_rib_small, fmax(os[0], ca[0])) > -0.5e-3)
-    return bad(&k, "row_spacing_mm",
+  if (fmax(g->x_rib_small, fmax(os[0], ca[0])) > -MIN_GAP_M)
+    return bad(k, "row_spacing_mm",
                "too small: the inside row's small rib, raceway or cage "
                "reaches the centre plane (x = %.2f mm); increase it",
-               fmax(x_rib_small, fmax(os[0], ca[0])) / MM);
-  if (fmin(bl[0], fmin(cc[0], cd[0])) < g->x_seal + 0.5e-3)
-    return bad(&k, "seal_width_mm",
+               fmax(g->x_rib_small, fmax(os[0], ca[0])) / MM);
+  if (fmin(bl[0], fmin(cc[0], cd[0])) < g->x_seal + MIN_GAP_M)
+    return bad(k, "seal_width_mm",
                "the seal (inner face x = %.2f mm) must clear the "
                "raceways and the cage (reaching x = %.2f mm) by 0.5 mm: reduce it, widen "
                "width_mm or reduce row_spacing_mm",
                g->x_seal / MM, fmin(bl[0], fmin(cc[0], cd[0])) / MM);
-  if (x_rib_large < g->x_seal + 0.5e-3)
-    return bad(&k, "seal_width_mm", "the seal must leave 0.5 mm of the large rib top free");
-  if (g->r_rib_large < inner_line_r(g, -p->width / 2) + 0.5e-3)
-    return bad(&k, "rib_large_height_mm",
+  if (g->x_rib_large < g->x_seal + MIN_GAP_M)
+    return bad(k, "seal_width_mm", "the seal must leave 0.5 mm of the large rib top free");
+  if (g->r_rib_large < inner_line_r(g, -p->width / 2) + MIN_GAP_M)
+    return bad(k, "rib_large_height_mm",
                "the rib top (r = %.2f mm) must stand 0.5 mm above "
                "the raceway cone at the cone's back face (r = %.2f mm)",
                g->r_rib_large / MM, inner_line_r(g, -p->width / 2) / MM);
-  if (inner_line_r(g, 0) < g->r_bore + 1e-3)
-    return bad(&k, "bore_mm", "the cone wall under the raceway would be thinner than 1 mm");
-  if (g->r_cup < g->r_seal_bore + 1e-3)
-    return bad(&k, "outer_diameter_mm",
+  if (inner_line_r(g, 0) < g->r_bore + MIN_WALL_M)
+    return bad(k, "bore_mm", "the cone wall under the raceway would be thinner than 1 mm");
+  if (g->r_cup < g->r_seal_bore + MIN_WALL_M)
+    return bad(k, "outer_diameter_mm",
                "the cup wall under the seal would be thinner than "
                "1 mm (seal bore r = %.2f mm)",
                g->r_seal_bore / MM);
-  if (fmin(cb[1], cd[1]) < fmax(g->r_rib_large, g->r_rib_small) + 0.5e-3)
-    return bad(&k, "cage_inner_offset_mm", "the cage must clear the cone rib tops by 0.5 mm");
-  if (fmax(ca[1], cb[1]) > os[1] - 0.5e-3 || fmax(cc[1], cd[1]) > outer_line_r(g, cc[0]) - 0.5e-3)
-    return bad(&k, "cage_outer_offset_mm",
+  if (fmin(cb[1], cd[1]) < fmax(g->r_rib_large, g->r_rib_small) + MIN_GAP_M)
+    return bad(k, "cage_inner_offset_mm", "the cage must clear the cone rib tops by 0.5 mm");
+  if (fmax(ca[1], cb[1]) > os[1] - MIN_GAP_M || fmax(cc[1], cd[1]) > outer_line_r(g, cc[0]) - MIN_GAP_M)
+    return bad(k, "cage_outer_offset_mm",
                "the cage side rings must clear the cup bore by "
                "0.5 mm");
-  if (g->r_seal_bore < g->r_rib_large + p->seal_gap + 1e-3)
-    return bad(&k, "seal_gap_mm", "no room for a seal ring above the rib");
+  if (g->r_seal_bore < g->r_rib_large + p->seal_gap + MIN_WALL_M)
+    return bad(k, "seal_gap_mm", "no room for a seal ring above the rib");
+  return HB_OK;
+}
 
-  /* axle, housing, cover */
+/* the axle, the axle box housing and its end cover */
+static int derive_housing(const mesh_abb_params *p, const chk *k, mesh_abb_geom *g) {
   g->r_axle_bore = p->axle_bore / 2;
-  if (g->r_axle_bore > g->r_bore - 2e-3)
-    return bad(&k, "axle_bore_mm", "must be at least 4 mm below bore_mm");
+  if (g->r_axle_bore > g->r_bore - MIN_AXLE_WALL_M)
+    return bad(k, "axle_bore_mm", "must be at least 4 mm below bore_mm");
   g->r_labyrinth = g->r_bore + p->labyrinth_gap;
-  if (g->r_labyrinth > g->r_cup - 2e-3)
-    return bad(&k, "labyrinth_gap_mm", "the back wall would not reach below the cup");
+  if (g->r_labyrinth > g->r_cup - MIN_AXLE_WALL_M)
+    return bad(k, "labyrinth_gap_mm", "the back wall would not reach below the cup");
   g->r_box = g->r_cup + p->box_wall;
   g->r_cover = g->r_cup + p->cover_seat;
-  if (g->r_cover > g->r_box - 1e-3)
-    return bad(&k, "cover_seat_mm", "must be at least 1 mm below box_wall_mm (%g mm)",
+  if (g->r_cover > g->r_box - MIN_WALL_M)
+    return bad(k, "cover_seat_mm", "must be at least 1 mm below box_wall_mm (%g mm)",
                p->box_wall / MM);
   g->z_seat = p->box_seat_height;
   g->w_seat = p->box_seat_width / 2;
-  if (g->z_seat < g->r_box + 1e-3)
-    return bad(&k, "box_seat_height_mm",
+  if (g->z_seat < g->r_box + MIN_WALL_M)
+    return bad(k, "box_seat_height_mm",
                "the seat must stand above the housing radius "
                "(%g mm) by 1 mm",
                g->r_box / MM);
   if (g->w_seat > 0.9 * g->r_box)
-    return bad(&k, "box_seat_width_mm", "must be below 1.8 times the housing radius");
+    return bad(k, "box_seat_width_mm", "must be below 1.8 times the housing radius");
   g->x_wall_in = -p->width / 2 - p->box_recess_inboard;
   g->x_box_in = g->x_wall_in - p->box_back_wall;
   g->x_box_out = p->width / 2 + p->box_recess_outboard;
   g->x_cover_out = g->x_box_out + p->cover_thickness;
   g->x_cut = -p->width / 2 - p->axle_extension;
-  if (g->x_cut > g->x_box_in - 1e-3)
-    return bad(&k, "axle_extension_mm",
+  if (g->x_cut > g->x_box_in - MIN_WALL_M)
+    return bad(k, "axle_extension_mm",
                "the axle must reach 1 mm beyond the housing's "
                "inboard end (at least %g mm)",
-               (p->box_recess_inboard + p->box_back_wall + 1e-3) / MM);
+               (p->box_recess_inboard + p->box_back_wall + MIN_WALL_M) / MM);
   return HB_OK;
+}
+
+static int derive(const mesh_abb_params *p, hb_cfg *c, mesh_abb_geom *g, hb_error *err) {
+  chk k = {c, err};
+  memset(g, 0, sizeof *g);
+  HB_CALL(derive_cones(p, &k, g));
+  HB_CALL(derive_ribs(p, &k, g));
+  HB_CALL(derive_cage(p, &k, g));
+  HB_CALL(derive_rings(p, &k, g));
+  return derive_housing(p, &k, g);
 }
 
 int mesh_abb_geometry(const mesh_abb_params *p, mesh_abb_geom *g, hb_error *err) {
