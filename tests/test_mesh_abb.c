@@ -322,15 +322,15 @@ static void test_params(void) {
 
 /* The on-apex geometry, rebuilt from the parameters. */
 static void test_geometry(void) {
-  double am = 0.5 * (P.alpha_inner + P.alpha_outer), rm = P.pitch_diameter / 2;
-  double rho = P.roller_mean_diameter / 2;
+  double am = 0.5 * (P.alpha_inner_rad + P.alpha_outer_rad), rm = P.pitch_diameter_m / 2;
+  double rho = P.roller_mean_diameter_m / 2;
   double beta = atan(rho * sin(am) / rm);
   CHECK_NEAR(G.beta, beta, 1e-15, "roller half-angle (on-apex)");
-  CHECK_NEAR(G.beta, 0.5 * (P.alpha_outer - P.alpha_inner), 0.05 * PI / 180,
+  CHECK_NEAR(G.beta, 0.5 * (P.alpha_outer_rad - P.alpha_inner_rad), 0.05 * PI / 180,
              "half-angle vs (alpha_o - alpha_i)/2 within 0.05 deg");
   CHECK_NEAR(G.alpha_i, am - beta, 1e-15, "inner cone angle");
   CHECK_NEAR(G.alpha_o, am + beta, 1e-15, "outer cone angle");
-  CHECK_NEAR(G.x_apex, -P.row_spacing / 2 + rm / tan(am), 1e-12, "common apex x");
+  CHECK_NEAR(G.x_apex, -P.row_spacing_m / 2 + rm / tan(am), 1e-12, "common apex x");
   /* the roller's inner and outer generators pass through the apex */
   for (int side = -1; side <= 1; side += 2) {
     double t = -rho / tan(beta), xr[2];
@@ -360,14 +360,14 @@ static void test_volumes(const mesh *m, int level, int strict) {
     CHECK_NEAR(v / (fac * mom), 1, 1e-9, what);
   }
   /* the axle, independently of the profile */
-  double va = PI * (P.bore * P.bore - P.axle_bore * P.axle_bore) / 4 *
-              (P.width / 2 + P.width / 2 + P.axle_extension);
+  double va = PI * (P.bore_m * P.bore_m - P.axle_bore_m * P.axle_bore_m) / 4 *
+              (P.width_m / 2 + P.width_m / 2 + P.axle_extension_m);
   CHECK_NEAR(mesh_part_volume(m, part_of(m, "axle")) / (fac / (2 * PI) * va), 1, 1e-9,
              "axle = faceted hollow cylinder from the parameters");
   /* rollers: Z frustums pi L (r1^2 + r1 r2 + r2^2)/3, the nominal half-angle */
-  double bn = 0.5 * (P.alpha_outer - P.alpha_inner), L = P.roller_length;
-  double r1 = P.roller_mean_diameter / 2 - L / 2 * tan(bn),
-         r2 = P.roller_mean_diameter / 2 + L / 2 * tan(bn);
+  double bn = 0.5 * (P.alpha_outer_rad - P.alpha_inner_rad), L = P.roller_length_m;
+  double r1 = P.roller_mean_diameter_m / 2 - L / 2 * tan(bn),
+         r2 = P.roller_mean_diameter_m / 2 + L / 2 * tan(bn);
   double vr = P.rollers_per_row * PI * L * (r1 * r1 + r1 * r2 + r2 * r2) / 3;
   int M = 4 * lv->roller_core;
   double s1 = G.rho_m - L / 2 * tan(G.beta), s2 = G.rho_m + L / 2 * tan(G.beta);

@@ -35,38 +35,38 @@
 
 void mesh_abb_params_default(mesh_abb_params *p) {
   memset(p, 0, sizeof *p);
-  p->roller_mean_diameter = 23 * MM;
-  p->roller_length = 45 * MM;
-  p->pitch_diameter = 180.5 * MM;
-  p->alpha_inner = 7.75 * DEG;
-  p->alpha_outer = 10 * DEG;
+  p->roller_mean_diameter_m = 23 * MM;
+  p->roller_length_m = 45 * MM;
+  p->pitch_diameter_m = 180.5 * MM;
+  p->alpha_inner_rad = 7.75 * DEG;
+  p->alpha_outer_rad = 10 * DEG;
   p->rollers_per_row = 21;
-  p->bore = 130 * MM;
-  p->outer_diameter = 230 * MM;
-  p->width = 160 * MM;
-  p->row_spacing = 80 * MM;
-  p->rib_large_height = 6 * MM;
-  p->rib_small_height = 4 * MM;
-  p->rib_gap = 0.2 * MM;
-  p->cage_inner_offset = 7 * MM;
-  p->cage_outer_offset = 9.5 * MM;
-  p->cage_clearance = 0.5 * MM;
-  p->cage_ring_small = 4 * MM;
-  p->cage_ring_large = 4 * MM;
-  p->seal_width = 8 * MM;
-  p->seal_gap = 0.3 * MM;
-  p->axle_bore = 60 * MM;
-  p->axle_extension = 200 * MM;
-  p->box_wall = 25 * MM;
-  p->box_seat_height = 160 * MM;
-  p->box_seat_width = 120 * MM;
-  p->box_recess_inboard = 15 * MM;
-  p->box_recess_outboard = 25 * MM;
-  p->box_back_wall = 15 * MM;
-  p->labyrinth_gap = 1 * MM;
-  p->cover_thickness = 12 * MM;
-  p->cover_seat = 15 * MM;
-  p->probe_depth = 0.3 * MM;
+  p->bore_m = 130 * MM;
+  p->outer_diameter_m = 230 * MM;
+  p->width_m = 160 * MM;
+  p->row_spacing_m = 80 * MM;
+  p->rib_large_height_m = 6 * MM;
+  p->rib_small_height_m = 4 * MM;
+  p->rib_gap_m = 0.2 * MM;
+  p->cage_inner_offset_m = 7 * MM;
+  p->cage_outer_offset_m = 9.5 * MM;
+  p->cage_clearance_m = 0.5 * MM;
+  p->cage_ring_small_m = 4 * MM;
+  p->cage_ring_large_m = 4 * MM;
+  p->seal_width_m = 8 * MM;
+  p->seal_gap_m = 0.3 * MM;
+  p->axle_bore_m = 60 * MM;
+  p->axle_extension_m = 200 * MM;
+  p->box_wall_m = 25 * MM;
+  p->box_seat_height_m = 160 * MM;
+  p->box_seat_width_m = 120 * MM;
+  p->box_recess_inboard_m = 15 * MM;
+  p->box_recess_outboard_m = 25 * MM;
+  p->box_back_wall_m = 15 * MM;
+  p->labyrinth_gap_m = 1 * MM;
+  p->cover_thickness_m = 12 * MM;
+  p->cover_seat_m = 15 * MM;
+  p->probe_depth_m = 0.3 * MM;
   p->level[MESH_ABB_COARSE] = (mesh_abb_level){84, 6.5 * MM, 16 * MM, 5, 2, 6, 4, 2};
   p->level[MESH_ABB_MEDIUM] = (mesh_abb_level){168, 4.5 * MM, 10 * MM, 7, 3, 10, 6, 2};
   p->level[MESH_ABB_FINE] = (mesh_abb_level){252, 2.8 * MM, 6 * MM, 10, 4, 16, 8, 3};
@@ -101,37 +101,37 @@ typedef struct key_def {
 #define K(name, field, scale, lo, hi) \
   { name, offsetof(mesh_abb_params, field), scale, lo, hi }
 static const key_def ABB_KEYS[] = {
-    K("roller_mean_diameter_mm", roller_mean_diameter, MM, 1, 500),
-    K("roller_length_mm", roller_length, MM, 1, 1000),
-    K("pitch_diameter_mm", pitch_diameter, MM, 10, 5000),
-    K("contact_angle_inner_deg", alpha_inner, DEG, 0.5, 45),
-    K("contact_angle_outer_deg", alpha_outer, DEG, 0.5, 45),
-    K("bore_mm", bore, MM, 5, 5000),
-    K("outer_diameter_mm", outer_diameter, MM, 10, 5000),
-    K("width_mm", width, MM, 5, 5000),
-    K("row_spacing_mm", row_spacing, MM, 1, 5000),
-    K("rib_large_height_mm", rib_large_height, MM, 0.1, 100),
-    K("rib_small_height_mm", rib_small_height, MM, 0.1, 100),
-    K("rib_gap_mm", rib_gap, MM, 0.01, 10),
-    K("cage_inner_offset_mm", cage_inner_offset, MM, 0, 100),
-    K("cage_outer_offset_mm", cage_outer_offset, MM, 0.1, 100),
-    K("cage_clearance_mm", cage_clearance, MM, 0.01, 10),
-    K("cage_ring_small_mm", cage_ring_small, MM, 0.2, 100),
-    K("cage_ring_large_mm", cage_ring_large, MM, 0.2, 100),
-    K("seal_width_mm", seal_width, MM, 0.5, 100),
-    K("seal_gap_mm", seal_gap, MM, 0.01, 10),
-    K("axle_bore_mm", axle_bore, MM, 1, 5000),
-    K("axle_extension_mm", axle_extension, MM, 1, 10000),
-    K("box_wall_mm", box_wall, MM, 1, 1000),
-    K("box_seat_height_mm", box_seat_height, MM, 1, 5000),
-    K("box_seat_width_mm", box_seat_width, MM, 1, 5000),
-    K("box_recess_inboard_mm", box_recess_inboard, MM, 0.5, 1000),
-    K("box_recess_outboard_mm", box_recess_outboard, MM, 0.5, 1000),
-    K("box_back_wall_mm", box_back_wall, MM, 0.5, 1000),
-    K("labyrinth_gap_mm", labyrinth_gap, MM, 0.05, 100),
-    K("cover_thickness_mm", cover_thickness, MM, 0.5, 1000),
-    K("cover_seat_mm", cover_seat, MM, 0.5, 1000),
-    K("probe_depth_mm", probe_depth, MM, 0.01, 5),
+    K("roller_mean_diameter_mm", roller_mean_diameter_m, MM, 1, 500),
+    K("roller_length_mm", roller_length_m, MM, 1, 1000),
+    K("pitch_diameter_mm", pitch_diameter_m, MM, 10, 5000),
+    K("contact_angle_inner_deg", alpha_inner_rad, DEG, 0.5, 45),
+    K("contact_angle_outer_deg", alpha_outer_rad, DEG, 0.5, 45),
+    K("bore_mm", bore_m, MM, 5, 5000),
+    K("outer_diameter_mm", outer_diameter_m, MM, 10, 5000),
+    K("width_mm", width_m, MM, 5, 5000),
+    K("row_spacing_mm", row_spacing_m, MM, 1, 5000),
+    K("rib_large_height_mm", rib_large_height_m, MM, 0.1, 100),
+    K("rib_small_height_mm", rib_small_height_m, MM, 0.1, 100),
+    K("rib_gap_mm", rib_gap_m, MM, 0.01, 10),
+    K("cage_inner_offset_mm", cage_inner_offset_m, MM, 0, 100),
+    K("cage_outer_offset_mm", cage_outer_offset_m, MM, 0.1, 100),
+    K("cage_clearance_mm", cage_clearance_m, MM, 0.01, 10),
+    K("cage_ring_small_mm", cage_ring_small_m, MM, 0.2, 100),
+    K("cage_ring_large_mm", cage_ring_large_m, MM, 0.2, 100),
+    K("seal_width_mm", seal_width_m, MM, 0.5, 100),
+    K("seal_gap_mm", seal_gap_m, MM, 0.01, 10),
+    K("axle_bore_mm", axle_bore_m, MM, 1, 5000),
+    K("axle_extension_mm", axle_extension_m, MM, 1, 10000),
+    K("box_wall_mm", box_wall_m, MM, 1, 1000),
+    K("box_seat_height_mm", box_seat_height_m, MM, 1, 5000),
+    K("box_seat_width_mm", box_seat_width_m, MM, 1, 5000),
+    K("box_recess_inboard_mm", box_recess_inboard_m, MM, 0.5, 1000),
+    K("box_recess_outboard_mm", box_recess_outboard_m, MM, 0.5, 1000),
+    K("box_back_wall_mm", box_back_wall_m, MM, 0.5, 1000),
+    K("labyrinth_gap_mm", labyrinth_gap_m, MM, 0.05, 100),
+    K("cover_thickness_mm", cover_thickness_m, MM, 0.5, 1000),
+    K("cover_seat_mm", cover_seat_m, MM, 0.5, 1000),
+    K("probe_depth_mm", probe_depth_m, MM, 0.01, 5),
 };
 #undef K
 
@@ -142,11 +142,11 @@ static int load_level(hb_cfg *c, const char *sec, mesh_abb_level *lv, hb_error *
   lv->n_theta = (int)v;
   if (hb_cfg_get(c, sec, "h_bearing_mm")) {
     HB_CALL(hb_cfg_double(c, sec, "h_bearing_mm", 1, 0, 0.1, 100, &h, err));
-    lv->h_bearing = h * MM;
+    lv->h_bearing_m = h * MM;
   }
   if (hb_cfg_get(c, sec, "h_outer_mm")) {
     HB_CALL(hb_cfg_double(c, sec, "h_outer_mm", 1, 0, 0.1, 500, &h, err));
-    lv->h_outer = h * MM;
+    lv->h_outer_m = h * MM;
   }
   HB_CALL(hb_cfg_int(c, sec, "roller_core", 0, lv->roller_core, 2, 64, &v, err));
   lv->roller_core = (int)v;
@@ -367,19 +367,19 @@ static double outer_line_r(const mesh_abb_geom *g, double x) {
 /* the roller and raceway cones of the inside row: angles, apex, pitch (on-apex check) */
 static int derive_cones(const mesh_abb_params *p, const chk *k, mesh_abb_geom *g) {
   g->z = p->rollers_per_row;
-  if (!(p->alpha_outer > p->alpha_inner))
+  if (!(p->alpha_outer_rad > p->alpha_inner_rad))
     return bad(k, "contact_angle_outer_deg",
                "must exceed contact_angle_inner_deg (%g deg): "
                "the roller tapers by their difference",
-               p->alpha_inner / DEG);
-  g->alpha_m = 0.5 * (p->alpha_inner + p->alpha_outer);
-  g->rm = p->pitch_diameter / 2;
-  g->rho_m = p->roller_mean_diameter / 2;
-  g->len = p->roller_length;
+               p->alpha_inner_rad / DEG);
+  g->alpha_m = 0.5 * (p->alpha_inner_rad + p->alpha_outer_rad);
+  g->rm = p->pitch_diameter_m / 2;
+  g->rho_m = p->roller_mean_diameter_m / 2;
+  g->len = p->roller_length_m;
   g->beta = atan(g->rho_m * sin(g->alpha_m) / g->rm);
   g->alpha_i = g->alpha_m - g->beta;
   g->alpha_o = g->alpha_m + g->beta;
-  double half = 0.5 * (p->alpha_outer - p->alpha_inner);
+  double half = 0.5 * (p->alpha_outer_rad - p->alpha_inner_rad);
   if (fabs(g->beta - half) > ON_APEX_TOL_RAD)
     return bad(k, "roller_mean_diameter_mm",
                "with pitch_diameter_mm and the contact angles the bearing is not on-apex: "
@@ -390,7 +390,7 @@ static int derive_cones(const mesh_abb_params *p, const chk *k, mesh_abb_geom *g
   g->d[1] = sin(g->alpha_m);
   g->n[0] = sin(g->alpha_m);
   g->n[1] = cos(g->alpha_m);
-  g->xc = -p->row_spacing / 2;
+  g->xc = -p->row_spacing_m / 2;
   g->x_apex = g->xc + g->rm / tan(g->alpha_m);
   if (abb_rho(g, -g->len / 2) <= 0)
     return bad(k, "roller_length_mm", "the roller cone closes before its small end");
@@ -400,18 +400,18 @@ static int derive_cones(const mesh_abb_params *p, const chk *k, mesh_abb_geom *g
 /* the cone's ribs: faces normal to the roller axis in the meridian, clearance rib_gap */
 static int derive_ribs(const mesh_abb_params *p, const chk *k, mesh_abb_geom *g) {
   double h = g->len / 2;
-  face_rule large = {+1, 1, p->rib_large_height, 0, 0}, small = {-1, 1, p->rib_small_height, 0, 0};
-  if (p->rib_large_height >= 2 * abb_rho(g, h))
+  face_rule large = {+1, 1, p->rib_large_height_m, 0, 0}, small = {-1, 1, p->rib_small_height_m, 0, 0};
+  if (p->rib_large_height_m >= 2 * abb_rho(g, h))
     return bad(k, "rib_large_height_mm", "must be below the roller's large-end diameter");
-  if (p->rib_small_height >= 2 * abb_rho(g, -h))
+  if (p->rib_small_height_m >= 2 * abb_rho(g, -h))
     return bad(k, "rib_small_height_mm", "must be below the roller's small-end diameter");
-  g->t_large = h + solve_offset(g, &large, p->rib_gap);
-  g->t_small = -h - solve_offset(g, &small, p->rib_gap);
+  g->t_large = h + solve_offset(g, &large, p->rib_gap_m);
+  g->t_small = -h - solve_offset(g, &small, p->rib_gap_m);
   double top[2];
-  abb_point(g, g->t_large, -abb_rho(g, g->t_large) + p->rib_large_height, top);
+  abb_point(g, g->t_large, -abb_rho(g, g->t_large) + p->rib_large_height_m, top);
   g->r_rib_large = top[1];
   g->x_rib_large = top[0];
-  abb_point(g, g->t_small, -abb_rho(g, g->t_small) + p->rib_small_height, top);
+  abb_point(g, g->t_small, -abb_rho(g, g->t_small) + p->rib_small_height_m, top);
   g->r_rib_small = top[1];
   g->x_rib_small = top[0];
   return HB_OK;
@@ -420,8 +420,8 @@ static int derive_ribs(const mesh_abb_params *p, const chk *k, mesh_abb_geom *g)
 /* the cage: a shell between heights h_in..h_out above the pitch line, pockets and bars */
 static int derive_cage(const mesh_abb_params *p, const chk *k, mesh_abb_geom *g) {
   double h = g->len / 2;
-  g->h_cage_in = p->cage_inner_offset;
-  g->h_cage_out = p->cage_outer_offset;
+  g->h_cage_in = p->cage_inner_offset_m;
+  g->h_cage_out = p->cage_outer_offset_m;
   if (!(g->h_cage_out > g->h_cage_in))
     return bad(k, "cage_outer_offset_mm", "must exceed cage_inner_offset_mm");
   if (g->h_cage_out > abb_rho(g, -h) - MIN_WALL_M)
@@ -431,16 +431,16 @@ static int derive_cage(const mesh_abb_params *p, const chk *k, mesh_abb_geom *g)
                abb_rho(g, -h) / MM);
   face_rule cs = {-1, 0, 0, g->h_cage_in, g->h_cage_out};
   face_rule cl = {+1, 0, 0, g->h_cage_in, g->h_cage_out};
-  g->t_pocket_small = -h - solve_offset(g, &cs, p->cage_clearance);
-  g->t_pocket_large = h + solve_offset(g, &cl, p->cage_clearance);
-  g->t_cage_small = g->t_pocket_small - p->cage_ring_small;
-  g->t_cage_large = g->t_pocket_large + p->cage_ring_large;
-  g->theta_pocket = solve_pocket(g, p->cage_clearance);
+  g->t_pocket_small = -h - solve_offset(g, &cs, p->cage_clearance_m);
+  g->t_pocket_large = h + solve_offset(g, &cl, p->cage_clearance_m);
+  g->t_cage_small = g->t_pocket_small - p->cage_ring_small_m;
+  g->t_cage_large = g->t_pocket_large + p->cage_ring_large_m;
+  g->theta_pocket = solve_pocket(g, p->cage_clearance_m);
   if (g->theta_pocket < 0)
     return bad(k, "cage_inner_offset_mm",
                "no room for cage bars between the rollers with "
                "cage_clearance_mm = %g: raise the cage shell (cage_inner_offset_mm)",
-               p->cage_clearance / MM);
+               p->cage_clearance_m / MM);
   double bar = (HB_PI / g->z - g->theta_pocket) * 2 * (g->rm - h * g->d[1]);
   if (bar < MIN_BAR_M)
     return bad(k, "cage_inner_offset_mm",
@@ -452,12 +452,12 @@ static int derive_cage(const mesh_abb_params *p, const chk *k, mesh_abb_geom *g)
 
 /* the cone bore, cup and seals, and the clearances between raceways, ribs, cage and seals */
 static int derive_rings(const mesh_abb_params *p, const chk *k, mesh_abb_geom *g) {
-  g->r_bore = p->bore / 2;
-  g->r_cup = p->outer_diameter / 2;
-  g->half_width = p->width / 2;
-  g->x_seal = -p->width / 2 + p->seal_width;
+  g->r_bore = p->bore_m / 2;
+  g->r_cup = p->outer_diameter_m / 2;
+  g->half_width = p->width_m / 2;
+  g->x_seal = -p->width_m / 2 + p->seal_width_m;
   g->r_seal_bore = outer_line_r(g, g->x_seal);
-  g->r_seal_lip = g->r_rib_large + p->seal_gap;
+  g->r_seal_lip = g->r_rib_large + p->seal_gap_m;
   /* band ends (the inner large end is the cone's lowest x, the outer small end the cup
    * land's start) and the cage's corners */
   double bl[2], os[2], ca[2], cb[2], cc[2], cd[2];
@@ -480,11 +480,11 @@ static int derive_rings(const mesh_abb_params *p, const chk *k, mesh_abb_geom *g
                g->x_seal / MM, fmin(bl[0], fmin(cc[0], cd[0])) / MM);
   if (g->x_rib_large < g->x_seal + MIN_GAP_M)
     return bad(k, "seal_width_mm", "the seal must leave 0.5 mm of the large rib top free");
-  if (g->r_rib_large < inner_line_r(g, -p->width / 2) + MIN_GAP_M)
+  if (g->r_rib_large < inner_line_r(g, -p->width_m / 2) + MIN_GAP_M)
     return bad(k, "rib_large_height_mm",
                "the rib top (r = %.2f mm) must stand 0.5 mm above "
                "the raceway cone at the cone's back face (r = %.2f mm)",
-               g->r_rib_large / MM, inner_line_r(g, -p->width / 2) / MM);
+               g->r_rib_large / MM, inner_line_r(g, -p->width_m / 2) / MM);
   if (inner_line_r(g, 0) < g->r_bore + MIN_WALL_M)
     return bad(k, "bore_mm", "the cone wall under the raceway would be thinner than 1 mm");
   if (g->r_cup < g->r_seal_bore + MIN_WALL_M)
@@ -498,26 +498,26 @@ static int derive_rings(const mesh_abb_params *p, const chk *k, mesh_abb_geom *g
     return bad(k, "cage_outer_offset_mm",
                "the cage side rings must clear the cup bore by "
                "0.5 mm");
-  if (g->r_seal_bore < g->r_rib_large + p->seal_gap + MIN_WALL_M)
+  if (g->r_seal_bore < g->r_rib_large + p->seal_gap_m + MIN_WALL_M)
     return bad(k, "seal_gap_mm", "no room for a seal ring above the rib");
   return HB_OK;
 }
 
 /* the axle, the axle box housing and its end cover */
 static int derive_housing(const mesh_abb_params *p, const chk *k, mesh_abb_geom *g) {
-  g->r_axle_bore = p->axle_bore / 2;
+  g->r_axle_bore = p->axle_bore_m / 2;
   if (g->r_axle_bore > g->r_bore - MIN_AXLE_WALL_M)
     return bad(k, "axle_bore_mm", "must be at least 4 mm below bore_mm");
-  g->r_labyrinth = g->r_bore + p->labyrinth_gap;
+  g->r_labyrinth = g->r_bore + p->labyrinth_gap_m;
   if (g->r_labyrinth > g->r_cup - MIN_AXLE_WALL_M)
     return bad(k, "labyrinth_gap_mm", "the back wall would not reach below the cup");
-  g->r_box = g->r_cup + p->box_wall;
-  g->r_cover = g->r_cup + p->cover_seat;
+  g->r_box = g->r_cup + p->box_wall_m;
+  g->r_cover = g->r_cup + p->cover_seat_m;
   if (g->r_cover > g->r_box - MIN_WALL_M)
     return bad(k, "cover_seat_mm", "must be at least 1 mm below box_wall_mm (%g mm)",
-               p->box_wall / MM);
-  g->z_seat = p->box_seat_height;
-  g->w_seat = p->box_seat_width / 2;
+               p->box_wall_m / MM);
+  g->z_seat = p->box_seat_height_m;
+  g->w_seat = p->box_seat_width_m / 2;
   if (g->z_seat < g->r_box + MIN_WALL_M)
     return bad(k, "box_seat_height_mm",
                "the seat must stand above the housing radius "
@@ -525,16 +525,16 @@ static int derive_housing(const mesh_abb_params *p, const chk *k, mesh_abb_geom 
                g->r_box / MM);
   if (g->w_seat > 0.9 * g->r_box)
     return bad(k, "box_seat_width_mm", "must be below 1.8 times the housing radius");
-  g->x_wall_in = -p->width / 2 - p->box_recess_inboard;
-  g->x_box_in = g->x_wall_in - p->box_back_wall;
-  g->x_box_out = p->width / 2 + p->box_recess_outboard;
-  g->x_cover_out = g->x_box_out + p->cover_thickness;
-  g->x_cut = -p->width / 2 - p->axle_extension;
+  g->x_wall_in = -p->width_m / 2 - p->box_recess_inboard_m;
+  g->x_box_in = g->x_wall_in - p->box_back_wall_m;
+  g->x_box_out = p->width_m / 2 + p->box_recess_outboard_m;
+  g->x_cover_out = g->x_box_out + p->cover_thickness_m;
+  g->x_cut = -p->width_m / 2 - p->axle_extension_m;
   if (g->x_cut > g->x_box_in - MIN_WALL_M)
     return bad(k, "axle_extension_mm",
                "the axle must reach 1 mm beyond the housing's "
                "inboard end (at least %g mm)",
-               (p->box_recess_inboard + p->box_back_wall + MIN_WALL_M) / MM);
+               (p->box_recess_inboard_m + p->box_back_wall_m + MIN_WALL_M) / MM);
   return HB_OK;
 }
 
@@ -708,7 +708,7 @@ int abb_probes(const mesh_abb_params *p, const mesh_abb_geom *g, mesh_probe **ou
                hb_error *err) {
   probe_list l = {hb_calloc(36, sizeof(mesh_probe), err), 0, 36};
   if (!l.p) return HB_ERR_MEM;
-  const double dp = p->probe_depth, h = g->len / 2, w2 = g->half_width;
+  const double dp = p->probe_depth_m, h = g->len / 2, w2 = g->half_width;
   const double z_end = 0.5 * (g->r_cover + g->r_box);
   double pt[2];
   /* inside-row points; the outside row's are their mirror images */

@@ -613,9 +613,9 @@ static xdivs cone_xdivs(const build *b) {
   double bl[2], bs[2];
   abb_point(g, g->t_large, -abb_rho(g, g->t_large), bl);
   abb_point(g, g->t_small, -abb_rho(g, g->t_small), bs);
-  double h = b->lv->h_bearing;
+  double h = b->lv->h_bearing_m;
   xdivs d = {{-g->half_width, g->x_seal, bl[0], bs[0], 0},
-             {div_of(b->p->seal_width, h), div_of(bl[0] - g->x_seal, h), b->lv->roller_axial,
+             {div_of(b->p->seal_width_m, h), div_of(bl[0] - g->x_seal, h), b->lv->roller_axial,
               div_of(bs[0], h)}};
   return d;
 }
@@ -625,9 +625,9 @@ static xdivs cup_xdivs(const build *b) {
   double ol[2], os[2];
   abb_point(g, g->t_large, abb_rho(g, g->t_large), ol);
   abb_point(g, g->t_small, abb_rho(g, g->t_small), os);
-  double h = b->lv->h_bearing;
+  double h = b->lv->h_bearing_m;
   xdivs d = {{-g->half_width, g->x_seal, ol[0], os[0], 0},
-             {div_of(b->p->seal_width, h), div_of(ol[0] - g->x_seal, h), b->lv->roller_axial,
+             {div_of(b->p->seal_width_m, h), div_of(ol[0] - g->x_seal, h), b->lv->roller_axial,
               div_of(os[0], h)}};
   return d;
 }
@@ -642,9 +642,9 @@ static int build_cone(build *b) {
   prof pr = {0};
   HB_CALL(pset_init(&pr.ps, 1e-9, b->err));
   xdivs xd = cone_xdivs(b);
-  double h = b->lv->h_bearing, rb = g->r_bore;
+  double h = b->lv->h_bearing_m, rb = g->r_bore;
   int nr = div_of(inner_r(g, g->xc) - rb, h);
-  int nul = div_of(b->p->rib_large_height, h), nus = div_of(b->p->rib_small_height, h);
+  int nul = div_of(b->p->rib_large_height_m, h), nus = div_of(b->p->rib_small_height_m, h);
   double B0[2], B1[2], B2[2], B3[2], B4[2], L0[2], L1[2], L2[2], L3[2], L4[2];
   double R0[2], R1[2], Tl[2], Ts[2], R4[2];
   for (int i = 0; i < 5; i++) {
@@ -684,7 +684,7 @@ static int build_cup(build *b) {
   prof pr = {0};
   HB_CALL(pset_init(&pr.ps, 1e-9, b->err));
   xdivs xd = cup_xdivs(b);
-  double rc_ = g->r_cup, h = b->lv->h_bearing;
+  double rc_ = g->r_cup, h = b->lv->h_bearing_m;
   int nr = div_of(rc_ - outer_r(g, g->xc), h), rc = HB_OK;
   for (b->row = 0; b->row < 2; b->row++) {
     double S0[2], S1[2], Ol[2], Os[2], E[2], T0[2], T1[2], T2[2], T3[2], T4[2];
@@ -721,7 +721,7 @@ static int build_seal(build *b) {
   pt(p2, g->x_seal, g->r_seal_bore);
   pt(p3, -g->half_width, g->r_seal_bore);
   int rc = blk(b, &pr, p0, p1, p2, p3, cone_xdivs(b).n[0],
-               div_of(g->r_seal_bore - g->r_seal_lip, b->lv->h_bearing),
+               div_of(g->r_seal_bore - g->r_seal_lip, b->lv->h_bearing_m),
                tg(b, "seal_lip_%s", NULL, NULL), tg(b, "cavity_seal_%s", NULL, NULL),
                tg(b, "seal_od_%s", NULL, NULL), tg(b, "interior_seal_%s", NULL, NULL), 0);
   if (rc < 0) {
@@ -744,11 +744,11 @@ static int build_cage(build *b) {
   pool pl = {0};
   double *th = NULL;
   HB_CALL(pset_init(&pr.ps, 1e-9, b->err));
-  double h = lv->h_bearing;
+  double h = lv->h_bearing_m;
   int nh = div_of(g->h_cage_out - g->h_cage_in, h), rc = HB_OK;
   double ts[4] = {g->t_cage_small, g->t_pocket_small, g->t_pocket_large, g->t_cage_large};
-  int nt[3] = {div_of(b->p->cage_ring_small, h), lv->roller_axial,
-               div_of(b->p->cage_ring_large, h)};
+  int nt[3] = {div_of(b->p->cage_ring_small_m, h), lv->roller_axial,
+               div_of(b->p->cage_ring_large_m, h)};
   tags cav = tg(b, "cavity_cage_%s", NULL, NULL);
   for (int s = 0; s < 3; s++) {
     double p0[2], p1[2], p2[2], p3[2];
@@ -863,11 +863,11 @@ static int build_axle(build *b) {
   const mesh_abb_geom *g = &b->g;
   prof pr = {0};
   HB_CALL(pset_init(&pr.ps, 1e-9, b->err));
-  double h = b->lv->h_outer;
+  double h = b->lv->h_outer_m;
   xdivs xd = cone_xdivs(b);
   double bx[3] = {g->x_cut, g->x_box_in, g->x_wall_in};
-  int bn[3] = {div_of((g->x_box_in - g->x_cut) / 2, h), div_of(b->p->box_back_wall, h),
-               div_of(b->p->box_recess_inboard, h)};
+  int bn[3] = {div_of((g->x_box_in - g->x_cut) / 2, h), div_of(b->p->box_back_wall_m, h),
+               div_of(b->p->box_recess_inboard_m, h)};
   double xs[16];
   int n[16];
   int ns = bearing_breaks(&xd, bx, bn, 3, NULL, NULL, 0, xs, n);
@@ -914,17 +914,17 @@ static void box_map(const build *b, double x, double r, double theta, double out
 
 /* Radial cells of the housing's layer under the cover seat (also the cover's rim layers).
  * Outside the bearing radial cells are twice h_outer long. */
-static int box_seat_layers(const build *b) { return div_of(b->p->cover_seat, 2 * b->lv->h_outer); }
+static int box_seat_layers(const build *b) { return div_of(b->p->cover_seat_m, 2 * b->lv->h_outer_m); }
 
 static int build_box(build *b) {
   const mesh_abb_geom *g = &b->g;
   prof pr = {0};
   HB_CALL(pset_init(&pr.ps, 1e-9, b->err));
-  double h = b->lv->h_outer;
+  double h = b->lv->h_outer_m;
   xdivs xd = cup_xdivs(b);
   double bx[2] = {g->x_box_in, g->x_wall_in}, ax[1] = {g->half_width};
-  int bn[2] = {div_of(b->p->box_back_wall, h), div_of(b->p->box_recess_inboard, h)};
-  int an[1] = {div_of(b->p->box_recess_outboard, h)};
+  int bn[2] = {div_of(b->p->box_back_wall_m, h), div_of(b->p->box_recess_inboard_m, h)};
+  int an[1] = {div_of(b->p->box_recess_outboard_m, h)};
   double xs[16];
   int n[16];
   int ns = bearing_breaks(&xd, bx, bn, 2, ax, an, 1, xs, n);
@@ -959,7 +959,7 @@ done:
 static void cover_map(const build *b, const void *ctx, int k, double a, double bb, double out[3]) {
   (void)ctx;
   const mesh_abb_geom *g = &b->g;
-  int nk = div_of(b->p->cover_thickness, b->lv->h_outer);
+  int nk = div_of(b->p->cover_thickness_m, b->lv->h_outer_m);
   nk = nk < 2 ? 2 : nk;
   out[0] = g->x_box_out + (g->x_cover_out - g->x_box_out) * k / nk;
   out[1] = bb;
@@ -968,7 +968,7 @@ static void cover_map(const build *b, const void *ctx, int k, double a, double b
 
 static int build_cover(build *b) {
   const mesh_abb_geom *g = &b->g;
-  int nseat = box_seat_layers(b), nk = div_of(b->p->cover_thickness, b->lv->h_outer);
+  int nseat = box_seat_layers(b), nk = div_of(b->p->cover_thickness_m, b->lv->h_outer_m);
   nk = nk < 2 ? 2 : nk;
   double extra[64];
   if (nseat > 64) nseat = 64;
@@ -976,7 +976,7 @@ static int build_cover(build *b) {
   section s;
   pool pl = {0};
   HB_CALL(section_build(b, &s, b->lv->n_theta / 4, 0.5, g->r_cup,
-                        div_of(0.5 * g->r_cup, b->lv->h_outer), extra, nseat));
+                        div_of(0.5 * g->r_cup, b->lv->h_outer_m), extra, nseat));
   tags ext = tg(b, "axlebox_exterior", NULL, NULL);
   tags e0[2] = {tg(b, "interior_end_cover", NULL, NULL), tg(b, "cover_seat", NULL, NULL)};
   tags e1[2] = {ext, ext};

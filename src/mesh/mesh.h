@@ -162,8 +162,8 @@ enum { MESH_ABB_COARSE, MESH_ABB_MEDIUM, MESH_ABB_FINE, MESH_ABB_NUM_LEVELS };
 /* Mesh density of one level ([coarse], [medium], [fine] in abb.ini). */
 typedef struct mesh_abb_level {
   int n_theta;       /* cells around the revolved parts: a multiple of rollers_per_row and 4 */
-  double h_bearing;  /* target cell size in the ring, seal and cage profiles (m) */
-  double h_outer;    /* axial cell size in axle, housing, cover (m); radially twice that */
+  double h_bearing_m;  /* target cell size in the ring, seal and cage profiles (m) */
+  double h_outer_m;    /* axial cell size in axle, housing, cover (m); radially twice that */
   int roller_core;   /* O-grid core cells per side; 4*roller_core cells round a roller */
   int roller_rings;  /* O-grid cell layers from the core to the roller surface */
   int roller_axial;  /* cells along a roller and along each raceway band */
@@ -173,21 +173,21 @@ typedef struct mesh_abb_level {
 
 typedef struct mesh_abb_params {
   /* bearing: seed 000 Table 2 / seed 002 Table 3 and the 130 x 230 x 160 envelope */
-  double roller_mean_diameter, roller_length, pitch_diameter;
-  double alpha_inner, alpha_outer; /* roller-inner and roller-outer raceway contact angles */
+  double roller_mean_diameter_m, roller_length_m, pitch_diameter_m;
+  double alpha_inner_rad, alpha_outer_rad; /* roller-inner and roller-outer raceway contact angles */
   int rollers_per_row;
-  double bore, outer_diameter, width; /* cone bore, cup OD, width of cup = two cones */
+  double bore_m, outer_diameter_m, width_m; /* cone bore, cup OD, width of cup = two cones */
   /* chosen (abb.ini says why) */
-  double row_spacing;                 /* axial distance of the two rows' roller centres */
-  double rib_large_height, rib_small_height, rib_gap;
-  double cage_inner_offset, cage_outer_offset; /* cage shell, normal to the pitch cone */
-  double cage_clearance, cage_ring_small, cage_ring_large;
-  double seal_width, seal_gap;
-  double axle_bore, axle_extension;
-  double box_wall, box_seat_height, box_seat_width;
-  double box_recess_inboard, box_recess_outboard, box_back_wall, labyrinth_gap;
-  double cover_thickness, cover_seat;
-  double probe_depth; /* how far inside its part a contact/surface probe sits */
+  double row_spacing_m;                 /* axial distance of the two rows' roller centres */
+  double rib_large_height_m, rib_small_height_m, rib_gap_m;
+  double cage_inner_offset_m, cage_outer_offset_m; /* cage shell, normal to the pitch cone */
+  double cage_clearance_m, cage_ring_small_m, cage_ring_large_m;
+  double seal_width_m, seal_gap_m;
+  double axle_bore_m, axle_extension_m;
+  double box_wall_m, box_seat_height_m, box_seat_width_m;
+  double box_recess_inboard_m, box_recess_outboard_m, box_back_wall_m, labyrinth_gap_m;
+  double cover_thickness_m, cover_seat_m;
+  double probe_depth_m; /* how far inside its part a contact/surface probe sits */
   mesh_abb_level level[MESH_ABB_NUM_LEVELS];
 } mesh_abb_params;
 
