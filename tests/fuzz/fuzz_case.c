@@ -1,6 +1,8 @@
 /* libFuzzer target: the case-file reader (INI through libinih, typed keys, sections,
  * materials, patches, probes). The input is written as a case file next to a small valid
- * mesh `m.obj` and material `steel.ini`, then loaded with case_load. */
+ * mesh `m.obj` and material `steel.ini`, then loaded with case_load, and its coupled-run
+ * sections ([run], [heat], [vehicle], ...) checked by run_case_check_params. The scratch
+ * directory is private (mkdtemp) and removed at exit. */
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -8,14 +10,16 @@
 #include <unistd.h>
 
 #include "case/case.h"
+#include "fuzz_util.h"
+#include "run/run.h"
 
-static char dir[256];
+static const char *dir;
 
 static void setup(void) {
   hb_error err;
   mesh *m = NULL;
-  snprintf(dir, sizeof dir, "/tmp/hotbox_fuzz_case.%ld", (long)getpid());
-  if (hb_mkdir_p(dir, &err) < 0 || mesh_block(2, 2, 2, 1, 1, 1, &m, &err) < 0) abort();
+  dir = fuzz_scratch();
+  if (mesh_block(2, 2, 2, 1, 1, 1, &m, &err) < 0) abort();
   char path[512];
   snprintf(path, sizeof path, "%s/m.obj", dir);
   if (mesh_write_obj(m, path, &err) < 0) abort();
@@ -28,7 +32,7 @@ static void setup(void) {
 }
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
-  if (!dir[0]) setup();
+  if (!dir) setup();
   char path[512];
   snprintf(path, sizeof path, "%s/case.ini", dir);
   FILE *f = fopen(path, "wb");
@@ -39,5 +43,6 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   case_def *cd = NULL;
   const char *sets[1] = {"solver.max_iter=3"};
   if (case_load(path, size % 2, sets, &cd, &err) == HB_OK) case_destroy(&cd);
+  (void)run_case_check_params(path, 0, NULL, &err);
   return 0;
 }
