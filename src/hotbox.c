@@ -4,8 +4,6 @@
 #include <cholmod.h>
 #include <ida/ida.h>
 #include <sundials/sundials_config.h>
-#include <gsl/gsl_errno.h>
-#include <gsl/gsl_fft_real.h>
 #include <gsl/gsl_version.h>
 #include <limits.h>
 #include <math.h>
@@ -720,17 +718,6 @@ static void catch_sigint(int flags, struct sigaction *old) {
   sigaction(SIGINT, &sa, old);
 }
 
-typedef struct dyn_stat {
-  double sum, sumsq, peak, min;
-} dyn_stat;
-
-static void dyn_stat_add(dyn_stat *a, double v, long n) {
-  a->sum += v;
-  a->sumsq += v * v;
-  if (!n || v > a->peak) a->peak = v;
-  if (!n || v < a->min) a->min = v;
-}
-
 /* What the sample callback writes (loads.csv) and accumulates (summary.json). */
 typedef struct dyn_acc {
   FILE *csv;
@@ -738,22 +725,12 @@ typedef struct dyn_acc {
   double speed_m_s, distance_m;
   int progress, last_pct;
   int failed; /* HB_ERR_MEM when the series could not grow */
-  long n, cap;
-  double t_last;
-  dyn_stat bearing[DYN_MODEL_NWHEEL], wheel_rail[DYN_MODEL_NWHEEL], roller[DYN_MODEL_NWHEEL],
-      acc[DYN_MODEL_NWHEEL], wheel_lat[DYN_MODEL_NWHEEL];
-  dyn_stat row_radial[DYN_MODEL_NBOX][2], row_axial[DYN_MODEL_NBOX][2];
-  double damp_j[DYN_MODEL_NBOX][2], damp_w[DYN_MODEL_NBOX][2]; /* bearing damping, last sample */
+  long cap;
+  dyn_sample_stats st;    /* the run's statistics (dyn_summary.c) */
   FILE *rollers;   /* DIR/rollers_<box>.csv at full rate, or NULL */
   int rollers_box; /* -1: none */
   double out_every, next_out; /* with rollers: loads.csv decimation (0: every step) */
-  double acc_abs_peak[DYN_MODEL_NWHEEL];
-  double bin_sum[DYN_MODEL_NWHEEL][2][HB_AZIMUTH_BINS];
-  long bin_n[DYN_MODEL_NWHEEL][2][HB_AZIMUTH_BINS];
   double *acc0, *wr0; /* box 0 series for the spectra */
-  /* motor car, per wheelset: mesh force, rotor torque and power, creep traction */
-  dyn_stat mesh[DYN_MODEL_NWHEELSET], torque[DYN_MODEL_NWHEELSET], power[DYN_MODEL_NWHEELSET],
-      traction[DYN_MODEL_NWHEELSET];
 } dyn_acc;
 
 static int dyn_grow(dyn_acc *r) {
@@ -768,19 +745,9 @@ static int dyn_grow(dyn_acc *r) {
   return HB_OK;
 }
 
-static void dyn_bin_rollers(dyn_acc *r, int k, const dyn_model_sample *s) {
-  for (int row = 0; row < r->rows; row++)
-    for (int j = 0; j < r->z; j++) {
-      int b = (int)(s->psi_rad[k][j] / (2 * HB_PI) * HB_AZIMUTH_BINS);
-      b = b < 0 ? 0 : b >= HB_AZIMUTH_BINS ? HB_AZIMUTH_BINS - 1 : b;
-      r->bin_sum[k][row][b] += s->roller_n[k][row * r->z + j];
-      r->bin_n[k][row][b]++;
-    }
-}
-
 static int dyn_on_sample(const dyn_model_sample *s, void *user) {
   dyn_acc *r = user;
-  if (r->n == r->cap && dyn_grow(r) < 0) {
+  if (r->st.n == r->cap && dyn_grow(r) < 0) {
     r->failed = HB_ERR_MEM;
     return 1;
   }
@@ -794,35 +761,15 @@ static int dyn_on_sample(const dyn_model_sample *s, void *user) {
   }
   fprintf(r->csv, "%.9g,%.9g", s->t_s, s->x_m);
   for (int k = 0; k < DYN_MODEL_NBOX; k++) {
-    for (int row = 0; row < 2; row++) {
+    for (int row = 0; row < 2; row++)
       fprintf(r->csv, ",%.9g,%.9g", s->row_radial_n[k][row], s->row_axial_n[k][row]);
-      dyn_stat_add(&r->row_radial[k][row], s->row_radial_n[k][row], r->n);
-      dyn_stat_add(&r->row_axial[k][row], s->row_axial_n[k][row], r->n);
-      r->damp_j[k][row] = s->row_damping_j[k][row];
-      r->damp_w[k][row] = s->row_damping_w[k][row];
-    }
     fprintf(r->csv, ",%.9g,%.9g,%.9g,%.9g,%.9g", s->bearing_force_n[k], s->roller_max_n[k],
             s->wheel_rail_n[k], s->wheel_rail_lateral_n[k], s->box_accel_m_s2[k]);
-    dyn_stat_add(&r->bearing[k], s->bearing_force_n[k], r->n);
-    dyn_stat_add(&r->wheel_rail[k], s->wheel_rail_n[k], r->n);
-    dyn_stat_add(&r->wheel_lat[k], s->wheel_rail_lateral_n[k], r->n);
-    dyn_stat_add(&r->roller[k], s->roller_max_n[k], r->n);
-    dyn_stat_add(&r->acc[k], s->box_accel_m_s2[k], r->n);
-    if (fabs(s->box_accel_m_s2[k]) > r->acc_abs_peak[k])
-      r->acc_abs_peak[k] = fabs(s->box_accel_m_s2[k]);
-    dyn_bin_rollers(r, k, s);
   }
   fputc('\n', r->csv);
-  for (int j = 0; j < DYN_MODEL_NWHEELSET; j++) {
-    dyn_stat_add(&r->mesh[j], s->mesh_force_n[j], r->n);
-    dyn_stat_add(&r->torque[j], s->motor_torque_nm[j], r->n);
-    dyn_stat_add(&r->power[j], s->motor_power_w[j], r->n);
-    dyn_stat_add(&r->traction[j], s->traction_n[j], r->n);
-  }
-  r->acc0[r->n] = s->box_accel_m_s2[0];
-  r->wr0[r->n] = s->wheel_rail_n[0];
-  r->t_last = s->t_s;
-  r->n++;
+  r->acc0[r->st.n] = s->box_accel_m_s2[0];
+  r->wr0[r->st.n] = s->wheel_rail_n[0];
+  dyn_sample_stats_add(&r->st, s);
   if (r->progress) {
     int pct = (int)(100 * s->t_s * r->speed_m_s / r->distance_m);
     if (pct != r->last_pct) fprintf(stderr, "\rdynamics: %3d %%", pct);
@@ -831,59 +778,11 @@ static int dyn_on_sample(const dyn_model_sample *s, void *user) {
   return dyn_interrupted != 0;
 }
 
-typedef struct dyn_peak {
-  double f_hz, amp;
-} dyn_peak;
-
-/* Top DYN_PEAKS local maxima of the one-sided amplitude spectrum of x (mean removed, Hann
- * window, amplitude 2 |X_k| / sum w so that a sine of amplitude A reads A), by GSL's
- * mixed-radix real FFT. *npk = 0 for fewer than 8 samples. */
-static int dyn_spectrum_peaks(const double *x, long n, double fs_hz, dyn_peak *pk, int *npk,
-                              double *df_hz, hb_error *err) {
-  *npk = 0;
-  *df_hz = n > 0 ? fs_hz / n : 0;
-  if (n < 8) return HB_OK;
-  double *d = hb_calloc((size_t)n, sizeof *d, err);
-  if (!d) return HB_ERR_MEM;
-  double mean = 0, wsum = 0;
-  for (long i = 0; i < n; i++) mean += x[i] / n;
-  for (long i = 0; i < n; i++) {
-    double w = 0.5 * (1 - cos(2 * HB_PI * i / n));
-    d[i] = w * (x[i] - mean);
-    wsum += w;
-  }
-  gsl_fft_real_wavetable *wt = gsl_fft_real_wavetable_alloc((size_t)n);
-  gsl_fft_real_workspace *ws = gsl_fft_real_workspace_alloc((size_t)n);
-  gsl_error_handler_t *old = gsl_set_error_handler_off();
-  int rc = wt && ws && gsl_fft_real_transform(d, 1, (size_t)n, wt, ws) == GSL_SUCCESS
-               ? HB_OK
-               : hb_fail(err, HB_ERR_LIB, "spectrum: GSL FFT of %ld samples failed", n);
-  gsl_set_error_handler(old);
-  gsl_fft_real_wavetable_free(wt);
-  gsl_fft_real_workspace_free(ws);
-  /* halfcomplex: Re X_k = d[2k-1], Im X_k = d[2k] for 0 < k < n/2 */
-  long kmax = (n - 1) / 2;
-#define DYN_MAG(k) hypot(d[2 * (k)-1], d[2 * (k)])
-  for (long k = 2; rc == HB_OK && k < kmax; k++) {
-    double m = DYN_MAG(k);
-    if (!(m > DYN_MAG(k - 1) && m >= DYN_MAG(k + 1))) continue;
-    dyn_peak p = {k * fs_hz / n, 2 * m / wsum};
-    int i = *npk < DYN_PEAKS ? (*npk)++ : DYN_PEAKS;
-    for (; i > 0 && pk[i - 1].amp < p.amp; i--)
-      if (i < DYN_PEAKS) pk[i] = pk[i - 1];
-    if (i < DYN_PEAKS) pk[i] = p;
-  }
-#undef DYN_MAG
-  free(d);
-  return rc;
-}
-
 static void dyn_json_stat(rep_json *j, const char *key, const dyn_stat *a, long n) {
-  double mean = n ? a->sum / n : NAN, ms = n ? a->sumsq / n : NAN;
   rep_json_object(j, key);
-  rep_json_number(j, "mean", mean);
-  rep_json_number(j, "rms", sqrt(ms));
-  rep_json_number(j, "std", sqrt(fmax(ms - mean * mean, 0)));
+  rep_json_number(j, "mean", dyn_stat_mean(a, n));
+  rep_json_number(j, "rms", dyn_stat_rms(a, n));
+  rep_json_number(j, "std", dyn_stat_std(a, n));
   rep_json_number(j, "peak", n ? a->peak : NAN);
   rep_json_number(j, "min", n ? a->min : NAN);
   rep_json_end(j);
@@ -903,23 +802,23 @@ static void dyn_json_peaks(rep_json *j, const char *key, const dyn_peak *pk, int
 static void dyn_json_box(rep_json *j, const dyn_acc *r, int k) {
   rep_json_object(j, NULL);
   rep_json_int(j, "box", k);
-  dyn_json_stat(j, "bearing_force_n", &r->bearing[k], r->n);
+  dyn_json_stat(j, "bearing_force_n", &r->st.bearing[k], r->st.n);
   rep_json_array(j, "rows");
   for (int row = 0; row < r->rows; row++) {
     rep_json_object(j, NULL);
-    dyn_json_stat(j, "radial_n", &r->row_radial[k][row], r->n);
-    dyn_json_stat(j, "axial_n", &r->row_axial[k][row], r->n);
+    dyn_json_stat(j, "radial_n", &r->st.radial[k][row], r->st.n);
+    dyn_json_stat(j, "axial_n", &r->st.axial[k][row], r->st.n);
     /* mean power of the bearing damping (seed 003 eq. (4)): its work over the duration */
     rep_json_number(j, "damping_power_w",
-                    r->t_last > 0 ? r->damp_j[k][row] / r->t_last : r->damp_w[k][row]);
+                    dyn_sample_stats_damping_w(&r->st, k, row));
     rep_json_end(j);
   }
   rep_json_end(j);
-  dyn_json_stat(j, "wheel_rail_n", &r->wheel_rail[k], r->n);
-  dyn_json_stat(j, "wheel_rail_lateral_n", &r->wheel_lat[k], r->n);
-  dyn_json_stat(j, "max_roller_n", &r->roller[k], r->n);
-  dyn_json_stat(j, "box_acc_m_s2", &r->acc[k], r->n);
-  rep_json_number(j, "box_acc_abs_peak_m_s2", r->acc_abs_peak[k]);
+  dyn_json_stat(j, "wheel_rail_n", &r->st.wheel_rail[k], r->st.n);
+  dyn_json_stat(j, "wheel_rail_lateral_n", &r->st.lateral[k], r->st.n);
+  dyn_json_stat(j, "max_roller_n", &r->st.roller[k], r->st.n);
+  dyn_json_stat(j, "box_acc_m_s2", &r->st.acc[k], r->st.n);
+  rep_json_number(j, "box_acc_abs_peak_m_s2", r->st.acc_abs_peak_m_s2[k]);
   rep_json_object(j, "roller_load_by_azimuth_n");
   rep_json_number(j, "bin_width_deg", 360.0 / HB_AZIMUTH_BINS);
   rep_json_string(j, "azimuth", "bin b covers [10 b, 10 b + 10) deg from the top (psi = 0)");
@@ -928,7 +827,7 @@ static void dyn_json_box(rep_json *j, const dyn_acc *r, int k) {
     rep_json_array(j, NULL);
     for (int b = 0; b < HB_AZIMUTH_BINS; b++)
       rep_json_number(j, NULL,
-                      r->bin_n[k][row][b] ? r->bin_sum[k][row][b] / r->bin_n[k][row][b] : NAN);
+                      dyn_sample_stats_bin_mean(&r->st, k, row, b));
     rep_json_end(j);
   }
   rep_json_end(j);
@@ -939,11 +838,11 @@ static void dyn_json_box(rep_json *j, const dyn_acc *r, int k) {
 static int dyn_write_summary(const char *path, const case_dyn *cd, const dyn_acc *r,
                              const dyn_model_info *info, hb_error *err) {
   static const char *const spectra[] = {"china", "german_low", "german_high"};
-  double fs = r->n > 1 && r->t_last > 0 ? (r->n - 1) / r->t_last : 0, df;
+  double fs = r->st.n > 1 && r->st.t_last_s > 0 ? (r->st.n - 1) / r->st.t_last_s : 0, df;
   dyn_peak pa[DYN_PEAKS], pw[DYN_PEAKS];
   int na, nw;
-  HB_CALL(dyn_spectrum_peaks(r->acc0, r->n, fs, pa, &na, &df, err));
-  HB_CALL(dyn_spectrum_peaks(r->wr0, r->n, fs, pw, &nw, &df, err));
+  HB_CALL(dyn_spectrum_peaks(r->acc0, r->st.n, fs, DYN_PEAKS, pa, &na, &df, err));
+  HB_CALL(dyn_spectrum_peaks(r->wr0, r->st.n, fs, DYN_PEAKS, pw, &nw, &df, err));
   const dyn_vehicle_params *v = &cd->model.vehicle;
   rep_json *j;
   HB_CALL(rep_json_open(path, &j, err));
@@ -952,19 +851,16 @@ static int dyn_write_summary(const char *path, const case_dyn *cd, const dyn_acc
   rep_json_bool(j, "interrupted", dyn_interrupted != 0);
   rep_json_number(j, "speed_kmh", cd->speed_m_s * 3.6);
   rep_json_number(j, "distance_m", cd->distance_m);
-  rep_json_number(j, "distance_done_m", r->t_last * cd->speed_m_s);
+  rep_json_number(j, "distance_done_m", r->st.t_last_s * cd->speed_m_s);
   rep_json_number(j, "run_in_m", cd->run_in_m);
-  rep_json_number(j, "duration_s", r->t_last);
+  rep_json_number(j, "duration_s", r->st.t_last_s);
   rep_json_number(j, "sample_rate_hz", fs);
-  rep_json_int(j, "samples", r->n);
+  rep_json_int(j, "samples", r->st.n);
   rep_json_string(j, "irregularity",
                   cd->model.use_irregularity ? spectra[cd->model.irr.spectrum] : "none");
   rep_json_int(j, "irregularity_seed", (long long)cd->model.irr.seed);
   rep_json_bool(j, "wheel_defects", cd->model.use_defects);
-  /* one side of the car, statically determinate: (M_c/8 + M_t/4 + M_w/2 + M_box) g */
-  rep_json_number(j, "static_wheel_load_n",
-                  v->gravity_m_s2 * (v->car_mass_kg / 8 + v->bogie_mass_kg / 4 +
-                                     v->wheelset_mass_kg / 2 + v->axle_box_mass_kg));
+  rep_json_number(j, "static_wheel_load_n", dyn_static_wheel_load_n(v));
   rep_json_object(j, "model");
   rep_json_number(j, "dt_s", info->dt_s);
   rep_json_string(j, "dt_limit", info->dt_limit ? info->dt_limit : "");
@@ -991,10 +887,10 @@ static int dyn_write_summary(const char *path, const case_dyn *cd, const dyn_acc
     rep_json_array(j, "wheelsets");
     for (int w = 0; w < DYN_MODEL_NWHEELSET; w++) {
       rep_json_object(j, NULL);
-      dyn_json_stat(j, "mesh_force_n", &r->mesh[w], r->n);
-      dyn_json_stat(j, "motor_torque_nm", &r->torque[w], r->n);
-      dyn_json_stat(j, "motor_power_w", &r->power[w], r->n);
-      dyn_json_stat(j, "traction_n", &r->traction[w], r->n);
+      dyn_json_stat(j, "mesh_force_n", &r->st.mesh[w], r->st.n);
+      dyn_json_stat(j, "motor_torque_nm", &r->st.torque[w], r->st.n);
+      dyn_json_stat(j, "motor_power_w", &r->st.power[w], r->st.n);
+      dyn_json_stat(j, "traction_n", &r->st.traction[w], r->st.n);
       rep_json_end(j);
     }
     rep_json_end(j);
@@ -1013,22 +909,22 @@ static int dyn_write_summary(const char *path, const case_dyn *cd, const dyn_acc
 static void dyn_print(const case_dyn *cd, const dyn_acc *r, const dyn_model_info *info,
                       const char *dir) {
   printf("dynamics %s: %.1f m at %.1f km/h after %.1f m run-in%s, %ld samples\n", cd->name,
-         r->t_last * cd->speed_m_s, cd->speed_m_s * 3.6, cd->run_in_m,
-         dyn_interrupted ? " (INTERRUPTED)" : "", r->n);
+         r->st.t_last_s * cd->speed_m_s, cd->speed_m_s * 3.6, cd->run_in_m,
+         dyn_interrupted ? " (INTERRUPTED)" : "", r->st.n);
   printf("  dt %.4g s (%s), %ld steps, wall %.2f s (%.3g simulated s per wall s)\n", info->dt_s,
          info->dt_limit ? info->dt_limit : "?", info->steps, info->wall_s,
          info->wall_s > 0 ? info->steps * info->dt_s / info->wall_s : 0.0);
-  for (int k = 0; k < DYN_MODEL_NWHEEL && r->n; k++)
+  for (int k = 0; k < DYN_MODEL_NWHEEL && r->st.n; k++)
     printf(
         "  box %d: bearing mean %.1f kN peak %.1f kN, wheel-rail mean %.1f kN peak %.1f kN, "
         "max roller %.2f kN\n",
-        k, r->bearing[k].sum / r->n / 1e3, r->bearing[k].peak / 1e3,
-        r->wheel_rail[k].sum / r->n / 1e3, r->wheel_rail[k].peak / 1e3, r->roller[k].peak / 1e3);
-  if (cd->model.use_drive && r->n) {
+        k, r->st.bearing[k].sum / r->st.n / 1e3, r->st.bearing[k].peak / 1e3,
+        r->st.wheel_rail[k].sum / r->st.n / 1e3, r->st.wheel_rail[k].peak / 1e3, r->st.roller[k].peak / 1e3);
+  if (cd->model.use_drive && r->st.n) {
     const dyn_drive_params *d = &cd->model.drive;
     double fm = dyn_drive_mesh_hz(d, cd->speed_m_s, cd->model.vehicle.wheel_radius_m), p = 0;
-    double fs = r->t_last > 0 ? (r->n - 1) / r->t_last : 0;
-    for (int w = 0; w < DYN_MODEL_NWHEELSET; w++) p += r->power[w].sum / r->n;
+    double fs = r->st.t_last_s > 0 ? (r->st.n - 1) / r->st.t_last_s : 0;
+    for (int w = 0; w < DYN_MODEL_NWHEELSET; w++) p += r->st.power[w].sum / r->st.n;
     printf("  drive: mesh %.0f Hz, traction power %.1f kW on the car's rotors (R V = %.1f kW)\n",
            fm, p / 1e3,
            DYN_MODEL_NWHEELSET *
@@ -1121,6 +1017,7 @@ static int cmd_dynamics(const cli *a) {
   }
   r->rows = cd->model.bearing.rows;
   r->z = cd->model.bearing.rollers_per_row;
+  dyn_sample_stats_init(&r->st, r->rows, r->z);
   r->speed_m_s = cd->speed_m_s;
   r->distance_m = cd->distance_m;
   r->progress = !a->quiet && isatty(STDERR_FILENO);
@@ -1135,7 +1032,7 @@ static int cmd_dynamics(const cli *a) {
   if (!a->quiet) dyn_print(cd, r, &info, dir);
   status = dyn_interrupted ? 130 : 0;
   if (dyn_interrupted)
-    fprintf(stderr, "hotbox: interrupted: results up to t = %g s written\n", r->t_last);
+    fprintf(stderr, "hotbox: interrupted: results up to t = %g s written\n", r->st.t_last_s);
 done:
   if (status == 1) fail(&err);
   dyn_model_destroy(&m);

@@ -180,71 +180,64 @@ static int cache_write(const char *path, const key_buf *k, uint64_t hash, const 
 
 typedef struct run_acc {
   dyn_load_summary *s;
-  double sum[DYN_MODEL_NBOX][2], sumsq[DYN_MODEL_NBOX][2];
-  double asum[DYN_MODEL_NBOX][2], asumsq[DYN_MODEL_NBOX][2];
-  double bin_sum[DYN_MODEL_NBOX][2][HB_AZIMUTH_BINS];
-  double mesh_sumsq[DYN_MODEL_NWHEELSET];
+  dyn_sample_stats st; /* the per-sample reduction shared with `hotbox dynamics` */
   double distance_m;
   dyn_run_progress_fn progress;
   void *user;
   int stopped;
 } run_acc;
 
-static void bin_rollers(run_acc *a, const dyn_model_sample *m, int k) {
-  dyn_load_summary *s = a->s;
-  int z = s->rollers_per_row;
-  for (int j = 0; j < z; j++) {
-    int b = (int)(m->psi_rad[k][j] / (2 * HB_PI) * HB_AZIMUTH_BINS);
-    b = b < 0 ? 0 : b >= HB_AZIMUTH_BINS ? HB_AZIMUTH_BINS - 1 : b;
+/* The decimated series: entry i is the first sample at or after i series_dt_s. */
+static void add_series(dyn_load_summary *s, const dyn_model_sample *m) {
+  if (s->series_n >= DYN_RUN_SERIES || m->t_s < s->series_n * s->series_dt_s * (1 - 1e-12))
+    return;
+  for (int k = 0; k < DYN_MODEL_NBOX; k++)
     for (int r = 0; r < s->rows; r++) {
-      a->bin_sum[k][r][b] += m->roller_n[k][(size_t)r * z + j];
-      s->bin_count[k][r][b]++;
+      s->series_radial_n[k][r][s->series_n] = m->row_radial_n[k][r];
+      s->series_axial_n[k][r][s->series_n] = m->row_axial_n[k][r];
     }
-  }
-}
-
-static void add_sample(run_acc *a, const dyn_model_sample *m) {
-  dyn_load_summary *s = a->s;
-  int first = s->n_samples == 0, ser = s->series_n < DYN_RUN_SERIES &&
-                                       m->t_s >= s->series_n * s->series_dt_s * (1 - 1e-12);
-  for (int k = 0; k < DYN_MODEL_NBOX; k++) {
-    if (m->roller_max_n[k] > s->roller_peak_n[k]) s->roller_peak_n[k] = m->roller_max_n[k];
-    for (int r = 0; r < s->rows; r++) {
-      double f = m->row_radial_n[k][r], fa = m->row_axial_n[k][r];
-      a->sum[k][r] += f, a->sumsq[k][r] += f * f;
-      a->asum[k][r] += fa, a->asumsq[k][r] += fa * fa;
-      if (first || f > s->row_peak_n[k][r]) s->row_peak_n[k][r] = f;
-      if (first || fabs(fa) > s->axial_peak_n[k][r]) s->axial_peak_n[k][r] = fabs(fa);
-      if (ser) {
-        s->series_radial_n[k][r][s->series_n] = f;
-        s->series_axial_n[k][r][s->series_n] = fa;
-      }
-    }
-    bin_rollers(a, m, k);
-  }
-  s->series_n += ser;
-  for (int j = 0; j < DYN_MODEL_NWHEELSET; j++) {
-    s->motor_power_w[j] += m->motor_power_w[j]; /* sums until run_model divides */
-    s->traction_n[j] += m->traction_n[j];
-    a->mesh_sumsq[j] += m->mesh_force_n[j] * m->mesh_force_n[j];
-  }
+  s->series_n++;
 }
 
 static int on_sample(const dyn_model_sample *m, void *user) {
   run_acc *a = user;
   dyn_load_summary *s = a->s;
-  add_sample(a, m);
-  for (int k = 0; k < DYN_MODEL_NBOX; k++)
-    for (int r = 0; r < s->rows; r++)
-      s->damping_power_w[k][r] = m->t_s > 0 ? m->row_damping_j[k][r] / m->t_s
-                                            : m->row_damping_w[k][r];
-  s->duration_s = m->t_s;
-  s->n_samples++;
+  dyn_sample_stats_add(&a->st, m);
+  add_series(s, m);
   if (a->progress && a->progress(m->t_s * s->speed_m_s / a->distance_m, a->user)) {
     a->stopped = 1;
     return 1;
   }
   return 0;
+}
+
+/* The summary's statistics from the run's (bins never visited: 0). */
+static void summarise(const dyn_sample_stats *st, dyn_load_summary *s) {
+  long n = st->n;
+  s->n_samples = n;
+  s->duration_s = st->t_last_s;
+  for (int k = 0; k < DYN_MODEL_NBOX; k++) {
+    s->roller_peak_n[k] = fmax(0, st->roller[k].peak);
+    for (int r = 0; r < s->rows; r++) {
+      const dyn_stat *f = &st->radial[k][r], *fa = &st->axial[k][r];
+      s->row_mean_n[k][r] = dyn_stat_mean(f, n);
+      s->row_rms_n[k][r] = dyn_stat_rms(f, n);
+      s->row_peak_n[k][r] = f->peak;
+      s->axial_mean_n[k][r] = dyn_stat_mean(fa, n);
+      s->axial_rms_n[k][r] = dyn_stat_rms(fa, n);
+      s->axial_peak_n[k][r] = fmax(fabs(fa->peak), fabs(fa->min));
+      s->damping_power_w[k][r] = dyn_sample_stats_damping_w(st, k, r);
+      for (int b = 0; b < HB_AZIMUTH_BINS; b++) {
+        s->bin_count[k][r][b] = st->bin_count[k][r][b];
+        s->bin_mean_n[k][r][b] = st->bin_count[k][r][b] ? dyn_sample_stats_bin_mean(st, k, r, b) : 0;
+      }
+    }
+  }
+  for (int j = 0; j < DYN_MODEL_NWHEELSET; j++) {
+    s->motor_power_w[j] = dyn_stat_mean(&st->power[j], n);
+    s->traction_n[j] = dyn_stat_mean(&st->traction[j], n);
+    s->mesh_rms_n[j] = dyn_stat_rms(&st->mesh[j], n);
+  }
 }
 
 static int run_model(const dyn_model_params *p, const dyn_run_opts *o, dyn_load_summary *s,
@@ -259,6 +252,7 @@ static int run_model(const dyn_model_params *p, const dyn_run_opts *o, dyn_load_
   s->rows = p->bearing.rows;
   s->rollers_per_row = p->bearing.rollers_per_row;
   s->series_dt_s = o->distance_m / (o->speed_m_s * DYN_RUN_SERIES);
+  dyn_sample_stats_init(&a->st, s->rows, s->rollers_per_row);
   dyn_model *m = NULL;
   int rc = HB_OK;
   dyn_model_opts mo = {.speed_m_s = o->speed_m_s,
@@ -271,21 +265,8 @@ static int run_model(const dyn_model_params *p, const dyn_run_opts *o, dyn_load_
   HB_TRY(dyn_model_run(m, &mo, err));
   if (a->stopped)
     HB_TRY(hb_fail(err, HB_ERR_INTERRUPT, "dyn_run: stopped by the progress callback"));
-  if (s->n_samples == 0) HB_TRY(hb_fail(err, HB_ERR_VALUE, "dyn_run: the run produced no sample"));
-  for (int k = 0; k < DYN_MODEL_NBOX; k++)
-    for (int r = 0; r < s->rows; r++) {
-      s->row_mean_n[k][r] = a->sum[k][r] / s->n_samples;
-      s->row_rms_n[k][r] = sqrt(a->sumsq[k][r] / s->n_samples);
-      s->axial_mean_n[k][r] = a->asum[k][r] / s->n_samples;
-      s->axial_rms_n[k][r] = sqrt(a->asumsq[k][r] / s->n_samples);
-      for (int b = 0; b < HB_AZIMUTH_BINS; b++)
-        s->bin_mean_n[k][r][b] =
-            s->bin_count[k][r][b] ? a->bin_sum[k][r][b] / s->bin_count[k][r][b] : 0;
-    }
-  for (int j = 0; j < DYN_MODEL_NWHEELSET; j++) {
-    s->motor_power_w[j] /= s->n_samples, s->traction_n[j] /= s->n_samples;
-    s->mesh_rms_n[j] = sqrt(a->mesh_sumsq[j] / s->n_samples);
-  }
+  if (a->st.n == 0) HB_TRY(hb_fail(err, HB_ERR_VALUE, "dyn_run: the run produced no sample"));
+  summarise(&a->st, s);
 done:
   dyn_model_destroy(&m);
   free(a);

@@ -557,6 +557,54 @@ void dyn_model_destroy(dyn_model **model);
 int dyn_model_run(dyn_model *model, const dyn_model_opts *opts, hb_error *err);
 void dyn_model_get_info(const dyn_model *model, dyn_model_info *info);
 
+/* ---- statistics of a run's samples (dyn_summary.c) ----------------------------------
+ * The one per-sample reduction of dyn_model output, used by dyn_run (the heat module's load
+ * summary) and by `hotbox dynamics` (summary.json): running sums of every box's bearing,
+ * wheel-rail, lateral, largest-roller and acceleration signals and of each row's radial and
+ * axial force, the drive's quantities per wheelset, the roller loads per azimuth bin (bin b
+ * = [b, b + 1) 360/HB_AZIMUTH_BINS deg from the top) and the last sample's bearing damping.
+ * Plain data: zero it, set rows and rollers_per_row (dyn_sample_stats_init), add samples. */
+typedef struct dyn_stat {
+  double sum, sumsq, peak, min; /* peak, min: largest and smallest value */
+} dyn_stat;
+double dyn_stat_mean(const dyn_stat *a, long n); /* NaN for n = 0 */
+double dyn_stat_rms(const dyn_stat *a, long n);
+double dyn_stat_std(const dyn_stat *a, long n);  /* RMS about the mean, >= 0 */
+
+typedef struct dyn_sample_stats {
+  int rows, rollers_per_row;
+  long n;       /* samples added */
+  double t_last_s; /* time of the last sample */
+  dyn_stat bearing[DYN_MODEL_NBOX], wheel_rail[DYN_MODEL_NWHEEL], lateral[DYN_MODEL_NWHEEL],
+      roller[DYN_MODEL_NBOX], acc[DYN_MODEL_NBOX];
+  double acc_abs_peak_m_s2[DYN_MODEL_NBOX];
+  dyn_stat radial[DYN_MODEL_NBOX][2], axial[DYN_MODEL_NBOX][2];
+  double damping_j[DYN_MODEL_NBOX][2], damping_w[DYN_MODEL_NBOX][2]; /* last sample's */
+  double bin_sum_n[DYN_MODEL_NBOX][2][HB_AZIMUTH_BINS];
+  long bin_count[DYN_MODEL_NBOX][2][HB_AZIMUTH_BINS];
+  dyn_stat mesh[DYN_MODEL_NWHEELSET], torque[DYN_MODEL_NWHEELSET], power[DYN_MODEL_NWHEELSET],
+      traction[DYN_MODEL_NWHEELSET];
+} dyn_sample_stats;
+void dyn_sample_stats_init(dyn_sample_stats *s, int rows, int rollers_per_row);
+void dyn_sample_stats_add(dyn_sample_stats *s, const dyn_model_sample *m);
+/* Mean load of the rollers found in bin b (NaN for a bin never visited). */
+double dyn_sample_stats_bin_mean(const dyn_sample_stats *s, int box, int row, int b);
+/* Mean power of row's bearing damping: its work over the duration (the last sample's power
+ * when the duration is 0), W. */
+double dyn_sample_stats_damping_w(const dyn_sample_stats *s, int box, int row);
+/* One side of the car, statically determinate: (M_c/8 + M_t/4 + M_w/2 + M_box) g, N. */
+double dyn_static_wheel_load_n(const dyn_vehicle_params *v);
+
+/* The largest local maxima of the one-sided amplitude spectrum of x (mean removed, Hann
+ * window, amplitude 2 |X_k| / sum w, so that a sine of amplitude A reads A), by FFTW's real
+ * transform, at most max_peaks into pk (largest first); *npk = 0 for fewer than 8 samples.
+ * *df_hz = fs_hz / n, the line spacing. */
+typedef struct dyn_peak {
+  double f_hz, amp;
+} dyn_peak;
+int dyn_spectrum_peaks(const double *x, long n, double fs_hz, int max_peaks, dyn_peak *pk,
+                       int *npk, double *df_hz, hb_error *err);
+
 /* ---- load summaries with a disk cache (dyn_run.c) ---------------------------------- */
 /* dyn_run: one dyn_model run reduced to per-box, per-row load statistics (what the heat
  * module needs for a speed and defect state), cached on disk. Row r's radial force is the
