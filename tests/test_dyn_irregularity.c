@@ -11,7 +11,7 @@
  * (e) same seed -> identical series, different seed -> different; NULL outputs do not change
  *     the others.
  * (f) bad inputs return HB_ERR_VALUE with a message naming the problem. */
-#include <gsl/gsl_fft_real.h>
+#include <fftw3.h>
 #include <gsl/gsl_integration.h>
 #include <math.h>
 #include <stdlib.h>
@@ -161,7 +161,9 @@ static void test_variance(void) {
 /* Welch estimate of the one-sided PSD (m^2/(cycle/m)) of x, segments of m points (power of
  * 2), Hann window, 50 % overlap, accumulated into p[0 .. m/2]; returns segments used. */
 static int welch_add(const double *x, hb_int n, int m, double ds, double *p) {
-  double *seg = malloc((size_t)m * sizeof *seg), u = 0;
+  double *seg = fftw_alloc_real((size_t)m), u = 0;
+  fftw_complex *X = fftw_alloc_complex((size_t)m / 2 + 1);
+  fftw_plan plan = fftw_plan_dft_r2c_1d(m, seg, X, FFTW_ESTIMATE);
   for (int i = 0; i < m; i++) {
     double w = 0.5 - 0.5 * cos(2 * HB_PI * i / m);
     u += w * w;
@@ -169,11 +171,12 @@ static int welch_add(const double *x, hb_int n, int m, double ds, double *p) {
   int nseg = 0;
   for (hb_int s0 = 0; s0 + m <= n; s0 += m / 2, nseg++) {
     for (int i = 0; i < m; i++) seg[i] = x[s0 + i] * (0.5 - 0.5 * cos(2 * HB_PI * i / m));
-    gsl_fft_real_radix2_transform(seg, 1, (size_t)m); /* halfcomplex: re j at j, im at m-j */
-    for (int j = 1; j < m / 2; j++)
-      p[j] += 2.0 * ds / u * (seg[j] * seg[j] + seg[m - j] * seg[m - j]);
+    fftw_execute(plan);
+    for (int j = 1; j < m / 2; j++) p[j] += 2.0 * ds / u * (X[j][0] * X[j][0] + X[j][1] * X[j][1]);
   }
-  free(seg);
+  fftw_destroy_plan(plan);
+  fftw_free(seg);
+  fftw_free(X);
   return nseg;
 }
 
