@@ -476,63 +476,10 @@ static int fail(const hb_error *err) {
 
 /* ---- solve --------------------------------------------------------------------------- */
 
-static int write_summary(const char *path, case_def *cd, const double *t, const fem_stats *st,
-                         double wall_s, hb_error *err) {
-  const mesh *m = case_mesh(cd);
-  rep_json *j;
-  HB_CALL(rep_json_open(path, &j, err));
-  rep_json_string(j, "case", case_name(cd));
-  rep_json_string(j, "mesh", case_mesh_path(cd));
-  rep_json_int(j, "nodes", mesh_num_nodes(m));
-  rep_json_int(j, "cells", mesh_num_cells(m));
-  rep_json_fem(j, m, case_problem(cd), st, t, case_import_s(cd), wall_s);
-  return rep_json_close(&j, err);
-}
-
-static int write_outputs(const char *dir, case_def *cd, const double *t, const fem_stats *st,
-                         double wall_s, hb_error *err) {
-  const mesh *m = case_mesh(cd);
-  char path[4200];
-  HB_CALL(hb_mkdir_p(dir, err));
-  snprintf(path, sizeof path, "%s/nodes.csv", dir);
-  HB_CALL(rep_write_nodes_csv(path, m, case_probes(cd), case_num_probes(cd), t, err));
-  double *flux = hb_calloc((size_t)mesh_num_cells(m), sizeof *flux, err);
-  if (!flux) return HB_ERR_MEM;
-  int rc = fem_cell_flux(case_problem(cd), t, flux, err);
-  if (rc == HB_OK) {
-    rep_field f[2] = {{"temperature_c", 0, t, -HB_KELVIN_OFFSET}, {"heat_flux_w_m2", 1, flux, 0}};
-    snprintf(path, sizeof path, "%s/field.vtu", dir);
-    rc = rep_write_vtu(path, m, f, 2, err);
-  }
-  free(flux);
-  HB_CALL(rc);
-  snprintf(path, sizeof path, "%s/summary.json", dir);
-  return write_summary(path, cd, t, st, wall_s, err);
-}
-
-static void print_result(case_def *cd, const double *t, const fem_stats *st) {
-  printf("solved %s: %s in %d iteration(s), %d factorisation(s), %d PCG iteration(s)\n",
-         case_name(cd), st->converged ? "converged" : "NOT converged", st->iterations,
-         st->factorizations, st->pcg_iterations);
-  printf("  energy: in %.6g W, out %.6g W, imbalance %.2e\n", st->power_in_w, st->power_out_w,
-         st->imbalance_rel);
-  const fem_problem *fp = case_problem(cd);
-  for (int i = 0; i < fem_num_pairs(fp); i++) {
-    fem_pair_stats s;
-    hb_error err;
-    if (fem_get_pair_stats(fp, i, &s, &err) == HB_OK)
-      printf("  pair %s: %.6g W from %s to %s\n", s.name, fem_pair_power(fp, i, t, NULL),
-             mesh_surface_name(case_mesh(cd), s.surface_a),
-             mesh_surface_name(case_mesh(cd), s.surface_b));
-  }
-  printf("  time: import %.3f s, assembly %.3f s, analysis %.3f s, factorisation %.3f s, "
-         "solves %.3f s\n",
-         case_import_s(cd), st->t_assembly_s, st->t_analysis_s, st->t_factor_s, st->t_solve_s);
-  const mesh_probe *p = case_probes(cd);
-  const mesh *m = case_mesh(cd);
-  for (int i = 0; i < case_num_probes(cd); i++)
-    printf("  %-12s %9.3f °C\n", p[i].name,
-           mesh_interp(m, p[i].cell, p[i].xi, t) - HB_KELVIN_OFFSET);
+/* What rep_write_solve and rep_print_solve report of a solved case. */
+static rep_solve solve_report(case_def *cd, const double *t, const fem_stats *st, double wall_s) {
+  return (rep_solve){case_name(cd), case_mesh_path(cd), case_mesh(cd), case_problem(cd),
+                     case_probes(cd), case_num_probes(cd), t, st, case_import_s(cd), wall_s};
 }
 
 static int cmd_solve(const cli *a) {
@@ -551,9 +498,10 @@ static int cmd_solve(const cli *a) {
   fem_stats st;
   if (fem_solve_steady(case_problem(cd), &o, t, &st, &err) < 0) goto done;
   const char *dir = a->out ? a->out : case_output_dir(cd);
-  if (write_outputs(dir, cd, t, &st, hb_time_s() - t0, &err) < 0) goto done;
+  rep_solve rs = solve_report(cd, t, &st, hb_time_s() - t0);
+  if (rep_write_solve(dir, &rs, &err) < 0) goto done;
   if (!a->quiet) {
-    print_result(cd, t, &st);
+    rep_print_solve(stdout, &rs);
     printf("  wrote %s/{nodes.csv,field.vtu,summary.json}\n", dir);
   }
   status = st.converged ? 0 : 3;

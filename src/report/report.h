@@ -53,6 +53,23 @@ void rep_part_temps(const mesh *m, int part, const double *temp_k, double *tmin,
 void rep_json_fem(rep_json *j, const mesh *m, const fem_problem *p, const fem_stats *st,
                   const double *temp_k, double import_s, double wall_s);
 
+/* ---- a steady solve's outputs (solve_out.c) ------------------------------------------
+ * `hotbox solve`'s files, each atomically: dir/nodes.csv (the probes' temperatures),
+ * dir/field.vtu (temperature_c at the nodes, heat_flux_w_m2 per cell) and dir/summary.json
+ * (name, mesh, sizes and rep_json_fem); and its terminal report. */
+typedef struct rep_solve {
+  const char *name, *mesh_path;
+  const mesh *m;
+  const fem_problem *p;
+  const mesh_probe *probes;
+  int nprobes;
+  const double *temp_k;
+  const fem_stats *st;
+  double import_s, wall_s;
+} rep_solve;
+int rep_write_solve(const char *dir, const rep_solve *s, hb_error *err);
+void rep_print_solve(FILE *f, const rep_solve *s);
+
 /* ---- plots (plot.c) ------------------------------------------------------------------
  * PNG plots a person reads at a glance, drawn with PLplot's pngcairo driver. Each plot
  * runs on a PLplot stream of its own, ended with plend1 (the caller's current stream is
