@@ -20,8 +20,13 @@
  * 6. Surfaces: each patch quad's corners are looked up among the nodes of every bond class;
  *    the sorted node ids are looked up in a hash of all cell faces. Of several matches (a
  *    face between two cells, or between unbonded parts) the one wound like the quad wins.
- * 7. mesh_check: duplicates, indices. */
-#include "mesh/mesh.h"
+ * 7. mesh_check: duplicates, indices.
+ *
+ * mesh_import dispatches on the file extension (case-insensitive): .inp to read_inp.c;
+ * .msh, .bdf, .nas, .unv to read_gmsh.c (when built with Gmsh); everything else here. In those
+ * node-based formats nodes are taken as given (parts sharing nodes are bonded, parts with
+ * their own nodes at an interface are not): merge_rel is not used, bond_all / bonded fail. */
+#include "mesh/mesh_impl.h"
 
 #include <assimp/cimport.h>
 #include <assimp/scene.h>
@@ -1086,7 +1091,8 @@ static int run(importer *im) {
   return HB_OK;
 }
 
-int mesh_import(const char *path, const mesh_import_opts *opts, mesh **m, hb_error *err) {
+static int import_assimp(const char *path, const mesh_import_opts *opts, mesh **m,
+                         hb_error *err) {
   static const mesh_import_opts defaults = {0};
   *m = NULL;
   importer im = {.path = path, .opts = opts ? opts : &defaults, .err = err};
@@ -1107,4 +1113,48 @@ int mesh_import(const char *path, const mesh_import_opts *opts, mesh **m, hb_err
   }
   *m = im.m;
   return HB_OK;
+}
+
+/* ---- dispatch on the extension --------------------------------------------------------- */
+
+static int has_ext(const char *path, const char *ext) {
+  size_t n = strlen(path), k = strlen(ext);
+  return n > k && strcasecmp(path + n - k, ext) == 0;
+}
+
+static int is_gmsh_format(const char *path) {
+  return has_ext(path, ".msh") || has_ext(path, ".bdf") || has_ext(path, ".nas") ||
+         has_ext(path, ".unv");
+}
+
+/* Options of a node-based format: nodes are taken as given. */
+static int check_node_opts(const char *path, const mesh_import_opts *o, hb_error *err) {
+  if (o && !(o->merge_rel >= 0 && o->merge_rel <= MERGE_REL_MAX))
+    return hb_fail(err, HB_ERR_VALUE, "%s: merge_rel = %g, expected 0 (default %g) .. %g", path,
+                   o->merge_rel, MERGE_REL_DEFAULT, MERGE_REL_MAX);
+  if (o && (o->bond_all || o->num_bonded != 0))
+    return hb_fail(err, HB_ERR_VALUE, "%s: bonded parts are an option of the OBJ convention; "
+                   "this format's nodes are taken as given: parts that share nodes are bonded, "
+                   "parts with their own nodes at an interface are not (bond them in the "
+                   "mesher)", path);
+  return HB_OK;
+}
+
+int mesh_import(const char *path, const mesh_import_opts *opts, mesh **m, hb_error *err) {
+  *m = NULL;
+  if (has_ext(path, ".inp")) {
+    HB_CALL(check_node_opts(path, opts, err));
+    return mesh_read_inp(path, m, err);
+  }
+  if (is_gmsh_format(path)) {
+    HB_CALL(check_node_opts(path, opts, err));
+#ifdef HOTBOX_GMSH
+    return mesh_read_gmsh(path, m, err);
+#else
+    return hb_fail(err, HB_ERR_VALUE, "%s: .msh, .bdf, .nas and .unv files are read through "
+                   "the Gmsh library, and this hotbox was built without it (install "
+                   "libgmsh-dev and configure again with -DHOTBOX_GMSH=ON)", path);
+#endif
+  }
+  return import_assimp(path, opts, m, err);
 }

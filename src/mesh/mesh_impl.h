@@ -22,4 +22,28 @@ struct mesh {
   mesh_surface *surfaces;
 };
 
+/* ---- cell faces by node set (faces.c), for the node-based readers ---------------------- */
+/* Hash of every cell face (6 * cell + local face) keyed by its 4 node ids in any order. */
+typedef struct mesh_face_table {
+  const mesh *m;
+  size_t nslot;
+  hb_int *slot; /* 6 * cell + face + 1; 0 = free */
+} mesh_face_table;
+int mesh_faces_build(const mesh *m, mesh_face_table *t, hb_error *err);
+void mesh_faces_free(mesh_face_table *t);
+/* The cell faces (6 * cell + face, at most max) whose nodes are q[0..3]; returns how many
+ * there are (may exceed max: only max are stored). */
+int mesh_faces_find(const mesh_face_table *t, const hb_int q[4], hb_int out[], int max);
+/* +1 when the quad q (4 node ids in order) runs like cell face cf (its outward order),
+ * -1 when it runs the other way, 0 when it is not a cyclic order of the face's nodes. */
+int mesh_faces_winding(const mesh *m, hb_int cf, const hb_int q[4]);
+
+/* ---- node-based readers (mesh_import dispatches on the file extension) ---------------- */
+/* CalculiX / Abaqus .inp (read_inp.c). */
+int mesh_read_inp(const char *path, mesh **m, hb_error *err);
+#ifdef HOTBOX_GMSH
+/* Gmsh .msh 2.2 / 4.1, Nastran .bdf / .nas, I-DEAS .unv through the Gmsh library. */
+int mesh_read_gmsh(const char *path, mesh **m, hb_error *err);
+#endif
+
 #endif
