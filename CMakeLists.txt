@@ -51,6 +51,20 @@ find_package(Threads REQUIRED) # the car types' calibrations side by side (fleet
 find_package(OpenMP COMPONENTS C)
 
 file(GLOB HOTBOX_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*/*.c)
+# .msh / .bdf / .unv meshes through the Gmsh library (src/mesh/read_gmsh.c; Debian
+# libgmsh-dev): built when found; without it mesh_import says so for those extensions
+option(HOTBOX_GMSH "read .msh, .bdf, .unv meshes through the Gmsh library" ON)
+if(HOTBOX_GMSH)
+  find_path(GMSH_INCLUDE_DIR gmshc.h)
+  find_library(GMSH_LIB gmsh)
+  if(NOT GMSH_INCLUDE_DIR OR NOT GMSH_LIB)
+    message(STATUS "Gmsh (gmshc.h, libgmsh) not found: .msh/.bdf/.unv import off")
+    set(HOTBOX_GMSH OFF)
+  endif()
+endif()
+if(NOT HOTBOX_GMSH)
+  list(FILTER HOTBOX_LIB_SOURCES EXCLUDE REGEX "/src/mesh/read_gmsh\\.c$")
+endif()
 add_library(hotbox_lib STATIC ${HOTBOX_LIB_SOURCES})
 set_target_properties(hotbox_lib PROPERTIES OUTPUT_NAME hotbox)
 target_include_directories(hotbox_lib PUBLIC ${CMAKE_SOURCE_DIR}/src ${CHOLMOD_INCLUDE_DIR}
@@ -63,6 +77,11 @@ target_link_libraries(hotbox_lib PUBLIC PkgConfig::ASSIMP PkgConfig::INIH PkgCon
                       ${SUNDIALS_NVECSERIAL_LIB} ${GSL_LIB} ${OPENBLAS_LIB} ${CSV_LIB} Threads::Threads m)
 if(OpenMP_C_FOUND)
   target_link_libraries(hotbox_lib PUBLIC OpenMP::OpenMP_C)
+endif()
+if(HOTBOX_GMSH)
+  target_include_directories(hotbox_lib PUBLIC ${GMSH_INCLUDE_DIR})
+  target_link_libraries(hotbox_lib PUBLIC ${GMSH_LIB})
+  target_compile_definitions(hotbox_lib PUBLIC HOTBOX_GMSH=1)
 endif()
 
 # hotbox study under mpirun (README "Studies"): optional, OpenMPI from Debian
