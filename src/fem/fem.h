@@ -464,6 +464,9 @@ typedef struct fem_ccx_opts {
                           * (ccx's default in heat transfer: checked by
                           * test_fem_transient_ccx); T printed at the end only */
   double time_step_s;    /* with time_end_s: the increment, > 0 and <= time_end_s */
+  int write_surfaces;    /* 1: every named surface of the mesh as *SURFACE, NAME=S<i>_<NAME>,
+                          * TYPE=ELEMENT (what mesh_import reads back; parts are the
+                          * ELSETs P<i>_<NAME>) */
 } fem_ccx_opts;
 /* opts may be NULL (defaults). Written atomically. */
 int fem_write_ccx_opts(const fem_problem *p, const char *path, const fem_ccx_opts *opts,

@@ -227,6 +227,15 @@ static void write_surface(const fem_problem *p, FILE *f, const char *name, int s
   for (hb_int j = 0; j < n; j++) fprintf(f, "%lld, S%d\n", (long long)fc[j] + 1, ccx_face(ff[j]));
 }
 
+/* Every named surface (fem_ccx_opts.write_surfaces), model data. */
+static void write_named_surfaces(const fem_problem *p, FILE *f) {
+  for (int s = 0; s < mesh_num_surfaces(p->m); s++) {
+    char name[96];
+    ccx_name(name, sizeof name, "S", s, mesh_surface_name(p->m, s));
+    write_surface(p, f, name, s);
+  }
+}
+
 /* Bonded pairs as *TIE (model data, before the step). */
 static void write_ties(const fem_problem *p, FILE *f) {
   for (int i = 0; i < p->npairs; i++) {
@@ -366,6 +375,7 @@ int fem_write_ccx_opts(const fem_problem *p, const char *path, const fem_ccx_opt
           HOTBOX_VERSION, (long long)p->nn, (long long)p->nc);
   write_mesh(p, f);
   write_materials(p, f);
+  if (o.write_surfaces) write_named_surfaces(p, f);
   write_ties(p, f);
   write_initial(p, &o, f);
   int rc = write_step(p, &o, f, err);
