@@ -238,13 +238,15 @@ static const char USAGE_MESH[] =
     "(default medium; about 40k, 150k, 500k cells), and writes with --out the mesh plus\n"
     "FILE.probes.csv, the 36 observation nodes of seed 003 Table 2 (name,part,x_m,y_m,z_m,\n"
     "description). --block generates a structured block [0,LX]x[0,LY]x[0,LZ] m (part\n"
-    "'block', surfaces xmin..zmax); --in imports FILE (mesh/README.md). Every mode prints\n"
+    "'block', surfaces xmin..zmax); --in imports FILE by its extension: .inp (CalculiX/\n"
+    "Abaqus), .msh, .bdf/.nas, .unv (through Gmsh), else OBJ (mesh/README.md). Every mode prints\n"
     "parts, cell counts, volumes, quality and surface areas, and writes the mesh in the\n"
     "import convention (--out) and/or for ParaView (--vtu).\n"
     "  --params FILE  generator parameters ([abb], [coarse], [medium], [fine])\n"
     "  --level L      mesh density: coarse, medium (default) or fine\n"
     "  --set S.K=V    override key K of section [S] of the parameters (e.g. abb.box_wall_mm=30)\n"
-    "  --bonded all   merge coincident nodes across parts on import (default: per part)\n";
+    "  --bonded all   merge coincident nodes across parts on OBJ import (default: per part;\n"
+    "                 .inp/.msh/.bdf/.unv nodes are taken as given)\n";
 
 static const char USAGE_DYNAMICS[] =
     "usage: hotbox dynamics CASE [--set section.key=value ...] [--out DIR] [--rollers BOX] [--quiet]\n"

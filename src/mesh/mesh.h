@@ -1,6 +1,7 @@
 /* mesh — hexahedral meshes: nodes, 8-node cells in VTK_HEXAHEDRON order, parts, named
  * boundary surfaces and probes; import/export of the hex-in-polygon-file convention
- * (mesh/README.md) through assimp; structured generators; quality checks; the trilinear
+ * (mesh/README.md) through assimp, import of .inp decks and (through Gmsh) .msh, .bdf, .unv
+ * meshes; structured generators; quality checks; the trilinear
  * shape functions shared by everything that interpolates on a cell.
  *
  * Coordinates are in metres. Knows nothing of physics. */
@@ -90,7 +91,16 @@ typedef struct mesh_import_opts {
   const char *const *bonded; /* 2*num_bonded part names: a0 b0 a1 b1 ... */
 } mesh_import_opts;
 
-/* Reads any assimp-readable file that keeps quads and group names (OBJ tested). */
+/* Reads a mesh file, by its extension (case-insensitive):
+ *   .inp                     CalculiX / Abaqus deck (*NODE, *ELEMENT C3D8/DC3D8, *ELSET parts,
+ *                            *SURFACE and *NSET surfaces; read_inp.c)
+ *   .msh .bdf .nas .unv      Gmsh 2.2/4.1, Nastran, I-DEAS universal, through the Gmsh
+ *                            library (3D physical groups parts, 2D ones surfaces; read_gmsh.c);
+ *                            HB_ERR_VALUE naming the missing library when built without it
+ *   anything else            the hex-in-polygon convention through assimp (OBJ tested).
+ * The node-based formats take nodes as given (parts sharing nodes are bonded): merge_rel is
+ * not used there and bond_all / bonded fail (HB_ERR_VALUE). Errors name file and line (.inp)
+ * or carry Gmsh's message. */
 int mesh_import(const char *path, const mesh_import_opts *opts, mesh **m, hb_error *err);
 /* Writes the convention as Wavefront OBJ (shortest round-trip %.15g..%.17g), atomically. */
 int mesh_write_obj(const mesh *m, const char *path, hb_error *err);
