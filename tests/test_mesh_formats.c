@@ -6,13 +6,15 @@
  * as faces of the lower cells) and the coarse axle-box bearing (12 parts with their own
  * nodes, 56 surfaces). Each is written as .inp by fem_write_ccx (write_surfaces), as .msh
  * and .unv by Gmsh's writer (discrete entities: a volume per part, a surface per named
- * surface, physical groups named like them) and as .bdf here, read back, and compared: node, cell, part and
- * surface counts; node coordinates (max difference printed); cell connectivity and parts;
+ * surface, physical groups named like them) and as .bdf here, read back, and compared:
+ * node, cell, part and surface counts; node coordinates (max difference printed); cell
+ * connectivity and parts;
  * every part's volume to 1e-12 relative; every surface's faces (same cells and local faces)
  * and area to 1e-12 relative; for the block, the steady temperatures (flux on bottom, films
  * on top and xmin, two conductivities) at every node to 1e-10 K. The .bdf is written here
  * (free field, 17 digits), the other Gmsh formats by Gmsh.
- * Bad files of each format fail with the file's line (.inp) or Gmsh's message. */
+ * The .inp reader's features on tests/data/features.inp (below). Bad files of each format
+ * fail with the file's line (.inp) or Gmsh's message. */
 #include <string.h>
 #include <strings.h>
 
@@ -179,10 +181,12 @@ static void gmsh_model(const mesh *m) {
     mesh_surface_faces(m, s, &n, &fc, &ff);
     gmshModelAddDiscreteEntity(2, s + 1, NULL, 0, &ierr);
     gmsh_check(ierr, "surface");
-    size_t *et = malloc((size_t)(n + 1) * sizeof *et), *qn = malloc((size_t)(4 * n + 1) * sizeof *qn);
+    size_t *et = malloc((size_t)(n + 1) * sizeof *et);
+    size_t *qn = malloc((size_t)(4 * n + 1) * sizeof *qn);
     for (hb_int j = 0; j < n; j++) {
       et[j] = next++;
-      for (int a = 0; a < 4; a++) qn[4 * j + a] = (size_t)cells[8 * fc[j] + MESH_HEX_FACE[ff[j]][a]] + 1;
+      for (int a = 0; a < 4; a++)
+        qn[4 * j + a] = (size_t)cells[8 * fc[j] + MESH_HEX_FACE[ff[j]][a]] + 1;
     }
     gmshModelMeshAddElementsByType(s + 1, 3, et, (size_t)n, qn, 4 * (size_t)n, &ierr);
     gmsh_check(ierr, "quadrangles");
@@ -396,6 +400,64 @@ static void round_trip(const mesh *m, const double *T, const char *tag, int fmt)
   if (!getenv("HB_KEEP")) remove(path);
 }
 
+/* ---- the .inp reader's features (tests/data/features.inp) ---------------------------- */
+
+static double surface_area(const mesh *m, const char *name) {
+  int s = mesh_find_surface(m, name);
+  return s < 0 ? -1 : mesh_surface_area(m, s);
+}
+
+/* Four unit cubes along x, node ids 3 (1 + i + 5 j + 10 k) written shuffled in two *NODE
+ * blocks (Fortran exponents, trailing commas), an element over two lines, elements in
+ * several blocks and out of id order; parts from ELSET= (Left), the first *ELSET holding an
+ * element (Mid, then ALL by GENERATE for the rest) and `default`; surfaces from *SURFACE
+ * (face labels S4/s4/S6, an ELSET name, a repeated face), *NSET (GENERATE; a set named in
+ * another), *SURFACE TYPE=NODE; no surface from NSET= on *NODE, a set of points, or an *NSET
+ * named like a *SURFACE; keyword continuation lines; *STEP data skipped. */
+static void inp_features(void) {
+  hb_error err;
+  mesh *m = NULL;
+  CHECK_OK(mesh_import("data/features.inp", NULL, &m, &err), &err);
+  CHECK_NEAR(mesh_num_nodes(m), 20, 0, "features.inp: nodes");
+  CHECK_NEAR(mesh_num_cells(m), 4, 0, "features.inp: cells");
+  static const char *const parts[4] = {"Left", "Mid", "ALL", "default"};
+  static const double x0[4] = {1, 2, 0, 3}; /* cells by element id: 10, 20, 30, 40 */
+  static const int part_of[4] = {1, 2, 0, 3};
+  int bad = mesh_num_parts(m) != 4;
+  for (int p = 0; p < 4 && !bad; p++) bad |= strcmp(mesh_part_name(m, p), parts[p]) != 0;
+  CHECK(!bad, "features.inp: parts Left, Mid, ALL, default in that order");
+  const double *x = mesh_coords(m);
+  for (hb_int c = 0; c < mesh_num_cells(m) && c < 4; c++) {
+    const hb_int *n = mesh_cells(m) + 8 * c;
+    int ok = mesh_cell_parts(m)[c] == part_of[c];
+    for (int a = 0; a < 8; a++) /* VTK order: corner a at MESH_HEX_NODE_XI[a] */
+      for (int d = 0; d < 3; d++)
+        ok &= x[3 * n[a] + d] == (d == 0 ? x0[c] : 0) + (MESH_HEX_NODE_XI[a][d] + 1) / 2;
+    CHECK(ok, "features.inp: cell %lld at x = %g..%g in part %s, nodes in VTK order",
+          (long long)c, x0[c], x0[c] + 1, parts[part_of[c]]);
+  }
+  for (hb_int i = 1; i < mesh_num_nodes(m); i++) /* numbered by id: id grows with i, j, k */
+    CHECK(x[3 * i] + 5 * x[3 * i + 1] + 10 * x[3 * i + 2] >
+              x[3 * i - 3] + 5 * x[3 * i - 2] + 10 * x[3 * i - 1],
+          "features.inp: node %lld follows node %lld by id", (long long)i, (long long)i - 1);
+  CHECK_NEAR(mesh_num_surfaces(m), 5, 0, "features.inp: surfaces");
+  CHECK_NEAR(surface_area(m, "xmin"), 1, 1e-13, "features.inp: xmin (S6) area");
+  CHECK_NEAR(surface_area(m, "ends"), 2, 1e-13, "features.inp: ends (ELSET, S4 twice)");
+  CHECK_NEAR(surface_area(m, "top"), 4, 1e-13, "features.inp: top (*NSET, GENERATE) area");
+  CHECK_NEAR(surface_area(m, "y0"), 4, 1e-13, "features.inp: y0 (*NSET naming a set) area");
+  CHECK_NEAR(surface_area(m, "x4"), 1, 1e-13, "features.inp: x4 (TYPE=NODE) area");
+  CHECK(mesh_find_surface(m, "NALL") < 0 && mesh_find_surface(m, "bottom_y0") < 0 &&
+            mesh_find_surface(m, "pt") < 0,
+        "features.inp: no surface from NSET= on *NODE or from sets of points");
+  hb_int n;
+  const hb_int *fc;
+  const int *ff;
+  mesh_surface_faces(m, mesh_find_surface(m, "ends"), &n, &fc, &ff);
+  CHECK(n == 2 && fc[0] == 2 && ff[0] == 0 && fc[1] == 3 && ff[1] == 1,
+        "features.inp: ends = (cell 2, face 0), (cell 3, face 1): S6 -> 0, S4 -> 1");
+  mesh_destroy(&m);
+}
+
 /* ---- bad files ----------------------------------------------------------------------- */
 
 /* tests/data/<file> fails with a message holding want (and want2, may be NULL). */
@@ -469,6 +531,7 @@ int main(void) {
   for (int f = 0; f < nfmt; f++) round_trip(abb, NULL, "abb", f);
   mesh_destroy(&abb);
 
+  inp_features();
   bad_files();
   return test_summary();
 }

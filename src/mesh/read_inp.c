@@ -209,7 +209,7 @@ static int ref_item(reader *rd, const char *name, int kind, int face, inp_item *
   if (r < 0)
     return fail_line(rd, rd->line, "'%s' is neither an id nor the name of an %s defined above",
                      name, set_word(kind));
-  *it = (inp_item){.ref = r, .face = face, .line = rd->line};
+  *it = (inp_item){.ref = r, .face = face, .line = rd->line, .step = 1};
   return HB_OK;
 }
 
@@ -383,6 +383,7 @@ static int data_set(reader *rd, char *tok[], int n, int kind) {
     return add_item(rd, rd->cur, it);
   }
   for (int i = 0; i < n; i++) {
+    it = (inp_item){.ref = -1, .face = -1, .line = rd->line, .step = 1};
     if (!tok[i][0]) return fail_line(rd, rd->line, "field %d is empty: expected an id", i + 1);
     if (is_number(tok[i])) {
       HB_CALL(get_id(rd, tok[i], set_word(kind), &it.first));
