@@ -103,6 +103,30 @@ static double *solve(const mesh *m, const char *const sname[]) {
   return T;
 }
 
+/* On the ABB (parts with their own nodes): a film on every surface (h 5..11 W/m2K, sink
+ * 290 K + its index), so every part is determined, and a flux on surface 0. Surfaces are
+ * found by the names the format gives them (sname[s] for surface s of the original). */
+static double *solve_all_films(const mesh *m, char (*sname)[160]) {
+  hb_error err;
+  fem_problem *p = NULL;
+  CHECK_OK(fem_problem_create(m, &p, &err), &err);
+  fem_material mat = {50, 0, NULL, NULL, 7800, 460};
+  for (int part = 0; part < mesh_num_parts(m); part++)
+    CHECK_OK(fem_set_material(p, part, &mat, &err), &err);
+  for (int s = 0; s < mesh_num_surfaces(m); s++) {
+    int t = mesh_find_surface(m, sname[s]);
+    CHECK_OK(fem_add_film(p, t, 5.0 + s % 7, 290.0 + s, NULL, NULL, &err), &err);
+  }
+  CHECK_OK(fem_add_flux(p, mesh_find_surface(m, sname[0]), 2e4, NULL, NULL, &err), &err);
+  double *T = calloc((size_t)mesh_num_nodes(m), sizeof *T);
+  for (hb_int i = 0; i < mesh_num_nodes(m); i++) T[i] = 293.15;
+  fem_stats st;
+  CHECK_OK(fem_solve_steady(p, NULL, T, &st, &err), &err);
+  CHECK(st.converged, "steady solve converged");
+  fem_problem_destroy(&p);
+  return T;
+}
+
 /* ---- writers ------------------------------------------------------------------------- */
 
 /* All parts get a material (the deck needs one per part); loads do not matter here. */
@@ -378,7 +402,26 @@ static void compare_solution(const mesh *a, const double *Ta, const mesh *b, int
   free(Tb);
 }
 
-static void round_trip(const mesh *m, const double *T, const char *tag, int fmt) {
+/* The ABB's all-films solution on b against Ta (on a). */
+static void compare_films_solution(const mesh *a, const double *Ta, const mesh *b, int fmt,
+                                   const char *what) {
+  int ns = mesh_num_surfaces(a);
+  char (*sname)[160] = calloc((size_t)ns + 1, sizeof *sname);
+  for (int s = 0; s < ns; s++) read_name(fmt, 1, s, mesh_surface_name(a, s), sname[s], 160);
+  double t0 = hb_time_s(), *Tb = solve_all_films(b, sname), dt = 0;
+  for (hb_int i = 0; i < mesh_num_nodes(a); i++) dt = fmax(dt, fabs(Tb[i] - Ta[i]));
+  char label[160];
+  snprintf(label, sizeof label, "%s: max temperature difference (K)", what);
+  CHECK_NEAR(dt, 0, 1e-10, label);
+  printf("     %s: solved in %.2f s\n", what, hb_time_s() - t0);
+  free(Tb);
+  free(sname);
+}
+
+/* Writes m in format fmt, reads it back, compares; T: the block's solution (or NULL), T_films:
+ * the ABB's all-films solution (or NULL). */
+static void round_trip(const mesh *m, const double *T, const double *T_films, const char *tag,
+                       int fmt) {
   char path[256], what[64];
   snprintf(path, sizeof path, "/tmp/hb_formats_%d_%s_%s.%s", (int)getpid(), tag, FMT_NAME[fmt],
            FMT_EXT[fmt]);
@@ -396,6 +439,8 @@ static void round_trip(const mesh *m, const double *T, const char *tag, int fmt)
   printf("     %s: written in %.2f s, read in %.2f s\n", what, t1 - t0, hb_time_s() - t1);
   compare(m, b, fmt, what);
   if (T && mesh_num_nodes(b) == mesh_num_nodes(m)) compare_solution(m, T, b, fmt, what);
+  if (T_films && mesh_num_nodes(b) == mesh_num_nodes(m))
+    compare_films_solution(m, T_films, b, fmt, what);
   mesh_destroy(&b);
   if (!getenv("HB_KEEP")) remove(path);
 }
@@ -514,7 +559,7 @@ int main(void) {
   nfmt = 1;
   printf("built without Gmsh: .inp only\n");
 #endif
-  for (int f = 0; f < nfmt; f++) round_trip(block, T, "block", f);
+  for (int f = 0; f < nfmt; f++) round_trip(block, T, NULL, "block", f);
   free(T);
   mesh_destroy(&block);
 
@@ -528,7 +573,14 @@ int main(void) {
   printf("     coarse ABB: %lld nodes, %lld cells, %d parts, %d surfaces\n",
          (long long)mesh_num_nodes(abb), (long long)mesh_num_cells(abb), mesh_num_parts(abb),
          mesh_num_surfaces(abb));
-  for (int f = 0; f < nfmt; f++) round_trip(abb, NULL, "abb", f);
+  int ns = mesh_num_surfaces(abb);
+  char (*sname)[160] = calloc((size_t)ns + 1, sizeof *sname);
+  for (int s = 0; s < ns; s++) snprintf(sname[s], 160, "%s", mesh_surface_name(abb, s));
+  double t0 = hb_time_s(), *T_films = solve_all_films(abb, sname);
+  printf("     abb: all-films solution in %.2f s\n", hb_time_s() - t0);
+  free(sname);
+  for (int f = 0; f < nfmt; f++) round_trip(abb, NULL, f == FMT_MSH41 ? T_films : NULL, "abb", f);
+  free(T_films);
   mesh_destroy(&abb);
 
   inp_features();

@@ -3,7 +3,8 @@
  *
  * Read: *NODE (NSET=), *ELEMENT (TYPE=, ELSET=), *ELSET (ELSET=, GENERATE), *NSET (NSET=,
  * GENERATE) and *SURFACE (NAME=, TYPE=ELEMENT | NODE); every other keyword and its data lines
- * are skipped (materials, steps, loads). Keywords and parameters are case-insensitive, set
+ * are skipped (materials, steps, loads), except *PART, *INSTANCE, *ASSEMBLY, *INCLUDE and
+ * *NSET with ELSET=, which fail with a message (their meshes would be read wrongly). Keywords and parameters are case-insensitive, set
  * names are compared case-insensitively and keep the spelling of their first definition. A
  * line starting with `**` is a comment; blank lines are skipped; a keyword line ending in a
  * comma goes on on the next line. Data lines are comma-separated; an element's node list may
@@ -297,6 +298,9 @@ static int keyword(reader *rd, char *line) {
     rd->kw = KW_ELSET;
     HB_CALL(rd->cur = open_set(rd, param(tok, n, "ELSET"), SET_ELEM, "ELSET"));
   } else if (strcasecmp(k, "NSET") == 0) {
+    if (param(tok, n, "ELSET"))
+      return fail_line(rd, rd->line, "*NSET with ELSET= (the nodes of elements) is not read; "
+                       "list the nodes, or make the surface a *SURFACE of element faces");
     rd->kw = KW_NSET;
     HB_CALL(rd->cur = open_set(rd, param(tok, n, "NSET"), SET_NODE, "NSET"));
     rd->set[rd->cur].on_node = 0;
@@ -528,7 +532,7 @@ static int sort_ids(reader *rd) {
   if (rd->ne == 0)
     return hb_fail(rd->err, HB_ERR_MESH, "%s: no hexahedra: expected *ELEMENT, TYPE=C3D8 (or "
                    "DC3D8) with data lines", rd->path);
-  qsort(rd->node, (size_t)rd->nn, sizeof *rd->node, cmp_node);
+  if (rd->nn > 0) qsort(rd->node, (size_t)rd->nn, sizeof *rd->node, cmp_node);
   qsort(rd->elem, (size_t)rd->ne, sizeof *rd->elem, cmp_elem);
   for (hb_int i = 1; i < rd->nn; i++)
     if (rd->node[i].id == rd->node[i - 1].id) {
