@@ -13,8 +13,9 @@
  * and area to 1e-12 relative; for the block, the steady temperatures (flux on bottom, films
  * on top and xmin, two conductivities) at every node to 1e-10 K. The .bdf is written here
  * (free field, 17 digits), the other Gmsh formats by Gmsh.
- * The .inp reader's features on tests/data/features.inp (below). Bad files of each format
- * fail with the file's line (.inp) or Gmsh's message. */
+ * The .inp reader's features on tests/data/features.inp, the Gmsh reader's names for
+ * unnamed and missing groups and its winding rule on tests/data/groups.msh. Bad files of
+ * each format fail with the file's line (.inp) or Gmsh's message. */
 #include <string.h>
 #include <strings.h>
 
@@ -503,6 +504,31 @@ static void inp_features(void) {
   mesh_destroy(&m);
 }
 
+#ifdef HOTBOX_GMSH
+/* tests/data/groups.msh (2.2): a volume in an unnamed 3D group (part7), one in none
+ * (volume2), an unnamed 2D group (surface9) of the bottom face and of the interface face
+ * the two cells share, wound outward from the upper cell; a line element (ignored). */
+static void gmsh_groups(void) {
+  hb_error err;
+  mesh *m = NULL;
+  CHECK_OK(mesh_import("data/groups.msh", NULL, &m, &err), &err);
+  CHECK(mesh_num_parts(m) == 2 && strcmp(mesh_part_name(m, 0), "part7") == 0 &&
+            strcmp(mesh_part_name(m, 1), "volume2") == 0,
+        "groups.msh: parts part7 (unnamed group), volume2 (no group)");
+  CHECK_NEAR(mesh_num_nodes(m), 12, 0, "groups.msh: nodes (shared at the interface)");
+  int s = mesh_find_surface(m, "surface9");
+  hb_int n = 0;
+  const hb_int *fc = NULL;
+  const int *ff = NULL;
+  if (s >= 0) mesh_surface_faces(m, s, &n, &fc, &ff);
+  CHECK(mesh_num_surfaces(m) == 1 && n == 2 && fc[0] == 0 && ff[0] == 4 && fc[1] == 1 &&
+            ff[1] == 4,
+        "groups.msh: surface9 = (cell 0, face 4), (cell 1, face 4): the interface quad goes "
+        "to the cell it is wound outward from");
+  mesh_destroy(&m);
+}
+#endif
+
 /* ---- bad files ----------------------------------------------------------------------- */
 
 /* tests/data/<file> fails with a message holding want (and want2, may be NULL). */
@@ -584,6 +610,9 @@ int main(void) {
   mesh_destroy(&abb);
 
   inp_features();
+#ifdef HOTBOX_GMSH
+  gmsh_groups();
+#endif
   bad_files();
   return test_summary();
 }
