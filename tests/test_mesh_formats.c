@@ -8,11 +8,12 @@
  * and .unv by Gmsh's writer (discrete entities: a volume per part, a surface per named
  * surface, physical groups named like them) and as .bdf here, read back, and compared:
  * node, cell, part and surface counts; node coordinates (max difference printed); cell
- * connectivity and parts;
- * every part's volume to 1e-12 relative; every surface's faces (same cells and local faces)
- * and area to 1e-12 relative; for the block, the steady temperatures (flux on bottom, films
- * on top and xmin, two conductivities) at every node to 1e-10 K. The .bdf is written here
- * (free field, 17 digits), the other Gmsh formats by Gmsh.
+ * connectivity and parts; every part's volume to 1e-12 relative; every surface's faces (same
+ * cells and local faces) and area to 1e-12 relative; the steady temperatures at every node
+ * to 1e-10 K: on the block after every format (flux on bottom, films on top and xmin, two
+ * conductivities), on the ABB after .msh 4.1 (a film on every surface, a flux on one; about
+ * 1.5 s a solve). The .bdf is written here (free field, 17 digits), the other Gmsh formats
+ * by Gmsh.
  * The .inp reader's features on tests/data/features.inp, the Gmsh reader's names for
  * unnamed and missing groups and its winding rule on tests/data/groups.msh. Bad files of
  * each format fail with the file's line (.inp) or Gmsh's message. */
