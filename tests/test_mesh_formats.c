@@ -15,8 +15,9 @@
  * 1.5 s a solve). The .bdf is written here (free field, 17 digits), the other Gmsh formats
  * by Gmsh.
  * The .inp reader's features on tests/data/features.inp, the Gmsh reader's names for
- * unnamed and missing groups and its winding rule on tests/data/groups.msh. Bad files of
- * each format fail with the file's line (.inp) or Gmsh's message. */
+ * unnamed and missing groups and its winding rule on tests/data/groups.msh; a mesh Gmsh
+ * makes itself from CAD (two fragmented boxes, hexahedra). Bad files of each format fail
+ * with the file's line (.inp) or Gmsh's message. */
 #include <string.h>
 #include <strings.h>
 
@@ -530,6 +531,94 @@ static void gmsh_groups(void) {
 }
 #endif
 
+#ifdef HOTBOX_GMSH
+/* A mesh as a user makes it in Gmsh: two OpenCASCADE boxes fragmented (one shared face),
+ * transfinite and recombined into hexahedra, physical groups for both volumes and for every
+ * boundary face of the lower box, saved as .msh 4.1 (nodes on points, curves and surfaces).
+ * Read back: the volumes share the interface's nodes, part volumes and surface areas equal
+ * the CAD's (gmshModelOccGetMass). */
+static void gmsh_meshed(void) {
+  char path[256];
+  snprintf(path, sizeof path, "/tmp/hb_formats_%d_cad.msh", (int)getpid());
+  int ierr, *out = NULL, **map = NULL;
+  size_t nout, *map_n = NULL, map_nn;
+  gmshInitialize(0, NULL, 0, &ierr);
+  gmshOptionSetNumber("General.Terminal", 0, &ierr);
+  gmshModelAdd("cad", &ierr);
+  int obj[2] = {3, gmshModelOccAddBox(0, 0, 0, 0.1, 0.05, 0.02, -1, &ierr)};
+  int tool[2] = {3, gmshModelOccAddBox(0, 0, 0.02, 0.1, 0.05, 0.03, -1, &ierr)};
+  gmshModelOccFragment(obj, 2, tool, 2, &out, &nout, &map, &map_n, &map_nn, -1, 1, 1, &ierr);
+  gmsh_check(ierr, "fragment");
+  gmshModelOccSynchronize(&ierr);
+  gmshOptionSetNumber("Mesh.MeshSizeMax", 0.01, &ierr);
+  gmshModelMeshSetTransfiniteAutomatic(NULL, 0, 2.35, 1, &ierr);
+  gmshModelMeshGenerate(3, &ierr);
+  gmsh_check(ierr, "mesh");
+  double vol[2], area[6];
+  for (int i = 0; i < 2; i++) {
+    int t = out[2 * i + 1];
+    gmshModelOccGetMass(3, t, &vol[i], &ierr);
+    gmshModelAddPhysicalGroup(3, &t, 1, 1 + i, &ierr);
+    gmshModelSetPhysicalName(3, 1 + i, i == 0 ? "lower" : "upper", &ierr);
+  }
+  int *bnd = NULL;
+  size_t nbnd = 0;
+  gmshModelGetBoundary(out, 2, &bnd, &nbnd, 0, 0, 0, &ierr); /* the lower box's faces */
+  gmsh_check(ierr, "boundary");
+  int nface = (int)(nbnd / 2) < 6 ? (int)(nbnd / 2) : 6;
+  for (int i = 0; i < nface; i++) {
+    int t = abs(bnd[2 * i + 1]);
+    char name[32];
+    snprintf(name, sizeof name, "face%d", i);
+    gmshModelOccGetMass(2, t, &area[i], &ierr);
+    gmshModelAddPhysicalGroup(2, &t, 1, 10 + i, &ierr);
+    gmshModelSetPhysicalName(2, 10 + i, name, &ierr);
+  }
+  gmshOptionSetNumber("Mesh.MshFileVersion", 4.1, &ierr);
+  gmshWrite(path, &ierr);
+  gmsh_check(ierr, "write");
+  gmshFree(out);
+  for (size_t i = 0; i < map_nn; i++) gmshFree(map[i]);
+  gmshFree(map);
+  gmshFree(map_n);
+  gmshFree(bnd);
+  gmshFinalize(&ierr);
+
+  hb_error err;
+  mesh *m = NULL;
+  CHECK_OK(mesh_import(path, NULL, &m, &err), &err);
+  remove(path);
+  hb_int nc = mesh_num_cells(m), nn = mesh_num_nodes(m);
+  printf("     Gmsh-meshed boxes: %lld nodes, %lld cells, %d surfaces\n", (long long)nn,
+         (long long)nc, mesh_num_surfaces(m));
+  CHECK(nface == 6 && mesh_num_surfaces(m) == 6, "cad: 6 faces of the lower box");
+  CHECK(mesh_num_parts(m) == 2 && nc > 0, "cad: two parts");
+  /* the interface's nodes belong to cells of both parts (bonded), and lie at z = 0.02 */
+  unsigned char *used = calloc((size_t)nn + 1, 1);
+  for (hb_int c = 0; c < nc; c++)
+    for (int a = 0; a < 8; a++) used[mesh_cells(m)[8 * c + a]] |= 1 << mesh_cell_parts(m)[c];
+  hb_int shared = 0, off = 0;
+  for (hb_int i = 0; i < nn; i++)
+    if (used[i] == 3) shared++, off += fabs(mesh_coords(m)[3 * i + 2] - 0.02) > 1e-12;
+  free(used);
+  printf("     Gmsh-meshed boxes: %lld nodes shared by both parts\n", (long long)shared);
+  CHECK(shared > 0 && off == 0, "cad: %lld nodes shared by both parts, %lld off the interface",
+        (long long)shared, (long long)off);
+  double worst = 0;
+  for (int p = 0; p < mesh_num_parts(m) && p < 2; p++)
+    worst = fmax(worst, fabs(mesh_part_volume(m, p) - vol[p]) / vol[p]);
+  CHECK_NEAR(worst, 0, 1e-12, "cad: max part volume error against the CAD (rel)");
+  worst = 0;
+  for (int i = 0; i < nface && i < mesh_num_surfaces(m); i++) {
+    char name[32];
+    snprintf(name, sizeof name, "face%d", i);
+    worst = fmax(worst, fabs(surface_area(m, name) - area[i]) / area[i]);
+  }
+  CHECK_NEAR(worst, 0, 1e-12, "cad: max surface area error against the CAD (rel)");
+  mesh_destroy(&m);
+}
+#endif
+
 /* ---- bad files ----------------------------------------------------------------------- */
 
 /* tests/data/<file> fails with a message holding want (and want2, may be NULL). */
@@ -613,6 +702,7 @@ int main(void) {
   inp_features();
 #ifdef HOTBOX_GMSH
   gmsh_groups();
+  gmsh_meshed();
 #endif
   bad_files();
   return test_summary();
