@@ -325,10 +325,13 @@ static const char *usage_of(const char *cmd) {
  * heat.ambient_c (a key without a section would otherwise mean [case]). */
 static const char *set_shorthand(const char *s, int k) {
   static char buf[MAX_SETS + STUDY_MAX_KEYS + 1][128];
-  static const char *const keys[][2] = {{"speed_kmh=", "run."}, {"ambient_c=", "heat."}};
+  static const char *const keys[][2] = {{"speed_kmh", "run."}, {"ambient_c", "heat."}};
+  const char *key = s + strspn(s, " \t"), *eq = strchr(key, '=');
+  size_t n = eq ? (size_t)(eq - key) : 0;
+  while (n && (key[n - 1] == ' ' || key[n - 1] == '\t')) n--; /* "speed_kmh = 300" */
   for (size_t i = 0; i < sizeof keys / sizeof *keys; i++)
-    if (!strncmp(s, keys[i][0], strlen(keys[i][0]))) {
-      snprintf(buf[k], sizeof buf[k], "%s%s", keys[i][1], s);
+    if (n == strlen(keys[i][0]) && !strncmp(key, keys[i][0], n)) {
+      snprintf(buf[k], sizeof buf[k], "%s%s", keys[i][1], key);
       return buf[k];
     }
   return s;

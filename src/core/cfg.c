@@ -19,6 +19,7 @@ struct hb_cfg {
   int n, cap;
   cfg_entry *e;
   int line;          /* current line while parsing */
+  int indented;      /* the current line starts with a blank */
   int too_long_line; /* first line longer than inih's buffer */
   hb_error *err;     /* first error raised inside a handler */
   int failed;
@@ -82,6 +83,14 @@ static int on_entry(void *user, const char *section, const char *key, const char
   char where[64];
   snprintf(where, sizeof where, "line %d", c->line);
   cfg_entry *dup = find(c, sec, key);
+  if (dup && c->indented && dup == &c->e[c->n - 1]) {
+    /* inih reads an indented line after a key as a continuation of that key's value */
+    hb_fail(c->err, HB_ERR_PARSE,
+            "%s:%d: an indented line (read as a continuation of [%s] %s, %s): start keys "
+            "at the beginning of the line", c->name, c->line, sec, key, dup->where);
+    c->failed = 1;
+    return 0;
+  }
   if (dup) {
     hb_fail(c->err, HB_ERR_PARSE, "%s:%d: [%s] %s given twice (first at %s)", c->name, c->line,
             sec, key, dup->where);
@@ -123,6 +132,7 @@ static char *read_line(char *str, int num, void *stream) {
   if (!complete && (r->f ? !feof(r->f) : *r->text != 0) && !r->c->too_long_line)
     r->c->too_long_line = r->c->line + 1;
   if (complete || (r->f ? feof(r->f) : *r->text == 0)) r->c->line++;
+  r->c->indented = str[0] == ' ' || str[0] == '\t';
   return got;
 }
 
@@ -169,6 +179,7 @@ static int load(const char *name, FILE *f, const char *text, hb_cfg **out, hb_er
 
 int hb_cfg_load(const char *path, hb_cfg **out, hb_error *err) {
   *out = NULL;
+  HB_CALL(hb_check_regular_file(path, err));
   FILE *f = fopen(path, "r");
   if (!f) return hb_fail(err, HB_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
   int rc = load(path, f, NULL, out, err);
@@ -289,14 +300,12 @@ int hb_cfg_double(hb_cfg *c, const char *section, const char *key, int required,
     *out = def;
     return HB_OK;
   }
-  char *end;
-  errno = 0;
-  double d = strtod(v, &end);
-  while (*end == ' ' || *end == '\t') end++;
+  double d;
   char where[1200];
   hb_cfg_origin(c, section, key, where, sizeof where);
-  if (end == v || *end || errno == ERANGE || !isfinite(d))
-    return hb_fail(err, HB_ERR_PARSE, "%s: expected a number, got '%s'", where, v);
+  if (hb_parse_double(v, &d) < 0)
+    return hb_fail(err, HB_ERR_PARSE, "%s: expected a number, got '%s'%s", where, v,
+                   strpbrk(v, "xX") ? " (numbers are decimal)" : "");
   if (d < lo || d > hi)
     return hb_fail(err, HB_ERR_VALUE, "%s = %g is out of range [%g, %g]", where, d, lo, hi);
   *out = d;

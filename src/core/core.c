@@ -86,7 +86,7 @@ int hb_out_open(hb_out *o, const char *path, hb_error *err) {
   snprintf(o->path, sizeof o->path, "%s", path);
   snprintf(o->tmp, sizeof o->tmp, "%s.tmp.%ld", path, (long)getpid());
   o->f = fopen(o->tmp, "w");
-  if (!o->f) return hb_fail(err, HB_ERR_IO, "%s: cannot write: %s", o->tmp, strerror(errno));
+  if (!o->f) return hb_fail(err, HB_ERR_IO, "%s: cannot write: %s", path, strerror(errno));
   return HB_OK;
 }
 
@@ -102,7 +102,8 @@ int hb_out_commit(hb_out *o, hb_error *err) {
   if (rename(o->tmp, o->path) != 0) {
     int e = errno;
     remove(o->tmp);
-    return hb_fail(err, HB_ERR_IO, "%s: cannot rename from %s: %s", o->path, o->tmp, strerror(e));
+    return hb_fail(err, HB_ERR_IO, "%s: cannot write (moving the finished file into place): %s",
+                   o->path, strerror(e));
   }
   return HB_OK;
 }
@@ -113,6 +114,36 @@ void hb_out_abort(hb_out *o) {
     o->f = NULL;
     remove(o->tmp);
   }
+}
+
+static const char *file_kind(mode_t m) {
+  if (S_ISDIR(m)) return "is a directory";
+  if (S_ISFIFO(m)) return "is a FIFO (named pipe), not a regular file";
+  if (S_ISCHR(m) || S_ISBLK(m)) return "is a device, not a regular file";
+  if (S_ISSOCK(m)) return "is a socket, not a regular file";
+  return "is not a regular file";
+}
+
+int hb_check_regular_file(const char *path, hb_error *err) {
+  struct stat st;
+  if (!path || !*path) return hb_fail(err, HB_ERR_IO, "an empty file name");
+  if (stat(path, &st) != 0) return hb_fail(err, HB_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
+  if (!S_ISREG(st.st_mode)) return hb_fail(err, HB_ERR_IO, "%s: %s", path, file_kind(st.st_mode));
+  return HB_OK;
+}
+
+int hb_check_name(const char *name, const char *where, hb_error *err) {
+  const char *why = NULL;
+  if (!*name) why = "is empty";
+  else if (strlen(name) > 128) why = "is longer than 128 characters";
+  else if (name[0] == '.') why = "starts with '.'";
+  else if (strchr(name, '/')) why = "contains '/'";
+  for (const char *p = name; !why && *p; p++)
+    if ((unsigned char)*p < 0x20 || *p == 0x7f) why = "contains a control character";
+  if (!why) return HB_OK;
+  return hb_fail(err, HB_ERR_VALUE,
+                 "%s: name '%.64s' %s (a name is one file name: no '/', '..', leading '.' or "
+                 "control characters)", where, name, why);
 }
 
 int hb_mkdir_p(const char *dir, hb_error *err) {
@@ -141,6 +172,7 @@ uint64_t hb_fnv1a(uint64_t h, const void *data, size_t n) {
 }
 
 int hb_fnv1a_file(uint64_t *h, const char *path, hb_error *err) {
+  HB_CALL(hb_check_regular_file(path, err));
   FILE *f = fopen(path, "rb");
   if (!f) return hb_fail(err, HB_ERR_IO, "%s: cannot read", path);
   unsigned char buf[65536];

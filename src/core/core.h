@@ -73,6 +73,16 @@ int hb_out_open(hb_out *o, const char *path, hb_error *err);
 int hb_out_commit(hb_out *o, hb_error *err);
 void hb_out_abort(hb_out *o);
 
+/* HB_OK when path names a regular file (symbolic links followed); else HB_ERR_IO with a
+ * message naming it: missing, "is a directory", or not a regular file (a FIFO, a device such
+ * as /dev/zero, a socket). Every reader calls it before opening its input. */
+int hb_check_regular_file(const char *path, hb_error *err);
+
+/* HB_OK when name can be one path component of an output (a case name): non-empty, at most
+ * 128 bytes, no '/', not starting with '.', no control characters; else HB_ERR_VALUE with
+ * "where: " before the message. */
+int hb_check_name(const char *name, const char *where, hb_error *err);
+
 /* mkdir -p; ok if it exists. */
 int hb_mkdir_p(const char *dir, hb_error *err);
 
@@ -127,7 +137,8 @@ int hb_csv_read(const char *path, int max_cols, hb_csv_row_fn row, void *user, h
 typedef int (*hb_csv_comment_fn)(int line, const char *text, void *user, hb_error *err);
 int hb_csv_read_commented(const char *path, int max_cols, hb_csv_comment_fn comment,
                           hb_csv_row_fn row, void *user, hb_error *err);
-/* The whole of s as a finite double: HB_OK, else HB_ERR_PARSE (no message set). */
+/* The whole of s as a finite decimal double (digits, sign, '.', exponent: no hex, inf or
+ * nan; leading blanks allowed): HB_OK, else HB_ERR_PARSE (no message set). */
 int hb_parse_double(const char *s, double *out);
 
 /* ---- configuration files (INI, read with libinih) ------------------------------------

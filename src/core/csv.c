@@ -54,6 +54,7 @@ static void on_row(int c, void *data) {
 
 /* Opens path, the field buffers and the parser; on failure everything is released. */
 static int reader_open(reader *r, struct csv_parser *csv, FILE **f, hb_error *err) {
+  HB_CALL(hb_check_regular_file(r->path, err));
   *f = fopen(r->path, "rb");
   if (!*f) return hb_fail(err, HB_ERR_IO, "%s: cannot open: %s", r->path, strerror(errno));
   r->fields = hb_calloc((size_t)r->max_cols, sizeof *r->fields, err);
@@ -143,8 +144,12 @@ int hb_csv_read_commented(const char *path, int max_cols, hb_csv_comment_fn comm
 }
 
 int hb_parse_double(const char *s, double *out) {
+  s += strspn(s, " \t");
+  size_t n = strlen(s);
+  if (n == 0 || strspn(s, "0123456789+-.eE") != n)
+    return HB_ERR_PARSE; /* decimal only: strtod would read 0x12C as 300 */
   char *end;
   errno = 0;
   *out = strtod(s, &end);
-  return end != s && !*end && !errno && isfinite(*out) ? HB_OK : HB_ERR_PARSE;
+  return end == s + n && !errno && isfinite(*out) ? HB_OK : HB_ERR_PARSE;
 }
