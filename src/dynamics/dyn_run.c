@@ -9,6 +9,7 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "dynamics/dynamics.h"
 
@@ -154,6 +155,77 @@ done:
   free(key);
   fclose(f);
   return ok;
+}
+
+/* Bounds of a cache entry's fields (a checksum only proves the bytes are the ones written,
+ * not that a program wrote sensible ones): forces up to DYN_RUN_FORCE_MAX_N (10 MN, thirty
+ * times the static load of a 34 t axle's box and above any flat impact of seeds 002/004),
+ * powers up to DYN_RUN_POWER_MAX_W (10 MW, ten times a traction motor). */
+#define DYN_RUN_FORCE_MAX_N 1e7
+#define DYN_RUN_POWER_MAX_W 1e7
+
+typedef struct entry_check {
+  const char *path;
+  hb_error *err;
+  int bad;
+} entry_check;
+
+/* One field in [lo, hi] (finite); the first failure sets the message. */
+static void field_in(entry_check *e, const char *name, double v, double lo, double hi) {
+  if (e->bad || (isfinite(v) && v >= lo && v <= hi)) return;
+  e->bad = 1;
+  hb_fail(e->err, HB_ERR_VALUE,
+          "%s: dynamics cache: %s = %.9g outside [%g, %g] (the checksum matches, so the file was "
+          "written so: delete it to recompute)", e->path, name, v, lo, hi);
+}
+
+static void check_forces(entry_check *e, const dyn_load_summary *s) {
+  const double F = DYN_RUN_FORCE_MAX_N;
+  for (int k = 0; k < DYN_MODEL_NBOX; k++) {
+    field_in(e, "roller_peak_n", s->roller_peak_n[k], 0, F);
+    for (int r = 0; r < s->rows; r++) {
+      field_in(e, "row_mean_n", s->row_mean_n[k][r], 0, F);
+      field_in(e, "row_rms_n", s->row_rms_n[k][r], 0, F);
+      field_in(e, "row_peak_n", s->row_peak_n[k][r], 0, F);
+      field_in(e, "axial_mean_n", s->axial_mean_n[k][r], -F, F);
+      field_in(e, "axial_rms_n", s->axial_rms_n[k][r], 0, F);
+      field_in(e, "axial_peak_n", s->axial_peak_n[k][r], 0, F);
+      field_in(e, "damping_power_w", s->damping_power_w[k][r], -DYN_RUN_POWER_MAX_W,
+               DYN_RUN_POWER_MAX_W);
+      for (int b = 0; b < DYN_RUN_BINS; b++) {
+        field_in(e, "bin_mean_n", s->bin_mean_n[k][r][b], 0, F);
+        field_in(e, "bin_count", (double)s->bin_count[k][r][b], 0,
+                 (double)s->n_samples * s->rollers_per_row);
+      }
+      for (int i = 0; i < s->series_n; i++) {
+        field_in(e, "series_radial_n", s->series_radial_n[k][r][i], 0, F);
+        field_in(e, "series_axial_n", s->series_axial_n[k][r][i], -F, F);
+      }
+    }
+  }
+  for (int j = 0; j < DYN_MODEL_NWHEELSET; j++) {
+    field_in(e, "motor_power_w", s->motor_power_w[j], -DYN_RUN_POWER_MAX_W, DYN_RUN_POWER_MAX_W);
+    field_in(e, "traction_n", s->traction_n[j], -F, F);
+    field_in(e, "mesh_rms_n", s->mesh_rms_n[j], 0, F);
+  }
+}
+
+/* Counts consistent with the run the key describes and with each other (series_n bounds the
+ * series the heat module reads), then every force and power within physical bounds. */
+static int check_entry(const char *path, const dyn_model_params *p, const dyn_run_opts *o,
+                       const dyn_load_summary *s, hb_error *err) {
+  entry_check e = {path, err, 0};
+  double t_run = o->distance_m / o->speed_m_s, dt = t_run / DYN_RUN_SERIES;
+  field_in(&e, "speed_m_s", s->speed_m_s, o->speed_m_s, o->speed_m_s);
+  field_in(&e, "rows", s->rows, p->bearing.rows, p->bearing.rows);
+  field_in(&e, "rollers_per_row", s->rollers_per_row, p->bearing.rollers_per_row,
+           p->bearing.rollers_per_row);
+  field_in(&e, "duration_s", s->duration_s, 0, t_run * (1 + 1e-9) + 1);
+  field_in(&e, "n_samples", (double)s->n_samples, 1, 1e10);
+  field_in(&e, "series_n", s->series_n, 1, fmin(DYN_RUN_SERIES, (double)s->n_samples));
+  field_in(&e, "series_dt_s", s->series_dt_s, dt * (1 - 1e-9), dt * (1 + 1e-9));
+  if (!e.bad) check_forces(&e, s);
+  return e.bad ? HB_ERR_VALUE : HB_OK;
 }
 
 static int cache_write(const char *path, const key_buf *k, uint64_t hash, const dyn_load_summary *s,
@@ -318,7 +390,9 @@ int dyn_run(const dyn_model_params *p, const dyn_run_opts *o, dyn_load_summary *
       (int)sizeof path)
     HB_TRY(hb_fail(err, HB_ERR_IO, "dyn_run: cache path too long under %s", o->cache_dir));
   int present;
+  if (access(path, F_OK) == 0) HB_TRY(hb_check_regular_file(path, err)); /* no FIFO, no dir */
   if (cache_read(path, k, hash, out, &present)) {
+    HB_TRY(check_entry(path, p, o, out, err));
     if (o->status) *o->status = DYN_CACHE_HIT;
     goto done;
   }

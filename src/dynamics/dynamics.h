@@ -572,7 +572,10 @@ void dyn_model_get_info(const dyn_model *model, dyn_model_info *info);
  * the summary, FNV-1a of the summary bytes; written atomically (hb_out). A hit requires the
  * whole header, the exact key bytes (so a hash collision is a miss, not a wrong answer) and
  * the checksum to match. A missing, truncated, corrupt or foreign file is a miss: the run
- * is made and the file rewritten (status DYN_CACHE_REPLACED), never an error. Bump
+ * is made and the file rewritten (status DYN_CACHE_REPLACED), never an error. An entry
+ * whose checksum matches but whose fields are out of bounds (counts against the run and each
+ * other, forces and powers finite, radial forces >= 0, all below 10 MN / 10 MW) is an error
+ * naming the file and field (HB_ERR_VALUE), as is a cache path that is not a regular file. Bump
  * DYN_RUN_CACHE_VERSION whenever the model's numerics change. */
 #define DYN_RUN_BINS 36     /* roller-load azimuth bins: bin b = [10 b, 10 b + 10) deg */
 #define DYN_RUN_SERIES 2048 /* decimated (radial, axial) samples per box and row */
