@@ -27,8 +27,10 @@
 #include <assimp/scene.h>
 #include <errno.h>
 #include <float.h>
+#include <limits.h>
 #include <math.h>
 #include <stdarg.h>
+#include <stddef.h>
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
@@ -837,6 +839,11 @@ typedef struct obj_scan {
   long long rel_line, rel_nv;
   int rel_corner;
   int has_vt, has_vn;  /* `vt` / `vn` statements so far */
+  long long wide_idx;  /* first vertex index beyond 32 bits (assimp's atoi wraps it), or 0 */
+  long long wide_line;
+  int wide_corner;
+  long long bad_v_line; /* first `v` statement surely not of 3, 4 or 6 numbers, or 0 */
+  int bad_v_count;
   int give_up;         /* leave the file to assimp */
   double *vx;          /* the `v` statements' coordinates in double (read_vlines') */
   long long nvx, capvx;
@@ -845,18 +852,35 @@ typedef struct obj_scan {
 
 static int obj_line_end(int c) { return c == '\n' || c == '\r' || c == '\f' || c == '\0'; }
 
-static void obj_vertex(obj_scan *sc, const char *s, const char *end) {
+/* 1 when the token s..end is a decimal number as a whole. */
+static int obj_number_token(const char *s, const char *end) {
+  char buf[64], *e;
+  if (end - s >= (ptrdiff_t)sizeof buf) return 0;
+  memcpy(buf, s, (size_t)(end - s));
+  buf[end - s] = 0;
+  (void)strtod(buf, &e);
+  return e != buf && !*e && strspn(buf, "0123456789+-.eE") == (size_t)(end - s);
+}
+
+static void obj_vertex(obj_scan *sc, const char *s, const char *end, long long line) {
   /* assimp keeps a `v` line of 3, 4 or 6 numeric components; count it unless the number of
-   * tokens that may be numeric (kmin surely, kmax at most) rules that out */
-  int kmin = 0, kmax = 0, comment = 0;
+   * tokens that may be numeric (kmin surely, kmax at most) rules that out. A line of plain
+   * numbers only (ntok of them, no comment) has a certain count: another one is an error
+   * reported at the line itself, not at a later face that misses the vertex. */
+  int kmin = 0, kmax = 0, comment = 0, ntok = 0, plain = 1;
   for (const char *q = s + 1; q < end;) {
     while (q < end && (*q == ' ' || *q == '\t')) q++;
     if (q == end) break;
     comment |= *q == '#';
     kmin += !comment && *q >= '0' && *q <= '9';
     kmax += strchr("0123456789+-.nNiI", *q) != NULL;
+    const char *t = q;
     while (q < end && *q != ' ' && *q != '\t') q++;
+    ntok++;
+    plain &= !comment && obj_number_token(t, q);
   }
+  if (plain && ntok != 3 && ntok != 4 && ntok != 6 && !sc->bad_v_line)
+    sc->bad_v_line = line, sc->bad_v_count = ntok;
   for (int k = 3; k <= 6; k++)
     if (k != 5 && kmin <= k && k <= kmax) {
       sc->nv++;
@@ -881,7 +905,12 @@ static void obj_face(obj_scan *sc, const char *s, const char *end, long long lin
     } else if (*q == '\v') {
       return; /* a blank to newer assimp versions, part of a number to older ones */
     } else {
-      int v = (int)strtol(q, NULL, 10); /* glibc's atoi, which assimp calls */
+      long long v64 = strtoll(q, NULL, 10);
+      if (slot == 0 && (v64 > INT_MAX || v64 < INT_MIN)) { /* atoi would wrap it */
+        if (!sc->wide_idx) sc->wide_idx = v64, sc->wide_line = line, sc->wide_corner = corner + 1;
+        return;
+      }
+      int v = (int)v64; /* glibc's atoi, which assimp calls */
       if (slot == 1 && !sc->has_vt && sc->has_vn) slot = 2; /* as assimp: v//vn */
       if (v == 0 || slot > 2) return;   /* assimp: "invalid face index" / skips the rest */
       step += v < 0;
@@ -924,7 +953,7 @@ static void obj_statement(obj_scan *sc, const char *s, const char *end, long lon
   if (s[0] == 'v' && e - s > 1 && (s[1] == ' ' || s[1] == '\t')) {
     for (const char *b = s; b < end; b++) /* getNumComponents would read past a "\\\n" */
       if (*b == '\\' && (b + 1 == end || obj_line_end(b[1]))) sc->give_up = 1;
-    obj_vertex(sc, s, e);
+    obj_vertex(sc, s, e, line);
     obj_keep_vertex(sc, s);
   } else if (s[0] == 'v' && e - s > 1) {
     sc->has_vt |= s[1] == 't';
@@ -1026,6 +1055,13 @@ static int check_obj_indices(importer *im) {
   else
     free(sc.vx);
   if (rc < 0 || sc.give_up) return rc;
+  if (sc.bad_v_line)
+    return hb_fail(im->err, HB_ERR_PARSE, "%s:%lld: a `v` line with %d numbers (expected 3, 4 "
+                   "or 6: x y z [w | r g b])", im->path, sc.bad_v_line, sc.bad_v_count);
+  if (sc.wide_idx)
+    return hb_fail(im->err, HB_ERR_PARSE, "%s:%lld: face corner %d: vertex index %lld out of "
+                   "range (the file has %lld vertices)", im->path, sc.wide_line, sc.wide_corner,
+                   sc.wide_idx, sc.nv);
   if (sc.max_idx > sc.nv)
     return hb_fail(im->err, HB_ERR_PARSE, "%s:%lld: face corner %d: vertex index %lld out of "
                    "range (the file has %lld vertices)", im->path, sc.max_line, sc.max_corner,
@@ -1037,19 +1073,78 @@ static int check_obj_indices(importer *im) {
   return HB_OK;
 }
 
+/* ---- PLY / OFF declared counts, before assimp ---------------------------------------- */
+
+/* The element counts a PLY header ("element NAME COUNT" lines up to end_header) or an OFF
+ * header ("[C|N|ST]OFF", then "NV NF NE") declares, summed into *declared (0: none found or
+ * another format); *line is the line of the largest count and *what its element. */
+static void header_counts(FILE *f, int ply, double *declared, double *largest, long *line,
+                          char what[32]) {
+  char buf[512];
+  long ln = 0;
+  int off_counts = !ply;
+  *declared = *largest = 0;
+  while (fgets(buf, sizeof buf, f) && ln < 1000) {
+    ln++;
+    char name[32];
+    double n[3] = {0, 0, 0};
+    if (ply && !strncmp(buf, "end_header", 10)) return;
+    if (ply && sscanf(buf, "element %31s %lf", name, &n[0]) == 2) {
+      *declared += n[0];
+      if (n[0] > *largest) *largest = n[0], *line = ln, snprintf(what, 32, "%s", name);
+      continue;
+    }
+    if (ply || buf[0] == '#' || strspn(buf, " \t\r\n") == strlen(buf)) continue;
+    const char *q = strstr(buf, "OFF");
+    if (ln == 1 && q) q += 3; else q = buf; /* counts may follow the keyword on its line */
+    if (off_counts && sscanf(q, "%lf %lf %lf", &n[0], &n[1], &n[2]) >= 2) {
+      *declared = n[0] + n[1];
+      *largest = fmax(n[0], n[1]), *line = ln;
+      snprintf(what, 32, "%s", n[0] >= n[1] ? "vertex" : "face");
+      return;
+    }
+    if (ln > 1) return;
+  }
+}
+
+/* A PLY or OFF file whose header declares more elements than the file has bytes (each takes
+ * at least one) is refused before assimp reserves memory for them (2e9 vertices declared in
+ * a 176-byte file otherwise take minutes and gigabytes). */
+static int check_declared_counts(const importer *im, long long size) {
+  const char *dot = strrchr(im->path, '.');
+  if (!dot || (strcasecmp(dot, ".ply") && strcasecmp(dot, ".off"))) return HB_OK;
+  FILE *f = fopen(im->path, "rb");
+  if (!f) return HB_OK; /* aiImportFile reports it */
+  double declared, largest;
+  long line = 0;
+  char what[32] = "";
+  header_counts(f, !strcasecmp(dot, ".ply"), &declared, &largest, &line, what);
+  fclose(f);
+  if (declared >= 0 && declared <= (double)size) return HB_OK;
+  return hb_fail(im->err, HB_ERR_PARSE, "%s:%ld: the header declares %.0f %s elements, more "
+                 "than the file's %lld bytes can hold", im->path, line, largest, what, size);
+}
+
+/* assimp's message, with context for the one its C++ library throws without any. */
+static int assimp_fail(const importer *im) {
+  const char *e = aiGetErrorString();
+  if (e && strstr(e, "bad_alloc"))
+    return hb_fail(im->err, HB_ERR_MEM, "mesh %s: out of memory while assimp read it (%s)",
+                   im->path, e);
+  return hb_fail(im->err, HB_ERR_PARSE, "%s: assimp cannot read it: %s", im->path, e);
+}
+
 static int open_scene(importer *im) {
   struct stat st;
   if (stat(im->path, &st) != 0)
     return hb_fail(im->err, HB_ERR_IO, "%s: cannot open: %s", im->path, strerror(errno));
-  if (!S_ISREG(st.st_mode))
-    return hb_fail(im->err, HB_ERR_IO, "%s: not a regular file", im->path);
+  if (!S_ISREG(st.st_mode)) return hb_check_regular_file(im->path, im->err);
   if (st.st_size == 0)
     return hb_fail(im->err, HB_ERR_PARSE, "%s: empty file (no parts, no hexahedra)", im->path);
+  HB_CALL(check_declared_counts(im, (long long)st.st_size));
   HB_CALL(check_obj_indices(im));
   im->sc = aiImportFile(im->path, 0); /* no triangulation, no reordering post-processing */
-  if (!im->sc)
-    return hb_fail(im->err, HB_ERR_PARSE, "%s: assimp cannot read it: %s", im->path,
-                   aiGetErrorString());
+  if (!im->sc) return assimp_fail(im);
   if (!im->sc->mRootNode)
     return hb_fail(im->err, HB_ERR_MESH, "%s: no parts: assimp found no scene", im->path);
   return HB_OK;
