@@ -135,6 +135,7 @@ static const char USAGE_TRANSIENT[] =
     "options:\n"
     "  --profile CSV  the operating profile (required)\n"
     "  --resume       continue from DIR/checkpoint.bin (same case and profile)\n"
+    "  --force        run a profile longer than 366 days or snapshots above 20 GB\n"
     "  --set, --out, --quiet as for run\n"
     "Ctrl-C stops at the next history row and keeps everything written up to it (exit 130).\n";
 
@@ -229,7 +230,7 @@ static const char USAGE_CCX[] =
 static const char USAGE_MESH[] =
     "usage: hotbox mesh [--params FILE.ini] [--level coarse|medium|fine]\n"
     "                   [--set section.key=value ...] [--out FILE.obj] [--vtu FILE.vtu]\n"
-    "       hotbox mesh (--block NX,NY,NZ --size LX,LY,LZ | --in FILE [--bonded all])\n"
+    "       hotbox mesh (--block NX,NY,NZ --size LX,LY,LZ [--force] | --in FILE [--bonded all])\n"
     "                   [--out FILE.obj] [--vtu FILE.vtu]\n"
     "\n"
     "Without --block or --in, generates the axle-box bearing (double-row tapered roller\n"
@@ -244,7 +245,8 @@ static const char USAGE_MESH[] =
     "  --params FILE  generator parameters ([abb], [coarse], [medium], [fine])\n"
     "  --level L      mesh density: coarse, medium (default) or fine\n"
     "  --set S.K=V    override key K of section [S] of the parameters (e.g. abb.box_wall_mm=30)\n"
-    "  --bonded all   merge coincident nodes across parts on import (default: per part)\n";
+    "  --bonded all   merge coincident nodes across parts on import (default: per part)\n"
+    "  --force        a --block of more than 20 million cells\n";
 
 static const char USAGE_DYNAMICS[] =
     "usage: hotbox dynamics CASE [--set section.key=value ...] [--out DIR] [--rollers BOX] [--quiet]\n"
@@ -366,7 +368,9 @@ static int parse_args(int argc, char **argv, cli *a) {
     } else if (!strcmp(s, "--rebuild")) {
       a->rebuild = 1;
       continue;
-    } else if (!strcmp(s, "--force") && !strcmp(a->command, "study")) {
+    } else if (!strcmp(s, "--force") && (!strcmp(a->command, "study") ||
+                                           !strcmp(a->command, "transient") ||
+                                           !strcmp(a->command, "mesh"))) {
       a->force = 1;
       continue;
     } else if (!strcmp(s, "--vary") && !strcmp(a->command, "study")) {
@@ -450,9 +454,9 @@ static int parse_args(int argc, char **argv, cli *a) {
       snprintf(msg, sizeof msg, "unexpected argument '%s'", s);
       return usage_error(msg, usage);
     }
-    if (i + 1 >= argc) {
+    if (i + 1 >= argc || !argv[i + 1][0]) {
       char msg[256];
-      snprintf(msg, sizeof msg, "option %s needs a value", s);
+      snprintf(msg, sizeof msg, "option %s needs a value%s", s, i + 1 < argc ? " (got '')" : "");
       return usage_error(msg, usage);
     }
     *value = argv[++i];
@@ -599,6 +603,27 @@ static int parse_triple(const char *s, double v[3]) {
   return s && sscanf(s, "%lf,%lf,%lf%c", &v[0], &v[1], &v[2], &extra) == 3;
 }
 
+#define MESH_BLOCK_MAX_CELLS 20e6 /* about 10 GB of solver memory; --force goes past it */
+
+/* --block NX,NY,NZ: whole numbers >= 1, at most MESH_BLOCK_MAX_CELLS cells unless force;
+ * 0, or the exit status (2 usage, 1 error). */
+static int block_counts(const char *block, int force, int n[3]) {
+  double v[3];
+  if (!parse_triple(block, v)) return usage_error("--block NX,NY,NZ and --size LX,LY,LZ are both needed", USAGE_MESH);
+  for (int i = 0; i < 3; i++) {
+    if (!(v[i] >= 1 && v[i] <= INT_MAX && v[i] == floor(v[i])))
+      return usage_error("--block NX,NY,NZ: whole numbers of cells >= 1", USAGE_MESH);
+    n[i] = (int)v[i];
+  }
+  double cells = v[0] * v[1] * v[2];
+  if (cells > MESH_BLOCK_MAX_CELLS && !force) {
+    fprintf(stderr, "hotbox: error: --block %s: %.0f cells, more than %.0f million: add --force "
+            "to generate it\n", block, cells, MESH_BLOCK_MAX_CELLS / 1e6);
+    return 1;
+  }
+  return 0;
+}
+
 static void print_mesh(const mesh *m) {
   printf("%lld nodes, %lld cells, %d parts, %d surfaces\n", (long long)mesh_num_nodes(m),
          (long long)mesh_num_cells(m), mesh_num_parts(m), mesh_num_surfaces(m));
@@ -676,10 +701,13 @@ static int cmd_mesh(const cli *a) {
                        USAGE_MESH);
   if (a->block && a->in) return usage_error("--block and --in exclude each other", USAGE_MESH);
   if (a->block) {
-    double n[3], l[3];
-    if (!parse_triple(a->block, n) || !parse_triple(a->size, l))
+    double l[3];
+    int n[3];
+    if (!parse_triple(a->size, l))
       return usage_error("--block NX,NY,NZ and --size LX,LY,LZ are both needed", USAGE_MESH);
-    rc = mesh_block((int)n[0], (int)n[1], (int)n[2], l[0], l[1], l[2], &m, &err);
+    int st = block_counts(a->block, a->force, n);
+    if (st) return st;
+    rc = mesh_block(n[0], n[1], n[2], l[0], l[1], l[2], &m, &err);
   } else if (a->in) {
     mesh_import_opts o = {0};
     if (a->bonded && strcmp(a->bonded, "all"))
@@ -1253,6 +1281,7 @@ static int cmd_transient(const cli *a) {
   catch_sigint(0, &old);
   if (case_profile_read(a->profile, &prof, &err) < 0) goto done;
   if (run_case_load(a->positional, a->nset, a->sets, &rc, &err) < 0) goto done;
+  if (run_transient_check_plan(rc, prof, a->profile, a->force, &err) < 0) goto done;
   run_progress_state ps = {.tty = !a->quiet && isatty(STDERR_FILENO), .last_pct = -1};
   run_opts o = {.progress = run_on_progress, .user = &ps, .log = a->quiet ? NULL : stderr};
   const char *dir = a->out ? a->out : run_case_output_dir(rc);

@@ -185,6 +185,15 @@ typedef struct run_transient_opts {
 int run_transient(run_case *rc, const case_profile *prof, const run_transient_opts *o,
                   fem_transient_stats *st, hb_error *err);
 
+/* What a transient over prof would take, checked before it starts: the profile at most
+ * RUN_TRANSIENT_MAX_S long and the VTU snapshots (every snapshot_every_s, about 1.34 (32
+ * bytes per node + 80 per cell), base64 of Float64) at most RUN_TRANSIENT_MAX_SNAPSHOT_BYTES;
+ * force lifts both. HB_ERR_VALUE with the estimate otherwise (prof_path names the profile). */
+#define RUN_TRANSIENT_MAX_S (366.0 * 86400)          /* a year of service */
+#define RUN_TRANSIENT_MAX_SNAPSHOT_BYTES 20e9        /* 20 GB of snapshots */
+int run_transient_check_plan(const run_case *rc, const case_profile *prof,
+                             const char *prof_path, int force, hb_error *err);
+
 /* ---- frozen problem (run_freeze.c) -----------------------------------------------------
  * A new FE problem on the case's mesh with its materials and every load of the coupled
  * model at its current coefficients (those the last run_model update set, e.g. at the

@@ -357,3 +357,22 @@ double run_case_probe_temp(const run_case *rc, const char *name, const double *t
       return mesh_interp(case_mesh(rc->thermal), p[i].cell, p[i].xi, temp_k);
   return NAN;
 }
+
+int run_transient_check_plan(const run_case *rc, const case_profile *prof,
+                             const char *prof_path, int force, hb_error *err) {
+  const mesh *m = case_mesh(rc->thermal);
+  double dur = case_profile_duration_s(prof), every = rc->tr.snapshot_every_s;
+  double n = every > 0 ? floor(dur / every) : 0;
+  double bytes = n * 1.34 * (32.0 * (double)mesh_num_nodes(m) + 80.0 * (double)mesh_num_cells(m));
+  if (force) return HB_OK;
+  if (dur > RUN_TRANSIENT_MAX_S)
+    return hb_fail(err, HB_ERR_VALUE, "%s: the profile lasts %.6g s, more than %.0f s (366 "
+                   "days): shorten it or add --force", prof_path, dur,
+                   RUN_TRANSIENT_MAX_S);
+  if (bytes > RUN_TRANSIENT_MAX_SNAPSHOT_BYTES)
+    return hb_fail(err, HB_ERR_VALUE, "case %s: [transient] snapshot_every_s = %g gives %.0f "
+                   "snapshots of about %.3g MB, %.3g GB in all (more than %.0f GB): raise it, "
+                   "set it to 0 (none) or add --force", case_name(rc->thermal), every, n,
+                   bytes / n / 1e6, bytes / 1e9, RUN_TRANSIENT_MAX_SNAPSHOT_BYTES / 1e9);
+  return HB_OK;
+}
