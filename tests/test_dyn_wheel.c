@@ -204,9 +204,11 @@ static void test_errors(void) {
   dyn_wheel_defects w = flat_wheel(DYN_FLAT_ROUNDED, 0.03, 1e-4);
   expect_error(dyn_wheel_defects_check(&w, &err), &err, "exactly one of flat_length_m");
   w = flat_wheel(DYN_FLAT_ROUNDED, 2.0, 0);
+  expect_error(dyn_wheel_defects_check(&w, &err), &err, "flat_length_m = 2 must be < 2 R");
+  w = flat_wheel(DYN_FLAT_SEED003, 0, 0.7 * R_TEST); /* 4 sqrt(R d) = 3.3 R > pi R */
   expect_error(dyn_wheel_defects_check(&w, &err), &err, "circumference");
   w = flat_wheel(DYN_FLAT_NEW, 2.0, 0);
-  expect_error(dyn_wheel_defects_check(&w, &err), &err, "flat_length_m = 2 must be < 4 R");
+  expect_error(dyn_wheel_defects_check(&w, &err), &err, "flat_length_m = 2 must be < 2 R");
   w = flat_wheel(DYN_FLAT_TRANSITIONAL, 0.03, 0);
   w.flat_wear = 1.5;
   expect_error(dyn_wheel_defects_check(&w, &err), &err, "flat_wear = 1.5");

@@ -63,6 +63,9 @@ static int read_case_section(case_def *cd, hb_error *err) {
   hb_cfg *c = cd->cfg;
   const char *name, *mesh_rel, *out, *mat_dir;
   HB_CALL(hb_cfg_string(c, "case", "name", 0, "case", &name, err));
+  char where[1200];
+  hb_cfg_origin(c, "case", "name", where, sizeof where);
+  HB_CALL(hb_check_name(name, where, err));
   snprintf(cd->name, sizeof cd->name, "%s", name);
   HB_CALL(hb_cfg_string(c, "case", "mesh", 1, NULL, &mesh_rel, err));
   HB_CALL(hb_path_join(hb_cfg_dir(c), mesh_rel, cd->mesh_path, sizeof cd->mesh_path, err));
@@ -457,8 +460,36 @@ static int append_probes(case_def *cd, const mesh_probe *p, int n, hb_error *err
   return HB_OK;
 }
 
+/* Where probe i came from: the generated mesh (i < n_gen), the probes file (i < n_file), or a
+ * [probe:NAME] section. */
+static void probe_source(const case_def *cd, int i, int n_gen, int n_file, const char *file,
+                         char *buf, size_t n) {
+  if (i < n_gen)
+    snprintf(buf, n, "the generated mesh's observation nodes");
+  else if (i < n_file)
+    snprintf(buf, n, "probes = %s", file);
+  else
+    snprintf(buf, n, "[probe:%s]", cd->probes[i].name);
+}
+
+/* A name may be given once, over the generator's nodes, the probes file and the sections. */
+static int check_probe_names(const case_def *cd, int n_gen, int n_file, const char *file,
+                             hb_error *err) {
+  for (int j = 1; j < cd->num_probes; j++)
+    for (int i = 0; i < j; i++) {
+      if (strcmp(cd->probes[i].name, cd->probes[j].name)) continue;
+      char a[1200], b[1200];
+      probe_source(cd, i, n_gen, n_file, file, a, sizeof a);
+      probe_source(cd, j, n_gen, n_file, file, b, sizeof b);
+      return hb_fail(err, HB_ERR_VALUE, "%s: probe '%s' given twice: in %s and in %s",
+                     hb_cfg_name(cd->cfg), cd->probes[j].name, a, b);
+    }
+  return HB_OK;
+}
+
 static int read_probes(case_def *cd, hb_error *err) {
   const char *file = hb_cfg_get(cd->cfg, "case", "probes");
+  int n_gen = cd->num_probes;
   if (file) {
     char path[4200];
     mesh_probe *p = NULL;
@@ -469,7 +500,9 @@ static int read_probes(case_def *cd, hb_error *err) {
     free(p);
     HB_CALL(rc);
   }
+  int n_file = cd->num_probes;
   HB_CALL(add_probe_sections(cd, err));
+  HB_CALL(check_probe_names(cd, n_gen, n_file, file, err));
   return mesh_probes_locate(cd->mesh, cd->probes, cd->num_probes, err);
 }
 

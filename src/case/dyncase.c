@@ -180,11 +180,17 @@ static int read_flat_keys(hb_cfg *c, const char *s, const char *type_key, const 
   HB_CALL(get_scaled(c, s, k_dep, 0, 100, 1e-3, &w->flat_depth_m, err));
   HB_CALL(get_scaled(c, s, k_ang, -360, 360, DEG, &w->flat_angle_rad, err));
   HB_CALL(get_scaled(c, s, k_wear, 0, 1, 1, &w->flat_wear, err));
+  char where[1200];
+  if (w->flat_length_m >= 2 * w->radius_m) { /* no chord of the tread is longer */
+    hb_cfg_origin(c, s, k_len, where, sizeof where);
+    return hb_fail(err, HB_ERR_VALUE, "%s = %g mm is not below the wheel's diameter %g mm "
+                   "([vehicle] wheel_radius_m = %g)", where, w->flat_length_m * 1e3,
+                   2e3 * w->radius_m, w->radius_m);
+  }
   int sized = w->flat_length_m > 0 || w->flat_depth_m > 0, flat = 0;
   const char *def = def_type_by_size && sized && !hb_cfg_get(c, s, type_key) ? "seed003" : "none";
   HB_CALL(get_choice(c, s, type_key, def, flats, 5, &flat, err));
   w->flat = (dyn_flat_type)flat;
-  char where[1200];
   if (w->flat == DYN_FLAT_NONE && sized) {
     hb_cfg_origin(c, s, hb_cfg_get(c, s, k_len) ? k_len : k_dep, where, sizeof where);
     return hb_fail(err, HB_ERR_VALUE, "%s: a flat size is given but [%s] %s = none", where, s,
@@ -263,6 +269,9 @@ static int load_all(hb_cfg *c, case_dyn *cd, hb_error *err) {
   HB_CALL(check_dyn_sections(c, &has_thermal, err));
   const char *name, *out;
   HB_CALL(hb_cfg_string(c, "case", "name", 0, "dynamics", &name, err));
+  char where[1200];
+  hb_cfg_origin(c, "case", "name", where, sizeof where);
+  HB_CALL(hb_check_name(name, where, err));
   snprintf(cd->name, sizeof cd->name, "%s", name);
   char def_out[256];
   snprintf(def_out, sizeof def_out, "results/%s", cd->name);

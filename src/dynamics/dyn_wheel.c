@@ -119,9 +119,9 @@ static int check_flat_given(const dyn_wheel_defects *w, hb_error *err) {
                    "dyn wheel: give exactly one of flat_length_m = %g and flat_depth_m = %g "
                    "(> 0, the other 0)",
                    l, d);
-  if (w->flat == DYN_FLAT_NEW && l >= 4 * w->radius_m)
-    return hb_fail(err, HB_ERR_VALUE, "dyn wheel: flat_length_m = %g must be < 4 R = %g", l,
-                   4 * w->radius_m);
+  if (l >= 2 * w->radius_m) /* no flat is longer than the wheel's diameter */
+    return hb_fail(err, HB_ERR_VALUE, "dyn wheel: flat_length_m = %g must be < 2 R = %g", l,
+                   2 * w->radius_m);
   if (d >= w->radius_m)
     return hb_fail(err, HB_ERR_VALUE, "dyn wheel: flat_depth_m = %g must be < R = %g", d,
                    w->radius_m);
