@@ -911,6 +911,10 @@ int dyn_model_run(dyn_model *m, const dyn_model_opts *o, hb_error *err) {
   HB_TRY(ws_irregularity(&w, &m->p, err));
   HB_TRY(static_equilibrium(&w, &m->p, err));
   time_step(&w, &m->p, &m->info);
+  if (m->p.dt_s > m->info.dt_s) /* the explicit step would be unstable: say so, not ignore it */
+    HB_TRY(hb_fail(err, HB_ERR_VALUE, "model: dt_s ([run] dt_s) = %g s is above the stable step %.4g s (%s "
+                   "limit, dt_safety %g): give a smaller dt_s, or 0 for the automatic step",
+                   m->p.dt_s, m->info.dt_s, m->info.dt_limit, m->p.dt_safety));
   m->info.beam_length_m = w.ts.length_m;
   m->info.n_modes = w.ts.n_modes_v + w.ts.n_modes_l + w.ts.n_modes_t;
   m->info.n_fasteners = w.ts.n_fast;

@@ -480,7 +480,7 @@ typedef struct dyn_model_params {
   double car_lateral_force_n; /* steady lateral force on the car body (cross wind, cant
                                  deficiency), N, +y; default 0 */
   double wheelset_y0_m[DYN_MODEL_NWHEELSET]; /* initial lateral offsets, m; default 0 */
-  double dt_s;                               /* > 0: use this step when below the limit */
+  double dt_s;                               /* > 0: this step (an error above the limit) */
   double dt_safety;                          /* Delta t = safety 2 / omega_max, default 0.5 */
   int use_drive;      /* 1: a motor car, every wheelset driven (dyn_drive_params); 0: trailer */
   int use_traction;   /* with use_drive: 1 (default) the traction torque, 0 none */
