@@ -1322,6 +1322,7 @@ static int cmd_rom(const cli *a) {
   int status = 1;
   if (case_profile_read(a->profile, &prof, &err) < 0) goto done;
   if (run_case_load(a->positional, a->nset, a->sets, &rc, &err) < 0) goto done;
+  if (run_profile_check_speeds(rc, prof, a->profile, &err) < 0) goto done;
   run_opts o = {.log = a->quiet ? NULL : stderr};
   run_rom_opts ro = {.rebuild = a->rebuild};
   if (run_rom_get(rc, &o, &ro, &rom, &err) < 0) goto done;

@@ -22,6 +22,11 @@ struct case_profile {
 
 static int read_header(case_profile *p, int ncols, const char *const *f, hb_error *err) {
   p->ncols = ncols;
+  for (int i = 1; i < ncols; i++)
+    for (int j = 0; j < i; j++)
+      if (!strcmp(f[i], f[j]))
+        return hb_fail(err, HB_ERR_PARSE, "%s:1: column '%s' given twice (columns %d and %d)",
+                       p->path, f[i], j + 1, i + 1);
   for (int k = 0; k < NCOL; k++) {
     p->col[k] = -1;
     for (int i = 0; i < ncols; i++)

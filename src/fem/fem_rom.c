@@ -1021,6 +1021,7 @@ int fem_rom_write(const fem_rom *m, const char *path, uint64_t key, hb_error *er
 
 int fem_rom_read(const char *path, uint64_t key, fem_rom **rom, hb_error *err) {
   *rom = NULL;
+  HB_CALL(hb_check_regular_file(path, err));
   FILE *f = fopen(path, "rb");
   if (!f) return hb_fail(err, HB_ERR_IO, "%s: cannot open", path);
   char magic[8];

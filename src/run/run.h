@@ -193,6 +193,10 @@ int run_transient(run_case *rc, const case_profile *prof, const run_transient_op
 #define RUN_TRANSIENT_MAX_SNAPSHOT_BYTES 20e9        /* 20 GB of snapshots */
 int run_transient_check_plan(const run_case *rc, const case_profile *prof,
                              const char *prof_path, int force, hb_error *err);
+/* HB_ERR_VALUE naming the first row of prof (1-based data row, its time) faster than the
+ * top speed of the dynamics table ([transient] speeds_kmh): the loads are not extrapolated. */
+int run_profile_check_speeds(const run_case *rc, const case_profile *prof, const char *prof_path,
+                             hb_error *err);
 
 /* ---- frozen problem (run_freeze.c) -----------------------------------------------------
  * A new FE problem on the case's mesh with its materials and every load of the coupled

@@ -358,8 +358,24 @@ double run_case_probe_temp(const run_case *rc, const char *name, const double *t
   return NAN;
 }
 
+int run_profile_check_speeds(const run_case *rc, const case_profile *prof, const char *prof_path,
+                             hb_error *err) {
+  const run_transient_cfg *t = &rc->tr;
+  double top = t->n_speeds > 0 ? t->speeds_m_s[t->n_speeds - 1] : 0;
+  for (int i = 0; i < case_profile_num_points(prof); i++) {
+    double ts, v, a;
+    case_profile_point(prof, i, &ts, &v, &a);
+    if (v > top * (1 + 1e-12))
+      return hb_fail(err, HB_ERR_VALUE, "%s: row %d (time_s = %g): speed_kmh = %g is above the "
+                     "dynamics table's top speed %g km/h ([transient] speeds_kmh): add a "
+                     "higher speed to speeds_kmh", prof_path, i + 1, ts, v * 3.6, top * 3.6);
+  }
+  return HB_OK;
+}
+
 int run_transient_check_plan(const run_case *rc, const case_profile *prof,
                              const char *prof_path, int force, hb_error *err) {
+  HB_CALL(run_profile_check_speeds(rc, prof, prof_path, err));
   const mesh *m = case_mesh(rc->thermal);
   double dur = case_profile_duration_s(prof), every = rc->tr.snapshot_every_s;
   double n = every > 0 ? floor(dur / every) : 0;

@@ -5,6 +5,7 @@
  * contact temperature, films, radiation): fem_transient's tdep callback. Outputs: history
  * rows (appended to history.csv.part, renamed to history.csv at the end or on interrupt),
  * VTU snapshots, a checkpoint at each snapshot (and on interrupt) for --resume, plots. */
+#include <limits.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -203,12 +204,14 @@ static int read_checkpoint(const char *dir, hb_int n, fem_transient_state *s, do
                            double *dt, long *rows, hb_error *err) {
   char path[4200], magic[8];
   snprintf(path, sizeof path, "%s/checkpoint.bin", dir);
+  HB_CALL(hb_check_regular_file(path, err));
   FILE *f = fopen(path, "rb");
   if (!f) return hb_fail(err, HB_ERR_IO, "%s: cannot open (nothing to resume)", path);
   int64_t nn = 0, r = 0;
   int ok = fread(magic, 8, 1, f) == 1 && !memcmp(magic, CK_MAGIC, 8) &&
            fread(&nn, sizeof nn, 1, f) == 1 && nn == n && fread(s, sizeof *s, 1, f) == 1 &&
-           fread(&r, sizeof r, 1, f) == 1 && fread(t, sizeof *t, (size_t)n, f) == (size_t)n &&
+           fread(&r, sizeof r, 1, f) == 1 && r >= 0 && r <= LONG_MAX &&
+           fread(t, sizeof *t, (size_t)n, f) == (size_t)n &&
            fread(dt, sizeof *dt, (size_t)n, f) == (size_t)n;
   fclose(f);
   if (!ok)
