@@ -359,13 +359,13 @@ static int parse_args(int argc, char **argv, cli *a) {
     } else if (!strcmp(s, "--quiet")) {
       a->quiet = 1;
       continue;
-    } else if (!strcmp(s, "--resume")) {
+    } else if (!strcmp(s, "--resume") && !strcmp(a->command, "transient")) {
       a->resume = 1;
       continue;
     } else if (!strcmp(s, "--band") && (!strcmp(a->command, "run") || !strcmp(a->command, "study"))) {
       a->band = 1;
       continue;
-    } else if (!strcmp(s, "--rebuild")) {
+    } else if (!strcmp(s, "--rebuild") && !strcmp(a->command, "rom")) {
       a->rebuild = 1;
       continue;
     } else if (!strcmp(s, "--force") && (!strcmp(a->command, "study") ||
@@ -1357,7 +1357,8 @@ static int cmd_study(const cli *a) {
   if (!a->out) return usage_error("study needs --out DIR", USAGE_STUDY);
   hb_error err = {0};
   study_spec *s = NULL;
-  if (study_spec_parse(a->nvary, a->vary, a->force, &s, &err) < 0) return fail(&err);
+  if (study_spec_parse(a->nvary, a->vary, a->force, &s, &err) < 0)
+    return usage_error(err.msg, USAGE_STUDY); /* --vary and --force are the command line's */
   struct sigaction old;
   catch_sigint(0, &old);
   study_opts o = {.case_path = a->positional,

@@ -93,7 +93,7 @@ expect_fail "negative speed (--set)" "--set run.speed_kmh = -1 is out of range" 
 expect_fail "unknown section" "unknown section [wheel:8]" "loads.csv summary.json" "$HOTBOX" dynamics "$CASE" --set wheel:8.flat=new --out "$T/o"
 expect_fail "unknown flat" "--set wheel:0.flat: expected none, new" "loads.csv summary.json" "$HOTBOX" dynamics "$CASE" --set wheel:0.flat=square --out "$T/o"
 expect_fail "flat without size" "give exactly one of [wheel:0] flat_length_mm and flat_depth_mm" "loads.csv summary.json" "$HOTBOX" dynamics "$CASE" --set wheel:0.flat=new --out "$T/o"
-expect_fail "flat too long" "[wheel:0]" "loads.csv summary.json" "$HOTBOX" dynamics "$CASE" --set wheel:0.flat=rounded --set wheel:0.flat_length_mm=2000 --out "$T/o"
+expect_fail "flat too long" "wheel:0.flat_length_mm = 2000 mm is not below the wheel's diameter" "loads.csv summary.json" "$HOTBOX" dynamics "$CASE" --set wheel:0.flat=rounded --set wheel:0.flat_length_mm=2000 --out "$T/o"
 expect_fail "negative mass" "--set vehicle.car_mass_kg = -1 is out of range" "loads.csv summary.json" "$HOTBOX" dynamics "$CASE" --set vehicle.car_mass_kg=-1 --out "$T/o"
 sed 's/^car_mass_kg = 34500/car_mas_kg = 34500/' "$VEH" > "$T/veh.ini"
 mk "s|^file = .*|file = veh.ini|" vbad.ini   # mk points file at the shipped vehicle: repoint
