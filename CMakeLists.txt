@@ -131,6 +131,11 @@ foreach(src ${HOTBOX_CLI_TESTS})
     ENVIRONMENT "${HOTBOX_TEST_ENV}")
 endforeach()
 
+# The bad-input catalogue: tests/bad_inputs/catalogue.tsv run by tests/bad_inputs/run.sh
+add_test(NAME bad_inputs COMMAND bash ${CMAKE_SOURCE_DIR}/tests/bad_inputs/run.sh
+         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}/tests)
+set_tests_properties(bad_inputs PROPERTIES TIMEOUT 900 ENVIRONMENT "${HOTBOX_TEST_ENV}")
+
 # Benchmarks and validation records (not tests): tests/bench/bench_*.c, validate_*.c, run by
 # tests/bench/*.sh
 file(GLOB HOTBOX_BENCHES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/bench/bench_*.c

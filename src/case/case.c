@@ -199,7 +199,11 @@ static int set_part(case_def *cd, int part, hb_error *err) {
                    hb_cfg_name(c), pname, cd->mesh_path, sec);
   HB_CALL(hb_cfg_string(c, sec, "material", 1, NULL, &mat, err));
   int idx;
-  HB_CALL(find_material(cd, mat, &idx, err));
+  if (find_material(cd, mat, &idx, err) < 0) {
+    char where[1200];
+    hb_cfg_origin(c, sec, "material", where, sizeof where);
+    return hb_error_prefix(err, "%s", where);
+  }
   cd->part_material[part] = idx;
   const case_material *m = &cd->materials[idx];
   fem_material fm = {m->k_w_mk, m->k_table_n, m->k_table_temp_k, m->k_table_w_mk, m->rho_kg_m3,
@@ -503,7 +507,9 @@ static int read_probes(case_def *cd, hb_error *err) {
   int n_file = cd->num_probes;
   HB_CALL(add_probe_sections(cd, err));
   HB_CALL(check_probe_names(cd, n_gen, n_file, file, err));
-  return mesh_probes_locate(cd->mesh, cd->probes, cd->num_probes, err);
+  if (mesh_probes_locate(cd->mesh, cd->probes, cd->num_probes, err) < 0)
+    return hb_error_prefix(err, "%s", hb_cfg_name(cd->cfg));
+  return HB_OK;
 }
 
 static int has_suffix(const char *s, const char *suffix) {

@@ -175,8 +175,8 @@ static void field_in(entry_check *e, const char *name, double v, double lo, doub
   if (e->bad || (isfinite(v) && v >= lo && v <= hi)) return;
   e->bad = 1;
   hb_fail(e->err, HB_ERR_VALUE,
-          "%s: dynamics cache: %s = %.9g outside [%g, %g] (the checksum matches, so the file was "
-          "written so: delete it to recompute)", e->path, name, v, lo, hi);
+          "%s: dynamics cache: %s = %.9g outside [%g, %g] (its checksum matches, so it was "
+          "written with this value: delete the file to recompute)", e->path, name, v, lo, hi);
 }
 
 static void check_forces(entry_check *e, const dyn_load_summary *s) {
