@@ -341,6 +341,21 @@ static const char *set_shorthand(const char *s, int k) {
 
 static int recordings_cmd(const char *c) { return !strcmp(c, "compare") || !strcmp(c, "diagnose"); }
 
+/* The commands an option is for (options not in the table: every command that parses them);
+ * given to another, it is a usage error, not silently ignored. */
+static int option_for(const char *cmd, const char *opt) {
+  static const char *const table[][2] = {
+      {"--solver", " export-ccx "}, {"--block", " mesh "},   {"--size", " mesh "},
+      {"--in", " mesh "},           {"--vtu", " mesh "},     {"--bonded", " mesh "},
+      {"--params", " mesh "},       {"--level", " mesh "},   {"--rollers", " dynamics "},
+      {"--profile", " transient rom study synth "}};
+  char padded[64];
+  snprintf(padded, sizeof padded, " %s ", cmd);
+  for (size_t i = 0; i < sizeof table / sizeof *table; i++)
+    if (!strcmp(opt, table[i][0])) return strstr(table[i][1], padded) != NULL;
+  return 1;
+}
+
 /* v a whole number in [lo, hi] into *n: 1 when it is. */
 static int parse_whole(const char *v, long lo, long hi, long *n) {
   char *end = NULL;
@@ -353,6 +368,11 @@ static int parse_args(int argc, char **argv, cli *a) {
   for (int i = 2; i < argc; i++) {
     const char *s = argv[i];
     const char **value = NULL;
+    if (!option_for(a->command, s)) {
+      char msg[256];
+      snprintf(msg, sizeof msg, "option %s does not apply to %s", s, a->command);
+      return usage_error(msg, usage);
+    }
     if (!strcmp(s, "--help") || !strcmp(s, "-h")) {
       fputs(usage, stdout);
       return -1;
@@ -434,8 +454,7 @@ static int parse_args(int argc, char **argv, cli *a) {
     else if (!strcmp(s, "--bonded")) value = &a->bonded;
     else if (!strcmp(s, "--params")) value = &a->params;
     else if (!strcmp(s, "--level")) value = &a->level;
-    else if (!strcmp(s, "--profile") && strcmp(a->command, "compare") && strcmp(a->command, "diagnose"))
-      value = &a->profile;
+    else if (!strcmp(s, "--profile")) value = &a->profile;
     else if (!strcmp(s, "--compare") && !strcmp(a->command, "rom")) value = &a->compare;
     else if (!strcmp(s, "--recordings") && recordings_cmd(a->command)) value = &a->recordings;
     else if (!strcmp(s, "--train-days") && recordings_cmd(a->command)) value = &a->train_days;
@@ -603,13 +622,16 @@ static int parse_triple(const char *s, double v[3]) {
   return s && sscanf(s, "%lf,%lf,%lf%c", &v[0], &v[1], &v[2], &extra) == 3;
 }
 
-#define MESH_BLOCK_MAX_CELLS 20e6 /* about 10 GB of solver memory; --force goes past it */
+/* 20 M cells: gigabytes for the mesh alone and beyond a direct steady solve on one machine;
+ * --force goes past it */
+#define MESH_BLOCK_MAX_CELLS 20e6
 
 /* --block NX,NY,NZ: whole numbers >= 1, at most MESH_BLOCK_MAX_CELLS cells unless force;
  * 0, or the exit status (2 usage, 1 error). */
 static int block_counts(const char *block, int force, int n[3]) {
   double v[3];
-  if (!parse_triple(block, v)) return usage_error("--block NX,NY,NZ and --size LX,LY,LZ are both needed", USAGE_MESH);
+  if (!parse_triple(block, v))
+    return usage_error("--block NX,NY,NZ and --size LX,LY,LZ are both needed", USAGE_MESH);
   for (int i = 0; i < 3; i++) {
     if (!(v[i] >= 1 && v[i] <= INT_MAX && v[i] == floor(v[i])))
       return usage_error("--block NX,NY,NZ: whole numbers of cells >= 1", USAGE_MESH);

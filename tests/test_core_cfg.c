@@ -31,8 +31,41 @@ static void check_run_pair(void) {
         "hb_run_pair: the first here, the second on another thread");
 }
 
+/* Bad input the catalogue (tests/bad_inputs) also runs end to end: hex numbers, a fraction
+ * for an integer, an indented line, non-regular files, names that leave their directory. */
+static void check_bad_values(void) {
+  hb_error err;
+  hb_cfg *c = NULL;
+  double v;
+  long n;
+  CHECK_OK(hb_cfg_load_string("[run]\nspeed = 0x12C\nbox = 1.5\nok = 1e3\n", "b.ini", &c, &err),
+           &err);
+  expect_error(hb_cfg_double(c, "run", "speed", 1, 0, 0, 1e9, &v, &err), &err,
+               "b.ini:2: [run] speed: expected a number, got '0x12C' (numbers are decimal)");
+  expect_error(hb_cfg_int(c, "run", "box", 1, 0, 0, 7, &n, &err), &err,
+               "b.ini:3: [run] box: expected an integer, got '1.5'");
+  CHECK_OK(hb_cfg_double(c, "run", "ok", 1, 0, 0, 1e9, &v, &err), &err);
+  CHECK_NEAR(v, 1e3, 0, "a decimal exponent still reads");
+  hb_cfg_destroy(&c);
+  CHECK(hb_parse_double("0x12C", &v) < 0 && hb_parse_double("inf", &v) < 0 &&
+            hb_parse_double("1e5000", &v) < 0 && hb_parse_double(" -2.5e1", &v) == HB_OK && v == -25,
+        "hb_parse_double: decimal only");
+  expect_error(hb_cfg_load_string("[heat]\nbox = 1\n  gearbox = 0\n", "ind.ini", &c, &err), &err,
+               "ind.ini:3: an indented line (read as a continuation of [heat] box, line 2)");
+  expect_error(hb_check_regular_file("/dev/zero", &err), &err, "/dev/zero: is a device");
+  expect_error(hb_check_regular_file("/tmp", &err), &err, "/tmp: is a directory");
+  expect_error(hb_cfg_load("/tmp", &c, &err), &err, "/tmp: is a directory");
+  CHECK_OK(hb_check_name("abb_300", "x", &err), &err);
+  expect_error(hb_check_name("../../escape", "c.ini:2: [case] name", &err), &err,
+               "c.ini:2: [case] name: name '../../escape' starts with '.'");
+  expect_error(hb_check_name("a/b", "n", &err), &err, "contains '/'");
+  expect_error(hb_check_name("a\tb", "n", &err), &err, "control character");
+  expect_error(hb_check_name("", "n", &err), &err, "is empty");
+}
+
 int main(void) {
   check_run_pair();
+  check_bad_values();
   hb_error err;
   hb_cfg *c = NULL;
   const char *text = "top = 1\n[case]\nname = demo ; comment\n\n[patch:x]\nh_w_m2k = 12.5\n"

@@ -5,6 +5,7 @@
  * cache hits bit for bit (series and axial fields too), misses on a changed speed or
  * flat, survives truncated and corrupted files (miss and rewrite), and reports a cache
  * directory that cannot be created. */
+#include <stddef.h>
 #include <string.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -285,6 +286,33 @@ int main(void) {
   CHECK(st == DYN_CACHE_REPLACED, "junk file: replaced (status %d)", st);
   CHECK_OK(dyn_run(&p, &o, &s2, &err), &err);
   CHECK(st == DYN_CACHE_HIT && memcmp(&s1, &s2, sizeof s1) == 0, "and hits again");
+
+  /* 5b. a valid checksum over out-of-bounds fields (series_n = 1e8 once overran the series,
+   * -1e6 N loads once ran to 77.8 kW): an error naming the file and the field */
+  const struct { const char *field; size_t off; } poison[] = {
+      {"series_n", offsetof(dyn_load_summary, series_n)},
+      {"row_mean_n", offsetof(dyn_load_summary, row_mean_n)}};
+  for (int i = 0; i < 2; i++) {
+    dyn_load_summary bad_s = s1;
+    if (i == 0) bad_s.series_n = 100000000;
+    else bad_s.row_mean_n[0][0] = -1e6;
+    uint64_t sum = hb_fnv1a(HB_FNV_OFFSET, &bad_s, sizeof bad_s);
+    f = fopen(path, "r+b");
+    CHECK(f != NULL, "open for poisoning");
+    if (f) {
+      fseek(f, full - 8 - (long)sizeof bad_s, SEEK_SET); /* the summary, then its checksum */
+      fwrite(&bad_s, sizeof bad_s, 1, f);
+      fwrite(&sum, sizeof sum, 1, f);
+      fclose(f);
+    }
+    int prc = dyn_run(&p, &o, &s2, &err);
+    printf("  poisoned %s (offset %zu) -> %d: %s\n", poison[i].field, poison[i].off, prc, err.msg);
+    CHECK(prc == HB_ERR_VALUE && strstr(err.msg, poison[i].field) && strstr(err.msg, path),
+          "poisoned %s: HB_ERR_VALUE naming file and field", poison[i].field);
+  }
+  remove(path);
+  CHECK_OK(dyn_run(&p, &o, &s2, &err), &err);
+  CHECK(st == DYN_CACHE_MISS && memcmp(&s1, &s2, sizeof s1) == 0, "deleted: recomputed");
 
   /* 6. a cache_dir that cannot be created: a clear error, nothing run */
   char bad[600];

@@ -178,8 +178,8 @@ static int page_commit(plot_page *pg, hb_error *err) {
   if (rename(pg->tmp, pg->path) != 0) {
     int e = errno;
     remove(pg->tmp);
-    return hb_fail(err, HB_ERR_IO, "%s: cannot rename from %s: %s", pg->path, pg->tmp,
-                   strerror(e));
+    return hb_fail(err, HB_ERR_IO, "%s: cannot write (moving the finished plot into place): %s",
+                   pg->path, strerror(e));
   }
   return HB_OK;
 }

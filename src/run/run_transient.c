@@ -5,6 +5,7 @@
  * contact temperature, films, radiation): fem_transient's tdep callback. Outputs: history
  * rows (appended to history.csv.part, renamed to history.csv at the end or on interrupt),
  * VTU snapshots, a checkpoint at each snapshot (and on interrupt) for --resume, plots. */
+#include <errno.h>
 #include <limits.h>
 #include <math.h>
 #include <stdlib.h>
@@ -331,10 +332,12 @@ static int finish(out_ctx *x, const fem_transient_stats *st, int interrupted, do
   snprintf(final, sizeof final, "%s/history.csv", x->dir);
   if (x->f && fclose(x->f) != 0) {
     x->f = NULL;
-    return hb_fail(err, HB_ERR_IO, "%s: write failed", part);
+    return hb_fail(err, HB_ERR_IO, "%s: write failed", final);
   }
   x->f = NULL;
-  if (rename(part, final) != 0) return hb_fail(err, HB_ERR_IO, "%s: cannot rename", part);
+  if (rename(part, final) != 0)
+    return hb_fail(err, HB_ERR_IO, "%s: cannot write (moving it into place): %s", final,
+                   strerror(errno));
   HB_CALL(write_summary(x, st, interrupted, wall_s, err));
   return plot_history(x, err);
 }
@@ -414,7 +417,7 @@ int run_transient(run_case *rc, const case_profile *prof, const run_transient_op
   x.tr = tr;
   snprintf(path, sizeof path, "%s/history.csv.part", to->dir);
   if (r == HB_OK && !(x.f = fopen(path, "w")))
-    r = hb_fail(err, HB_ERR_IO, "%s: cannot write", path);
+    r = hb_fail(err, HB_ERR_IO, "%s/history.csv: cannot write: %s", to->dir, strerror(errno));
   if (r == HB_OK) csv_header(x.f, rc->thermal);
   if (r == HB_OK && to->resume) r = resume(&x, tr, err);
   long n_out = 0;

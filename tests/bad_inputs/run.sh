@@ -3,7 +3,8 @@
 # regex the message on stderr must match, the command line) is run in a scratch directory;
 # it must exit with exactly that status, print a matching message (naming file, line and key
 # or field where the input has them), and leave no file at all (no result, no .tmp.<pid> or
-# .part) in its --out directory $O nor in the working directory. Variables a command line
+# .part) in its --out directory $O nor in the working directory; a sanitizer report (an ASan
+# build) fails the case. Variables a command line
 # may use: $HOTBOX, $D (this directory), $DATA (tests/data), $CASES (cases/), $O (a fresh,
 # absent output directory), $T (scratch: a FIFO $T/fifo, a directory $T/dir), $RUN (the
 # short coupled-run options) and $(poison FIELD VALUE): a cache directory holding the
@@ -54,7 +55,9 @@ while IFS=$'\t' read -r id want regex cmd; do
   msg=$(cd "$T/work" && eval "$cmd" 2>&1 >/dev/null)
   rc=$?
   left=$( { [ -d "$O" ] && find "$O" -type f; find "$T/work" -type f; } 2>/dev/null | head -3)
-  if [ "$rc" -ne "$want" ]; then
+  if grep -qE 'ERROR: [A-Za-z]+Sanitizer|SUMMARY: [A-Za-z]+Sanitizer|runtime error:' <<<"$msg"; then
+    bad "$id: a sanitizer report: $msg"
+  elif [ "$rc" -ne "$want" ]; then
     bad "$id: exit $rc, expected $want: $msg"
   elif ! grep -qE -- "$regex" <<<"$msg"; then
     bad "$id: message does not match /$regex/: $msg"
