@@ -134,6 +134,7 @@ static const char USAGE_TRANSIENT[] =
     "options:\n"
     "  --profile CSV  the operating profile (required)\n"
     "  --resume       continue from DIR/checkpoint.bin (same case and profile)\n"
+    "  --force        run a profile longer than 366 days or snapshots above 20 GB\n"
     "  --set, --out, --quiet as for run\n"
     "Ctrl-C stops at the next history row and keeps everything written up to it (exit 130).\n";
 
@@ -228,7 +229,7 @@ static const char USAGE_CCX[] =
 static const char USAGE_MESH[] =
     "usage: hotbox mesh [--params FILE.ini] [--level coarse|medium|fine]\n"
     "                   [--set section.key=value ...] [--out FILE.obj] [--vtu FILE.vtu]\n"
-    "       hotbox mesh (--block NX,NY,NZ --size LX,LY,LZ | --in FILE [--bonded all])\n"
+    "       hotbox mesh (--block NX,NY,NZ --size LX,LY,LZ [--force] | --in FILE [--bonded all])\n"
     "                   [--out FILE.obj] [--vtu FILE.vtu]\n"
     "\n"
     "Without --block or --in, generates the axle-box bearing (double-row tapered roller\n"
@@ -245,7 +246,8 @@ static const char USAGE_MESH[] =
     "  --level L      mesh density: coarse, medium (default) or fine\n"
     "  --set S.K=V    override key K of section [S] of the parameters (e.g. abb.box_wall_mm=30)\n"
     "  --bonded all   merge coincident nodes across parts on OBJ import (default: per part;\n"
-    "                 .inp/.msh/.bdf/.unv nodes are taken as given)\n";
+    "                 .inp/.msh/.bdf/.unv nodes are taken as given)\n"
+    "  --force        a --block of more than 20 million cells\n";
 
 static const char USAGE_DYNAMICS[] =
     "usage: hotbox dynamics CASE [--set section.key=value ...] [--out DIR] [--rollers BOX] [--quiet]\n"
@@ -326,16 +328,34 @@ static const char *usage_of(const char *cmd) {
  * heat.ambient_c (a key without a section would otherwise mean [case]). */
 static const char *set_shorthand(const char *s, int k) {
   static char buf[MAX_SETS + STUDY_MAX_KEYS + 1][128];
-  static const char *const keys[][2] = {{"speed_kmh=", "run."}, {"ambient_c=", "heat."}};
+  static const char *const keys[][2] = {{"speed_kmh", "run."}, {"ambient_c", "heat."}};
+  const char *key = s + strspn(s, " \t"), *eq = strchr(key, '=');
+  size_t n = eq ? (size_t)(eq - key) : 0;
+  while (n && (key[n - 1] == ' ' || key[n - 1] == '\t')) n--; /* "speed_kmh = 300" */
   for (size_t i = 0; i < sizeof keys / sizeof *keys; i++)
-    if (!strncmp(s, keys[i][0], strlen(keys[i][0]))) {
-      snprintf(buf[k], sizeof buf[k], "%s%s", keys[i][1], s);
+    if (n == strlen(keys[i][0]) && !strncmp(key, keys[i][0], n)) {
+      snprintf(buf[k], sizeof buf[k], "%s%s", keys[i][1], key);
       return buf[k];
     }
   return s;
 }
 
 static int recordings_cmd(const char *c) { return !strcmp(c, "compare") || !strcmp(c, "diagnose"); }
+
+/* The commands an option is for (options not in the table: every command that parses them);
+ * given to another, it is a usage error, not silently ignored. */
+static int option_for(const char *cmd, const char *opt) {
+  static const char *const table[][2] = {
+      {"--solver", " export-ccx "}, {"--block", " mesh "},   {"--size", " mesh "},
+      {"--in", " mesh "},           {"--vtu", " mesh "},     {"--bonded", " mesh "},
+      {"--params", " mesh "},       {"--level", " mesh "},   {"--rollers", " dynamics "},
+      {"--profile", " transient rom study synth "}};
+  char padded[64];
+  snprintf(padded, sizeof padded, " %s ", cmd);
+  for (size_t i = 0; i < sizeof table / sizeof *table; i++)
+    if (!strcmp(opt, table[i][0])) return strstr(table[i][1], padded) != NULL;
+  return 1;
+}
 
 /* v a whole number in [lo, hi] into *n: 1 when it is. */
 static int parse_whole(const char *v, long lo, long hi, long *n) {
@@ -349,22 +369,29 @@ static int parse_args(int argc, char **argv, cli *a) {
   for (int i = 2; i < argc; i++) {
     const char *s = argv[i];
     const char **value = NULL;
+    if (!option_for(a->command, s)) {
+      char msg[256];
+      snprintf(msg, sizeof msg, "option %s does not apply to %s", s, a->command);
+      return usage_error(msg, usage);
+    }
     if (!strcmp(s, "--help") || !strcmp(s, "-h")) {
       fputs(usage, stdout);
       return -1;
     } else if (!strcmp(s, "--quiet")) {
       a->quiet = 1;
       continue;
-    } else if (!strcmp(s, "--resume")) {
+    } else if (!strcmp(s, "--resume") && !strcmp(a->command, "transient")) {
       a->resume = 1;
       continue;
     } else if (!strcmp(s, "--band") && (!strcmp(a->command, "run") || !strcmp(a->command, "study"))) {
       a->band = 1;
       continue;
-    } else if (!strcmp(s, "--rebuild")) {
+    } else if (!strcmp(s, "--rebuild") && !strcmp(a->command, "rom")) {
       a->rebuild = 1;
       continue;
-    } else if (!strcmp(s, "--force") && !strcmp(a->command, "study")) {
+    } else if (!strcmp(s, "--force") && (!strcmp(a->command, "study") ||
+                                           !strcmp(a->command, "transient") ||
+                                           !strcmp(a->command, "mesh"))) {
       a->force = 1;
       continue;
     } else if (!strcmp(s, "--vary") && !strcmp(a->command, "study")) {
@@ -428,8 +455,7 @@ static int parse_args(int argc, char **argv, cli *a) {
     else if (!strcmp(s, "--bonded")) value = &a->bonded;
     else if (!strcmp(s, "--params")) value = &a->params;
     else if (!strcmp(s, "--level")) value = &a->level;
-    else if (!strcmp(s, "--profile") && strcmp(a->command, "compare") && strcmp(a->command, "diagnose"))
-      value = &a->profile;
+    else if (!strcmp(s, "--profile")) value = &a->profile;
     else if (!strcmp(s, "--compare") && !strcmp(a->command, "rom")) value = &a->compare;
     else if (!strcmp(s, "--recordings") && recordings_cmd(a->command)) value = &a->recordings;
     else if (!strcmp(s, "--train-days") && recordings_cmd(a->command)) value = &a->train_days;
@@ -448,9 +474,9 @@ static int parse_args(int argc, char **argv, cli *a) {
       snprintf(msg, sizeof msg, "unexpected argument '%s'", s);
       return usage_error(msg, usage);
     }
-    if (i + 1 >= argc) {
+    if (i + 1 >= argc || !argv[i + 1][0]) {
       char msg[256];
-      snprintf(msg, sizeof msg, "option %s needs a value", s);
+      snprintf(msg, sizeof msg, "option %s needs a value%s", s, i + 1 < argc ? " (got '')" : "");
       return usage_error(msg, usage);
     }
     *value = argv[++i];
@@ -545,6 +571,30 @@ static int parse_triple(const char *s, double v[3]) {
   return s && sscanf(s, "%lf,%lf,%lf%c", &v[0], &v[1], &v[2], &extra) == 3;
 }
 
+/* 20 M cells: gigabytes for the mesh alone and beyond a direct steady solve on one machine;
+ * --force goes past it */
+#define MESH_BLOCK_MAX_CELLS 20e6
+
+/* --block NX,NY,NZ: whole numbers >= 1, at most MESH_BLOCK_MAX_CELLS cells unless force;
+ * 0, or the exit status (2 usage, 1 error). */
+static int block_counts(const char *block, int force, int n[3]) {
+  double v[3];
+  if (!parse_triple(block, v))
+    return usage_error("--block NX,NY,NZ and --size LX,LY,LZ are both needed", USAGE_MESH);
+  for (int i = 0; i < 3; i++) {
+    if (!(v[i] >= 1 && v[i] <= INT_MAX && v[i] == floor(v[i])))
+      return usage_error("--block NX,NY,NZ: whole numbers of cells >= 1", USAGE_MESH);
+    n[i] = (int)v[i];
+  }
+  double cells = v[0] * v[1] * v[2];
+  if (cells > MESH_BLOCK_MAX_CELLS && !force) {
+    fprintf(stderr, "hotbox: error: --block %s: %.0f cells, more than %.0f million: add --force "
+            "to generate it\n", block, cells, MESH_BLOCK_MAX_CELLS / 1e6);
+    return 1;
+  }
+  return 0;
+}
+
 static void print_mesh(const mesh *m) {
   printf("%lld nodes, %lld cells, %d parts, %d surfaces\n", (long long)mesh_num_nodes(m),
          (long long)mesh_num_cells(m), mesh_num_parts(m), mesh_num_surfaces(m));
@@ -622,10 +672,13 @@ static int cmd_mesh(const cli *a) {
                        USAGE_MESH);
   if (a->block && a->in) return usage_error("--block and --in exclude each other", USAGE_MESH);
   if (a->block) {
-    double n[3], l[3];
-    if (!parse_triple(a->block, n) || !parse_triple(a->size, l))
+    double l[3];
+    int n[3];
+    if (!parse_triple(a->size, l))
       return usage_error("--block NX,NY,NZ and --size LX,LY,LZ are both needed", USAGE_MESH);
-    rc = mesh_block((int)n[0], (int)n[1], (int)n[2], l[0], l[1], l[2], &m, &err);
+    int st = block_counts(a->block, a->force, n);
+    if (st) return st;
+    rc = mesh_block(n[0], n[1], n[2], l[0], l[1], l[2], &m, &err);
   } else if (a->in) {
     mesh_import_opts o = {0};
     if (a->bonded && strcmp(a->bonded, "all"))
@@ -1097,6 +1150,7 @@ static int cmd_transient(const cli *a) {
   catch_sigint(0, &old);
   if (case_profile_read(a->profile, &prof, &err) < 0) goto done;
   if (run_case_load(a->positional, a->nset, a->sets, &rc, &err) < 0) goto done;
+  if (run_transient_check_plan(rc, prof, a->profile, a->force, &err) < 0) goto done;
   run_progress_state ps = {.tty = !a->quiet && isatty(STDERR_FILENO), .last_pct = -1};
   run_opts o = {.progress = run_on_progress, .user = &ps, .log = a->quiet ? NULL : stderr};
   const char *dir = a->out ? a->out : run_case_output_dir(rc);
@@ -1137,6 +1191,7 @@ static int cmd_rom(const cli *a) {
   int status = 1;
   if (case_profile_read(a->profile, &prof, &err) < 0) goto done;
   if (run_case_load(a->positional, a->nset, a->sets, &rc, &err) < 0) goto done;
+  if (run_profile_check_speeds(rc, prof, a->profile, &err) < 0) goto done;
   run_opts o = {.log = a->quiet ? NULL : stderr};
   run_rom_opts ro = {.rebuild = a->rebuild};
   if (run_rom_get(rc, &o, &ro, &rom, &err) < 0) goto done;
@@ -1171,7 +1226,8 @@ static int cmd_study(const cli *a) {
   if (!a->out) return usage_error("study needs --out DIR", USAGE_STUDY);
   hb_error err = {0};
   study_spec *s = NULL;
-  if (study_spec_parse(a->nvary, a->vary, a->force, &s, &err) < 0) return fail(&err);
+  if (study_spec_parse(a->nvary, a->vary, a->force, &s, &err) < 0)
+    return usage_error(err.msg, USAGE_STUDY); /* --vary and --force are the command line's */
   struct sigaction old;
   catch_sigint(0, &old);
   study_opts o = {.case_path = a->positional,

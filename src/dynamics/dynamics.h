@@ -481,7 +481,7 @@ typedef struct dyn_model_params {
   double car_lateral_force_n; /* steady lateral force on the car body (cross wind, cant
                                  deficiency), N, +y; default 0 */
   double wheelset_y0_m[DYN_MODEL_NWHEELSET]; /* initial lateral offsets, m; default 0 */
-  double dt_s;                               /* > 0: use this step when below the limit */
+  double dt_s;                               /* > 0: this step (an error above the limit) */
   double dt_safety;                          /* Delta t = safety 2 / omega_max, default 0.5 */
   int use_drive;      /* 1: a motor car, every wheelset driven (dyn_drive_params); 0: trailer */
   int use_traction;   /* with use_drive: 1 (default) the traction torque, 0 none */
@@ -621,7 +621,10 @@ int dyn_spectrum_peaks(const double *x, long n, double fs_hz, int max_peaks, dyn
  * the summary, FNV-1a of the summary bytes; written atomically (hb_out). A hit requires the
  * whole header, the exact key bytes (so a hash collision is a miss, not a wrong answer) and
  * the checksum to match. A missing, truncated, corrupt or foreign file is a miss: the run
- * is made and the file rewritten (status DYN_CACHE_REPLACED), never an error. Bump
+ * is made and the file rewritten (status DYN_CACHE_REPLACED), never an error. An entry
+ * whose checksum matches but whose fields are out of bounds (counts against the run and each
+ * other, forces and powers finite, radial forces >= 0, all below 10 MN / 10 MW) is an error
+ * naming the file and field (HB_ERR_VALUE), as is a cache path that is not a regular file. Bump
  * DYN_RUN_CACHE_VERSION whenever the model's numerics change. */
 #define DYN_RUN_SERIES 2048 /* decimated (radial, axial) samples per box and row */
 #define DYN_RUN_CACHE_VERSION 4

@@ -109,14 +109,14 @@ static int read_heat_section(run_case *rc, hb_cfg *c, hb_error *err) {
   run_heat_opts *h = &rc->heat;
   static const char *const moments[] = {"instant", "mean", "rms", "peak"};
   static const char *const dists[] = {"azimuth", "uniform", "azimuth_all"};
-  double amb_c, box;
+  double amb_c;
+  long box, gb, it;
   int mode, dist;
   HB_CALL(get_heat(c, "ambient_c", 20, -60, 60, &amb_c, err));
   h->ambient_k = amb_c + HB_KELVIN_OFFSET;
-  HB_CALL(get_heat(c, "box", 0, 0, DYN_MODEL_NBOX - 1, &box, err));
+  HB_CALL(hb_cfg_int(c, "heat", "box", 0, 0, 0, DYN_MODEL_NBOX - 1, &box, err));
   h->box = (int)box;
-  double gb;
-  HB_CALL(get_heat(c, "gearbox", 1, 0, 1, &gb, err));
+  HB_CALL(hb_cfg_int(c, "heat", "gearbox", 0, 1, 0, 1, &gb, err));
   h->gearbox = gb != 0;
   HB_CALL(read_choice(c, "moment", "instant", moments, 4, &mode, err));
   HB_CALL(read_choice(c, "distribution", "azimuth", dists, 3, &dist, err));
@@ -125,9 +125,8 @@ static int read_heat_section(run_case *rc, hb_cfg *c, hb_error *err) {
   const char *cache;
   HB_CALL(hb_cfg_string(c, "heat", "cache_dir", 0, "results/cache", &cache, err));
   snprintf(h->cache_dir, sizeof h->cache_dir, "%s", strcmp(cache, "none") ? cache : "");
-  double it;
   HB_CALL(get_heat(c, "tol_k", 0.01, 1e-6, 10, &h->tol_k, err));
-  HB_CALL(get_heat(c, "max_iter", 30, 1, 1000, &it, err));
+  HB_CALL(hb_cfg_int(c, "heat", "max_iter", 0, 30, 1, 1000, &it, err));
   h->max_iter = (int)it;
   HB_CALL(get_heat(c, "emissivity_exterior", 0.8, 0, 1, &h->emissivity_exterior, err));
   HB_CALL(get_heat(c, "h_axle_bore_w_m2k", 5, 0, 1e5, &h->h_axle_bore_w_m2k, err));
@@ -357,4 +356,39 @@ double run_case_probe_temp(const run_case *rc, const char *name, const double *t
     if (!strcmp(p[i].name, name))
       return mesh_interp(case_mesh(rc->thermal), p[i].cell, p[i].xi, temp_k);
   return NAN;
+}
+
+int run_profile_check_speeds(const run_case *rc, const case_profile *prof, const char *prof_path,
+                             hb_error *err) {
+  const run_transient_cfg *t = &rc->tr;
+  double top = t->n_speeds > 0 ? t->speeds_m_s[t->n_speeds - 1] : 0;
+  for (int i = 0; i < case_profile_num_points(prof); i++) {
+    double ts, v, a;
+    case_profile_point(prof, i, &ts, &v, &a);
+    if (v > top * (1 + 1e-12))
+      return hb_fail(err, HB_ERR_VALUE, "%s: row %d (time_s = %g): speed_kmh = %g is above the "
+                     "dynamics table's top speed %g km/h ([transient] speeds_kmh): add a "
+                     "higher speed to speeds_kmh", prof_path, i + 1, ts, v * 3.6, top * 3.6);
+  }
+  return HB_OK;
+}
+
+int run_transient_check_plan(const run_case *rc, const case_profile *prof,
+                             const char *prof_path, int force, hb_error *err) {
+  HB_CALL(run_profile_check_speeds(rc, prof, prof_path, err));
+  const mesh *m = case_mesh(rc->thermal);
+  double dur = case_profile_duration_s(prof), every = rc->tr.snapshot_every_s;
+  double n = every > 0 ? floor(dur / every) : 0;
+  double bytes = n * 1.34 * (32.0 * (double)mesh_num_nodes(m) + 80.0 * (double)mesh_num_cells(m));
+  if (force) return HB_OK;
+  if (dur > RUN_TRANSIENT_MAX_S)
+    return hb_fail(err, HB_ERR_VALUE, "%s: the profile lasts %.6g s, more than %.0f s (366 "
+                   "days): shorten it or add --force", prof_path, dur,
+                   RUN_TRANSIENT_MAX_S);
+  if (bytes > RUN_TRANSIENT_MAX_SNAPSHOT_BYTES)
+    return hb_fail(err, HB_ERR_VALUE, "case %s: [transient] snapshot_every_s = %g gives %.0f "
+                   "snapshots of about %.3g MB, %.3g GB in all (more than %.0f GB): raise it, "
+                   "set it to 0 (none) or add --force", case_name(rc->thermal), every, n,
+                   bytes / n / 1e6, bytes / 1e9, RUN_TRANSIENT_MAX_SNAPSHOT_BYTES / 1e9);
+  return HB_OK;
 }

@@ -6,6 +6,8 @@
  * rows (appended to history.csv.part, renamed to history.csv at the end or on interrupt),
  * VTU snapshots, a checkpoint at each snapshot (and on interrupt) for --resume, plots.
  * Sources: docs/references.md. */
+#include <errno.h>
+#include <limits.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -204,12 +206,14 @@ static int read_checkpoint(const char *dir, hb_int n, fem_transient_state *s, do
                            double *dt, long *rows, hb_error *err) {
   char path[4200], magic[8];
   snprintf(path, sizeof path, "%s/checkpoint.bin", dir);
+  HB_CALL(hb_check_regular_file(path, err));
   FILE *f = fopen(path, "rb");
   if (!f) return hb_fail(err, HB_ERR_IO, "%s: cannot open (nothing to resume)", path);
   int64_t nn = 0, r = 0;
   int ok = fread(magic, 8, 1, f) == 1 && !memcmp(magic, CK_MAGIC, 8) &&
            fread(&nn, sizeof nn, 1, f) == 1 && nn == n && fread(s, sizeof *s, 1, f) == 1 &&
-           fread(&r, sizeof r, 1, f) == 1 && fread(t, sizeof *t, (size_t)n, f) == (size_t)n &&
+           fread(&r, sizeof r, 1, f) == 1 && r >= 0 && r <= LONG_MAX &&
+           fread(t, sizeof *t, (size_t)n, f) == (size_t)n &&
            fread(dt, sizeof *dt, (size_t)n, f) == (size_t)n;
   fclose(f);
   if (!ok)
@@ -329,10 +333,12 @@ static int finish(out_ctx *x, const fem_transient_stats *st, int interrupted, do
   snprintf(final, sizeof final, "%s/history.csv", x->dir);
   if (x->f && fclose(x->f) != 0) {
     x->f = NULL;
-    return hb_fail(err, HB_ERR_IO, "%s: write failed", part);
+    return hb_fail(err, HB_ERR_IO, "%s: write failed", final);
   }
   x->f = NULL;
-  if (rename(part, final) != 0) return hb_fail(err, HB_ERR_IO, "%s: cannot rename", part);
+  if (rename(part, final) != 0)
+    return hb_fail(err, HB_ERR_IO, "%s: cannot write (moving it into place): %s", final,
+                   strerror(errno));
   HB_CALL(write_summary(x, st, interrupted, wall_s, err));
   return plot_history(x, err);
 }
@@ -412,7 +418,7 @@ int run_transient(run_case *rc, const case_profile *prof, const run_transient_op
   x.tr = tr;
   snprintf(path, sizeof path, "%s/history.csv.part", to->dir);
   if (r == HB_OK && !(x.f = fopen(path, "w")))
-    r = hb_fail(err, HB_ERR_IO, "%s: cannot write", path);
+    r = hb_fail(err, HB_ERR_IO, "%s/history.csv: cannot write: %s", to->dir, strerror(errno));
   if (r == HB_OK) csv_header(x.f, rc->thermal);
   if (r == HB_OK && to->resume) r = resume(&x, tr, err);
   long n_out = 0;
