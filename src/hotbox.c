@@ -6,6 +6,7 @@
 #include <sundials/sundials_config.h>
 #include <gsl/gsl_version.h>
 #include <limits.h>
+#include <stddef.h>
 #include <math.h>
 #include <signal.h>
 #include <stdlib.h>
@@ -48,7 +49,8 @@ typedef struct cli {
   int band;
   const char *vary[STUDY_MAX_KEYS + 1];
   int nvary;
-  int jobs, force, max_fits;
+  int force;
+  long jobs, max_fits; /* OPT_WHOLE fields are long */
   const char *compare, *recordings, *train, *effect, *truth, *train_days;
   int rebuild;
   long days, seed;
@@ -340,23 +342,6 @@ static const char *set_shorthand(const char *s, int k) {
   return s;
 }
 
-static int recordings_cmd(const char *c) { return !strcmp(c, "compare") || !strcmp(c, "diagnose"); }
-
-/* The commands an option is for (options not in the table: every command that parses them);
- * given to another, it is a usage error, not silently ignored. */
-static int option_for(const char *cmd, const char *opt) {
-  static const char *const table[][2] = {
-      {"--solver", " export-ccx "}, {"--block", " mesh "},   {"--size", " mesh "},
-      {"--in", " mesh "},           {"--vtu", " mesh "},     {"--bonded", " mesh "},
-      {"--params", " mesh "},       {"--level", " mesh "},   {"--rollers", " dynamics "},
-      {"--profile", " transient rom study synth "}};
-  char padded[64];
-  snprintf(padded, sizeof padded, " %s ", cmd);
-  for (size_t i = 0; i < sizeof table / sizeof *table; i++)
-    if (!strcmp(opt, table[i][0])) return strstr(table[i][1], padded) != NULL;
-  return 1;
-}
-
 /* v a whole number in [lo, hi] into *n: 1 when it is. */
 static int parse_whole(const char *v, long lo, long hi, long *n) {
   char *end = NULL;
@@ -364,122 +349,156 @@ static int parse_whole(const char *v, long lo, long hi, long *n) {
   return !*end && end != v && *n >= lo && *n <= hi;
 }
 
+/* ---- options: one table says which command takes which option ---------------------- */
+
+typedef enum {
+  OPT_HELP,    /* prints the command's usage */
+  OPT_FLAG,    /* int field = 1 */
+  OPT_STRING,  /* const char * field = the next argument (non-empty) */
+  OPT_SET,     /* appended to sets (shorthands expanded) */
+  OPT_VARY,    /* appended to vary */
+  OPT_ROLLERS, /* --rollers BOX: --set run.rollers_box=BOX */
+  OPT_WHOLE    /* long field = the next argument, a whole number in [lo, hi] */
+} opt_kind;
+
+typedef struct opt_def {
+  const char *name;
+  const char *commands; /* " cmd cmd " that take it; NULL: every command */
+  opt_kind kind;
+  size_t field; /* offsetof(cli, ...) */
+  long lo, hi;  /* OPT_WHOLE */
+} opt_def;
+
+#define F(f) offsetof(cli, f)
+static const opt_def OPTIONS[] = {
+    {"--help", NULL, OPT_HELP, 0, 0, 0},
+    {"-h", NULL, OPT_HELP, 0, 0, 0},
+    {"--quiet", NULL, OPT_FLAG, F(quiet), 0, 0},
+    {"--set", NULL, OPT_SET, 0, 0, 0},
+    {"--out", NULL, OPT_STRING, F(out), 0, 0},
+    {"--solver", " export-ccx ", OPT_STRING, F(ccx_solver), 0, 0},
+    {"--block", " mesh ", OPT_STRING, F(block), 0, 0},
+    {"--size", " mesh ", OPT_STRING, F(size), 0, 0},
+    {"--in", " mesh ", OPT_STRING, F(in), 0, 0},
+    {"--vtu", " mesh ", OPT_STRING, F(vtu), 0, 0},
+    {"--bonded", " mesh ", OPT_STRING, F(bonded), 0, 0},
+    {"--params", " mesh ", OPT_STRING, F(params), 0, 0},
+    {"--level", " mesh ", OPT_STRING, F(level), 0, 0},
+    {"--force", " mesh transient study ", OPT_FLAG, F(force), 0, 0},
+    {"--rollers", " dynamics ", OPT_ROLLERS, 0, 0, 0},
+    {"--band", " run study ", OPT_FLAG, F(band), 0, 0},
+    {"--profile", " transient rom study synth ", OPT_STRING, F(profile), 0, 0},
+    {"--resume", " transient ", OPT_FLAG, F(resume), 0, 0},
+    {"--compare", " rom ", OPT_STRING, F(compare), 0, 0},
+    {"--rebuild", " rom ", OPT_FLAG, F(rebuild), 0, 0},
+    {"--vary", " study ", OPT_VARY, 0, 0, 0},
+    {"--jobs", " study ", OPT_WHOLE, F(jobs), 1, 64},
+    {"--days", " synth ", OPT_WHOLE, F(days), 1, FLEET_SYNTH_MAX_DAYS},
+    {"--seed", " synth ", OPT_WHOLE, F(seed), 0, LONG_MAX},
+    {"--train", " synth ", OPT_STRING, F(train), 0, 0},
+    {"--effect", " synth ", OPT_STRING, F(effect), 0, 0},
+    {"--truth", " synth ", OPT_STRING, F(truth), 0, 0},
+    {"--recordings", " compare diagnose ", OPT_STRING, F(recordings), 0, 0},
+    {"--train-days", " compare diagnose ", OPT_STRING, F(train_days), 0, 0},
+    {"--max-fits", " diagnose ", OPT_WHOLE, F(max_fits), 1, 64},
+};
+#undef F
+
+static const opt_def *find_option(const char *name) {
+  for (size_t i = 0; i < sizeof OPTIONS / sizeof *OPTIONS; i++)
+    if (!strcmp(OPTIONS[i].name, name)) return &OPTIONS[i];
+  return NULL;
+}
+
+static int takes(const opt_def *o, const char *cmd) {
+  char padded[64];
+  snprintf(padded, sizeof padded, " %s ", cmd);
+  return !o->commands || strstr(o->commands, padded) != NULL;
+}
+
+/* The option's value argv[*i + 1] (consumed), or NULL after a usage error in *status. */
+static const char *option_value(int argc, char **argv, int *i, const char *usage, int *status) {
+  if (*i + 1 >= argc || !argv[*i + 1][0]) {
+    char msg[256];
+    snprintf(msg, sizeof msg, "option %s needs a value%s", argv[*i], *i + 1 < argc ? " (got '')" : "");
+    *status = usage_error(msg, usage);
+    return NULL;
+  }
+  return argv[++*i];
+}
+
+static int whole_option(const opt_def *o, const char *v, cli *a, const char *usage) {
+  long n;
+  if (parse_whole(v, o->lo, o->hi, &n)) {
+    *(long *)((char *)a + o->field) = n;
+    return 0;
+  }
+  char msg[256];
+  if (o->hi == LONG_MAX)
+    snprintf(msg, sizeof msg, "%s: expected a whole number >= %ld, got '%.64s'", o->name, o->lo, v);
+  else
+    snprintf(msg, sizeof msg, "%s: expected a whole number from %ld to %ld, got '%.64s'", o->name,
+             o->lo, o->hi, v);
+  return usage_error(msg, usage);
+}
+
+/* One option o at argv[*i] (its value consumed); 0, -1 after --help, else the exit status. */
+static int apply_option(const opt_def *o, int argc, char **argv, int *i, cli *a, const char *usage) {
+  static char rollers[MAX_SETS][64];
+  int status = 0;
+  if (o->kind == OPT_HELP) {
+    fputs(usage, stdout);
+    return -1;
+  }
+  if (o->kind == OPT_FLAG) {
+    *(int *)((char *)a + o->field) = 1;
+    return 0;
+  }
+  if ((o->kind == OPT_SET || o->kind == OPT_ROLLERS) && a->nset == MAX_SETS)
+    return usage_error("too many --set options", usage);
+  if (o->kind == OPT_VARY && a->nvary > STUDY_MAX_KEYS)
+    return usage_error("too many --vary options", usage);
+  const char *v = option_value(argc, argv, i, usage, &status);
+  if (!v) return status;
+  switch (o->kind) {
+    case OPT_STRING: *(const char **)((char *)a + o->field) = v; return 0;
+    case OPT_SET: a->sets[a->nset] = set_shorthand(v, a->nset), a->nset++; return 0;
+    case OPT_VARY: a->vary[a->nvary] = set_shorthand(v, MAX_SETS + a->nvary), a->nvary++; return 0;
+    case OPT_ROLLERS:
+      snprintf(rollers[a->nset], sizeof rollers[0], "run.rollers_box=%s", v);
+      a->sets[a->nset] = rollers[a->nset];
+      a->nset++;
+      return 0;
+    case OPT_WHOLE: return whole_option(o, v, a, usage);
+    default: return 0;
+  }
+}
+
+/* Parses argv after the command; returns 0, -1 after --help, or the exit status to stop
+ * with. An option of another command, or of none, is a usage error (exit 2). */
 static int parse_args(int argc, char **argv, cli *a) {
   const char *usage = usage_of(a->command);
   for (int i = 2; i < argc; i++) {
     const char *s = argv[i];
-    const char **value = NULL;
-    if (!option_for(a->command, s)) {
-      char msg[256];
+    char msg[256];
+    const opt_def *o = s[0] == '-' && s[1] ? find_option(s) : NULL;
+    if (o && !takes(o, a->command)) {
       snprintf(msg, sizeof msg, "option %s does not apply to %s", s, a->command);
       return usage_error(msg, usage);
     }
-    if (!strcmp(s, "--help") || !strcmp(s, "-h")) {
-      fputs(usage, stdout);
-      return -1;
-    } else if (!strcmp(s, "--quiet")) {
-      a->quiet = 1;
+    if (o) {
+      int st = apply_option(o, argc, argv, &i, a, usage);
+      if (st) return st;
       continue;
-    } else if (!strcmp(s, "--resume") && !strcmp(a->command, "transient")) {
-      a->resume = 1;
-      continue;
-    } else if (!strcmp(s, "--band") && (!strcmp(a->command, "run") || !strcmp(a->command, "study"))) {
-      a->band = 1;
-      continue;
-    } else if (!strcmp(s, "--rebuild") && !strcmp(a->command, "rom")) {
-      a->rebuild = 1;
-      continue;
-    } else if (!strcmp(s, "--force") && (!strcmp(a->command, "study") ||
-                                           !strcmp(a->command, "transient") ||
-                                           !strcmp(a->command, "mesh"))) {
-      a->force = 1;
-      continue;
-    } else if (!strcmp(s, "--vary") && !strcmp(a->command, "study")) {
-      if (a->nvary > STUDY_MAX_KEYS) return usage_error("too many --vary options", usage);
-      if (i + 1 >= argc) return usage_error("option --vary needs KEY=SPEC", usage);
-      a->vary[a->nvary] = set_shorthand(argv[++i], MAX_SETS + a->nvary);
-      a->nvary++;
-      continue;
-    } else if (!strcmp(s, "--jobs") && !strcmp(a->command, "study")) {
-      long j;
-      if (i + 1 >= argc || !parse_whole(argv[i + 1], 1, 64, &j))
-        return usage_error("--jobs needs a number of worker processes, 1..64", usage);
-      a->jobs = (int)j;
-      i++;
-      continue;
-    } else if ((!strcmp(s, "--days") || !strcmp(s, "--seed")) && !strcmp(a->command, "synth")) {
-      /* synth: --days 1..FLEET_SYNTH_MAX_DAYS, --seed >= 0 */
-      int days = !strcmp(s, "--days");
-      char msg[256];
-      const char *v = i + 1 < argc ? argv[i + 1] : "";
-      long n;
-      if (!parse_whole(v, days, days ? FLEET_SYNTH_MAX_DAYS : LONG_MAX, &n)) {
-        if (days)
-          snprintf(msg, sizeof msg, "--days: expected a whole number of days, 1..%d, got '%.64s'",
-                   FLEET_SYNTH_MAX_DAYS, v);
-        else
-          snprintf(msg, sizeof msg, "--seed: expected a whole number >= 0, got '%.64s'", v);
-        return usage_error(msg, usage);
-      }
-      *(days ? &a->days : &a->seed) = n;
-      i++;
-      continue;
-    } else if (!strcmp(s, "--max-fits") && !strcmp(a->command, "diagnose")) {
-      long n;
-      if (i + 1 >= argc || !parse_whole(argv[i + 1], 1, 64, &n))
-        return usage_error("--max-fits: expected a whole number from 1 to 64", usage);
-      a->max_fits = (int)n;
-      i++;
-      continue;
-    } else if (!strcmp(s, "--set")) {
-      if (a->nset == MAX_SETS) return usage_error("too many --set options", usage);
-      if (i + 1 < argc) {
-        a->sets[a->nset] = set_shorthand(argv[++i], a->nset);
-        a->nset++;
-        continue;
-      }
-      value = &a->sets[a->nset++];
-    } else if (!strcmp(s, "--rollers") && i + 1 < argc && a->nset < MAX_SETS) {
-      /* dynamics: --rollers BOX is --set run.rollers_box=BOX */
-      static char buf[MAX_SETS][64];
-      snprintf(buf[a->nset], sizeof buf[0], "run.rollers_box=%s", argv[++i]);
-      a->sets[a->nset] = buf[a->nset];
-      a->nset++;
-      continue;
-    } else if (!strcmp(s, "--out")) value = &a->out;
-    else if (!strcmp(s, "--solver")) value = &a->ccx_solver;
-    else if (!strcmp(s, "--block")) value = &a->block;
-    else if (!strcmp(s, "--size")) value = &a->size;
-    else if (!strcmp(s, "--in")) value = &a->in;
-    else if (!strcmp(s, "--vtu")) value = &a->vtu;
-    else if (!strcmp(s, "--bonded")) value = &a->bonded;
-    else if (!strcmp(s, "--params")) value = &a->params;
-    else if (!strcmp(s, "--level")) value = &a->level;
-    else if (!strcmp(s, "--profile")) value = &a->profile;
-    else if (!strcmp(s, "--compare") && !strcmp(a->command, "rom")) value = &a->compare;
-    else if (!strcmp(s, "--recordings") && recordings_cmd(a->command)) value = &a->recordings;
-    else if (!strcmp(s, "--train-days") && recordings_cmd(a->command)) value = &a->train_days;
-    else if (!strcmp(s, "--train") && !strcmp(a->command, "synth")) value = &a->train;
-    else if (!strcmp(s, "--effect") && !strcmp(a->command, "synth")) value = &a->effect;
-    else if (!strcmp(s, "--truth") && !strcmp(a->command, "synth")) value = &a->truth;
-    else if (s[0] == '-') {
-      char msg[256];
+    }
+    if (s[0] == '-')
       snprintf(msg, sizeof msg, "unknown option '%s'", s);
-      return usage_error(msg, usage);
-    } else if (!a->positional) {
+    else if (!a->positional) {
       a->positional = s;
       continue;
-    } else {
-      char msg[256];
+    } else
       snprintf(msg, sizeof msg, "unexpected argument '%s'", s);
-      return usage_error(msg, usage);
-    }
-    if (i + 1 >= argc || !argv[i + 1][0]) {
-      char msg[256];
-      snprintf(msg, sizeof msg, "option %s needs a value%s", s, i + 1 < argc ? " (got '')" : "");
-      return usage_error(msg, usage);
-    }
-    *value = argv[++i];
+    return usage_error(msg, usage);
   }
   return 0;
 }

@@ -25,7 +25,7 @@ expect_fail "--train-days 0" "--train-days: expected a positive number of days" 
   "$HOTBOX" compare "$CASE" --recordings "$T/ok.csv" --train-days 0 "${S[@]}" "${O[@]}"
 expect_fail "--train-days x" "--train-days: expected a positive number of days" "compare.json" \
   "$HOTBOX" compare "$CASE" --recordings "$T/ok.csv" --train-days x "${S[@]}" "${O[@]}"
-expect_fail "option of rom" "unknown option '--profile'" "compare.json" \
+expect_fail "option of rom" "option --profile does not apply to compare" "compare.json" \
   "$HOTBOX" compare "$CASE" --recordings "$T/ok.csv" --profile "$T/ok.csv" "${S[@]}" "${O[@]}"
 expect_fail "synth --truth malformed" "--truth: 'motor:1.2'" "rec.csv" \
   "$HOTBOX" synth "$CASE" --days 1 --truth motor:1.2 "${S[@]}" --out "$T/o/rec.csv"

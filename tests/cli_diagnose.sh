@@ -36,7 +36,7 @@ expect_fail "one of two sensors all missing" "1 of 2 sensors has samples" "diagn
   "$HOTBOX" diagnose "$CASE" --recordings "$T/empty.csv" "${S[@]}" "${O[@]}"
 expect_fail "cars the train does not know" "X01" "diagnosis.json" \
   "$HOTBOX" diagnose "$CASE" --recordings "$T/alien.csv" "${S[@]}" "${O[@]}"
-expect_fail "option of synth" "unknown option '--effect'" "diagnosis.json" \
+expect_fail "option of synth" "option --effect does not apply to diagnose" "diagnosis.json" \
   "$HOTBOX" diagnose "$CASE" --recordings "$T/one.csv" --effect x "${S[@]}" "${O[@]}"
 expect_fail "--max-fits 0" "--max-fits: expected a whole number from 1 to 64" "diagnosis.json" \
   "$HOTBOX" diagnose "$CASE" --recordings "$T/three.csv" --max-fits 0 "${S[@]}" "${O[@]}"

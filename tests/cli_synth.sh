@@ -12,13 +12,13 @@ S=(--set case.mesh_level=coarse --set "heat.cache_dir=$T/cache" --quiet)
 O=(--out "$T/o/rec.csv")
 
 expect_fail "--days missing" "synth needs --days N" "rec.csv" "$HOTBOX" synth "$CASE" "${S[@]}" "${O[@]}"
-expect_fail "--days 0" "--days: expected a whole number of days, 1..3650, got '0'" "rec.csv" \
+expect_fail "--days 0" "--days: expected a whole number from 1 to 3650, got '0'" "rec.csv" \
   "$HOTBOX" synth "$CASE" --days 0 "${S[@]}" "${O[@]}"
-expect_fail "--days -3" "--days: expected a whole number of days, 1..3650, got '-3'" "rec.csv" \
+expect_fail "--days -3" "--days: expected a whole number from 1 to 3650, got '-3'" "rec.csv" \
   "$HOTBOX" synth "$CASE" --days -3 "${S[@]}" "${O[@]}"
 expect_fail "--days 1.5" "--days: expected a whole number" "rec.csv" \
   "$HOTBOX" synth "$CASE" --days 1.5 "${S[@]}" "${O[@]}"
-expect_fail "--days 4000" "1..3650" "rec.csv" "$HOTBOX" synth "$CASE" --days 4000 "${S[@]}" "${O[@]}"
+expect_fail "--days 4000" "from 1 to 3650" "rec.csv" "$HOTBOX" synth "$CASE" --days 4000 "${S[@]}" "${O[@]}"
 expect_fail "--seed -1" "--seed: expected a whole number >= 0" "rec.csv" \
   "$HOTBOX" synth "$CASE" --days 1 --seed -1 "${S[@]}" "${O[@]}"
 expect_fail "--train no type" "--train: entry 2 'T02'" "rec.csv" \
