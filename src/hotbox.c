@@ -545,13 +545,14 @@ static int cmd_solve(const cli *a) {
   const mesh *m = case_mesh(cd);
   double *t = hb_calloc((size_t)mesh_num_nodes(m), sizeof *t, &err);
   int status = 1;
-  if (!t) goto done;
+  hb_lock lock = HB_LOCK_NONE;
+  const char *dir = a->out ? a->out : case_output_dir(cd);
+  if (!t || hb_lock_dir(&lock, dir, &err) < 0) goto done; /* DIR usable before the solve */
   for (hb_int i = 0; i < mesh_num_nodes(m); i++) t[i] = case_initial_temp_k(cd);
   fem_steady_opts o = *case_steady_opts(cd);
   o.verbose = !a->quiet;
   fem_stats st;
   if (fem_solve_steady(case_problem(cd), &o, t, &st, &err) < 0) goto done;
-  const char *dir = a->out ? a->out : case_output_dir(cd);
   if (write_outputs(dir, cd, t, &st, hb_time_s() - t0, &err) < 0) goto done;
   if (!a->quiet) {
     print_result(cd, t, &st);
@@ -561,6 +562,7 @@ static int cmd_solve(const cli *a) {
   if (!st.converged) fprintf(stderr, "hotbox: warning: the steady solve did not converge\n");
 done:
   if (status == 1) fail(&err);
+  hb_lock_release(&lock);
   free(t);
   case_destroy(&cd);
   return status;
@@ -701,23 +703,32 @@ static int cmd_mesh(const cli *a) {
 #define DYN_BINS 36 /* roller-load azimuth bins, 10 degrees each */
 #define DYN_PEAKS 5 /* spectrum peaks reported */
 
-/* Set by SIGINT; the sample callback stops the run when it sees it. (A signal handler can
- * reach nothing else: the one piece of global state of the program.) */
+/* Set by SIGINT, SIGTERM and SIGHUP; the sample callback stops the run when it sees it
+ * (outputs and checkpoints are then written as for Ctrl-C). (A signal handler can reach
+ * nothing else: the one piece of global state of the program.) */
 static volatile sig_atomic_t dyn_interrupted;
 static void dyn_on_sigint(int sig) {
   (void)sig;
   dyn_interrupted = 1;
 }
 
-/* Ctrl-C sets dyn_interrupted (sa_flags extra, e.g. SA_RESETHAND); *old restores it. */
-static void catch_sigint(int flags, struct sigaction *old) {
+/* The signals that stop a run cleanly: Ctrl-C, kill's default, a closed terminal. */
+static const int STOP_SIGNALS[3] = {SIGINT, SIGTERM, SIGHUP};
+
+/* Ctrl-C (and SIGTERM, SIGHUP) sets dyn_interrupted (sa_flags extra, e.g. SA_RESETHAND);
+ * old[3] restores them (restore_sigint). */
+static void catch_sigint(int flags, struct sigaction old[3]) {
   struct sigaction sa;
   memset(&sa, 0, sizeof sa);
   sa.sa_handler = dyn_on_sigint;
   sa.sa_flags = flags;
   sigemptyset(&sa.sa_mask);
   dyn_interrupted = 0;
-  sigaction(SIGINT, &sa, old);
+  for (int i = 0; i < 3; i++) sigaction(STOP_SIGNALS[i], &sa, &old[i]);
+}
+
+static void restore_sigint(const struct sigaction old[3]) {
+  for (int i = 0; i < 3; i++) sigaction(STOP_SIGNALS[i], &old[i], NULL);
 }
 
 typedef struct dyn_stat {
@@ -1061,8 +1072,8 @@ static int dyn_run_and_write(const cli *a, const case_dyn *cd, dyn_model *m, con
   HB_CALL(hb_out_open(&csv, path, err));
   dyn_csv_header(csv.f);
   r->csv = csv.f;
-  struct sigaction old;
-  catch_sigint(SA_RESETHAND, &old); /* a second Ctrl-C kills at once (e.g. during the set-up) */
+  struct sigaction old[3];
+  catch_sigint(SA_RESETHAND, old); /* a second Ctrl-C kills at once (e.g. during the set-up) */
   hb_out rol = {0};
   r->rollers_box = cd->rollers_box;
   if (cd->rollers_box >= 0) { /* full rate: every step, loads.csv decimated in the callback */
@@ -1087,7 +1098,7 @@ static int dyn_run_and_write(const cli *a, const case_dyn *cd, dyn_model *m, con
                       .user = r,
                       .log = a->quiet ? NULL : stderr};
   int rc = dyn_model_run(m, &o, err);
-  sigaction(SIGINT, &old, NULL);
+  restore_sigint(old);
   if (r->progress) fputc('\n', stderr);
   if (rc == HB_OK && r->failed) rc = hb_fail(err, r->failed, "out of memory for the series");
   if (rc == HB_OK && ferror(csv.f)) rc = hb_fail(err, HB_ERR_IO, "%s: write failed", path);
@@ -1113,6 +1124,7 @@ static int cmd_dynamics(const cli *a) {
   dyn_acc *r = hb_calloc(1, sizeof *r, &err);
   dyn_model *m = NULL;
   int status = 1;
+  hb_lock lock = HB_LOCK_NONE;
   if (!cd || !r) goto done;
   if (case_dyn_load(a->positional, a->nset, a->sets, cd, &err) < 0) goto done;
   if (dyn_model_create(&cd->model, &m, &err) < 0) {
@@ -1131,6 +1143,7 @@ static int cmd_dynamics(const cli *a) {
   if (!r->acc0 || !r->wr0) goto done;
   const char *dir = a->out ? a->out : cd->output;
   dyn_model_info info;
+  if (hb_lock_dir(&lock, dir, &err) < 0) goto done;
   if (dyn_run_and_write(a, cd, m, dir, r, &info, &err) < 0) goto done;
   if (!a->quiet) dyn_print(cd, r, &info, dir);
   status = dyn_interrupted ? 130 : 0;
@@ -1138,6 +1151,7 @@ static int cmd_dynamics(const cli *a) {
     fprintf(stderr, "hotbox: interrupted: results up to t = %g s written\n", r->t_last);
 done:
   if (status == 1) fail(&err);
+  hb_lock_release(&lock);
   dyn_model_destroy(&m);
   if (r) free(r->acc0), free(r->wr0);
   free(r);
@@ -1211,9 +1225,12 @@ static int cmd_run(const cli *a) {
   run_band_result band;
   memset(&band, 0, sizeof band);
   int status = 1;
-  struct sigaction old;
-  catch_sigint(0, &old);
+  hb_lock lock = HB_LOCK_NONE;
+  struct sigaction old[3];
+  catch_sigint(0, old);
   if (run_case_load(a->positional, a->nset, a->sets, &rc, &err) < 0) goto done;
+  const char *dir = a->out ? a->out : run_case_output_dir(rc);
+  if (hb_lock_dir(&lock, dir, &err) < 0) goto done; /* DIR usable before the solve */
   for (int e = 0; e < 3; e++) {
     band.temp_k[e] = hb_calloc((size_t)run_num_dofs(rc), sizeof(double), &err);
     if (!band.temp_k[e]) goto done;
@@ -1227,13 +1244,13 @@ static int cmd_run(const cli *a) {
     if (r == HB_ERR_INTERRUPT) status = 130;
     goto done;
   }
-  const char *dir = a->out ? a->out : run_case_output_dir(rc);
   if (run_write_steady(rc, dir, t, &band.res[0], a->band ? &band : NULL, &err) < 0) goto done;
   if (!a->quiet) print_run(rc, t, &band.res[0], a->band ? &band : NULL, dir);
   status = 0;
 done:
-  sigaction(SIGINT, &old, NULL);
+  restore_sigint(old);
   if (status == 1 || status == 130) fail(&err);
+  hb_lock_release(&lock);
   for (int e = 0; e < 3; e++) free(band.temp_k[e]);
   run_case_destroy(&rc);
   return status;
@@ -1246,13 +1263,15 @@ static int cmd_transient(const cli *a) {
   run_case *rc = NULL;
   case_profile *prof = NULL;
   int status = 1;
-  struct sigaction old;
-  catch_sigint(0, &old);
+  hb_lock lock = HB_LOCK_NONE;
+  struct sigaction old[3];
+  catch_sigint(0, old);
   if (case_profile_read(a->profile, &prof, &err) < 0) goto done;
   if (run_case_load(a->positional, a->nset, a->sets, &rc, &err) < 0) goto done;
   run_progress_state ps = {.tty = !a->quiet && isatty(STDERR_FILENO), .last_pct = -1};
   run_opts o = {.progress = run_on_progress, .user = &ps, .log = a->quiet ? NULL : stderr};
   const char *dir = a->out ? a->out : run_case_output_dir(rc);
+  if (hb_lock_dir(&lock, dir, &err) < 0) goto done;
   run_transient_opts to = {.run = &o, .dir = dir, .resume = a->resume};
   fem_transient_stats st;
   memset(&st, 0, sizeof st);
@@ -1269,8 +1288,9 @@ static int cmd_transient(const cli *a) {
            st.stored_j, st.imbalance_rel, st.t_total_s, dir);
   status = r == HB_ERR_INTERRUPT ? 130 : 0;
 done:
-  sigaction(SIGINT, &old, NULL);
+  restore_sigint(old);
   if (status == 1) fail(&err);
+  hb_lock_release(&lock);
   run_case_destroy(&rc);
   case_profile_destroy(&prof);
   return status;
@@ -1325,8 +1345,8 @@ static int cmd_study(const cli *a) {
   hb_error err = {0};
   study_spec *s = NULL;
   if (study_spec_parse(a->nvary, a->vary, a->force, &s, &err) < 0) return fail(&err);
-  struct sigaction old;
-  catch_sigint(0, &old);
+  struct sigaction old[3];
+  catch_sigint(0, old);
   study_opts o = {.case_path = a->positional,
                   .nset = a->nset,
                   .sets = a->sets,
@@ -1338,7 +1358,7 @@ static int cmd_study(const cli *a) {
                   .interrupted = &dyn_interrupted};
   int failed = 0, root = 1;
   int r = study_run(s, &o, &failed, &root, &err);
-  sigaction(SIGINT, &old, NULL);
+  restore_sigint(old);
   int n = study_spec_num_cases(s);
   study_spec_destroy(&s);
   if (r == HB_ERR_INTERRUPT) {

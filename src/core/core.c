@@ -1,11 +1,15 @@
 #define _POSIX_C_SOURCE 200809L
 #include "core.h"
 
+#include <dirent.h>
 #include <errno.h>
+#include <fcntl.h>
 #include <pthread.h>
+#include <signal.h>
 #include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/file.h>
 #include <sys/resource.h>
 #include <sys/stat.h>
 #include <time.h>
@@ -132,6 +136,88 @@ int hb_mkdir_p(const char *dir, hb_error *err) {
   if (stat(buf, &st) != 0 || !S_ISDIR(st.st_mode))
     return hb_fail(err, HB_ERR_IO, "%s: exists and is not a directory", buf);
   return HB_OK;
+}
+
+int hb_file_sync(FILE *f, const char *path, hb_error *err) {
+  if (fflush(f) != 0 || ferror(f))
+    return hb_fail(err, HB_ERR_IO, "%s: write failed: %s", path, strerror(errno));
+  if (fsync(fileno(f)) != 0 && errno != EINVAL && errno != EROFS)
+    return hb_fail(err, HB_ERR_IO, "%s: fsync failed: %s", path, strerror(errno));
+  return HB_OK;
+}
+
+static int lock_open(hb_lock *l, const char *path, hb_error *err) {
+  l->fd = open(path, O_RDWR | O_CREAT | O_CLOEXEC, 0666);
+  if (l->fd < 0)
+    return hb_fail(err, HB_ERR_IO, "%s: cannot create the lock file: %s", path, strerror(errno));
+  return HB_OK;
+}
+
+/* hb_out's PATH.tmp.<pid> left in dir (and depth levels below) by a process that was killed
+ * while writing: its pid no longer exists. */
+static void remove_tmp_files(const char *dir, int depth) {
+  DIR *d = opendir(dir);
+  if (!d) return;
+  struct dirent *e;
+  char path[4400];
+  while ((e = readdir(d))) {
+    if (e->d_name[0] == '.' && (!e->d_name[1] || (e->d_name[1] == '.' && !e->d_name[2])))
+      continue;
+    snprintf(path, sizeof path, "%s/%s", dir, e->d_name);
+    const char *t = strstr(e->d_name, ".tmp.");
+    struct stat st;
+    if (lstat(path, &st) != 0) continue;
+    if (S_ISDIR(st.st_mode)) {
+      if (depth > 0) remove_tmp_files(path, depth - 1);
+    } else if (t && t[5] && strspn(t + 5, "0123456789") == strlen(t + 5)) {
+      long pid = strtol(t + 5, NULL, 10); /* a live writer's (another directory's lock) stays */
+      if (pid > 0 && kill((pid_t)pid, 0) != 0 && errno == ESRCH) remove(path);
+    }
+  }
+  closedir(d);
+}
+
+int hb_lock_dir(hb_lock *l, const char *dir, hb_error *err) {
+  *l = HB_LOCK_NONE;
+  if (!dir || !dir[0]) return hb_fail(err, HB_ERR_IO, "the output directory is an empty name");
+  HB_CALL(hb_mkdir_p(dir, err));
+  char path[4200];
+  if (snprintf(path, sizeof path, "%s/.lock", dir) >= (int)sizeof path)
+    return hb_fail(err, HB_ERR_IO, "%s: path too long", dir);
+  if (access(dir, W_OK | X_OK) != 0)
+    return hb_fail(err, HB_ERR_IO, "%s: output directory not writable: %s", dir, strerror(errno));
+  HB_CALL(lock_open(l, path, err));
+  if (flock(l->fd, LOCK_EX | LOCK_NB) != 0) {
+    int e = errno;
+    hb_lock_release(l);
+    if (e == EWOULDBLOCK)
+      return hb_fail(err, HB_ERR_IO,
+                     "%s: another hotbox is writing this output directory (it holds %s); "
+                     "wait for it to end or choose another --out",
+                     dir, path);
+    return hb_fail(err, HB_ERR_IO, "%s: cannot lock: %s", path, strerror(e));
+  }
+  remove_tmp_files(dir, 1);
+  return HB_OK;
+}
+
+int hb_lock_wait(hb_lock *l, const char *path, hb_error *err) {
+  *l = HB_LOCK_NONE;
+  HB_CALL(lock_open(l, path, err));
+  int r;
+  while ((r = flock(l->fd, LOCK_EX)) != 0 && errno == EINTR) {
+  }
+  if (r != 0) {
+    int e = errno;
+    hb_lock_release(l);
+    return hb_fail(err, HB_ERR_IO, "%s: cannot lock: %s", path, strerror(e));
+  }
+  return HB_OK;
+}
+
+void hb_lock_release(hb_lock *l) {
+  if (l->fd >= 0) close(l->fd); /* closing the descriptor drops the flock */
+  l->fd = -1;
 }
 
 uint64_t hb_fnv1a(uint64_t h, const void *data, size_t n) {

@@ -76,6 +76,27 @@ void hb_out_abort(hb_out *o);
 /* mkdir -p; ok if it exists. */
 int hb_mkdir_p(const char *dir, hb_error *err);
 
+/* fsync of a stdio stream after fflush (durable before a rename or a checkpoint). */
+int hb_file_sync(FILE *f, const char *path, hb_error *err);
+
+/* An advisory lock (flock) on a file, released by hb_lock_release or when the process ends
+ * (also by SIGKILL: no stale locks). fd -1: not held. */
+typedef struct hb_lock {
+  int fd;
+} hb_lock;
+#define HB_LOCK_NONE ((hb_lock){-1})
+/* The output directory's lock for the whole of a command that writes DIR: DIR is created
+ * (an empty name is an error), DIR/.lock opened and locked without waiting; when another
+ * process holds it: HB_ERR_IO "DIR: another hotbox is writing this directory ...". Then
+ * leftovers of a killed run are removed: PATH.tmp.<pid> files (hb_out) of a pid no longer
+ * alive, in DIR and in its direct subdirectories. The .lock file stays (removing it would
+ * race with the next process opening it). */
+int hb_lock_dir(hb_lock *l, const char *dir, hb_error *err);
+/* An exclusive lock on path (created), waiting for it when another process holds it. */
+int hb_lock_wait(hb_lock *l, const char *path, hb_error *err);
+/* Accepts a lock not held; sets fd to -1. */
+void hb_lock_release(hb_lock *l);
+
 /* 64-bit FNV-1a of n bytes continuing from h (start: HB_FNV_OFFSET), for cache keys. */
 #define HB_FNV_OFFSET 0xcbf29ce484222325ULL
 uint64_t hb_fnv1a(uint64_t h, const void *data, size_t n);

@@ -304,6 +304,7 @@ int dyn_run(const dyn_model_params *p, const dyn_run_opts *o, dyn_load_summary *
   if (!o->cache_dir) return run_model(p, o, out, err);
 
   int rc = HB_OK;
+  hb_lock lock = HB_LOCK_NONE;
   key_buf *k = hb_calloc(1, sizeof *k, err);
   if (!k) return HB_ERR_MEM;
   key_build(k, p, o);
@@ -317,6 +318,12 @@ int dyn_run(const dyn_model_params *p, const dyn_run_opts *o, dyn_load_summary *
   if (snprintf(path, sizeof path, "%s/dyn_%016llx.bin", o->cache_dir, (unsigned long long)hash) >=
       (int)sizeof path)
     HB_TRY(hb_fail(err, HB_ERR_IO, "dyn_run: cache path too long under %s", o->cache_dir));
+  /* The entry's lock from the look-up to the write: a second process (a study's worker, a
+   * run beside) that needs the same entry waits and then reads it, not computing it twice;
+   * the file itself is written atomically either way (hb_out). */
+  char lpath[4200];
+  snprintf(lpath, sizeof lpath, "%s/dyn_%016llx.lock", o->cache_dir, (unsigned long long)hash);
+  HB_TRY(hb_lock_wait(&lock, lpath, err));
   int present;
   if (cache_read(path, k, hash, out, &present)) {
     if (o->status) *o->status = DYN_CACHE_HIT;
@@ -327,6 +334,7 @@ int dyn_run(const dyn_model_params *p, const dyn_run_opts *o, dyn_load_summary *
   HB_TRY(cache_write(path, k, hash, out, err));
   if (o->status) *o->status = present ? DYN_CACHE_REPLACED : DYN_CACHE_MISS;
 done:
+  hb_lock_release(&lock);
   free(k);
   return rc;
 }

@@ -572,7 +572,9 @@ void dyn_model_get_info(const dyn_model *model, dyn_model_info *info);
  * the summary, FNV-1a of the summary bytes; written atomically (hb_out). A hit requires the
  * whole header, the exact key bytes (so a hash collision is a miss, not a wrong answer) and
  * the checksum to match. A missing, truncated, corrupt or foreign file is a miss: the run
- * is made and the file rewritten (status DYN_CACHE_REPLACED), never an error. Bump
+ * is made and the file rewritten (status DYN_CACHE_REPLACED), never an error. From the
+ * look-up to the write the process holds cache_dir/dyn_<hash>.lock (flock, waiting): a
+ * second process needing the same entry meanwhile waits and reads it. Bump
  * DYN_RUN_CACHE_VERSION whenever the model's numerics change. */
 #define DYN_RUN_BINS 36     /* roller-load azimuth bins: bin b = [10 b, 10 b + 10) deg */
 #define DYN_RUN_SERIES 2048 /* decimated (radial, axial) samples per box and row */

@@ -27,6 +27,7 @@ struct study_ctx {
   /* called from a worker's progress (MPI rank 0 serves the other ranks meanwhile) */
   void (*service)(study_ctx *x);
   void *mpi;
+  hb_lock lock; /* the coordinator's lock on dir, for the whole study (forked workers share it) */
 };
 
 /* A growing string (printf appends; oom set when memory ran out). */

@@ -821,6 +821,7 @@ static int coord_init(coord *cd, study_ctx *x, hb_error *err) {
 static int prepare(study_ctx *x, hb_error *err) {
   const study_opts *o = x->o;
   study_ctx_init(x);
+  HB_CALL(hb_lock_dir(&x->lock, x->dir, err)); /* one study per directory */
   for (int k = 0; o->profile && k < study_spec_num_keys(x->s); k++) {
     const char *key = study_spec_key(x->s, k)->key;
     if (!strcmp(key, "heat.ambient_c") || !strcmp(key, "run.speed_kmh"))
@@ -856,7 +857,7 @@ int study_run(const study_spec *s, const study_opts *o, int *n_failed, int *is_r
   *n_failed = 0, *is_root = 1;
   if (o->jobs < 1 || o->jobs > 64)
     return hb_fail(err, HB_ERR_VALUE, "--jobs %d: expected 1..64", o->jobs);
-  study_ctx x = {.s = s, .o = o, .group = -1};
+  study_ctx x = {.s = s, .o = o, .group = -1, .lock = HB_LOCK_NONE};
   coord cd;
   memset(&cd, 0, sizeof cd);
   int r = HB_OK;
@@ -891,6 +892,7 @@ int study_run(const study_spec *s, const study_opts *o, int *n_failed, int *is_r
     worker_free(&x);
     case_profile_destroy(&x.prof);
     coord_free(&cd);
+    hb_lock_release(&x.lock);
     MPI_Finalize();
     if (!ok && rank != 0) r = hb_fail(err, HB_ERR_VALUE, "study: rank 0 stopped the study");
     return r;
@@ -916,5 +918,6 @@ int study_run(const study_spec *s, const study_opts *o, int *n_failed, int *is_r
   worker_free(&x);
   case_profile_destroy(&x.prof);
   coord_free(&cd);
+  hb_lock_release(&x.lock);
   return r;
 }
