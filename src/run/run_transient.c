@@ -5,14 +5,18 @@
  * contact temperature, films, radiation): fem_transient's tdep callback. Outputs: history
  * rows (appended to history.csv.part, renamed to history.csv at the end or on interrupt),
  * VTU snapshots, a checkpoint at each snapshot (and on interrupt) for --resume, plots. */
+#include <errno.h>
+#include <fcntl.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "report/report.h"
 #include "run/run_impl.h"
 
-#define CK_MAGIC "HBTRANS1"
+#define CK_MAGIC "HBTRANS2"     /* HBTRANS1: before the input hashes */
+#define CK_MAGIC_OLD "HBTRANS1"
 
 typedef struct tr_ctx {
   run_case *rc;
@@ -112,30 +116,89 @@ static void csv_row(FILE *f, const history *h, long i) {
   fprintf(f, ",%.4f,%.3f\n", h->cav[i] - HB_KELVIN_OFFSET, h->power[i]);
 }
 
-/* Checkpoint: magic, dofs, state, history rows written so far, T, T' (atomic). */
-static int write_checkpoint(out_ctx *x, hb_error *err) {
+/* ---- checkpoint ---------------------------------------------------------------------------
+ * DIR/checkpoint.bin: magic, unknowns, the three input hashes (ck_hashes), the integrator's
+ * state, the history rows written up to it, T, T', FNV-1a of all bytes before it (int64 and
+ * doubles in this machine's byte order). Written atomically (temporary name, fsync, rename)
+ * after history.csv.part is synced: the rows it counts are on disk before it is. At a
+ * snapshot the integrator then restarts from the state just written (restart = 1: IDA at
+ * order 1, as a --resume from it does), so that a run resumed from a snapshot's checkpoint
+ * repeats the uninterrupted run's steps (the same history up to rounding) instead of
+ * differing by the integration tolerance. */
+
+typedef struct ck_hashes {
+  uint64_t config;  /* case file, --set overrides, vehicle and heat parameter files */
+  uint64_t profile; /* the profile's points (time, speed, ambient) */
+  uint64_t mesh;    /* nodes, cells, parts */
+} ck_hashes;
+
+typedef struct ck_data {
+  ck_hashes h;
+  fem_transient_state s;
+  int64_t rows;
+} ck_data;
+
+#define CK_FIXED_BYTES (8 + 8 + 3 * 8 + 4 * 8 + 8 + 8)
+#define CK_TEMP_MAX_K 5000.0 /* a field outside 0 .. 5000 K is no bearing's: a corrupt file */
+
+static ck_hashes input_hashes(const tr_ctx *c) {
+  const mesh *m = case_mesh(c->rc->thermal);
+  ck_hashes h = {.config = c->rc->input_hash, .profile = HB_FNV_OFFSET, .mesh = HB_FNV_OFFSET};
+  for (int i = 0; i < case_profile_num_points(c->prof); i++) {
+    double p[3];
+    case_profile_point(c->prof, i, &p[0], &p[1], &p[2]);
+    h.profile = hb_fnv1a(h.profile, p, sizeof p);
+  }
+  h.mesh = hb_fnv1a(h.mesh, mesh_coords(m), (size_t)mesh_num_nodes(m) * 3 * sizeof(double));
+  h.mesh = hb_fnv1a(h.mesh, mesh_cells(m), (size_t)mesh_num_cells(m) * 8 * sizeof(hb_int));
+  h.mesh = hb_fnv1a(h.mesh, mesh_cell_parts(m), (size_t)mesh_num_cells(m) * sizeof(int));
+  return h;
+}
+
+static int ck_put(FILE *f, uint64_t *sum, const void *p, size_t n) {
+  *sum = hb_fnv1a(*sum, p, n);
+  return fwrite(p, 1, n, f) == n;
+}
+
+/* fsync of the directory after a rename into it (the new name durable too). */
+static void sync_dir(const char *dir) {
+  int fd = open(dir, O_RDONLY);
+  if (fd >= 0) fsync(fd), close(fd);
+}
+
+static int write_checkpoint(out_ctx *x, int restart, hb_error *err) {
   hb_int n = fem_num_dofs(case_problem(x->c->rc->thermal));
   double *t = hb_calloc((size_t)n, sizeof *t, err), *dt = hb_calloc((size_t)n, sizeof *dt, err);
   int rc = t && dt ? HB_OK : HB_ERR_MEM;
-  fem_transient_state s;
-  if (rc == HB_OK) rc = fem_transient_get_state(x->tr, &s, t, dt);
-  char path[4200];
+  ck_data d = {.h = input_hashes(x->c), .rows = x->h.n};
+  if (rc == HB_OK) rc = fem_transient_get_state(x->tr, &d.s, t, dt);
+  char path[4200], part[4200];
   snprintf(path, sizeof path, "%s/checkpoint.bin", x->dir);
+  snprintf(part, sizeof part, "%s/history.csv.part", x->dir);
+  if (rc == HB_OK && x->f) rc = hb_file_sync(x->f, part, err); /* the rows first */
   hb_out out;
   if (rc == HB_OK) rc = hb_out_open(&out, path, err);
   if (rc == HB_OK) {
-    int64_t nn = n, rows = x->h.n;
-    int ok = fwrite(CK_MAGIC, 8, 1, out.f) == 1 && fwrite(&nn, sizeof nn, 1, out.f) == 1 &&
-             fwrite(&s, sizeof s, 1, out.f) == 1 && fwrite(&rows, sizeof rows, 1, out.f) == 1 &&
-             fwrite(t, sizeof *t, (size_t)n, out.f) == (size_t)n &&
-             fwrite(dt, sizeof *dt, (size_t)n, out.f) == (size_t)n;
-    if (!ok) {
+    int64_t nn = n;
+    uint64_t sum = HB_FNV_OFFSET;
+    int ok = ck_put(out.f, &sum, CK_MAGIC, 8) && ck_put(out.f, &sum, &nn, sizeof nn) &&
+             ck_put(out.f, &sum, &d.h.config, 8) && ck_put(out.f, &sum, &d.h.profile, 8) &&
+             ck_put(out.f, &sum, &d.h.mesh, 8) && ck_put(out.f, &sum, &d.s.t_s, 8) &&
+             ck_put(out.f, &sum, &d.s.energy_in_j, 8) &&
+             ck_put(out.f, &sum, &d.s.energy_out_j, 8) &&
+             ck_put(out.f, &sum, &d.s.stored_ref_j, 8) && ck_put(out.f, &sum, &d.rows, 8) &&
+             ck_put(out.f, &sum, t, (size_t)n * sizeof *t) &&
+             ck_put(out.f, &sum, dt, (size_t)n * sizeof *dt);
+    ok = ok && fwrite(&sum, sizeof sum, 1, out.f) == 1;
+    if (!ok || hb_file_sync(out.f, path, err) < 0) {
       hb_out_abort(&out);
-      rc = hb_fail(err, HB_ERR_IO, "%s: write failed", path);
+      rc = ok ? err->code : hb_fail(err, HB_ERR_IO, "%s: write failed", path);
     } else {
       rc = hb_out_commit(&out, err);
+      if (rc == HB_OK) sync_dir(x->dir);
     }
   }
+  if (rc == HB_OK && restart) rc = fem_transient_set_state(x->tr, &d.s, t, dt, err);
   free(t), free(dt);
   return rc;
 }
@@ -146,7 +209,7 @@ static int write_snapshot(out_ctx *x, double t_s, const double *temp_k, hb_error
   rep_field f = {"temperature_c", 0, temp_k, -HB_KELVIN_OFFSET};
   HB_CALL(rep_write_vtu(path, case_mesh(x->c->rc->thermal), &f, 1, err));
   x->snapshots++;
-  return write_checkpoint(x, err);
+  return write_checkpoint(x, 1, err);
 }
 
 static int on_output(double t_s, const double *temp_k, const fem_transient_stats *st,
@@ -175,71 +238,255 @@ static int on_output(double t_s, const double *temp_k, const fem_transient_stats
   return HB_OK;
 }
 
-/* ---- resume ------------------------------------------------------------------------------ */
+/* ---- resume ------------------------------------------------------------------------------
+ * From DIR/checkpoint.bin (validated: size, magic, unknowns, input hashes, time within the
+ * profile, finite energies, temperatures in 0 .. 5000 K, checksum) and the history of the run
+ * that wrote it: history.csv.part when present (a run killed or still unfinished; it is the
+ * newest), else history.csv. That history must hold at least the checkpoint's rows; rows
+ * after them (written after the checkpoint by the killed run) are dropped, since this run
+ * writes them again from the checkpoint's time; fewer rows than the checkpoint counts is an
+ * error, nothing is truncated then. The kept rows go verbatim into a new history.csv.part,
+ * written atomically before the old one is replaced. */
+
+static int ck_fail(const char *path, hb_error *err, const char *hint, const char *what,
+                   uint64_t a, uint64_t b) {
+  return hb_fail(err, HB_ERR_VALUE,
+                 "%s: checkpoint was written for another %s (hash %016llx vs %016llx now)%s",
+                 path, what, (unsigned long long)a, (unsigned long long)b, hint);
+}
+
+/* The input hashes of the checkpoint against this run's: refused naming what differs. */
+static int ck_check_hashes(const char *path, const ck_hashes *f, const ck_hashes *now,
+                           hb_error *err) {
+  const char *hint = "; run without --resume to start again";
+  if (f->config != now->config)
+    return ck_fail(path, err, hint,
+                   "case configuration (case file, --set overrides, vehicle or heat "
+                   "parameter files)",
+                   f->config, now->config);
+  if (f->profile != now->profile) return ck_fail(path, err, hint, "profile", f->profile, now->profile);
+  if (f->mesh != now->mesh) return ck_fail(path, err, hint, "mesh", f->mesh, now->mesh);
+  return HB_OK;
+}
+
+/* Time, rows, energies and temperatures within what this case and profile can give. */
+static int ck_check_ranges(const char *path, const ck_data *d, const out_ctx *x, hb_int n,
+                           const double *t, const double *dt, hb_error *err) {
+  double dur = x->duration_s, every = x->c->rc->tr.history_every_s;
+  if (!(d->s.t_s >= 0 && d->s.t_s <= dur * (1 + 1e-12) + 1e-6))
+    return hb_fail(err, HB_ERR_VALUE,
+                   "%s: checkpoint time t_s = %g s is outside the profile's 0 .. %g s", path,
+                   d->s.t_s, dur);
+  long max_rows = (long)(dur / every) + case_profile_num_points(x->c->prof) + 2;
+  if (d->rows < 0 || d->rows > max_rows)
+    return hb_fail(err, HB_ERR_VALUE, "%s: checkpoint counts %lld history rows, expected 0 .. %ld",
+                   path, (long long)d->rows, max_rows);
+  if (!isfinite(d->s.energy_in_j) || !isfinite(d->s.energy_out_j) ||
+      !isfinite(d->s.stored_ref_j))
+    return hb_fail(err, HB_ERR_VALUE, "%s: checkpoint energies are not finite", path);
+  for (hb_int i = 0; i < n; i++) {
+    if (!(t[i] > 0 && t[i] <= CK_TEMP_MAX_K))
+      return hb_fail(err, HB_ERR_VALUE,
+                     "%s: checkpoint temperature %g K of unknown %lld is outside 0 .. %g K",
+                     path, t[i], (long long)i, CK_TEMP_MAX_K);
+    if (!isfinite(dt[i]))
+      return hb_fail(err, HB_ERR_VALUE, "%s: checkpoint dT/dt of unknown %lld is not finite",
+                     path, (long long)i);
+  }
+  return HB_OK;
+}
+
+/* The whole file into *buf (the caller frees), *len its bytes. */
+static int slurp(const char *path, unsigned char **buf, long *len, hb_error *err) {
+  FILE *f = fopen(path, "rb");
+  if (!f)
+    return hb_fail(err, HB_ERR_IO, "%s: cannot open (nothing to resume: run without --resume)",
+                   path);
+  long m = fseek(f, 0, SEEK_END) == 0 ? ftell(f) : -1;
+  *buf = m >= 0 ? hb_calloc((size_t)m + 1, 1, err) : NULL;
+  int ok = *buf && fseek(f, 0, SEEK_SET) == 0 && fread(*buf, 1, (size_t)m, f) == (size_t)m;
+  fclose(f);
+  *len = m;
+  if (!ok) return *buf ? hb_fail(err, HB_ERR_IO, "%s: read failed", path) : HB_ERR_MEM;
+  return HB_OK;
+}
+
+static const unsigned char *ck_get(const unsigned char *p, void *v, size_t n) {
+  memcpy(v, p, n);
+  return p + n;
+}
+
+/* Header and size of the file image b (m bytes) for a case of n unknowns. */
+static int ck_parse_head(const char *path, const unsigned char *b, long m, hb_int n, ck_data *d,
+                         hb_error *err) {
+  long want = CK_FIXED_BYTES + 16L * n;
+  if (m >= 8 && !memcmp(b, CK_MAGIC_OLD, 8))
+    return hb_fail(err, HB_ERR_VALUE,
+                   "%s: a checkpoint of an older hotbox (without the input hashes): run "
+                   "without --resume", path);
+  if (m < 8 || memcmp(b, CK_MAGIC, 8))
+    return hb_fail(err, HB_ERR_PARSE, "%s: not a hotbox transient checkpoint", path);
+  int64_t nn = -1;
+  if (m >= 16) ck_get(b + 8, &nn, sizeof nn);
+  if (m >= 16 && nn != n)
+    return hb_fail(err, HB_ERR_VALUE,
+                   "%s: checkpoint of %lld unknowns, this case has %lld (another mesh or case)",
+                   path, (long long)nn, (long long)n);
+  if (m != want)
+    return hb_fail(err, HB_ERR_PARSE, "%s: checkpoint is %s (expected %ld bytes, got %ld)", path,
+                   m < want ? "truncated" : "too long", want, m);
+  const unsigned char *p = b + 16;
+  p = ck_get(p, &d->h.config, 8), p = ck_get(p, &d->h.profile, 8), p = ck_get(p, &d->h.mesh, 8);
+  p = ck_get(p, &d->s.t_s, 8), p = ck_get(p, &d->s.energy_in_j, 8);
+  p = ck_get(p, &d->s.energy_out_j, 8), p = ck_get(p, &d->s.stored_ref_j, 8);
+  ck_get(p, &d->rows, 8);
+  return HB_OK;
+}
+
+static int read_checkpoint(const out_ctx *x, hb_int n, ck_data *d, double *t, double *dt,
+                           hb_error *err) {
+  char path[4200];
+  snprintf(path, sizeof path, "%s/checkpoint.bin", x->dir);
+  unsigned char *b = NULL;
+  long m = 0;
+  int rc = slurp(path, &b, &m, err);
+  if (rc == HB_OK) rc = ck_parse_head(path, b, m, n, d, err);
+  if (rc == HB_OK) {
+    const unsigned char *p = b + CK_FIXED_BYTES - 8;
+    p = ck_get(p, t, (size_t)n * sizeof *t);
+    p = ck_get(p, dt, (size_t)n * sizeof *dt);
+    uint64_t sum;
+    ck_get(p, &sum, sizeof sum);
+    ck_hashes now = input_hashes(x->c);
+    rc = ck_check_hashes(path, &d->h, &now, err);
+    if (rc == HB_OK) rc = ck_check_ranges(path, d, x, n, t, dt, err);
+    if (rc == HB_OK && sum != hb_fnv1a(HB_FNV_OFFSET, b, (size_t)m - 8))
+      rc = hb_fail(err, HB_ERR_PARSE, "%s: checkpoint is corrupt (checksum mismatch)", path);
+  }
+  free(b);
+  return rc;
+}
 
 typedef struct hist_reader {
   history *h;
-  long want;
+  const char *path;
+  long want, seen; /* rows to keep; rows in the file */
   int ncol;
-  double *row;
+  double *row, t_ck; /* the checkpoint's time */
+  FILE *out;         /* the new history.csv.part: the header and the kept rows verbatim */
 } hist_reader;
 
 static int on_hist_row(int line, int ncols, const char *const *f, void *user, hb_error *err) {
   hist_reader *r = user;
-  if (line == 1 || r->h->n >= r->want) return HB_OK;
+  if (line == 1) {
+    for (int k = 0; k < ncols; k++) fprintf(r->out, "%s%s", k ? "," : "", f[k]);
+    fputc('\n', r->out);
+    return HB_OK;
+  }
+  if (r->seen++ >= r->want) { /* after the checkpoint: must lie after its time */
+    double tr;
+    if (r->seen == r->want + 1 && hb_parse_double(f[0], &tr) == HB_OK && tr <= r->t_ck - 1e-3)
+      return hb_fail(err, HB_ERR_VALUE,
+                     "%s:%d: row at t = %g s is not after the checkpoint's t = %g s: the "
+                     "history does not belong to this checkpoint", r->path, line, tr, r->t_ck);
+    return HB_OK;
+  }
   if (ncols != r->ncol)
-    return hb_fail(err, HB_ERR_PARSE, "history.csv:%d: %d columns, expected %d", line, ncols,
+    return hb_fail(err, HB_ERR_PARSE, "%s:%d: %d columns, expected %d", r->path, line, ncols,
                    r->ncol);
   for (int k = 0; k < ncols; k++)
     if (hb_parse_double(f[k], &r->row[k]) < 0)
-      return hb_fail(err, HB_ERR_PARSE, "history.csv:%d: column %d is not a number", line, k + 1);
+      return hb_fail(err, HB_ERR_PARSE, "%s:%d: column %d is not a number", r->path, line, k + 1);
+  if (r->row[0] > r->t_ck + 1e-3)
+    return hb_fail(err, HB_ERR_VALUE,
+                   "%s:%d: row at t = %g s is after the checkpoint's t = %g s but among its "
+                   "%ld rows: the history does not belong to this checkpoint",
+                   r->path, line, r->row[0], r->t_ck, r->want);
+  for (int k = 0; k < ncols; k++) fprintf(r->out, "%s%s", k ? "," : "", f[k]);
+  fputc('\n', r->out);
   int np = r->h->nprobe;
   for (int k = 0; k < np; k++) r->row[3 + k] += HB_KELVIN_OFFSET;
   return hist_push(r->h, r->row[0], r->row[1] / 3.6, r->row[2] + HB_KELVIN_OFFSET,
                    r->row[4 + np], r->row[3 + np] + HB_KELVIN_OFFSET, r->row + 3, err);
 }
 
-static int read_checkpoint(const char *dir, hb_int n, fem_transient_state *s, double *t,
-                           double *dt, long *rows, hb_error *err) {
-  char path[4200], magic[8];
-  snprintf(path, sizeof path, "%s/checkpoint.bin", dir);
-  FILE *f = fopen(path, "rb");
-  if (!f) return hb_fail(err, HB_ERR_IO, "%s: cannot open (nothing to resume)", path);
-  int64_t nn = 0, r = 0;
-  int ok = fread(magic, 8, 1, f) == 1 && !memcmp(magic, CK_MAGIC, 8) &&
-           fread(&nn, sizeof nn, 1, f) == 1 && nn == n && fread(s, sizeof *s, 1, f) == 1 &&
-           fread(&r, sizeof r, 1, f) == 1 && fread(t, sizeof *t, (size_t)n, f) == (size_t)n &&
-           fread(dt, sizeof *dt, (size_t)n, f) == (size_t)n;
-  fclose(f);
-  if (!ok)
-    return hb_fail(err, HB_ERR_PARSE,
-                   "%s: not a checkpoint of this case (%lld unknowns expected, file has %lld)",
-                   path, (long long)n, (long long)nn);
-  *rows = (long)r;
-  return HB_OK;
+/* The history to continue: history.csv.part (newest), else history.csv. */
+static int history_source(const char *dir, char *path, size_t size, hb_error *err) {
+  snprintf(path, size, "%s/history.csv.part", dir);
+  if (access(path, F_OK) == 0) return HB_OK;
+  snprintf(path, size, "%s/history.csv", dir);
+  if (access(path, F_OK) == 0) return HB_OK;
+  return hb_fail(err, HB_ERR_IO,
+                 "%s: neither history.csv.part nor history.csv to resume with: run without "
+                 "--resume", dir);
+}
+
+/* The checkpoint's rows of the source history into a new history.csv.part (atomic). */
+static int resume_history(out_ctx *x, const ck_data *d, hb_error *err) {
+  char src[4200], part[4200];
+  HB_CALL(history_source(x->dir, src, sizeof src, err));
+  snprintf(part, sizeof part, "%s/history.csv.part", x->dir);
+  double *row = hb_calloc((size_t)x->h.nprobe + 8, sizeof *row, err);
+  if (!row) return HB_ERR_MEM;
+  hb_out out;
+  int rc = hb_out_open(&out, part, err);
+  hist_reader hr = {&x->h, src, (long)d->rows, 0, x->h.nprobe + 5, row, d->s.t_s, out.f};
+  if (rc == HB_OK) rc = hb_csv_read(src, x->h.nprobe + 8, on_hist_row, &hr, err);
+  if (rc == HB_OK && hr.seen < hr.want)
+    rc = hb_fail(err, HB_ERR_VALUE,
+                 "%s: %ld rows, the checkpoint at t = %g s needs %ld: the history is shorter "
+                 "than the checkpoint (nothing was changed; run without --resume)",
+                 src, hr.seen, d->s.t_s, hr.want);
+  if (rc == HB_OK) rc = hb_file_sync(out.f, part, err);
+  if (rc == HB_OK) rc = hb_out_commit(&out, err);
+  else if (out.f) hb_out_abort(&out);
+  if (rc == HB_OK && x->o && x->o->log && hr.seen > hr.want)
+    fprintf(x->o->log, "  resume: %s had %ld rows after the checkpoint at t = %g s; they are "
+            "computed again\n", src, hr.seen - hr.want, d->s.t_s);
+  free(row);
+  return rc;
 }
 
 static int resume(out_ctx *x, fem_transient *tr, hb_error *err) {
   hb_int n = fem_num_dofs(case_problem(x->c->rc->thermal));
   double *t = hb_calloc((size_t)n, sizeof *t, err), *dt = hb_calloc((size_t)n, sizeof *dt, err);
   int rc = t && dt ? HB_OK : HB_ERR_MEM;
-  fem_transient_state s;
-  long rows = 0;
-  if (rc == HB_OK) rc = read_checkpoint(x->dir, n, &s, t, dt, &rows, err);
-  if (rc == HB_OK) rc = fem_transient_set_state(tr, &s, t, dt, err);
-  char path[4200];
-  snprintf(path, sizeof path, "%s/history.csv", x->dir);
-  double *row = hb_calloc((size_t)x->h.nprobe + 8, sizeof *row, err);
-  hist_reader hr = {&x->h, rows, x->h.nprobe + 5, row};
-  if (rc == HB_OK && !row) rc = HB_ERR_MEM;
-  if (rc == HB_OK) rc = hb_csv_read(path, x->h.nprobe + 8, on_hist_row, &hr, err);
-  if (rc == HB_OK && x->h.n != rows)
-    rc = hb_fail(err, HB_ERR_PARSE, "%s: %ld rows, the checkpoint needs %ld", path, x->h.n, rows);
-  for (long i = 0; rc == HB_OK && i < x->h.n; i++) csv_row(x->f, &x->h, i);
-  while (x->snapshot_every_s > 0 && x->next_snapshot_s <= s.t_s + 1e-6)
+  ck_data d;
+  memset(&d, 0, sizeof d);
+  if (rc == HB_OK) rc = read_checkpoint(x, n, &d, t, dt, err);
+  if (rc == HB_OK) rc = resume_history(x, &d, err);
+  if (rc == HB_OK) rc = fem_transient_set_state(tr, &d.s, t, dt, err);
+  while (x->snapshot_every_s > 0 && x->next_snapshot_s <= d.s.t_s + 1e-6)
     x->next_snapshot_s += x->snapshot_every_s;
-  free(t), free(dt), free(row);
+  free(t), free(dt);
   return rc;
+}
+
+/* A fresh start: the previous run's checkpoint goes first (it no longer matches the history
+ * being written), then a history.csv.part with only the header. */
+static int fresh_history(out_ctx *x, hb_error *err) {
+  char path[4200];
+  snprintf(path, sizeof path, "%s/checkpoint.bin", x->dir);
+  if (remove(path) != 0 && errno != ENOENT)
+    return hb_fail(err, HB_ERR_IO, "%s: cannot remove: %s", path, strerror(errno));
+  snprintf(path, sizeof path, "%s/history.csv.part", x->dir);
+  hb_out out;
+  HB_CALL(hb_out_open(&out, path, err));
+  csv_header(out.f, x->c->rc->thermal);
+  if (hb_file_sync(out.f, path, err) < 0) {
+    hb_out_abort(&out);
+    return err->code;
+  }
+  return hb_out_commit(&out, err);
+}
+
+/* history.csv.part, fresh or continued, then open for appending. */
+static int open_history(out_ctx *x, int resuming, hb_error *err) {
+  HB_CALL(resuming ? resume(x, x->tr, err) : fresh_history(x, err));
+  char path[4200];
+  snprintf(path, sizeof path, "%s/history.csv.part", x->dir);
+  if (!(x->f = fopen(path, "a"))) return hb_fail(err, HB_ERR_IO, "%s: cannot write", path);
+  return HB_OK;
 }
 
 /* ---- the run ------------------------------------------------------------------------------ */
@@ -409,11 +656,7 @@ int run_transient(run_case *rc, const case_profile *prof, const run_transient_op
   if (r == HB_OK) r = hb_mkdir_p(path, err);
   if (r == HB_OK) r = start_cold(&c, o, &tr, err);
   x.tr = tr;
-  snprintf(path, sizeof path, "%s/history.csv.part", to->dir);
-  if (r == HB_OK && !(x.f = fopen(path, "w")))
-    r = hb_fail(err, HB_ERR_IO, "%s: cannot write", path);
-  if (r == HB_OK) csv_header(x.f, rc->thermal);
-  if (r == HB_OK && to->resume) r = resume(&x, tr, err);
+  if (r == HB_OK) r = open_history(&x, to->resume, err);
   long n_out = 0;
   unsigned char *is_row = NULL;
   if (r == HB_OK)
@@ -428,7 +671,7 @@ int run_transient(run_case *rc, const case_profile *prof, const run_transient_op
   if (r == HB_ERR_INTERRUPT) {
     interrupted = 1;
     hb_error e2 = {0};
-    write_checkpoint(&x, &e2);
+    write_checkpoint(&x, 0, &e2);
   }
   if (tr) fem_transient_get_stats(tr, st);
   if ((r == HB_OK || interrupted) && x.f) {
