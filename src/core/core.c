@@ -161,8 +161,7 @@ static void remove_tmp_files(const char *dir, int depth) {
   struct dirent *e;
   char path[4400];
   while ((e = readdir(d))) {
-    if (e->d_name[0] == '.' && (!e->d_name[1] || (e->d_name[1] == '.' && !e->d_name[2])))
-      continue;
+    if (e->d_name[0] == '.' && (!e->d_name[1] || (e->d_name[1] == '.' && !e->d_name[2]))) continue;
     snprintf(path, sizeof path, "%s/%s", dir, e->d_name);
     const char *t = strstr(e->d_name, ".tmp.");
     struct stat st;

@@ -15,7 +15,7 @@
 #include "report/report.h"
 #include "run/run_impl.h"
 
-#define CK_MAGIC "HBTRANS2"     /* HBTRANS1: before the input hashes */
+#define CK_MAGIC "HBTRANS2" /* HBTRANS1: before the input hashes */
 #define CK_MAGIC_OLD "HBTRANS1"
 
 typedef struct tr_ctx {
@@ -248,11 +248,11 @@ static int on_output(double t_s, const double *temp_k, const fem_transient_stats
  * error, nothing is truncated then. The kept rows go verbatim into a new history.csv.part,
  * written atomically before the old one is replaced. */
 
-static int ck_fail(const char *path, hb_error *err, const char *hint, const char *what,
-                   uint64_t a, uint64_t b) {
+static int ck_fail(const char *path, hb_error *err, const char *hint, const char *what, uint64_t a,
+                   uint64_t b) {
   return hb_fail(err, HB_ERR_VALUE,
-                 "%s: checkpoint was written for another %s (hash %016llx vs %016llx now)%s",
-                 path, what, (unsigned long long)a, (unsigned long long)b, hint);
+                 "%s: checkpoint was written for another %s (hash %016llx vs %016llx now)%s", path,
+                 what, (unsigned long long)a, (unsigned long long)b, hint);
 }
 
 /* The input hashes of the checkpoint against this run's: refused naming what differs. */
@@ -264,7 +264,8 @@ static int ck_check_hashes(const char *path, const ck_hashes *f, const ck_hashes
                    "case configuration (case file, --set overrides, vehicle or heat "
                    "parameter files)",
                    f->config, now->config);
-  if (f->profile != now->profile) return ck_fail(path, err, hint, "profile", f->profile, now->profile);
+  if (f->profile != now->profile)
+    return ck_fail(path, err, hint, "profile", f->profile, now->profile);
   if (f->mesh != now->mesh) return ck_fail(path, err, hint, "mesh", f->mesh, now->mesh);
   return HB_OK;
 }
@@ -281,17 +282,16 @@ static int ck_check_ranges(const char *path, const ck_data *d, const out_ctx *x,
   if (d->rows < 0 || d->rows > max_rows)
     return hb_fail(err, HB_ERR_VALUE, "%s: checkpoint counts %lld history rows, expected 0 .. %ld",
                    path, (long long)d->rows, max_rows);
-  if (!isfinite(d->s.energy_in_j) || !isfinite(d->s.energy_out_j) ||
-      !isfinite(d->s.stored_ref_j))
+  if (!isfinite(d->s.energy_in_j) || !isfinite(d->s.energy_out_j) || !isfinite(d->s.stored_ref_j))
     return hb_fail(err, HB_ERR_VALUE, "%s: checkpoint energies are not finite", path);
   for (hb_int i = 0; i < n; i++) {
     if (!(t[i] > 0 && t[i] <= CK_TEMP_MAX_K))
       return hb_fail(err, HB_ERR_VALUE,
-                     "%s: checkpoint temperature %g K of unknown %lld is outside 0 .. %g K",
-                     path, t[i], (long long)i, CK_TEMP_MAX_K);
+                     "%s: checkpoint temperature %g K of unknown %lld is outside 0 .. %g K", path,
+                     t[i], (long long)i, CK_TEMP_MAX_K);
     if (!isfinite(dt[i]))
-      return hb_fail(err, HB_ERR_VALUE, "%s: checkpoint dT/dt of unknown %lld is not finite",
-                     path, (long long)i);
+      return hb_fail(err, HB_ERR_VALUE, "%s: checkpoint dT/dt of unknown %lld is not finite", path,
+                     (long long)i);
   }
   return HB_OK;
 }
@@ -323,7 +323,8 @@ static int ck_parse_head(const char *path, const unsigned char *b, long m, hb_in
   if (m >= 8 && !memcmp(b, CK_MAGIC_OLD, 8))
     return hb_fail(err, HB_ERR_VALUE,
                    "%s: a checkpoint of an older hotbox (without the input hashes): run "
-                   "without --resume", path);
+                   "without --resume",
+                   path);
   if (m < 8 || memcmp(b, CK_MAGIC, 8))
     return hb_fail(err, HB_ERR_PARSE, "%s: not a hotbox transient checkpoint", path);
   int64_t nn = -1;
@@ -388,7 +389,8 @@ static int on_hist_row(int line, int ncols, const char *const *f, void *user, hb
     if (r->seen == r->want + 1 && hb_parse_double(f[0], &tr) == HB_OK && tr <= r->t_ck - 1e-3)
       return hb_fail(err, HB_ERR_VALUE,
                      "%s:%d: row at t = %g s is not after the checkpoint's t = %g s: the "
-                     "history does not belong to this checkpoint", r->path, line, tr, r->t_ck);
+                     "history does not belong to this checkpoint",
+                     r->path, line, tr, r->t_ck);
     return HB_OK;
   }
   if (ncols != r->ncol)
@@ -418,7 +420,8 @@ static int history_source(const char *dir, char *path, size_t size, hb_error *er
   if (access(path, F_OK) == 0) return HB_OK;
   return hb_fail(err, HB_ERR_IO,
                  "%s: neither history.csv.part nor history.csv to resume with: run without "
-                 "--resume", dir);
+                 "--resume",
+                 dir);
 }
 
 /* The checkpoint's rows of the source history into a new history.csv.part (atomic). */
@@ -438,11 +441,15 @@ static int resume_history(out_ctx *x, const ck_data *d, hb_error *err) {
                  "than the checkpoint (nothing was changed; run without --resume)",
                  src, hr.seen, d->s.t_s, hr.want);
   if (rc == HB_OK) rc = hb_file_sync(out.f, part, err);
-  if (rc == HB_OK) rc = hb_out_commit(&out, err);
-  else if (out.f) hb_out_abort(&out);
+  if (rc == HB_OK)
+    rc = hb_out_commit(&out, err);
+  else if (out.f)
+    hb_out_abort(&out);
   if (rc == HB_OK && x->o && x->o->log && hr.seen > hr.want)
-    fprintf(x->o->log, "  resume: %s had %ld rows after the checkpoint at t = %g s; they are "
-            "computed again\n", src, hr.seen - hr.want, d->s.t_s);
+    fprintf(x->o->log,
+            "  resume: %s had %ld rows after the checkpoint at t = %g s; they are "
+            "computed again\n",
+            src, hr.seen - hr.want, d->s.t_s);
   free(row);
   return rc;
 }
