@@ -2,23 +2,24 @@
 # hotbox against kills, a second process and changed inputs (issue 15), on the ABB mesh with
 # coarser cells than [coarse] (29k nodes: see below) and a 720 s ramp, rows every 120 s, a
 # snapshot and checkpoint every 240 s:
+# 0. run SIGKILLed at a random point, run again: nodes.csv identical to an uninterrupted run,
+#    no temporary file; solve, run, study and dynamics refuse a directory another process
+#    holds locked; run refuses an unusable --out before solving.
 # 1. transient SIGKILLed twice at random points (a random fraction of the uninterrupted run's
 #    wall time), then --resume (or a fresh start when no checkpoint was written yet) until
 #    finished: the history has the uninterrupted run's rows (same times, none lost or
 #    doubled) and temperatures within 0.002 K (a resume from a snapshot's checkpoint repeats
 #    the same steps); no history.csv.part or temporary file is left.
-# 2. SIGTERM as Ctrl-C: exit 130, history.csv and the checkpoint kept, --resume finishes it
-#    within the integration tolerance of the uninterrupted run (IDA restarts at the
-#    interrupt's time: 0.05 K at rtol 1e-4); a second transient into the same directory
-#    meanwhile refuses, naming the directory, exit 1.
+# 2. SIGTERM as Ctrl-C: exit 130, history.csv and the checkpoint kept; --resume, SIGKILLed
+#    at a random point, and --resume again finish it within the integration tolerance of the
+#    uninterrupted run (IDA restarts at the interrupt's time: 0.05 K at rtol 1e-4); a second
+#    transient into the same directory meanwhile refuses, naming the directory, exit 1.
 # 3. --resume refused with another --set or another profile (naming which), with an edited
 #    checkpoint (t_s = 1e12, -100, NaN; a temperature of 1e4 K), a truncated checkpoint
 #    (expected / got bytes) and a history shorter than the checkpoint; history untouched.
-# 4. run SIGKILLed at a random point, run again: nodes.csv identical to an uninterrupted run,
-#    no temporary file; solve, run, study and dynamics refuse a directory another process
-#    holds locked; run refuses an unusable --out before solving.
 set -u
 . "$(dirname "$0")/testlib.sh"
+tstart=$(date +%s.%N)
 # the coarse level's n_theta (84: a multiple of 21 rollers and 4) with larger cells
 sed -e '/^\[coarse\]/,/^\[medium\]/{s/^h_bearing_mm = .*/h_bearing_mm = 12/;s/^h_outer_mm = .*/h_outer_mm = 40/' \
     -e 's/^roller_core = .*/roller_core = 3/;s/^roller_rings = .*/roller_rings = 1/;s/^roller_axial = .*/roller_axial = 3/}' \
@@ -44,6 +45,38 @@ transient_bg() { "$HOTBOX" transient "$CASE" "${TR[@]}" "$@" & }
 # continue DIR: --resume when a checkpoint exists, else a fresh start
 cont() { if [ -e "$1/checkpoint.bin" ]; then echo --resume; fi; }
 
+# 0. run (its dynamics run is the transient's at 300 km/h: cached before the timing below):
+# SIGKILL at a random point, then again
+"$HOTBOX" run "$CASE" "${S[@]}" --out "$T/run" || bad "run"
+w=$(rnd 0.3 2)
+"$HOTBOX" run "$CASE" "${S[@]}" --out "$T/runk" &
+pid=$!
+sleep "$w"
+kill -KILL $pid 2>/dev/null
+wait $pid
+rc=$?
+if "$HOTBOX" run "$CASE" "${S[@]}" --out "$T/runk" && cmp -s "$T/run/nodes.csv" "$T/runk/nodes.csv"; then
+  ok "run SIGKILLed after $w s (exit $rc), run again: nodes.csv identical"
+else
+  bad "run after SIGKILL"
+fi
+l=$(leftovers "$T/runk")
+[ -z "$l" ] && ok "run: no temporary file left" || bad "run left: $l"
+expect_fail "run --out \"\"" "the output directory is an empty name" "" "$HOTBOX" run "$CASE" "${S[@]}" --out ""
+expect_fail "run --out unwritable" "/dev/null/x: cannot create directory" "" "$HOTBOX" run "$CASE" "${S[@]}" --out /dev/null/x
+if command -v flock >/dev/null; then
+  mkdir -p "$T/held"
+  exec 9>"$T/held/.lock"
+  flock 9
+  for cmd in "solve $CASE" "run $CASE" "dynamics $CASE" "study $CASE --vary ambient_c=10,20"; do
+    msg=$("$HOTBOX" $cmd "${S[@]}" --out "$T/held" 2>&1)
+    rc=$?
+    [ $rc -eq 1 ] && grep -qF "another hotbox is writing this output directory" <<<"$msg" &&
+      ok "${cmd%% *} refuses a locked directory" || bad "${cmd%% *} on a locked directory (rc $rc): $msg"
+  done
+  exec 9>&-
+fi
+
 t0=$(date +%s.%N)
 transient --out "$T/full" || bad "uninterrupted transient"
 DUR=$(awk -v a="$t0" -v b="$(date +%s.%N)" 'BEGIN{print b - a}')
@@ -51,8 +84,8 @@ rows=$(($(wc -l < "$T/full/history.csv") - 1))
 ok "uninterrupted transient: $rows rows in $DUR s"
 
 # 1. two SIGKILLs at random points, then resume until finished
-for k in 1 2; do
-  w=$(rnd "$(awk -v d="$DUR" 'BEGIN{print 0.15 * d}')" "$(awk -v d="$DUR" 'BEGIN{print 0.85 * d}')")
+for k in 1 2; do # the second, a resume, has less to do
+  w=$(rnd "$(awk -v d="$DUR" -v k=$k 'BEGIN{print 0.15 * d}')" "$(awk -v d="$DUR" -v k=$k 'BEGIN{print (k == 1 ? 0.85 : 0.45) * d}')")
   transient_bg --out "$T/kill" $(cont "$T/kill") 2>>"$T/kill.log"
   pid=$!
   sleep "$w"
@@ -93,13 +126,26 @@ rc=$?
   [ "$(jq -r .interrupted "$T/term/summary.json")" = true ] &&
   ok "SIGTERM: exit 130 at t = $(jq .t_end_s "$T/term/summary.json") s, history.csv and checkpoint kept" ||
   bad "SIGTERM: rc $rc"
-if transient --out "$T/term" --resume && same_rows "$T/full/history.csv" "$T/term/history.csv"; then
+# the finding's sequence: interrupt, resume, SIGKILL, resume
+w=$(rnd "$(awk -v d="$DUR" 'BEGIN{print 0.1 * d}')" "$(awk -v d="$DUR" 'BEGIN{print 0.6 * d}')")
+transient_bg --out "$T/term" --resume
+pid=$!
+sleep "$w"
+kill -KILL $pid 2>/dev/null
+wait $pid
+ok "resume SIGKILLed after $w s (exit $?)"
+for i in 1 2 3; do
+  transient --out "$T/term" $(cont "$T/term") 2>>"$T/term.log" && break
+done
+if same_rows "$T/full/history.csv" "$T/term/history.csv"; then
   d=$(maxdiff "$T/full/history.csv" "$T/term/history.csv")
-  le "$d" 0.05 && ok "SIGTERM + resume: the same $rows rows, max |dT| $d K <= 0.05 (rtol 1e-4)" ||
+  le "$d" 0.05 && ok "SIGTERM + resume + SIGKILL + resume: the same $rows rows, max |dT| $d K <= 0.05 (rtol 1e-4)" ||
     bad "SIGTERM resume differs by $d K"
 else
-  bad "resume after SIGTERM"
+  bad "resume after SIGTERM and SIGKILL: rows lost or doubled: $(cat "$T/term.log")"
 fi
+l=$(leftovers "$T/term")
+[ -z "$l" ] && ok "no .part or temporary file left" || bad "left: $l"
 
 # 3. resumes refused; the history is left as it was
 refuse() { # name, fragment, directory, extra arguments
@@ -138,37 +184,5 @@ rm -rf "$T/ed"; cp -r "$T/full" "$T/ed"
 head -4 "$T/full/history.csv" > "$T/ed/history.csv"
 refuse "history shorter than the checkpoint" "3 rows, the checkpoint at t = 720 s needs $rows" "$T/ed"
 
-# 4. run: SIGKILL at a random point, then again
-"$HOTBOX" run "$CASE" "${S[@]}" --out "$T/run" || bad "run"
-w=$(rnd 0.3 2)
-"$HOTBOX" run "$CASE" "${S[@]}" --out "$T/runk" &
-pid=$!
-sleep "$w"
-kill -KILL $pid 2>/dev/null
-wait $pid
-rc=$?
-if "$HOTBOX" run "$CASE" "${S[@]}" --out "$T/runk" && cmp -s "$T/run/nodes.csv" "$T/runk/nodes.csv"; then
-  ok "run SIGKILLed after $w s (exit $rc), run again: nodes.csv identical"
-else
-  bad "run after SIGKILL"
-fi
-l=$(leftovers "$T/runk")
-[ -z "$l" ] && ok "run: no temporary file left" || bad "run left: $l"
-expect_fail "run --out \"\"" "the output directory is an empty name" "" "$HOTBOX" run "$CASE" "${S[@]}" --out ""
-expect_fail "run --out unwritable" "/dev/null/x: cannot create directory" "" "$HOTBOX" run "$CASE" "${S[@]}" --out /dev/null/x
-if command -v flock >/dev/null; then
-  mkdir -p "$T/held"
-  flock "$T/held/.lock" sleep 30 &
-  fpid=$!
-  sleep 0.3
-  for cmd in "solve $CASE" "run $CASE" "dynamics $CASE" "study $CASE --vary ambient_c=10,20"; do
-    msg=$("$HOTBOX" $cmd "${S[@]}" --out "$T/held" 2>&1)
-    rc=$?
-    [ $rc -eq 1 ] && grep -qF "another hotbox is writing this output directory" <<<"$msg" &&
-      ok "${cmd%% *} refuses a locked directory" || bad "${cmd%% *} on a locked directory (rc $rc): $msg"
-  done
-  kill $fpid 2>/dev/null
-  wait $fpid 2>/dev/null
-fi
-echo "$fails failed ($(awk -v a="$t0" -v b="$(date +%s.%N)" 'BEGIN{printf "%.0f", b - a}') s)"
+echo "$fails failed ($(awk -v a="$tstart" -v b="$(date +%s.%N)" 'BEGIN{printf "%.0f", b - a}') s)"
 [ $fails -eq 0 ]

@@ -173,10 +173,16 @@ int run_write_steady(run_case *rc, const char *dir, const double *temp_k,
  * observation node in °C, cavity_c, power_w; a row every [transient] history_every_s),
  * dir/field_<t>s.vtu snapshots and dir/checkpoint.bin every snapshot_every_s,
  * dir/summary.json (IDA steps, factorisations, solves, energy balance, timings) and
- * dir/plots/history.png. resume: continue from dir/checkpoint.bin with the rows of
- * dir/history.csv up to it. An interrupt (progress returning non-zero) still writes the
- * checkpoint, history.csv up to the last row, summary.json ("interrupted": true) and the
- * plot, and returns HB_ERR_INTERRUPT. */
+ * dir/plots/history.png. Rows are appended to dir/history.csv.part (fsync'ed before each
+ * checkpoint; renamed at the end); the checkpoint (atomic) holds the hashes of the case
+ * configuration, the profile and the mesh, and the integrator restarts from it at every
+ * snapshot. A fresh run removes dir/checkpoint.bin first. resume: continue from
+ * dir/checkpoint.bin (refused, naming why, when its hashes differ from this run's, or it is
+ * truncated or out of range) with its rows of dir/history.csv.part, else dir/history.csv;
+ * later rows are dropped, fewer rows is an error. An interrupt (progress returning non-zero)
+ * still writes the checkpoint, history.csv up to the last row, summary.json ("interrupted":
+ * true) and the plot, and returns HB_ERR_INTERRUPT. The caller holds dir's lock
+ * (hb_lock_dir). */
 typedef struct run_transient_opts {
   const run_opts *run;
   const char *dir;
