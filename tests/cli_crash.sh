@@ -85,7 +85,7 @@ ok "uninterrupted transient: $rows rows in $DUR s"
 
 # 1. two SIGKILLs at random points, then resume until finished
 for k in 1 2; do # the second, a resume, has less to do
-  w=$(rnd "$(awk -v d="$DUR" -v k=$k 'BEGIN{print 0.15 * d}')" "$(awk -v d="$DUR" -v k=$k 'BEGIN{print (k == 1 ? 0.85 : 0.45) * d}')")
+  w=$(rnd "$(awk -v d="$DUR" -v k=$k 'BEGIN{print 0.15 * d}')" "$(awk -v d="$DUR" -v k=$k 'BEGIN{print (k == 1 ? 0.85 : 0.4) * d}')")
   transient_bg --out "$T/kill" $(cont "$T/kill") 2>>"$T/kill.log"
   pid=$!
   sleep "$w"
@@ -117,7 +117,7 @@ msg=$(transient --out "$T/term" 2>&1)
 rc=$?
 [ $rc -eq 1 ] && grep -qF "$T/term: another hotbox is writing this output directory" <<<"$msg" &&
   ok "second transient on one directory refused (exit $rc): $msg" || bad "second process: rc $rc: $msg"
-w=$(rnd 0 "$(awk -v d="$DUR" -v a="$t1" -v b="$(date +%s.%N)" 'BEGIN{x = 0.8 * d - (b - a); print x > 0 ? x : 0}')")
+w=$(rnd 0 "$(awk -v d="$DUR" -v a="$t1" -v b="$(date +%s.%N)" 'BEGIN{x = 0.8 * d - (b - a); print (x > 0 ? x : 0)}')")
 sleep "$w"
 kill -TERM $pid
 wait $pid
@@ -127,7 +127,7 @@ rc=$?
   ok "SIGTERM: exit 130 at t = $(jq .t_end_s "$T/term/summary.json") s, history.csv and checkpoint kept" ||
   bad "SIGTERM: rc $rc"
 # the finding's sequence: interrupt, resume, SIGKILL, resume
-w=$(rnd "$(awk -v d="$DUR" 'BEGIN{print 0.1 * d}')" "$(awk -v d="$DUR" 'BEGIN{print 0.6 * d}')")
+w=$(rnd "$(awk -v d="$DUR" 'BEGIN{print 0.1 * d}')" "$(awk -v d="$DUR" 'BEGIN{print 0.4 * d}')")
 transient_bg --out "$T/term" --resume
 pid=$!
 sleep "$w"
