@@ -624,7 +624,9 @@ int dyn_spectrum_peaks(const double *x, long n, double fs_hz, int max_peaks, dyn
  * is made and the file rewritten (status DYN_CACHE_REPLACED), never an error. An entry
  * whose checksum matches but whose fields are out of bounds (counts against the run and each
  * other, forces and powers finite, radial forces >= 0, all below 10 MN / 10 MW) is an error
- * naming the file and field (HB_ERR_VALUE), as is a cache path that is not a regular file. Bump
+ * naming the file and field (HB_ERR_VALUE), as is a cache path that is not a regular file.
+ * From the look-up to the write the process holds cache_dir/dyn_<hash>.lock (flock,
+ * waiting): a second process needing the same entry meanwhile waits and reads it. Bump
  * DYN_RUN_CACHE_VERSION whenever the model's numerics change. */
 #define DYN_RUN_SERIES 2048 /* decimated (radial, axial) samples per box and row */
 #define DYN_RUN_CACHE_VERSION 4
