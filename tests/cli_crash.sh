@@ -62,7 +62,7 @@ else
 fi
 l=$(leftovers "$T/runk")
 [ -z "$l" ] && ok "run: no temporary file left" || bad "run left: $l"
-expect_fail "run --out \"\"" "the output directory is an empty name" "" "$HOTBOX" run "$CASE" "${S[@]}" --out ""
+expect_fail "run --out \"\"" "option --out needs a value (got '')" "" "$HOTBOX" run "$CASE" "${S[@]}" --out ""
 expect_fail "run --out unwritable" "/dev/null/x: cannot create directory" "" "$HOTBOX" run "$CASE" "${S[@]}" --out /dev/null/x
 if command -v flock >/dev/null; then
   mkdir -p "$T/held"

@@ -177,11 +177,34 @@ int hb_file_sync(FILE *f, const char *path, hb_error *err) {
   return HB_OK;
 }
 
-static int lock_open(hb_lock *l, const char *path, hb_error *err) {
-  l->fd = open(path, O_RDWR | O_CREAT | O_CLOEXEC, 0666);
-  if (l->fd < 0)
-    return hb_fail(err, HB_ERR_IO, "%s: cannot create the lock file: %s", path, strerror(errno));
-  return HB_OK;
+/* Opens (creating) and flocks path; a lock whose file was removed or replaced meanwhile (its
+ * previous holder releasing) is taken again. HB_OK, or an error; *busy = 1 when another
+ * process holds it (without wait). */
+static int lock_take(hb_lock *l, const char *path, int wait, int *busy, hb_error *err) {
+  *busy = 0;
+  for (int attempt = 0; attempt < 1000; attempt++) {
+    int fd = open(path, O_RDWR | O_CREAT | O_CLOEXEC, 0666);
+    if (fd < 0)
+      return hb_fail(err, HB_ERR_IO, "%s: cannot create the lock file: %s", path, strerror(errno));
+    int r;
+    while ((r = flock(fd, wait ? LOCK_EX : LOCK_EX | LOCK_NB)) != 0 && errno == EINTR) {
+    }
+    if (r != 0) {
+      int e = errno;
+      close(fd);
+      *busy = e == EWOULDBLOCK;
+      return hb_fail(err, HB_ERR_IO, "%s: cannot lock: %s", path, strerror(e));
+    }
+    struct stat held, now;
+    if (fstat(fd, &held) == 0 && stat(path, &now) == 0 && held.st_ino == now.st_ino &&
+        held.st_dev == now.st_dev) {
+      l->fd = fd;
+      snprintf(l->path, sizeof l->path, "%s", path);
+      return HB_OK;
+    }
+    close(fd); /* locked a file its holder has just removed: take the new one */
+  }
+  return hb_fail(err, HB_ERR_IO, "%s: the lock file keeps being replaced", path);
 }
 
 /* hb_out's PATH.tmp.<pid> left in dir (and depth levels below) by a process that was killed
@@ -216,38 +239,30 @@ int hb_lock_dir(hb_lock *l, const char *dir, hb_error *err) {
     return hb_fail(err, HB_ERR_IO, "%s: path too long", dir);
   if (access(dir, W_OK | X_OK) != 0)
     return hb_fail(err, HB_ERR_IO, "%s: output directory not writable: %s", dir, strerror(errno));
-  HB_CALL(lock_open(l, path, err));
-  if (flock(l->fd, LOCK_EX | LOCK_NB) != 0) {
-    int e = errno;
-    hb_lock_release(l);
-    if (e == EWOULDBLOCK)
-      return hb_fail(err, HB_ERR_IO,
-                     "%s: another hotbox is writing this output directory (it holds %s); "
-                     "wait for it to end or choose another --out",
-                     dir, path);
-    return hb_fail(err, HB_ERR_IO, "%s: cannot lock: %s", path, strerror(e));
-  }
+  int busy, r = lock_take(l, path, 0, &busy, err);
+  if (r < 0 && busy)
+    return hb_fail(err, HB_ERR_IO,
+                   "%s: another hotbox is writing this output directory (it holds %s); "
+                   "wait for it to end or choose another --out",
+                   dir, path);
+  HB_CALL(r);
   remove_tmp_files(dir, 1);
   return HB_OK;
 }
 
 int hb_lock_wait(hb_lock *l, const char *path, hb_error *err) {
   *l = HB_LOCK_NONE;
-  HB_CALL(lock_open(l, path, err));
-  int r;
-  while ((r = flock(l->fd, LOCK_EX)) != 0 && errno == EINTR) {
-  }
-  if (r != 0) {
-    int e = errno;
-    hb_lock_release(l);
-    return hb_fail(err, HB_ERR_IO, "%s: cannot lock: %s", path, strerror(e));
-  }
-  return HB_OK;
+  int busy;
+  return lock_take(l, path, 1, &busy, err);
 }
 
 void hb_lock_release(hb_lock *l) {
-  if (l->fd >= 0) close(l->fd); /* closing the descriptor drops the flock */
+  if (l->fd >= 0) {
+    if (l->path[0]) unlink(l->path); /* while still held: see hb_lock_dir */
+    close(l->fd);                    /* closing the descriptor drops the flock */
+  }
   l->fd = -1;
+  l->path[0] = 0;
 }
 
 uint64_t hb_fnv1a(uint64_t h, const void *data, size_t n) {

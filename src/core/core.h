@@ -93,18 +93,21 @@ int hb_file_sync(FILE *f, const char *path, hb_error *err);
  * (also by SIGKILL: no stale locks). fd -1: not held. */
 typedef struct hb_lock {
   int fd;
+  char path[4200]; /* the lock file, removed at release */
 } hb_lock;
-#define HB_LOCK_NONE ((hb_lock){-1})
+#define HB_LOCK_NONE ((hb_lock){-1, {0}})
 /* The output directory's lock for the whole of a command that writes DIR: DIR is created
  * (an empty name is an error), DIR/.lock opened and locked without waiting; when another
  * process holds it: HB_ERR_IO "DIR: another hotbox is writing this directory ...". Then
  * leftovers of a killed run are removed: PATH.tmp.<pid> files (hb_out) of a pid no longer
- * alive, in DIR and in its direct subdirectories. The .lock file stays (removing it would
- * race with the next process opening it). */
+ * alive, in DIR and in its direct subdirectories. The .lock file is removed at release,
+ * while still locked; a process that meanwhile locked the removed file finds that the path
+ * no longer names what it holds and takes the lock again, so a lock file is held by one
+ * process at a time and none is left behind. */
 int hb_lock_dir(hb_lock *l, const char *dir, hb_error *err);
 /* An exclusive lock on path (created), waiting for it when another process holds it. */
 int hb_lock_wait(hb_lock *l, const char *path, hb_error *err);
-/* Accepts a lock not held; sets fd to -1. */
+/* Removes the lock file and drops the lock; accepts a lock not held; sets fd to -1. */
 void hb_lock_release(hb_lock *l);
 
 /* 64-bit FNV-1a of n bytes continuing from h (start: HB_FNV_OFFSET), for cache keys. */
