@@ -125,7 +125,7 @@ static void reuse(void) {
   CHECK_NEAR(max_diff(n, T, Td), 0, 1e-6, "with radiation, reused hierarchy: amg - direct (K)");
   /* the film 100 times stronger: the diagonal at xmax moves far beyond AMG_DRIFT_MAX (0.5),
    * so the stale hierarchy is not tried */
-  CHECK_OK(fem_problem_set_film(p, 1, 100 * H, TS, &err), &err);
+  CHECK_OK(fem_set_film(p, 1, 100 * H, TS, &err), &err);
   solve(p, m, FEM_METHOD_AMG, 1, T, &st);
   fem_stats sf;
   solve(p, m, FEM_METHOD_AMG, 0, Td, &sf); /* a fresh hierarchy from the start */

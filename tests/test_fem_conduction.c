@@ -136,8 +136,8 @@ int main(void) {
   int node = -1;
   fem_problem *pp[2] = {a, b};
   for (int k = 0; k < 2; k++) {
-    CHECK_OK(fem_problem_add_lumped_node(pp[k], "air", 100, &node, &err), &err);
-    CHECK_OK(fem_problem_add_film_to_node(pp[k], mesh_find_surface(m, "ymin"), 25, node, &err),
+    CHECK_OK(fem_add_lumped_node(pp[k], "air", 100, &node, &err), &err);
+    CHECK_OK(fem_add_film_to_node(pp[k], mesh_find_surface(m, "ymin"), 25, node, &err),
              &err);
   }
   ta = tangent_at(a, T), tb = tangent_at(b, T);

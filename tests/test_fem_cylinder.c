@@ -58,7 +58,7 @@ static double run(int nr, int nt) {
   CHECK_NEAR(tmax_in - tmin_in, 0, 1e-9 * rise, label);
   double area = mesh_surface_area(m, inner);
   snprintf(label, sizeof label, "%s: flux power = q_in * discrete inner area (W)", what);
-  CHECK_NEAR(fem_bc_power(p, 0, T, NULL, NULL), QIN * area, 1e-12 * QIN * area, label);
+  CHECK_NEAR(fem_load_power(p, 0, T, NULL, NULL), QIN * area, 1e-12 * QIN * area, label);
   printf("     %s: inner area / (2 pi r_i H) = %.9f, max nodal error %.6e K (%.3e of rise)\n",
          what, area / (2 * HB_PI * RI * H_CYL), emax, emax / rise);
   free(T);

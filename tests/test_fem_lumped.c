@@ -63,10 +63,10 @@ static void steady_node(void) {
   CHECK_OK(fem_add_flux(p, mesh_find_surface(m, "xmin"), 5e3, NULL, NULL, &err), &err);
   CHECK_OK(fem_add_film(p, mesh_find_surface(m, "ymin"), 25, 300, NULL, NULL, &err), &err);
   int node = -1;
-  CHECK_OK(fem_problem_add_lumped_node(p, "cavity", 0, &node, &err), &err);
+  CHECK_OK(fem_add_lumped_node(p, "cavity", 0, &node, &err), &err);
   const int s[2] = {mesh_find_surface(m, "xmax"), mesh_find_surface(m, "zmax")};
   const double h[2] = {30, 80};
-  for (int q = 0; q < 2; q++) CHECK_OK(fem_problem_add_film_to_node(p, s[q], h[q], node, &err), &err);
+  for (int q = 0; q < 2; q++) CHECK_OK(fem_add_film_to_node(p, s[q], h[q], node, &err), &err);
   hb_int n = fem_num_dofs(p);
   CHECK_NEAR((double)n, (double)mesh_num_nodes(m) + 1, 0, "unknowns = mesh nodes + 1");
   double *T = calloc((size_t)n, sizeof *T);
@@ -96,10 +96,10 @@ static void two_body(void) {
   fem_material mat = {1e5, 0, NULL, NULL, rho, cp};
   CHECK_OK(fem_set_material(p, 0, &mat, &err), &err);
   int node;
-  CHECK_OK(fem_problem_add_lumped_node(p, "grease", Cn, &node, &err), &err);
+  CHECK_OK(fem_add_lumped_node(p, "grease", Cn, &node, &err), &err);
   for (int s = 0; s < mesh_num_surfaces(m); s++)
-    CHECK_OK(fem_problem_add_film_to_node(p, s, h, node, &err), &err);
-  CHECK_OK(fem_problem_add_node_power(p, node, P, &err), &err);
+    CHECK_OK(fem_add_film_to_node(p, s, h, node, &err), &err);
+  CHECK_OK(fem_add_node_power(p, node, P, &err), &err);
   hb_int n = fem_num_dofs(p);
   double *T = calloc((size_t)n, sizeof *T);
   for (hb_int i = 0; i < n; i++) T[i] = Tb0;
@@ -147,21 +147,21 @@ static void errors(void) {
   fem_material mat = {10, 0, NULL, NULL, 1000, 500};
   CHECK_OK(fem_set_material(p, 0, &mat, &err), &err);
   int node;
-  fem_test_error(fem_problem_add_lumped_node(p, "air", -1, &node, &err), &err, "capacity_j_k");
-  CHECK_OK(fem_problem_add_lumped_node(p, "air", 0, &node, &err), &err);
+  fem_test_error(fem_add_lumped_node(p, "air", -1, &node, &err), &err, "capacity_j_k");
+  CHECK_OK(fem_add_lumped_node(p, "air", 0, &node, &err), &err);
   int other;
-  fem_test_error(fem_problem_add_lumped_node(p, "air", 1, &other, &err), &err, "twice");
-  fem_test_error(fem_problem_add_film_to_node(p, 0, 10, 3, &err), &err, "lumped node 3");
-  fem_test_error(fem_problem_add_film_to_node(p, 0, -1, 0, &err), &err, "h = -1");
-  fem_test_error(fem_problem_add_node_power(p, 0, NAN, &err), &err, "'air'");
-  CHECK_OK(fem_problem_add_film_to_node(p, 0, 10, node, &err), &err);
+  fem_test_error(fem_add_lumped_node(p, "air", 1, &other, &err), &err, "twice");
+  fem_test_error(fem_add_film_to_node(p, 0, 10, 3, &err), &err, "lumped node 3");
+  fem_test_error(fem_add_film_to_node(p, 0, -1, 0, &err), &err, "h = -1");
+  fem_test_error(fem_add_node_power(p, 0, NAN, &err), &err, "'air'");
+  CHECK_OK(fem_add_film_to_node(p, 0, 10, node, &err), &err);
   CHECK_OK(fem_add_film(p, 1, 10, 300, NULL, NULL, &err), &err);
   double T[9];
   for (int i = 0; i < 9; i++) T[i] = 300;
   fem_transient *tr = NULL;
   fem_test_error(fem_transient_create(p, NULL, 0, T, &tr, &err), &err,
                  "lumped node 'air' has capacity_j_k = 0");
-  fem_test_error(fem_problem_set_film_to_node(p, 0, -5, &err), &err, "h = -5");
+  fem_test_error(fem_set_film_to_node(p, 0, -5, &err), &err, "h = -5");
   T[8] = NAN;
   fem_test_error(fem_solve_steady(p, NULL, T, NULL, &err), &err, "lumped node 'air'");
   fem_problem_destroy(&p);

@@ -1,4 +1,4 @@
-/* The ordering cache (fem_problem_set_ordering_cache): the fill-reducing permutation of the
+/* The ordering cache (fem_set_ordering_cache): the fill-reducing permutation of the
  * symbolic analysis stored on disk, keyed by the sparsity pattern, and given to CHOLMOD by a
  * later problem of the same pattern. On a steel slab (block 24 x 6 x 6, flux q into xmin,
  * film h at xmax; exact T(x) = T_s + q/h + q (L - x)/k):
@@ -38,7 +38,7 @@ static fem_stats solve(const mesh *m, double *T, const char *what) {
   hb_error err;
   fem_problem *p = NULL;
   CHECK_OK(fem_problem_create(m, &p, &err), &err);
-  CHECK_OK(fem_problem_set_ordering_cache(p, dir, &err), &err);
+  CHECK_OK(fem_set_ordering_cache(p, dir, &err), &err);
   fem_material mat = {K, 0, NULL, NULL, 7800, 460};
   CHECK_OK(fem_set_material(p, 0, &mat, &err), &err);
   CHECK_OK(fem_add_flux(p, mesh_find_surface(m, "xmin"), Q, NULL, NULL, &err), &err);

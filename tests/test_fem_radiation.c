@@ -6,7 +6,7 @@
  * trilinear elements reproduce it and the radiating face is isothermal, so the 2x2 Gauss
  * face integral of T^4 is exact too. Tolerances: every node within 1e-6 K of the exact T;
  * Newton converged (from 300 K) in 3..12 iterations; energy balance < 1e-8
- * (fem_test_solve); fem_bc_power of the radiation bc = -eps sigma (T_L^4 - T_amb^4) A
+ * (fem_test_solve); fem_load_power of the radiation bc = -eps sigma (T_L^4 - T_amb^4) A
  * (= -q A without a film) and of the film = -h (T_L - T_s) A, both to 1e-9 relative. */
 #include <gsl/gsl_errno.h>
 #include <gsl/gsl_roots.h>
@@ -78,20 +78,20 @@ static void run(int nx, int ny, int nz, slab s, const char *what) {
 
   double area = LY * LZ, prad = -EPS * HB_STEFAN_BOLTZMANN * (pow(tl, 4) - pow(TAMB, 4)) * area;
   const char *name, *kind;
-  double pw = fem_bc_power(p, 1, T, &name, &kind);
+  double pw = fem_load_power(p, 1, T, &name, &kind);
   CHECK(strcmp(name, "xmax") == 0 && strcmp(kind, "radiation") == 0,
         "bc 1 is radiation on xmax");
-  snprintf(label, sizeof label, "%s: fem_bc_power(radiation) (W)", what);
+  snprintf(label, sizeof label, "%s: fem_load_power(radiation) (W)", what);
   CHECK_NEAR(pw, prad, 1e-9 * Q * area, label);
   if (s.h > 0) {
-    double pf = fem_bc_power(p, 2, T, &name, &kind);
+    double pf = fem_load_power(p, 2, T, &name, &kind);
     CHECK(strcmp(kind, "film") == 0, "bc 2 is the film");
-    snprintf(label, sizeof label, "%s: fem_bc_power(film) = -h (T_L - T_s) A (W)", what);
+    snprintf(label, sizeof label, "%s: fem_load_power(film) = -h (T_L - T_s) A (W)", what);
     CHECK_NEAR(pf, -s.h * (tl - s.ts) * area, 1e-9 * Q * area, label);
     snprintf(label, sizeof label, "%s: radiation + film power = -q A (W)", what);
     CHECK_NEAR(pw + pf, -Q * area, 1e-9 * Q * area, label);
   } else {
-    snprintf(label, sizeof label, "%s: fem_bc_power(radiation) = -q A (W)", what);
+    snprintf(label, sizeof label, "%s: fem_load_power(radiation) = -q A (W)", what);
     CHECK_NEAR(pw, -Q * area, 1e-9 * Q * area, label);
   }
   snprintf(label, sizeof label, "%s: stats radiation_w (W)", what);

@@ -84,8 +84,8 @@ static void bar_destroy(bar *b) {
 static int full_tdep(double t, const double *T, fem_problem *p, void *user) {
   bar *b = user;
   hb_error err;
-  HB_CALL(fem_problem_set_flux(p, 0, q_of_t(t), &err));
-  return fem_problem_set_film(p, 1, h_of(t, wdot(mesh_num_nodes(b->m), b->w_out, T)), ta_of_t(t), &err);
+  HB_CALL(fem_set_flux(p, 0, q_of_t(t), &err));
+  return fem_set_film(p, 1, h_of(t, wdot(mesh_num_nodes(b->m), b->w_out, T)), ta_of_t(t), &err);
 }
 
 /* The reduced model's: theta = h, u = (q, h T_a). */
@@ -107,16 +107,16 @@ static fem_rom *build_rom(bar *b, int flags) {
   double *bq = calloc((size_t)n, sizeof *bq), *bs = calloc((size_t)n, sizeof *bs);
   for (hb_int i = 0; i < n; i++) T[i] = TA0;
   CHECK_OK(fem_capacity(b->p, 0, &cp, &ri, &mval, &err), &err);
-  CHECK_OK(fem_problem_set_flux(b->p, 0, 0, &err), &err);
-  CHECK_OK(fem_problem_set_film(b->p, 1, 0, TA0, &err), &err);
+  CHECK_OK(fem_set_flux(b->p, 0, 0, &err), &err);
+  CHECK_OK(fem_set_film(b->p, 1, 0, TA0, &err), &err);
   CHECK_OK(fem_tangent(b->p, T, NULL, &cp2, &ri2, &k0, &err), &err);
   free(cp2), free(ri2);
-  CHECK_OK(fem_problem_set_film(b->p, 1, 1, 1, &err), &err);
+  CHECK_OK(fem_set_film(b->p, 1, 1, 1, &err), &err);
   CHECK_OK(fem_tangent(b->p, T, NULL, &cp2, &ri2, &k1, &err), &err);
   CHECK_OK(fem_tangent(b->p, zero, bs, NULL, NULL, NULL, &err), &err);
   free(cp2), free(ri2);
-  CHECK_OK(fem_problem_set_film(b->p, 1, 0, TA0, &err), &err);
-  CHECK_OK(fem_problem_set_flux(b->p, 0, 1, &err), &err);
+  CHECK_OK(fem_set_film(b->p, 1, 0, TA0, &err), &err);
+  CHECK_OK(fem_set_flux(b->p, 0, 1, &err), &err);
   CHECK_OK(fem_tangent(b->p, zero, bq, NULL, NULL, NULL, &err), &err);
   for (hb_int p = 0; p < cp[n]; p++) k1[p] -= k0[p];
   for (hb_int i = 0; i < n; i++) bq[i] = -bq[i], bs[i] = -bs[i];
@@ -230,8 +230,8 @@ static void check_steady(bar *b, const fem_rom *rom) {
   hb_error err;
   hb_int n = mesh_num_nodes(b->m);
   double *T = calloc((size_t)n, sizeof *T), th = 60, u[2] = {2e4, 60 * TA0}, z[2];
-  CHECK_OK(fem_problem_set_flux(b->p, 0, 2e4, &err), &err);
-  CHECK_OK(fem_problem_set_film(b->p, 1, 60, TA0, &err), &err);
+  CHECK_OK(fem_set_flux(b->p, 0, 2e4, &err), &err);
+  CHECK_OK(fem_set_film(b->p, 1, 60, TA0, &err), &err);
   fem_test_solve(b->p, b->m, TA0, T, "full steady");
   CHECK_OK(fem_rom_steady(rom, &th, u, z, &err), &err);
   CHECK_NEAR(z[0], wdot(n, b->w_in, T), 1e-6, "steady: xmin mean, ROM = full (K)");

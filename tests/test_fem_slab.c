@@ -69,9 +69,9 @@ static void run(mesh *m, const char *what) {
   snprintf(label, sizeof label, "%s: film power (W)", what);
   CHECK_NEAR(st.film_w, Q * area, 1e-8 * Q * area, label);
   const char *name, *kind;
-  double pw = fem_bc_power(p, 1, T, &name, &kind);
+  double pw = fem_load_power(p, 1, T, &name, &kind);
   CHECK(strcmp(name, "xmax") == 0 && strcmp(kind, "film") == 0, "bc 1 is film on xmax");
-  snprintf(label, sizeof label, "%s: fem_bc_power(film) = -q A", what);
+  snprintf(label, sizeof label, "%s: fem_load_power(film) = -q A", what);
   CHECK_NEAR(pw, -Q * area, 1e-8 * Q * area, label);
   double *flux = calloc((size_t)mesh_num_cells(m), sizeof *flux);
   CHECK_OK(fem_cell_flux(p, T, flux, &err), &err);

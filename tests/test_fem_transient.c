@@ -101,9 +101,9 @@ static bar make_bar(void) {
   fem_material mat = {0, 3, KT_T, KT_K, 7800, 460};
   CHECK_OK(fem_set_material(b.p, 0, &mat, &err), &err);
   CHECK_OK(fem_add_flux(b.p, mesh_find_surface(b.m, "xmin"), 2e4, NULL, NULL, &err), &err);
-  b.flux = fem_num_bcs(b.p) - 1;
+  b.flux = fem_num_loads(b.p) - 1;
   CHECK_OK(fem_add_film(b.p, mesh_find_surface(b.m, "xmax"), 400, 300, NULL, NULL, &err), &err);
-  b.film = fem_num_bcs(b.p) - 1;
+  b.film = fem_num_loads(b.p) - 1;
   CHECK_OK(fem_add_radiation(b.p, mesh_find_surface(b.m, "ymax"), 0.8, 290, &err), &err);
   return b;
 }
@@ -150,8 +150,8 @@ static int profile(double t, const double *temp_k, fem_problem *p, void *user) {
   const bar *b = user;
   double s = t < 600 ? t / 600 : (t < 1800 ? 1 : (t < 2400 ? (2400 - t) / 600 : 0.2));
   hb_error err;
-  HB_CALL(fem_problem_set_film(p, b->film, 20 + 380 * s, 290 + 15 * s, &err));
-  return fem_problem_set_flux(p, b->flux, 2e4 * s, &err);
+  HB_CALL(fem_set_film(p, b->film, 20 + 380 * s, 290 + 15 * s, &err));
+  return fem_set_flux(p, b->flux, 2e4 * s, &err);
 }
 
 static void energy_profile(int lumped) {
@@ -308,7 +308,7 @@ static void errors(void) {
   fem_test_error(fem_transient_create(p, &o, 0, T, &tr, &err), &err, "rtol");
   CHECK_OK(fem_transient_create(p, NULL, 0, T, &tr, &err), &err);
   fem_test_error(fem_transient_advance(tr, -1, &err), &err, "output time");
-  fem_test_error(fem_problem_set_film(p, 0, 1, 300, &err), &err, "is not a film");
+  fem_test_error(fem_set_film(p, 0, 1, 300, &err), &err, "is not a film");
   fem_transient_destroy(&tr);
   fem_transient_destroy(&tr); /* NULL-safe */
   fem_problem_destroy(&p);

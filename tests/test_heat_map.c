@@ -216,7 +216,7 @@ int main(void) {
   for (hb_int i = 0; i < mesh_num_nodes(m); i++) t[i] = 300;
 
   CHECK_OK(heat_map_set_flux(hm, h, 125.0, NULL, &err), &err);
-  double pw = fem_bc_power(p, fem_num_bcs(p) - 1, t, NULL, NULL);
+  double pw = fem_load_power(p, fem_num_loads(p) - 1, t, NULL, NULL);
   CHECK_NEAR(pw / 125.0, 1, 1e-12, "uniform: FE power / power set");
   double *q = calloc((size_t)mesh_num_cells(m), sizeof *q), qmin = 1e300, qmax = 0;
   CHECK_OK(heat_map_cell_flux(hm, q, &err), &err);
@@ -232,12 +232,12 @@ int main(void) {
     if (cos(psi) > 0) wtop += w[b];
   }
   CHECK_OK(heat_map_set_flux(hm, h, 300.0, w, &err), &err);
-  pw = fem_bc_power(p, fem_num_bcs(p) - 1, t, NULL, NULL);
+  pw = fem_load_power(p, fem_num_loads(p) - 1, t, NULL, NULL);
   CHECK_NEAR(pw / 300.0, 1, 1e-12, "load zone: FE power / power set");
   CHECK_NEAR(heat_map_flux_power(hm, h), 300.0, 0, "power reported");
   CHECK_NEAR(top_half_share(m, hm, s), wtop / wsum, 0.02, "load zone: top-half share");
   CHECK_OK(heat_map_set_flux(hm, h, 0.0, w, &err), &err);
-  CHECK_NEAR(fem_bc_power(p, fem_num_bcs(p) - 1, t, NULL, NULL), 0, 0, "zero power");
+  CHECK_NEAR(fem_load_power(p, fem_num_loads(p) - 1, t, NULL, NULL), 0, 0, "zero power");
   CHECK(heat_map_set_flux(hm, h, NAN, NULL, &err) < 0, "NaN power is an error");
   CHECK(heat_map_set_flux(hm, 7, 1, NULL, &err) < 0, "bad handle is an error");
   CHECK(heat_map_add_flux(hm, "nowhere", &h, &err) < 0 && strstr(err.msg, "nowhere"),

@@ -29,9 +29,9 @@ static double max_diff(const double *a, const double *b, hb_int n) {
 static double power_of(const fem_problem *p, const double *t, const char *kind,
                        const char *prefix) {
   double sum = 0;
-  for (int i = 0; i < fem_num_bcs(p); i++) {
+  for (int i = 0; i < fem_num_loads(p); i++) {
     const char *name, *k;
-    double w = fem_bc_power(p, i, t, &name, &k);
+    double w = fem_load_power(p, i, t, &name, &k);
     if (!strcmp(k, kind) && !strncmp(name, prefix, strlen(prefix))) sum += w;
   }
   return sum;
@@ -90,8 +90,8 @@ int main(void) {
   fem_problem *p = NULL;
   CHECK_OK(run_freeze_problem(rc, t_conv, 0, &p, &err), &err);
   CHECK(fem_num_lumped(p) == 0 && fem_num_dofs(p) == nn, "frozen: no lumped nodes");
-  CHECK(fem_num_bcs(p) == fem_num_bcs(coupled), "frozen: the same %d loads (got %d)",
-        fem_num_bcs(coupled), fem_num_bcs(p));
+  CHECK(fem_num_loads(p) == fem_num_loads(coupled), "frozen: the same %d loads (got %d)",
+        fem_num_loads(coupled), fem_num_loads(p));
   CHECK(fem_num_pairs(p) == fem_num_pairs(coupled), "frozen: the same pairs");
   double *t = malloc((size_t)nn * sizeof *t);
   for (hb_int i = 0; i < nn; i++) t[i] = case_initial_temp_k(cd);

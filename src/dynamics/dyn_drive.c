@@ -66,7 +66,7 @@ static double spin_inertia(const dyn_drive_params *d) {
   return d->wheelset_spin_inertia_kg_m2 + d->gear_inertia_kg_m2;
 }
 
-static void geo_build(const run_ws *w, const dyn_model_params *p, drive_geo *g) {
+static void geo_build(const dyn_ws *w, const dyn_model_params *p, drive_geo *g) {
   const dyn_drive_params *d = &p->drive;
   const dyn_vehicle_params *v = &p->vehicle;
   g->r_g = 0.5 * d->gear_module_m * d->gear_teeth;
@@ -87,7 +87,7 @@ static void geo_build(const run_ws *w, const dyn_model_params *p, drive_geo *g) 
   g->s_gear = side_sign(d->gear_side) * d->gear_lateral_m;
 }
 
-static int dof(const run_ws *w, int j, int k) { return w->i_drv + ND * j + k; }
+static int dof(const dyn_ws *w, int j, int k) { return w->i_drv + ND * j + k; }
 
 static body_pt bogie_pt(const dyn_vehicle_params *v, int j, double a, double s) {
   return point(I_BOGIE + 5 * (j / 2), K_BODY, wheel_in_bogie(v, j) + a, s,
@@ -99,7 +99,7 @@ static conn spring(body_pt up, body_pt lo, double ky, double kz, double cy, doub
   return c;
 }
 
-void drive_build(run_ws *w, const dyn_model_params *p) {
+void drive_build(dyn_ws *w, const dyn_model_params *p) {
   const dyn_drive_params *d = &p->drive;
   const dyn_vehicle_params *v = &p->vehicle;
   drive_geo *g = &w->dg;
@@ -130,7 +130,7 @@ typedef struct mesh_grad {
   double c[6];
 } mesh_grad;
 
-static void mesh_gradient(const run_ws *w, const dyn_model_params *p, int j, mesh_grad *m) {
+static void mesh_gradient(const dyn_ws *w, const dyn_model_params *p, int j, mesh_grad *m) {
   const drive_geo *g = &w->dg;
   double dir = g->dir[j], ca = g->cos_a;
   double a_p = dir * (centre_distance(g) - p->drive.gearbox_cg_m);
@@ -153,12 +153,12 @@ static double dead_band(double delta, double half) {
   return delta > half ? delta - half : (delta < -half ? delta + half : 0);
 }
 
-static double mesh_stiffness(const run_ws *w, const dyn_model_params *p, double t) {
+static double mesh_stiffness(const dyn_ws *w, const dyn_model_params *p, double t) {
   double k = w->dg.k_m;
   return p->use_mesh_ripple ? k * (1 + p->drive.mesh_ripple * cos(w->dg.omega_mesh * t)) : k;
 }
 
-void drive_forces(run_ws *w, const dyn_model_params *p, double t, const double *x,
+void drive_forces(dyn_ws *w, const dyn_model_params *p, double t, const double *x,
                   const double *xd, double *f) {
   const dyn_drive_params *d = &p->drive;
   double e = 0, k = mesh_stiffness(w, p, t), half = 0.5 * d->backlash_m;
@@ -182,7 +182,7 @@ void drive_forces(run_ws *w, const dyn_model_params *p, double t, const double *
   w->e_drive = e;
 }
 
-void drive_gravity(const run_ws *w, const dyn_model_params *p, double *f) {
+void drive_gravity(const dyn_ws *w, const dyn_model_params *p, double *f) {
   double g = p->vehicle.gravity_m_s2;
   for (int j = 0; j < NWS; j++) {
     f[dof(w, j, D_MZ)] += p->drive.motor_mass_kg * g;
@@ -190,7 +190,7 @@ void drive_gravity(const run_ws *w, const dyn_model_params *p, double *f) {
   }
 }
 
-double drive_gravity_energy(const run_ws *w, const dyn_model_params *p) {
+double drive_gravity_energy(const dyn_ws *w, const dyn_model_params *p) {
   double g = p->vehicle.gravity_m_s2, e = 0;
   for (int j = 0; j < NWS; j++)
     e -= g * (p->drive.motor_mass_kg * w->x[dof(w, j, D_MZ)] +
@@ -198,7 +198,7 @@ double drive_gravity_energy(const run_ws *w, const dyn_model_params *p) {
   return e;
 }
 
-double drive_omega2_max(const run_ws *w, const dyn_model_params *p) {
+double drive_omega2_max(const dyn_ws *w, const dyn_model_params *p) {
   const dyn_drive_params *d = &p->drive;
   const drive_geo *g = &w->dg;
   double e = d->gearbox_cg_m, lh = d->hanger_m - e, ap = centre_distance(g) - e;
@@ -220,11 +220,11 @@ double drive_omega2_max(const run_ws *w, const dyn_model_params *p) {
 /* ---- static equilibrium ------------------------------------------------------------ */
 
 /* The connections of wheelset j: motor mount, hanger, housing on the axle. */
-static const conn *drive_conn(const run_ws *w, int j, int n) {
+static const conn *drive_conn(const dyn_ws *w, int j, int n) {
   return &w->cn[NCONN + NCONN_DRIVE * j + n];
 }
 
-void drive_static_loads(const run_ws *w, const dyn_model_params *p, drive_static *s) {
+void drive_static_loads(const dyn_ws *w, const dyn_model_params *p, drive_static *s) {
   const dyn_drive_params *d = &p->drive;
   const drive_geo *g = &w->dg;
   double grav = p->vehicle.gravity_m_s2, e = d->gearbox_cg_m;
@@ -248,13 +248,13 @@ void drive_static_loads(const run_ws *w, const dyn_model_params *p, drive_static
 
 /* z of a connection's lower point for the spring force f (down +) it must exert on it:
  * k (z_upper - z_lower) = f. */
-static double hung_z(const run_ws *w, const conn *c, double f) {
+static double hung_z(const dyn_ws *w, const conn *c, double f) {
   double du[3];
   pt_disp(&c->upper, w->x, du);
   return du[2] - f / c->k[2];
 }
 
-void drive_static_state(run_ws *w, const dyn_model_params *p, const drive_static *s) {
+void drive_static_state(dyn_ws *w, const dyn_model_params *p, const drive_static *s) {
   const dyn_drive_params *d = &p->drive;
   const drive_geo *g = &w->dg;
   double grav = p->vehicle.gravity_m_s2, e = d->gearbox_cg_m;

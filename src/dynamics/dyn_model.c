@@ -160,18 +160,18 @@ void dyn_model_get_info(const dyn_model *model, dyn_model_info *info) { *info = 
 
 /* ---- geometry and body points ------------------------------------------------------ */
 
-static body_pt journal_pt(const run_ws *w, const dyn_vehicle_params *v, int k) {
+static body_pt journal_pt(const dyn_ws *w, const dyn_vehicle_params *v, int k) {
   return ws_point(w, k / 2, side_sign(k % 2) * v->half_primary_span_m, 0);
 }
 
-static body_pt contact_pt(const run_ws *w, const dyn_vehicle_params *v, int k) {
+static body_pt contact_pt(const dyn_ws *w, const dyn_vehicle_params *v, int k) {
   return ws_point(w, k / 2, side_sign(k % 2) * w->b0, v->wheel_radius_m);
 }
 
 static body_pt box_pt(int k) { return point(I_BOX + 3 * k, K_BOX, 0, 0, 0); }
 
 /* Primary spring k (box k to its bogie), secondary spring 8 + 2 i + side. */
-static void build_connections(run_ws *w, const dyn_vehicle_params *v) {
+static void build_connections(dyn_ws *w, const dyn_vehicle_params *v) {
   for (int k = 0; k < NW; k++) {
     int j = k / 2;
     conn *c = &w->cn[k];
@@ -217,7 +217,7 @@ static void car_loads(const dyn_vehicle_params *v, static_loads *s) {
 
 /* ---- workspace --------------------------------------------------------------------- */
 
-static void ws_free(run_ws *w) {
+static void ws_free(dyn_ws *w) {
   free(w->x), free(w->v), free(w->a), free(w->a_prev), free(w->minv);
   for (int c = 0; c < DYN_IRR_NCOMP; c++) free(w->irr[c]);
   free(w->psi), free(w->q);
@@ -225,7 +225,7 @@ static void ws_free(run_ws *w) {
   memset(w, 0, sizeof *w);
 }
 
-static int ws_alloc(run_ws *w, const dyn_bearing_params *b, hb_error *err) {
+static int ws_alloc(dyn_ws *w, const dyn_bearing_params *b, hb_error *err) {
   size_t nd = (size_t)w->ndof, z = (size_t)b->rollers_per_row;
   w->x = hb_calloc(nd, sizeof(double), err);
   w->v = hb_calloc(nd, sizeof(double), err);
@@ -238,7 +238,7 @@ static int ws_alloc(run_ws *w, const dyn_bearing_params *b, hb_error *err) {
   return HB_OK;
 }
 
-static void ws_masses(run_ws *w, const dyn_vehicle_params *v) {
+static void ws_masses(dyn_ws *w, const dyn_vehicle_params *v) {
   double car[5] = {v->car_mass_kg, v->car_mass_kg, v->car_roll_inertia_kg_m2,
                    v->car_yaw_inertia_kg_m2, v->car_pitch_inertia_kg_m2};
   double bogie[5] = {v->bogie_mass_kg, v->bogie_mass_kg, v->bogie_roll_inertia_kg_m2,
@@ -257,7 +257,7 @@ static void ws_masses(run_ws *w, const dyn_vehicle_params *v) {
   while (w->unit_hi < w->ndof && w->minv[w->unit_hi] == 1) w->unit_hi++;
 }
 
-static int ws_build(run_ws *w, const dyn_model_params *p, const dyn_model_opts *o, hb_error *err) {
+static int ws_build(dyn_ws *w, const dyn_model_params *p, const dyn_model_opts *o, hb_error *err) {
   const dyn_vehicle_params *v = &p->vehicle;
   double vehicle_len = 2 * (v->half_bogie_spacing_m + v->half_wheelbase_m);
   double need = 2 * p->track.margin_m + vehicle_len + o->run_in_m + o->distance_m;
@@ -280,7 +280,7 @@ static int ws_build(run_ws *w, const dyn_model_params *p, const dyn_model_opts *
   return HB_OK;
 }
 
-static int ws_irregularity(run_ws *w, const dyn_model_params *p, hb_error *err) {
+static int ws_irregularity(dyn_ws *w, const dyn_model_params *p, hb_error *err) {
   if (!p->use_irregularity) return HB_OK;
   w->n_irr = (hb_int)ceil(w->ts.length_m / IRR_DS_M) + 2;
   for (int c = 0; c < DYN_IRR_NCOMP; c++) {
@@ -293,7 +293,7 @@ static int ws_irregularity(run_ws *w, const dyn_model_params *p, hb_error *err) 
 }
 
 /* Irregularity components at x (linear between samples; 0 when off). */
-static void irr_at(const run_ws *w, double x, double out[DYN_IRR_NCOMP]) {
+static void irr_at(const dyn_ws *w, double x, double out[DYN_IRR_NCOMP]) {
   if (!w->irr[0]) {
     memset(out, 0, DYN_IRR_NCOMP * sizeof *out);
     return;
@@ -308,7 +308,7 @@ static void irr_at(const run_ws *w, double x, double out[DYN_IRR_NCOMP]) {
 
 /* ---- forces ------------------------------------------------------------------------ */
 
-static void suspension_forces(run_ws *w, const double *x, const double *xd, double *f) {
+static void suspension_forces(dyn_ws *w, const double *x, const double *xd, double *f) {
   double e_spring = 0;
   for (int n = 0; n < w->ncn; n++) {
     const conn *c = &w->cn[n];
@@ -371,7 +371,7 @@ static void bearing_damping(const dyn_bearing_params *b, const dyn_bearing_load 
 }
 
 /* Bearing k at time t: roller loads into ws, force between journal and box into f. */
-static void bearing_forces(run_ws *w, const dyn_model_params *p, double t, const double *x,
+static void bearing_forces(dyn_ws *w, const dyn_model_params *p, double t, const double *x,
                            const double *xd, double *f) {
   const dyn_bearing_params *b = &p->bearing;
   double e = 0;
@@ -405,7 +405,7 @@ static void bearing_forces(run_ws *w, const dyn_model_params *p, double t, const
 }
 
 /* Rail state under the wheels at time t (also sets the track's contact points). */
-static void rail_state(run_ws *w, const dyn_model_params *p, double t, const double *x,
+static void rail_state(dyn_ws *w, const dyn_model_params *p, double t, const double *x,
                        const double *xd) {
   for (int k = 0; k < NW; k++)
     w->xw[k] = w->x0_car + w->speed * t + wheelset_offset(&p->vehicle, k / 2);
@@ -420,7 +420,7 @@ typedef struct contact_geo {
   double d[3], dv[3]; /* contact point displacement and velocity on the wheelset */
 } contact_geo;
 
-static void contact_geometry(const run_ws *w, const dyn_model_params *p, int k, double t,
+static void contact_geometry(const dyn_ws *w, const dyn_model_params *p, int k, double t,
                              const double *x, const double *xd, contact_geo *c) {
   const dyn_vehicle_params *v = &p->vehicle;
   double sg = side_sign(k % 2), irr[DYN_IRR_NCOMP], dr = 0;
@@ -438,7 +438,7 @@ static void contact_geometry(const run_ws *w, const dyn_model_params *p, int k, 
 }
 
 /* Kalker creep forces on the wheel at contact k (seed 002 eqs. (11)-(12)). */
-static void creep_forces(const run_ws *w, const dyn_model_params *p, int k, const double *x,
+static void creep_forces(const dyn_ws *w, const dyn_model_params *p, int k, const double *x,
                          const double *xd, const contact_geo *c, double p_n, double F[3],
                          double *mz) {
   const dyn_vehicle_params *v = &p->vehicle;
@@ -455,7 +455,7 @@ static void creep_forces(const run_ws *w, const dyn_model_params *p, int k, cons
 }
 
 /* Wheel–rail contact forces into f (wheelsets) and the rail loads fz, fy, mx. */
-static void wheel_rail_forces(run_ws *w, const dyn_model_params *p, double t, const double *x,
+static void wheel_rail_forces(dyn_ws *w, const dyn_model_params *p, double t, const double *x,
                               const double *xd, double *f) {
   const dyn_vehicle_params *v = &p->vehicle;
   double g = dyn_hertz_g(v->tread, v->wheel_radius_m), e = 0;
@@ -496,7 +496,7 @@ static void body_forces(const dyn_model_params *p, double *f) {
 }
 
 /* a = M^-1 f(t, x, v): the whole right-hand side, no allocation. */
-static void accelerations(run_ws *w, const dyn_model_params *p, double t) {
+static void accelerations(dyn_ws *w, const dyn_model_params *p, double t) {
   double *f = w->a;
   memset(f, 0, (size_t)w->ndof * sizeof *f);
   body_forces(p, f);
@@ -540,7 +540,7 @@ typedef struct box_static {
   drive_static drive;
 } box_static;
 
-static void bogie_primary(const run_ws *w, const dyn_model_params *p, const static_loads *s,
+static void bogie_primary(const dyn_ws *w, const dyn_model_params *p, const static_loads *s,
                           const box_static *b, int i, double P[4]) {
   const dyn_vehicle_params *v = &p->vehicle;
   double z = 2 * s->secondary + v->bogie_mass_kg * v->gravity_m_s2, roll = 0, pitch = 0;
@@ -562,7 +562,7 @@ static void bogie_primary(const run_ws *w, const dyn_model_params *p, const stat
   }
 }
 
-static void box_loads(const run_ws *w, const dyn_model_params *p, const static_loads *s,
+static void box_loads(const dyn_ws *w, const dyn_model_params *p, const static_loads *s,
                       box_static *b) {
   const dyn_vehicle_params *v = &p->vehicle;
   double g = v->gravity_m_s2, b0 = w->b0, d = v->half_primary_span_m;
@@ -591,7 +591,7 @@ static void box_loads(const run_ws *w, const dyn_model_params *p, const static_l
 
 /* Both rails under the static wheel loads, with the lateral (spreading) components of the
  * normal forces at y_rel = 0. */
-static int static_track(run_ws *w, const dyn_model_params *p, const box_static *b,
+static int static_track(dyn_ws *w, const dyn_model_params *p, const box_static *b,
                         hb_error *err) {
   for (int k = 0; k < NW; k++) {
     w->fz[k] = b->wheel[k];
@@ -605,7 +605,7 @@ static int static_track(run_ws *w, const dyn_model_params *p, const box_static *
 }
 
 /* Wheelset j's z and roll so that each wheel carries its static load (y, psi set). */
-static void static_wheelset(run_ws *w, const dyn_model_params *p, int j, const double p_wheel[2]) {
+static void static_wheelset(dyn_ws *w, const dyn_model_params *p, int j, const double p_wheel[2]) {
   double g = dyn_hertz_g(p->vehicle.tread, p->vehicle.wheel_radius_m);
   double want[2] = {dyn_hertz_compression(p_wheel[0], g), dyn_hertz_compression(p_wheel[1], g)};
   double *q = w->x + I_WS + 4 * j;
@@ -623,7 +623,7 @@ static void static_wheelset(run_ws *w, const dyn_model_params *p, int j, const d
 }
 
 /* Box k at the journal less the bearing's static deflection under its loads. */
-static int static_box(run_ws *w, const dyn_model_params *p, const box_static *b, int k,
+static int static_box(dyn_ws *w, const dyn_model_params *p, const box_static *b, int k,
                       hb_error *err) {
   double fext[3] = {0, side_sign(k % 2) * b->traction[k], b->bearing[k]}, db[3], dv[3];
   dyn_bearing_static bs;
@@ -639,7 +639,7 @@ static int static_box(run_ws *w, const dyn_model_params *p, const box_static *b,
 
 /* A driven wheelset and its boxes moved forward so that the primary x springs hold the
  * traction: box x = bogie point x + T / k_x (the spring pulls the box back by T). */
-static void static_traction_shift(run_ws *w, const dyn_model_params *p, const box_static *b,
+static void static_traction_shift(dyn_ws *w, const dyn_model_params *p, const box_static *b,
                                   int j) {
   double shift = 0;
   for (int sd = 0; sd < 2; sd++) {
@@ -653,7 +653,7 @@ static void static_traction_shift(run_ws *w, const dyn_model_params *p, const bo
 }
 
 /* Longitudinal creep force of wheelset j's two wheels at the static loads and the state. */
-static double creep_x(const run_ws *w, const dyn_model_params *p, const box_static *b, int j) {
+static double creep_x(const dyn_ws *w, const dyn_model_params *p, const box_static *b, int j) {
   double fx = 0;
   for (int sd = 0; sd < 2; sd++) {
     int k = 2 * j + sd;
@@ -669,7 +669,7 @@ static double creep_x(const run_ws *w, const dyn_model_params *p, const box_stat
 /* A driven wheelset spins faster than it rolls by the creep that carries the traction
  * (bisection on the spin rate, the creep force increasing with it); pinion and rotor turn
  * with it at the gear ratio, so the mesh keeps its static deflection. */
-static void static_spin(run_ws *w, const dyn_model_params *p, const box_static *b, int j) {
+static void static_spin(dyn_ws *w, const dyn_model_params *p, const box_static *b, int j) {
   double want = b->drive.traction_n[j], *v = w->v + w->i_drv + ND * j;
   double lo = 0, hi = want >= 0 ? 1e-3 : -1e-3;
   if (want == 0 || !p->use_creep) return;
@@ -689,7 +689,7 @@ static void static_spin(run_ws *w, const dyn_model_params *p, const box_static *
 
 /* Boxes from the journals and the static bearing solutions; bogies and car from the
  * compressed primary and secondary springs (bottom-up); the drive train last. */
-static int static_vehicle(run_ws *w, const dyn_model_params *p, const static_loads *s,
+static int static_vehicle(dyn_ws *w, const dyn_model_params *p, const static_loads *s,
                           const box_static *b, hb_error *err) {
   const dyn_vehicle_params *v = &p->vehicle;
   for (int j = 0; j < NWS; j++) {
@@ -721,7 +721,7 @@ static int static_vehicle(run_ws *w, const dyn_model_params *p, const static_loa
   return HB_OK;
 }
 
-static int static_equilibrium(run_ws *w, const dyn_model_params *p, hb_error *err) {
+static int static_equilibrium(dyn_ws *w, const dyn_model_params *p, hb_error *err) {
   static_loads s;
   car_loads(&p->vehicle, &s);
   memset(w->x, 0, (size_t)w->ndof * sizeof *w->x);
@@ -747,7 +747,7 @@ static void bearing_stiffness(const dyn_model_params *p, double load, double *kv
 }
 
 /* Creep damping per wheel, N s/m: f22 / V at the overloaded wheel (largest coefficient). */
-static double creep_damping(const run_ws *w, const dyn_model_params *p, double p_wheel) {
+static double creep_damping(const dyn_ws *w, const dyn_model_params *p, double p_wheel) {
   if (!p->use_creep) return 0;
   dyn_contact ct;
   dyn_contact_circular(OVERLOAD * p_wheel, w->re_m, RAIL_YOUNG_PA, RAIL_POISSON, 1, &ct);
@@ -755,7 +755,7 @@ static double creep_damping(const run_ws *w, const dyn_model_params *p, double p
   return f11 / w->speed;
 }
 
-static void time_step(const run_ws *w, const dyn_model_params *p, dyn_model_info *info) {
+static void time_step(const dyn_ws *w, const dyn_model_params *p, dyn_model_info *info) {
   const dyn_vehicle_params *v = &p->vehicle;
   static_loads s;
   car_loads(v, &s);
@@ -794,7 +794,7 @@ static void time_step(const run_ws *w, const dyn_model_params *p, dyn_model_info
 
 /* Kinetic + elastic + gravity - work of the steady car force, at the state of the last
  * accelerations() call (whose force pass left the elastic terms in ws). */
-static double total_energy(const run_ws *w, const dyn_model_params *p) {
+static double total_energy(const dyn_ws *w, const dyn_model_params *p) {
   const dyn_vehicle_params *v = &p->vehicle;
   double e = 0, g = v->gravity_m_s2;
   for (int i = 0; i < w->ndof; i++) e += 0.5 * w->v[i] * w->v[i] / w->minv[i];
@@ -822,14 +822,14 @@ static void zhai_update(int n, double psi, double phi, double dt, double *restri
 }
 
 /* Zhai's explicit step (REFERENCE §7); a holds A_n on entry and A_{n+1} on exit. */
-static void zhai_step(run_ws *w, const dyn_model_params *p, double t, double dt, int first) {
+static void zhai_step(dyn_ws *w, const dyn_model_params *p, double t, double dt, int first) {
   double psi = first ? 0 : 0.5, phi = first ? 0 : 0.5, *an = w->a;
   zhai_update(w->ndof, psi, phi, dt, w->x, w->v, w->a, w->a_prev);
   w->a = w->a_prev, w->a_prev = an; /* A_n becomes A-: swap the buffers, no copy */
   accelerations(w, p, t + dt);
 }
 
-static void fill_sample(const run_ws *w, const dyn_model_params *p, const dyn_model_opts *o,
+static void fill_sample(const dyn_ws *w, const dyn_model_params *p, const dyn_model_opts *o,
                         double t_out, double t, dyn_model_sample *s) {
   int z = w->z;
   s->t_s = t_out;
@@ -874,7 +874,7 @@ static int check_opts(const dyn_model_opts *o, hb_error *err) {
   return HB_OK;
 }
 
-static int integrate(dyn_model *m, run_ws *w, const dyn_model_opts *o, hb_error *err) {
+static int integrate(dyn_model *m, dyn_ws *w, const dyn_model_opts *o, hb_error *err) {
   double dt = m->info.dt_s, t_run_in = o->run_in_m / o->speed_m_s;
   long n_run_in = (long)ceil(t_run_in / dt),
        n_total = n_run_in + (long)ceil(o->distance_m / o->speed_m_s / dt);
@@ -903,7 +903,7 @@ static int integrate(dyn_model *m, run_ws *w, const dyn_model_opts *o, hb_error 
 
 int dyn_model_run(dyn_model *m, const dyn_model_opts *o, hb_error *err) {
   HB_CALL(check_opts(o, err));
-  run_ws w;
+  dyn_ws w;
   memset(&w, 0, sizeof w);
   memset(&m->info, 0, sizeof m->info);
   double t0 = hb_time_s();

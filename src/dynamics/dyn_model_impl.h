@@ -48,7 +48,7 @@ typedef struct drive_geo {
   double s_gear;                  /* lateral offset of the gear seat, m (side sign included) */
 } drive_geo;
 
-typedef struct run_ws {
+typedef struct dyn_ws {
   int ndof, z;
   int unit_lo, unit_hi; /* DOFs [unit_lo, unit_hi) have unit mass (track modes) */
   int i_drv;            /* first drive DOF (after the track), -1 without the drive */
@@ -72,7 +72,7 @@ typedef struct run_ws {
   double e_spring, e_contact, e_bearing, e_drive;
   drive_geo dg;
   double mesh_f[NWS], motor_t[NWS]; /* at the last force pass */
-} run_ws;
+} dyn_ws;
 
 static inline double side_sign(int side) { return side ? 1.0 : -1.0; }
 
@@ -94,7 +94,7 @@ static inline body_pt point(int base, int kind, double a, double s, double h) {
 }
 
 /* A point of wheelset j: with its x and spin when the wheelset is driven. */
-static inline body_pt ws_point(const run_ws *w, int j, double s, double h) {
+static inline body_pt ws_point(const dyn_ws *w, int j, double s, double h) {
   body_pt p = point(I_WS + 4 * j, K_WS, 0, s, h);
   if (w->i_drv >= 0) p.xb = w->i_drv + ND * j + D_X;
   return p;
@@ -136,16 +136,16 @@ static inline void pt_force(const body_pt *p, const double F[3], double *f) {
 /* ---- dyn_drive.c: the traction transmission (dynamics.h, DYN_DRIVE_PARAMS) ----------- */
 /* Constants, the connections (appended to w->cn) and the inverse masses of the drive DOFs
  * (w->i_drv set by the caller). */
-void drive_build(run_ws *w, const dyn_model_params *p);
+void drive_build(dyn_ws *w, const dyn_model_params *p);
 /* Coupling, mesh and motor torque into f; fills w->mesh_f, w->motor_t, w->e_drive. */
-void drive_forces(run_ws *w, const dyn_model_params *p, double t, const double *x,
+void drive_forces(dyn_ws *w, const dyn_model_params *p, double t, const double *x,
                   const double *xd, double *f);
 /* Weights of the motor and housing into f (gravity). */
-void drive_gravity(const run_ws *w, const dyn_model_params *p, double *f);
+void drive_gravity(const dyn_ws *w, const dyn_model_params *p, double *f);
 /* Their potential energy, -sum m g z. */
-double drive_gravity_energy(const run_ws *w, const dyn_model_params *p);
+double drive_gravity_energy(const dyn_ws *w, const dyn_model_params *p);
 /* The largest omega^2 of the drive train (mesh, coupling, mounts, housing), rad^2/s^2. */
-double drive_omega2_max(const run_ws *w, const dyn_model_params *p);
+double drive_omega2_max(const dyn_ws *w, const dyn_model_params *p);
 
 /* Static loads of a driven car (dyn_model.c's static equilibrium): per driven wheelset j the
  * vertical forces its drive puts on the bogie frame (points and values) and on the axle, the
@@ -159,9 +159,9 @@ typedef struct drive_static {
   double axle_fz[NWS];             /* housing bearing + mesh force on the axle, down + */
   double housing_r[NWS][2];        /* support forces on the housing: axle, hanger (down +) */
 } drive_static;
-void drive_static_loads(const run_ws *w, const dyn_model_params *p, drive_static *s);
+void drive_static_loads(const dyn_ws *w, const dyn_model_params *p, drive_static *s);
 /* The drive DOFs at rest on the bogie and axle positions already set in w->x, the mesh at
  * its static force, the spin at the creep that carries the traction. */
-void drive_static_state(run_ws *w, const dyn_model_params *p, const drive_static *s);
+void drive_static_state(dyn_ws *w, const dyn_model_params *p, const drive_static *s);
 
 #endif

@@ -250,14 +250,14 @@ static int cache_write(const char *path, const key_buf *k, uint64_t hash, const 
 
 /* ---- accumulation ------------------------------------------------------------------- */
 
-typedef struct run_acc {
+typedef struct dyn_run_acc {
   dyn_load_summary *s;
   dyn_sample_stats st; /* the per-sample reduction shared with `hotbox dynamics` */
   double distance_m;
   dyn_run_progress_fn progress;
   void *user;
   int stopped;
-} run_acc;
+} dyn_run_acc;
 
 /* The decimated series: entry i is the first sample at or after i series_dt_s. */
 static void add_series(dyn_load_summary *s, const dyn_model_sample *m) {
@@ -272,7 +272,7 @@ static void add_series(dyn_load_summary *s, const dyn_model_sample *m) {
 }
 
 static int on_sample(const dyn_model_sample *m, void *user) {
-  run_acc *a = user;
+  dyn_run_acc *a = user;
   dyn_load_summary *s = a->s;
   dyn_sample_stats_add(&a->st, m);
   add_series(s, m);
@@ -312,9 +312,9 @@ static void summarise(const dyn_sample_stats *st, dyn_load_summary *s) {
   }
 }
 
-static int run_model(const dyn_model_params *p, const dyn_run_opts *o, dyn_load_summary *s,
+static int dyn_run_model(const dyn_model_params *p, const dyn_run_opts *o, dyn_load_summary *s,
                      hb_error *err) {
-  run_acc *a = hb_calloc(1, sizeof *a, err);
+  dyn_run_acc *a = hb_calloc(1, sizeof *a, err);
   if (!a) return HB_ERR_MEM;
   a->s = s;
   a->distance_m = o->distance_m;
@@ -354,7 +354,7 @@ int dyn_run(const dyn_model_params *p, const dyn_run_opts *o, dyn_load_summary *
   if (o->status) *o->status = DYN_CACHE_OFF;
   if (!(isfinite(o->distance_m) && o->distance_m > 0))
     return hb_fail(err, HB_ERR_VALUE, "dyn_run: distance_m = %g must be > 0", o->distance_m);
-  if (!o->cache_dir) return run_model(p, o, out, err);
+  if (!o->cache_dir) return dyn_run_model(p, o, out, err);
 
   int rc = HB_OK;
   hb_lock lock = HB_LOCK_NONE;
@@ -385,7 +385,7 @@ int dyn_run(const dyn_model_params *p, const dyn_run_opts *o, dyn_load_summary *
     goto done;
   }
   memset(out, 0, sizeof *out);
-  HB_TRY(run_model(p, o, out, err));
+  HB_TRY(dyn_run_model(p, o, out, err));
   HB_TRY(cache_write(path, k, hash, out, err));
   if (o->status) *o->status = present ? DYN_CACHE_REPLACED : DYN_CACHE_MISS;
 done:

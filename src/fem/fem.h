@@ -42,13 +42,13 @@ void fem_problem_destroy(fem_problem **p); /* accepts NULL and *p == NULL; sets 
  * pattern, truncated, corrupt, not a permutation) is never used: the ordering is computed
  * and the file rewritten (temporary name, then rename). The directory is created at the
  * first write; a cache that cannot be written is skipped silently. */
-int fem_problem_set_ordering_cache(fem_problem *p, const char *dir, hb_error *err);
+int fem_set_ordering_cache(fem_problem *p, const char *dir, hb_error *err);
 
 /* Material of every cell of part (copied, tables too). Every part that has cells needs one
  * before solving; setting it again replaces it. */
 int fem_set_material(fem_problem *p, int part, const fem_material *mat, hb_error *err);
 
-/* Loads, kept in the order added (index i of fem_num_bcs / fem_bc_power). fn, sink_fn and
+/* Loads, kept in the order added (index i of fem_num_loads / fem_load_power). fn, sink_fn and
  * ctx are borrowed: they must stay valid while the problem is used. Values must be finite;
  * h >= 0, 0 <= emissivity <= 1, t_sink/t_amb >= 0 K. */
 /* Volumetric source in part (W/m^3): q_w_m3, or fn(x) when fn != NULL. */
@@ -154,7 +154,7 @@ double fem_pair_power(const fem_problem *p, int i, const double *temp_k, double 
  * well-mixed fluid (the bearing cavity's grease and air) exchanging heat with surfaces by
  * films whose sink is T_n, and receiving power. Unknowns: mesh nodes 0..nn-1, then lumped
  * node k at index nn + k; every temperature array of the solvers (fem_solve_steady,
- * fem_energy_balance, fem_bc_power, fem_tangent, fem_capacity, the transient) has
+ * fem_energy_balance, fem_load_power, fem_tangent, fem_capacity, the transient) has
  * fem_num_dofs(p) entries. Node energy balance: sum over its films of int h (T - T_n) dA
  * + P_n = C_n dT_n/dt (0 in steady). A film to node n on surface S has the weak form
  * int_S h (T - T_n)(v - v_n) dA: symmetric tangent entries h int N_i N_j dA, -h int N_i dA
@@ -164,14 +164,14 @@ double fem_pair_power(const fem_problem *p, int i, const double *temp_k, double 
  * CalculiX export fails on problems with lumped nodes (names the node). */
 /* Adds node *index (may be NULL) = fem_num_lumped() - 1; name unique, 1..63 characters;
  * capacity_j_k >= 0 (0: steady only; the transient needs > 0). */
-int fem_problem_add_lumped_node(fem_problem *p, const char *name, double capacity_j_k,
+int fem_add_lumped_node(fem_problem *p, const char *name, double capacity_j_k,
                                 int *index, hb_error *err);
-/* Film on surface with sink T_node: outflow h (T - T_node), h >= 0. A load (fem_num_bcs),
- * kind "film_node"; its fem_bc_power is the power into the body. */
-int fem_problem_add_film_to_node(fem_problem *p, int surface, double h_w_m2k, int node,
+/* Film on surface with sink T_node: outflow h (T - T_node), h >= 0. A load (fem_num_loads),
+ * kind "film_node"; its fem_load_power is the power into the body. */
+int fem_add_film_to_node(fem_problem *p, int surface, double h_w_m2k, int node,
                                  hb_error *err);
 /* Power into node (W, finite; negative = extracted). A load, kind "node_power". */
-int fem_problem_add_node_power(fem_problem *p, int node, double power_w, hb_error *err);
+int fem_add_node_power(fem_problem *p, int node, double power_w, hb_error *err);
 int fem_num_lumped(const fem_problem *p);
 hb_int fem_num_dofs(const fem_problem *p); /* mesh nodes + lumped nodes */
 const char *fem_lumped_name(const fem_problem *p, int node);  /* NULL for a bad node */
@@ -287,8 +287,8 @@ void fem_energy_balance(const fem_problem *p, const double *temp_k, fem_stats *s
  * power of load i at temp_k (W, positive = into the body; films and radiation negative
  * when they cool). *name is its surface's name (its part's for a source), *kind one of
  * "source", "flux", "film", "radiation"; either pointer may be NULL. NaN for a bad i. */
-int fem_num_bcs(const fem_problem *p);
-double fem_bc_power(const fem_problem *p, int i, const double *temp_k, const char **name,
+int fem_num_loads(const fem_problem *p);
+double fem_load_power(const fem_problem *p, int i, const double *temp_k, const char **name,
                     const char **kind);
 
 /* Residual R(T) (W per node: conduction, films, radiation and pairs, minus sources and
@@ -310,18 +310,18 @@ int fem_cell_flux(const fem_problem *p, const double *temp_k, double *flux_w_m2,
                   hb_error *err);
 
 /* ---- time-dependent data ---------------------------------------------------------------
- * Cheap setters of a load's coefficients by its index i (0..fem_num_bcs - 1, the order of
- * the fem_add_* / fem_problem_add_* calls), for the transient's fem_tdep_fn: no allocation,
+ * Cheap setters of a load's coefficients by its index i (0..fem_num_loads - 1, the order of
+ * the fem_add_* calls), for the transient's fem_tdep_fn: no allocation,
  * no change of pattern. The load must be of the named kind; values checked as when added.
  * A film keeps its sink function when it has one (t_sink_k is then unused). On failure
  * the message is also kept for the transient to report. */
-int fem_problem_set_film(fem_problem *p, int i, double h_w_m2k, double t_sink_k,
+int fem_set_film(fem_problem *p, int i, double h_w_m2k, double t_sink_k,
                          hb_error *err);
-int fem_problem_set_film_to_node(fem_problem *p, int i, double h_w_m2k, hb_error *err);
-int fem_problem_set_flux(fem_problem *p, int i, double q_w_m2, hb_error *err);
-int fem_problem_set_source(fem_problem *p, int i, double q_w_m3, hb_error *err);
-int fem_problem_set_node_power(fem_problem *p, int i, double power_w, hb_error *err);
-int fem_problem_set_radiation(fem_problem *p, int i, double emissivity, double t_amb_k,
+int fem_set_film_to_node(fem_problem *p, int i, double h_w_m2k, hb_error *err);
+int fem_set_flux(fem_problem *p, int i, double q_w_m2, hb_error *err);
+int fem_set_source(fem_problem *p, int i, double q_w_m3, hb_error *err);
+int fem_set_node_power(fem_problem *p, int i, double power_w, hb_error *err);
+int fem_set_radiation(fem_problem *p, int i, double emissivity, double t_amb_k,
                               hb_error *err);
 
 /* ---- transient solve (SUNDIALS IDA + CHOLMOD) ------------------------------------------
@@ -346,7 +346,7 @@ int fem_problem_set_radiation(fem_problem *p, int i, double emissivity, double t
 
 /* Called before every residual evaluation (and at the energy quadrature points) with the
  * time and temperatures (fem_num_dofs) being evaluated; may change load coefficients with
- * the fem_problem_set_* setters, must be cheap and depend on (t_s, temp_k) only (IDA
+ * the fem_set_* setters of loads, must be cheap and depend on (t_s, temp_k) only (IDA
  * evaluates out of order). Returns HB_OK or a negative HB_ERR_* (stops the run: the error
  * names the time, and the setter's message when a setter failed). */
 typedef int (*fem_tdep_fn)(double t_s, const double *temp_k, fem_problem *p, void *user);
@@ -475,19 +475,19 @@ int fem_write_ccx_opts(const fem_problem *p, const char *path, const fem_ccx_opt
 int fem_write_ccx(const fem_problem *p, const char *path, hb_error *err);
 
 /* ---- read-back (for building a copy of a problem, e.g. run_freeze_problem) ------------
- * Load i as added: kind as in fem_bc_power; target the part (source) or surface, -1 for a
+ * Load i as added: kind as in fem_load_power; target the part (source) or surface, -1 for a
  * node power; value q (W/m^3, W/m^2), h (W/m^2K), emissivity or power (W, node power);
  * t_ref_k the film sink or radiation ambient; fn/ctx as given (borrowed); node the lumped
  * node of a film to a node or a node power, else -1. HB_ERR_VALUE for a bad i. */
-typedef struct fem_bc_info {
+typedef struct fem_load_info {
   const char *kind;
   int target;
   double value, t_ref_k;
   fem_field_fn fn;
   void *ctx;
   int node;
-} fem_bc_info;
-int fem_get_bc(const fem_problem *p, int i, fem_bc_info *bc, hb_error *err);
+} fem_load_info;
+int fem_get_load(const fem_problem *p, int i, fem_load_info *bc, hb_error *err);
 /* Material of part (its k table points into p, valid while p lives); HB_ERR_VALUE for a
  * bad part or a part without a material. */
 int fem_get_material(const fem_problem *p, int part, fem_material *mat, hb_error *err);

@@ -11,7 +11,7 @@
  * two local nodes that are one global node lands on the diagonal twice. */
 static void scatter_pair(double *Kx, const hb_int *map, const hb_int *n, int a, int b,
                          double v) {
-  Kx[map[fem_pair(a, b)]] += (a != b && n[a] == n[b]) ? 2 * v : v;
+  Kx[map[fem_sym_index(a, b)]] += (a != b && n[a] == n[b]) ? 2 * v : v;
 }
 
 /* Conduction, in blocks of cells: the element matrices of a block computed in parallel
@@ -64,7 +64,7 @@ static int assemble_conduction(const fem_problem *p, const double *T, double *R,
       const hb_int *map = p->cellmap + FEM_NPAIR * c;
       for (int b = 0; b < 8; b++)
         for (int a = 0; a <= b; a++) {
-          double v = out[i].Ke[fem_pair(a, b)];
+          double v = out[i].Ke[fem_sym_index(a, b)];
           scatter_pair(Kx, map, n, a, b, v);
           if (Ka) scatter_pair(Ka, map, n, a, b, fabs(v));
         }
@@ -136,7 +136,7 @@ static void assemble_pairs(const fem_problem *p, const double *T, double *R, dou
       if (!Kx) continue;
       for (int b = 0; b < 8; b++)
         for (int a = 0; a <= b; a++)
-          scatter_pair(Kx, sg->map, sg->node, a, b, sg->Ke[fem_pair(a, b)]);
+          scatter_pair(Kx, sg->map, sg->node, a, b, sg->Ke[fem_sym_index(a, b)]);
     }
 }
 

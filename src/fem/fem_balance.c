@@ -70,7 +70,7 @@ void fem_balance_in_out(const fem_problem *p, const double *T, double *in_w, dou
   *out_w = out;
 }
 
-double fem_bc_power(const fem_problem *p, int i, const double *temp_k, const char **name,
+double fem_load_power(const fem_problem *p, int i, const double *temp_k, const char **name,
                     const char **kind) {
   static const char *kinds[] = {"source", "flux", "film", "radiation", "film_node",
                                 "node_power"};

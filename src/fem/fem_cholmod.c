@@ -71,7 +71,7 @@ static int cholmod_failed(const fem_problem *p, const char *what, hb_error *err)
  * a hash of the permutation. */
 #define ORDER_MAGIC "HBORDER1"
 
-int fem_problem_set_ordering_cache(fem_problem *p, const char *dir, hb_error *err) {
+int fem_set_ordering_cache(fem_problem *p, const char *dir, hb_error *err) {
   p->order_dir[0] = 0;
   if (!dir || !dir[0]) return HB_OK;
   if (strlen(dir) >= sizeof p->order_dir - 64)

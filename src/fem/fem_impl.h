@@ -68,7 +68,7 @@ typedef struct fem_ref {
 } fem_ref;
 
 /* 36 entries a <= b of the symmetric 8x8 element matrix: index of (a, b). */
-static inline int fem_pair(int a, int b) {
+static inline int fem_sym_index(int a, int b) {
   if (a > b) {
     int t = a;
     a = b;
@@ -112,7 +112,7 @@ struct fem_problem {
   int npairs, cap_pairs;
   fem_lumped *lumped;
   int nlumped, cap_lumped;
-  hb_error set_err;    /* the last failure of a fem_problem_set_* (for the transient) */
+  hb_error set_err;    /* the last failure of a fem_set_* of a load (for the transient) */
   /* sparsity pattern of the lower triangle (CSC, sorted rows) and per cell the position
    * in the value array of each of its 36 pairs; built lazily (fem_pattern_ensure), NULL
    * cellmap = not built */
@@ -130,7 +130,7 @@ struct fem_problem {
   int L_numeric;            /* L holds a numeric factorisation (of the steady tangent or
                              * of K + c_j C: whatever factorised last) */
   const char *L_ordering_name;
-  char order_dir[4096]; /* fem_problem_set_ordering_cache ("" none) */
+  char order_dir[4096]; /* fem_set_ordering_cache ("" none) */
   fem_amg *amg;         /* BoomerAMG hierarchy of the last AMG setup (NULL: none) */
   int amg_fresh_its;    /* PCG iterations it took when fresh (0: no usable hierarchy) */
   double L_flops, L_lnz;

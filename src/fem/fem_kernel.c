@@ -115,12 +115,12 @@ int fem_cell_conduction(const fem_problem *p, hb_int c, const double X[8][3],
     double w = det * fem_material_k(mat, dot8(p->ref.N[g], Te));
     for (int b = 0; b < 8; b++)
       for (int a = 0; a <= b; a++)
-        K[fem_pair(a, b)] += w * (G[a][0] * G[b][0] + G[a][1] * G[b][1] + G[a][2] * G[b][2]);
+        K[fem_sym_index(a, b)] += w * (G[a][0] * G[b][0] + G[a][1] * G[b][1] + G[a][2] * G[b][2]);
   }
   for (int a = 0; a < 8; a++) {
     double r = 0, s = 0;
     for (int b = 0; b < 8; b++) {
-      double t = K[fem_pair(a, b)] * Te[b];
+      double t = K[fem_sym_index(a, b)] * Te[b];
       r += t;
       s += fabs(t);
     }

@@ -82,7 +82,7 @@ int fem_add_radiation(fem_problem *p, int surface, double emissivity, double t_a
   return fem_push_load(p, &ld, err);
 }
 
-int fem_num_bcs(const fem_problem *p) { return p ? p->nloads : 0; }
+int fem_num_loads(const fem_problem *p) { return p ? p->nloads : 0; }
 
 const char *fem_load_name(const fem_problem *p, const fem_load *ld) {
   if (ld->kind == FEM_LOAD_NODE_POWER) return p->lumped[ld->node].name;
@@ -101,7 +101,7 @@ static fem_load *load_of_kind(fem_problem *p, int load, int kind, hb_error *err)
   static const char *names[] = {"source", "flux", "film", "radiation", "film to node",
                                 "node power"};
   if (load < 0 || load >= p->nloads || p->loads[load].kind != kind) {
-    hb_fail(&p->set_err, HB_ERR_VALUE, "fem_problem_set: load %d is not a %s", load,
+    hb_fail(&p->set_err, HB_ERR_VALUE, "fem_set: load %d is not a %s", load,
             names[kind]);
     if (err) *err = p->set_err;
     return NULL;
@@ -109,7 +109,7 @@ static fem_load *load_of_kind(fem_problem *p, int load, int kind, hb_error *err)
   return &p->loads[load];
 }
 
-int fem_problem_set_film(fem_problem *p, int load, double h_w_m2k, double t_sink_k,
+int fem_set_film(fem_problem *p, int load, double h_w_m2k, double t_sink_k,
                          hb_error *err) {
   fem_load *ld = load_of_kind(p, load, FEM_LOAD_FILM, err);
   if (!ld) return HB_ERR_VALUE;
@@ -125,7 +125,7 @@ int fem_problem_set_film(fem_problem *p, int load, double h_w_m2k, double t_sink
   return HB_OK;
 }
 
-int fem_problem_set_film_to_node(fem_problem *p, int load, double h_w_m2k, hb_error *err) {
+int fem_set_film_to_node(fem_problem *p, int load, double h_w_m2k, hb_error *err) {
   fem_load *ld = load_of_kind(p, load, FEM_LOAD_FILM_NODE, err);
   if (!ld) return HB_ERR_VALUE;
   if (!(h_w_m2k >= 0 && isfinite(h_w_m2k)))
@@ -151,19 +151,19 @@ static int set_value(fem_problem *p, int load, int kind, double v, const char *w
   return HB_OK;
 }
 
-int fem_problem_set_flux(fem_problem *p, int load, double q_w_m2, hb_error *err) {
+int fem_set_flux(fem_problem *p, int load, double q_w_m2, hb_error *err) {
   return set_value(p, load, FEM_LOAD_FLUX, q_w_m2, "flux q_w_m2", err);
 }
 
-int fem_problem_set_source(fem_problem *p, int load, double q_w_m3, hb_error *err) {
+int fem_set_source(fem_problem *p, int load, double q_w_m3, hb_error *err) {
   return set_value(p, load, FEM_LOAD_SOURCE, q_w_m3, "source q_w_m3", err);
 }
 
-int fem_problem_set_node_power(fem_problem *p, int load, double power_w, hb_error *err) {
+int fem_set_node_power(fem_problem *p, int load, double power_w, hb_error *err) {
   return set_value(p, load, FEM_LOAD_NODE_POWER, power_w, "node power_w", err);
 }
 
-int fem_problem_set_radiation(fem_problem *p, int load, double emissivity, double t_amb_k,
+int fem_set_radiation(fem_problem *p, int load, double emissivity, double t_amb_k,
                               hb_error *err) {
   fem_load *ld = load_of_kind(p, load, FEM_LOAD_RADIATION, err);
   if (!ld) return HB_ERR_VALUE;
@@ -179,13 +179,13 @@ int fem_problem_set_radiation(fem_problem *p, int load, double emissivity, doubl
   return HB_OK;
 }
 
-int fem_get_bc(const fem_problem *p, int i, fem_bc_info *bc, hb_error *err) {
+int fem_get_load(const fem_problem *p, int i, fem_load_info *bc, hb_error *err) {
   static const char *const kinds[] = {"source", "flux", "film", "radiation", "film_node",
                                       "node_power"};
   if (i < 0 || i >= p->nloads)
-    return hb_fail(err, HB_ERR_VALUE, "fem_get_bc: no load %d (%d loads)", i, p->nloads);
+    return hb_fail(err, HB_ERR_VALUE, "fem_get_load: no load %d (%d loads)", i, p->nloads);
   const fem_load *ld = &p->loads[i];
-  *bc = (fem_bc_info){kinds[ld->kind], ld->kind == FEM_LOAD_NODE_POWER ? -1 : ld->target,
+  *bc = (fem_load_info){kinds[ld->kind], ld->kind == FEM_LOAD_NODE_POWER ? -1 : ld->target,
                       ld->value, ld->t_ref_k, ld->fn, ld->ctx, ld->node};
   return HB_OK;
 }

@@ -19,7 +19,7 @@ static int check_node(const fem_problem *p, int node, const char *what, hb_error
   return HB_OK;
 }
 
-int fem_problem_add_lumped_node(fem_problem *p, const char *name, double capacity_j_k,
+int fem_add_lumped_node(fem_problem *p, const char *name, double capacity_j_k,
                                 int *index, hb_error *err) {
   if (index) *index = -1;
   if (!name || !*name || strlen(name) >= sizeof p->lumped[0].name)
@@ -48,7 +48,7 @@ int fem_problem_add_lumped_node(fem_problem *p, const char *name, double capacit
   return HB_OK;
 }
 
-int fem_problem_add_film_to_node(fem_problem *p, int surface, double h_w_m2k, int node,
+int fem_add_film_to_node(fem_problem *p, int surface, double h_w_m2k, int node,
                                  hb_error *err) {
   int ns = mesh_num_surfaces(p->m);
   if (surface < 0 || surface >= ns)
@@ -66,7 +66,7 @@ int fem_problem_add_film_to_node(fem_problem *p, int surface, double h_w_m2k, in
   return HB_OK;
 }
 
-int fem_problem_add_node_power(fem_problem *p, int node, double power_w, hb_error *err) {
+int fem_add_node_power(fem_problem *p, int node, double power_w, hb_error *err) {
   HB_CALL(check_node(p, node, "node power", err));
   if (!isfinite(power_w))
     return hb_fail(err, HB_ERR_VALUE, "power into lumped node '%s': %g W is not finite",
@@ -157,7 +157,7 @@ static void scatter_face(const fem_problem *p, const fem_load *ld, hb_int c, int
   for (int i = 0; i < 4; i++) {
     for (int k = i; k < 4; k++) {
       int a = lf[i], b = lf[k];
-      Kx[map[fem_pair(a, b)]] += (a != b && n[a] == n[b]) ? 2 * h * mm[i][k] : h * mm[i][k];
+      Kx[map[fem_sym_index(a, b)]] += (a != b && n[a] == n[b]) ? 2 * h * mm[i][k] : h * mm[i][k];
     }
     Kx[fem_pattern_find(p, row, n[lf[i]])] -= h * ni[i];
     area += ni[i];

@@ -217,7 +217,7 @@ static int overlap_seg(const fem_problem *p, fem_surf_pair *sp, const fem_pair_o
     }
     double w = h * pts[g].dA;
     for (int bb = 0; bb < 8; bb++)
-      for (int a = 0; a <= bb; a++) sg.Ke[fem_pair(a, bb)] += w * N[a] * N[bb];
+      for (int a = 0; a <= bb; a++) sg.Ke[fem_sym_index(a, bb)] += w * N[a] * N[bb];
   }
   if (!coupled) return HB_OK;
   for (int d = 0; d < 3; d++) c[d] /= area;
@@ -377,7 +377,7 @@ void fem_pair_seg_residual(const fem_pair_seg *sg, const double *T, double re[8]
   for (int a = 0; a < 8; a++) {
     double r = 0, s = 0, row = 0;
     for (int b = 0; b < 8; b++) {
-      double k = sg->Ke[fem_pair(a, b)], t = k * d[b];
+      double k = sg->Ke[fem_sym_index(a, b)], t = k * d[b];
       r += t;
       s += fabs(t);
       row += k;

@@ -131,7 +131,7 @@ static void fill_map(const fem_problem *p, const hb_int n[8], hb_int map[FEM_NPA
   for (int b = 0; b < 8; b++)
     for (int a = 0; a <= b; a++) {
       hb_int i = n[a] > n[b] ? n[a] : n[b], j = n[a] > n[b] ? n[b] : n[a];
-      map[fem_pair(a, b)] = fem_pattern_find(p, i, j);
+      map[fem_sym_index(a, b)] = fem_pattern_find(p, i, j);
     }
 }
 

@@ -21,7 +21,7 @@ static void cell_capacity(const fem_problem *p, hb_int c, double Me[FEM_NPAIR],
     double w = rc * fem_cell_gradients(X, p->ref.dN[g], G);
     for (int b = 0; b < 8; b++) {
       lump[b] += w * N[b];
-      for (int a = 0; a <= b; a++) Me[fem_pair(a, b)] += w * N[a] * N[b];
+      for (int a = 0; a <= b; a++) Me[fem_sym_index(a, b)] += w * N[a] * N[b];
     }
   }
 }
@@ -61,8 +61,8 @@ int fem_capacity(const fem_problem *p, int lumped, hb_int **colptr, hb_int **row
     const hb_int *map = p->cellmap + FEM_NPAIR * c;
     for (int b = 0; b < 8; b++)
       for (int a = 0; a <= b; a++)
-        v[map[fem_pair(a, b)]] += (a != b && nd[a] == nd[b]) ? 2 * Me[fem_pair(a, b)]
-                                                              : Me[fem_pair(a, b)];
+        v[map[fem_sym_index(a, b)]] += (a != b && nd[a] == nd[b]) ? 2 * Me[fem_sym_index(a, b)]
+                                                              : Me[fem_sym_index(a, b)];
   }
   for (int k = 0; k < p->nlumped; k++) /* a lumped node's column holds its diagonal only */
     v[lumped ? p->nn + k : p->colptr[p->nn + k]] = p->lumped[k].capacity_j_k;

@@ -7,7 +7,7 @@
  * S, faces binned by their centroid), so the flux follows the time-averaged roller load
  * without steps at the bin edges. c is fixed by the load's own quadrature: the FE core
  * integrates q with its face Gauss rule, and c = P / (that integral of f), measured with
- * fem_bc_power, so the power that enters is P to rounding whatever the faceting. */
+ * fem_load_power, so the power that enters is P to rounding whatever the faceting. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -40,7 +40,7 @@ struct heat_map {
   hb_int n, cap;
   map_contact *contact;
   hb_int n_contact, cap_contact;
-  double *t_dummy; /* temperatures for fem_bc_power of T-independent loads */
+  double *t_dummy; /* temperatures for fem_load_power of T-independent loads */
 };
 
 double heat_map_azimuth(const double x[3]) {
@@ -150,7 +150,7 @@ int heat_map_add_flux(heat_map *hm, const char *surface, int *handle, hb_error *
     free(f);
     return rc;
   }
-  f->load = fem_num_bcs(hm->p) - 1;
+  f->load = fem_num_loads(hm->p) - 1;
   hm->flux[hm->n] = f;
   *handle = (int)hm->n++;
   return HB_OK;
@@ -178,7 +178,7 @@ int heat_map_set_flux(heat_map *hm, int handle, double power_w, const double *we
     f->scale = 0;
     return HB_OK;
   }
-  double unit = fem_bc_power(hm->p, f->load, hm->t_dummy, NULL, NULL);
+  double unit = fem_load_power(hm->p, f->load, hm->t_dummy, NULL, NULL);
   if (!(unit > 0))
     return hb_fail(err, HB_ERR_VALUE, "heat map: surface '%s' takes no distributed flux",
                    mesh_surface_name(hm->m, f->surface));

@@ -90,9 +90,9 @@ void rep_json_fem(rep_json *j, const mesh *m, const fem_problem *p, const fem_st
   json_stats(j, st, import_s, wall_s);
   rep_json_number(j, "peak_rss_mb", hb_peak_rss_bytes() / 1048576.0);
   rep_json_object(j, "bcs_w");
-  for (int i = 0; i < fem_num_bcs(p); i++) {
+  for (int i = 0; i < fem_num_loads(p); i++) {
     const char *surf, *kind;
-    double w = fem_bc_power(p, i, t, &surf, &kind);
+    double w = fem_load_power(p, i, t, &surf, &kind);
     char key[256];
     snprintf(key, sizeof key, "%s:%s", kind, surf);
     rep_json_number(j, key, w);

@@ -222,7 +222,7 @@ int run_case_load(const char *path, int nset, const char *const *sets, run_case 
   if (r == HB_OK) r = run_model_build(rc, err);
   /* the fill-reducing ordering beside the dynamics cache: a repeated case skips METIS */
   if (r == HB_OK)
-    r = fem_problem_set_ordering_cache(case_problem(rc->thermal), rc->heat.cache_dir, err);
+    r = fem_set_ordering_cache(case_problem(rc->thermal), rc->heat.cache_dir, err);
   if (r < 0) {
     run_case_destroy(&rc);
     return r;

@@ -34,8 +34,8 @@ static int node_temp(const fem_problem *src, const double *temp_k, int node, dou
  * reaches the body only through the node's films, which the fixed sinks now carry. */
 static int copy_load(const fem_problem *src, fem_problem *dst, int i, const double *temp_k,
                      hb_error *err) {
-  fem_bc_info bc;
-  HB_CALL(fem_get_bc(src, i, &bc, err));
+  fem_load_info bc;
+  HB_CALL(fem_get_load(src, i, &bc, err));
   if (!strcmp(bc.kind, "source"))
     return fem_add_source(dst, bc.target, bc.value, bc.fn, bc.ctx, err);
   if (!strcmp(bc.kind, "flux")) return fem_add_flux(dst, bc.target, bc.value, bc.fn, bc.ctx, err);
@@ -85,7 +85,7 @@ int run_freeze_problem(run_case *rc, const double *temp_k, int bond_gaps, fem_pr
   fem_problem *p = NULL;
   int r = fem_problem_create(m, &p, err);
   if (r == HB_OK) r = copy_materials(src, p, m, err);
-  for (int i = 0; r == HB_OK && i < fem_num_bcs(src); i++) r = copy_load(src, p, i, temp_k, err);
+  for (int i = 0; r == HB_OK && i < fem_num_loads(src); i++) r = copy_load(src, p, i, temp_k, err);
   if (r == HB_OK) r = copy_pairs(src, p, bond_gaps, err);
   if (r < 0) {
     fem_problem_destroy(&p);

@@ -124,7 +124,7 @@ typedef struct run_coeffs {
   double cut_flux_w; /* a motor car's gearbox heat reaching the cut (heat_gearbox_eval), W */
 } run_coeffs;
 
-/* The FE loads the run owns, by fem load index (fem_num_bcs order) or heat_map handle. */
+/* The FE loads the run owns, by fem load index (fem_num_loads order) or heat_map handle. */
 typedef struct run_model {
   heat_map *map;
   int flux[RUN_ROWS][NSINK];   /* heat_map handles, -1 where the mesh lacks the surface */

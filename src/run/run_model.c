@@ -33,7 +33,7 @@ static int optional_film(fem_problem *p, const mesh *m, const char *name, double
   *load = -1;
   if (s < 0) return HB_OK;
   HB_CALL(fem_add_film(p, s, 0, t_k, NULL, NULL, err));
-  *load = fem_num_bcs(p) - 1;
+  *load = fem_num_loads(p) - 1;
   return HB_OK;
 }
 
@@ -56,8 +56,8 @@ static int add_node_films(run_case *rc, fem_problem *p, const mesh *m, hb_error 
       return hb_fail(err, HB_ERR_VALUE, "run: more than %d %s surfaces", RUN_MAX_FILMS,
                      cav ? "cavity_*" : "interior_*");
     double h = cav ? 0 : rc->heat.h_interior_w_m2k;
-    HB_CALL(fem_problem_add_film_to_node(p, s, h, cav ? md->cav_node : md->int_node, err));
-    int load = fem_num_bcs(p) - 1;
+    HB_CALL(fem_add_film_to_node(p, s, h, cav ? md->cav_node : md->int_node, err));
+    int load = fem_num_loads(p) - 1;
     if (cav) {
       md->cav_load[md->n_cav] = load;
       md->cav_surface[md->n_cav] = s;
@@ -205,17 +205,17 @@ int run_model_build(run_case *rc, hb_error *err) {
   HB_CALL(add_flux_loads(rc, err));
   HB_CALL(md->surf_ext = need_surface(m, "axlebox_exterior", err));
   HB_CALL(fem_add_film(p, md->surf_ext, 0, ta, NULL, NULL, err));
-  md->ext_film = fem_num_bcs(p) - 1;
+  md->ext_film = fem_num_loads(p) - 1;
   if (rc->heat.emissivity_exterior > 0) {
     HB_CALL(fem_add_radiation(p, md->surf_ext, rc->heat.emissivity_exterior, ta, err));
-    md->ext_rad = fem_num_bcs(p) - 1;
+    md->ext_rad = fem_num_loads(p) - 1;
   }
   HB_CALL(optional_film(p, m, "axle_exposed", ta, &md->axle_film, err));
   HB_CALL(optional_film(p, m, "axle_cut", ta, &md->cut_film, err));
   HB_CALL(optional_film(p, m, "axle_bore", ta, &md->bore_film, err));
-  HB_CALL(fem_problem_add_lumped_node(p, "cavity", rc->heat.cavity_capacity_j_k,
+  HB_CALL(fem_add_lumped_node(p, "cavity", rc->heat.cavity_capacity_j_k,
                                       &md->cav_node, err));
-  HB_CALL(fem_problem_add_lumped_node(p, "box_interior", rc->heat.interior_capacity_j_k,
+  HB_CALL(fem_add_lumped_node(p, "box_interior", rc->heat.interior_capacity_j_k,
                                       &md->int_node, err));
   HB_CALL(add_node_films(rc, p, m, err));
   md->box_radius_m = heat_map_surface_mean_radius(md->map, md->surf_ext);
@@ -565,16 +565,16 @@ int run_model_apply(run_case *rc, double ta, const run_coeffs *co, hb_error *err
                                      co->g_by_load[r][c] ? co->g_bins[r][c] : NULL, err));
   }
   for (int i = 0; i < md->n_cav; i++)
-    HB_CALL(fem_problem_set_film_to_node(p, md->cav_load[i], co->h_cav[i], err));
-  HB_CALL(fem_problem_set_film(p, md->ext_film, co->h_ext, ta, err));
+    HB_CALL(fem_set_film_to_node(p, md->cav_load[i], co->h_cav[i], err));
+  HB_CALL(fem_set_film(p, md->ext_film, co->h_ext, ta, err));
   if (md->ext_rad >= 0)
-    HB_CALL(fem_problem_set_radiation(p, md->ext_rad, rc->heat.emissivity_exterior, ta, err));
-  if (md->axle_film >= 0) HB_CALL(fem_problem_set_film(p, md->axle_film, co->h_axle, ta, err));
-  if (md->cut_film >= 0) HB_CALL(fem_problem_set_film(p, md->cut_film, co->h_cut, ta, err));
+    HB_CALL(fem_set_radiation(p, md->ext_rad, rc->heat.emissivity_exterior, ta, err));
+  if (md->axle_film >= 0) HB_CALL(fem_set_film(p, md->axle_film, co->h_axle, ta, err));
+  if (md->cut_film >= 0) HB_CALL(fem_set_film(p, md->cut_film, co->h_cut, ta, err));
   if (md->cut_flux >= 0) HB_CALL(heat_map_set_flux(md->map, md->cut_flux, co->cut_flux_w, NULL, err));
-  if (md->bore_film >= 0) HB_CALL(fem_problem_set_film(p, md->bore_film, co->h_bore, ta, err));
+  if (md->bore_film >= 0) HB_CALL(fem_set_film(p, md->bore_film, co->h_bore, ta, err));
   for (int i = 0; i < md->n_int; i++)
-    HB_CALL(fem_problem_set_film_to_node(p, md->int_load[i], co->h_int[i], err));
+    HB_CALL(fem_set_film_to_node(p, md->int_load[i], co->h_int[i], err));
   return HB_OK;
 }
 
@@ -593,7 +593,7 @@ void run_model_heat_paths(const run_case *rc, const double *t, run_heat_paths *h
   const fem_problem *p = case_problem(rc->thermal);
   const mesh *m = case_mesh(rc->thermal);
   memset(hp, 0, sizeof *hp);
-#define OUT(load) ((load) >= 0 ? -fem_bc_power(p, (load), t, NULL, NULL) : 0)
+#define OUT(load) ((load) >= 0 ? -fem_load_power(p, (load), t, NULL, NULL) : 0)
   hp->exterior_film_w = OUT(md->ext_film);
   hp->exterior_radiation_w = OUT(md->ext_rad);
   hp->axle_exposed_w = OUT(md->axle_film);
@@ -604,7 +604,7 @@ void run_model_heat_paths(const run_case *rc, const double *t, run_heat_paths *h
                     hp->axle_cut_w + hp->axle_bore_w;
   for (int i = 0; i < md->n_cav; i++)
     if (!strcmp(mesh_surface_name(m, md->cav_surface[i]), "cavity_outer_ring"))
-      hp->cavity_to_outer_ring_w += fem_bc_power(p, md->cav_load[i], t, NULL, NULL);
+      hp->cavity_to_outer_ring_w += fem_load_power(p, md->cav_load[i], t, NULL, NULL);
   for (int r = 0; r < RUN_ROWS; r++)
     for (int c = 0; c < NCONTACT; c++) {
       int i = md->contact_pair[r][c];

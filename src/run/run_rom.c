@@ -236,7 +236,7 @@ static int tangent_with(run_case *rc, const run_coeffs *co, double t_sink, int r
   fem_problem *p = case_problem(rc->thermal);
   HB_CALL(run_model_apply(rc, t_sink, co, err));
   if (rc->model.ext_rad >= 0)
-    HB_CALL(fem_problem_set_radiation(p, rc->model.ext_rad,
+    HB_CALL(fem_set_radiation(p, rc->model.ext_rad,
                                       radiate ? rc->heat.emissivity_exterior : 0, t_sink, err));
   hb_int *cp, *ri;
   HB_CALL(fem_tangent(p, temp_k, NULL, &cp, &ri, val, err));
@@ -252,7 +252,7 @@ static int load_with(run_case *rc, const run_coeffs *co, double t_sink, double *
   if (!zero) return HB_ERR_MEM;
   int r = run_model_apply(rc, t_sink, co, err);
   if (r == HB_OK && rc->model.ext_rad >= 0)
-    r = fem_problem_set_radiation(p, rc->model.ext_rad, 0, t_sink, err);
+    r = fem_set_radiation(p, rc->model.ext_rad, 0, t_sink, err);
   if (r == HB_OK) r = fem_tangent(p, zero, b, NULL, NULL, NULL, err);
   for (hb_int i = 0; i < n; i++) b[i] = -b[i];
   free(zero);
