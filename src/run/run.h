@@ -12,6 +12,9 @@
 #ifndef HOTBOX_RUN_H
 #define HOTBOX_RUN_H
 
+#include <signal.h>
+#include <stdio.h>
+
 #include "case/case.h"
 #include "dynamics/dynamics.h"
 #include "fem/fem.h"
@@ -309,5 +312,23 @@ int run_rom_simulate(run_case *rc, const run_rom *rom, const run_rom_series *s, 
 int run_rom_profile(run_case *rc, const run_rom *rom, const case_profile *prof, double step_s,
                     const char *dir, const char *full_history, double *max_err_k,
                     double *probe_err_k, hb_error *err);
+
+
+/* ---- `hotbox dynamics`: one dynamics case run with its outputs (run_dynamics.c) -------
+ * Runs model m of case cd (case_dyn_load, dyn_model_create) writing, each atomically:
+ * DIR/loads.csv (a row per output sample: per box its rows' radial and axial forces, the
+ * bearing force, the largest roller load, the wheel–rail vertical and lateral forces, the
+ * box acceleration), DIR/rollers_<box>.csv (every step, when cd->rollers_box >= 0) and then
+ * DIR/summary.json (the statistics of dyn_summary.c, roller loads by azimuth, the spectrum
+ * peaks of box 0, the drive). A non-zero *stop (a signal handler's flag) ends the run at
+ * the next sample; what was computed is written and summary.json says "interrupted". */
+typedef struct run_dyn_opts {
+  const volatile sig_atomic_t *stop; /* may be NULL */
+  int progress;                      /* percent done on stderr */
+  FILE *log;                         /* the model's set-up lines; NULL: silent */
+  int print;                         /* the terminal summary on stdout */
+} run_dyn_opts;
+int run_dynamics(const case_dyn *cd, dyn_model *m, const char *dir, const run_dyn_opts *o,
+                 double *t_last_s, hb_error *err);
 
 #endif
