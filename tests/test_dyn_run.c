@@ -216,6 +216,15 @@ int main(void) {
    * share the cores) */
   CHECK(t_hit < 0.5 * t_miss, "hit %.6f s faster than miss %.3f s", t_hit, t_miss);
 
+  /* 2b. the look-up alone: the same entry, and a miss (no run) for another speed */
+  int hit = 0;
+  CHECK_OK(dyn_run_cache_load(&p, &o, &s2, &hit, &err), &err);
+  CHECK(hit && memcmp(&s1, &s2, sizeof s1) == 0, "dyn_run_cache_load: the stored entry");
+  dyn_run_opts o_other = o;
+  o_other.speed_m_s *= 1.01;
+  CHECK_OK(dyn_run_cache_load(&p, &o_other, &s2, &hit, &err), &err);
+  CHECK(!hit && s2.n_samples == 0, "dyn_run_cache_load: another speed misses without a run");
+
   /* 3. no cache: the same numbers (the run is deterministic), status OFF */
   dyn_run_opts o_nc = o;
   o_nc.cache_dir = NULL;

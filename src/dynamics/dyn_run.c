@@ -347,13 +347,63 @@ done:
 
 /* ---- entry -------------------------------------------------------------------------- */
 
-int dyn_run(const dyn_model_params *p, const dyn_run_opts *o, dyn_load_summary *out,
-            hb_error *err) {
+/* The entry's file and lock paths under cache_dir; HB_OK or an error. */
+static int cache_paths(const dyn_run_opts *o, uint64_t hash, char *path, size_t np, char *lpath,
+                       size_t nl, hb_error *err) {
+  if (snprintf(path, np, "%s/dyn_%016llx.bin", o->cache_dir, (unsigned long long)hash) >= (int)np)
+    return hb_fail(err, HB_ERR_IO, "dyn_run: cache path too long under %s", o->cache_dir);
+  snprintf(lpath, nl, "%s/dyn_%016llx.lock", o->cache_dir, (unsigned long long)hash);
+  return HB_OK;
+}
+
+/* Looks the entry of key k up in file path: *hit = 1 and *out filled when it is there and
+ * valid; *present = 1 when a file was there at all. An entry with a matching checksum but
+ * fields out of bounds is an error. */
+static int cache_lookup(const char *path, const key_buf *k, uint64_t hash,
+                        const dyn_model_params *p, const dyn_run_opts *o, dyn_load_summary *out,
+                        int *hit, int *present, hb_error *err) {
+  *hit = *present = 0;
+  if (access(path, F_OK) == 0) HB_CALL(hb_check_regular_file(path, err)); /* no FIFO, no dir */
+  if (!cache_read(path, k, hash, out, present)) {
+    memset(out, 0, sizeof *out);
+    return HB_OK;
+  }
+  HB_CALL(check_entry(path, p, o, out, err));
+  *hit = 1;
+  return HB_OK;
+}
+
+static int check_args(const dyn_model_params *p, const dyn_run_opts *o, dyn_load_summary *out,
+                      hb_error *err) {
   if (!p || !o || !out) return hb_fail(err, HB_ERR_VALUE, "dyn_run: NULL argument");
   memset(out, 0, sizeof *out);
   if (o->status) *o->status = DYN_CACHE_OFF;
   if (!(isfinite(o->distance_m) && o->distance_m > 0))
     return hb_fail(err, HB_ERR_VALUE, "dyn_run: distance_m = %g must be > 0", o->distance_m);
+  return HB_OK;
+}
+
+int dyn_run_cache_load(const dyn_model_params *p, const dyn_run_opts *o, dyn_load_summary *out,
+                       int *hit, hb_error *err) {
+  *hit = 0;
+  HB_CALL(check_args(p, o, out, err));
+  if (!o->cache_dir) return HB_OK;
+  key_buf *k = hb_calloc(1, sizeof *k, err);
+  if (!k) return HB_ERR_MEM;
+  key_build(k, p, o);
+  uint64_t hash = hb_fnv1a(HB_FNV_OFFSET, k->b, k->n);
+  char path[4096], lpath[4200];
+  int present, rc = k->overflow ? hb_fail(err, HB_ERR_VALUE, "dyn_run: cache key too long")
+                                : cache_paths(o, hash, path, sizeof path, lpath, sizeof lpath, err);
+  if (rc == HB_OK) rc = cache_lookup(path, k, hash, p, o, out, hit, &present, err);
+  if (rc == HB_OK && *hit && o->status) *o->status = DYN_CACHE_HIT;
+  free(k);
+  return rc;
+}
+
+int dyn_run(const dyn_model_params *p, const dyn_run_opts *o, dyn_load_summary *out,
+            hb_error *err) {
+  HB_CALL(check_args(p, o, out, err));
   if (!o->cache_dir) return dyn_run_model(p, o, out, err);
 
   int rc = HB_OK;
@@ -367,24 +417,18 @@ int dyn_run(const dyn_model_params *p, const dyn_run_opts *o, dyn_load_summary *
     rc = hb_error_prefix(err, "dyn_run cache_dir");
     goto done;
   }
-  char path[4096];
-  if (snprintf(path, sizeof path, "%s/dyn_%016llx.bin", o->cache_dir, (unsigned long long)hash) >=
-      (int)sizeof path)
-    HB_TRY(hb_fail(err, HB_ERR_IO, "dyn_run: cache path too long under %s", o->cache_dir));
+  char path[4096], lpath[4200];
+  HB_TRY(cache_paths(o, hash, path, sizeof path, lpath, sizeof lpath, err));
   /* The entry's lock from the look-up to the write: a second process (a study's worker, a
    * run beside) that needs the same entry waits and then reads it, not computing it twice;
    * the file itself is written atomically either way (hb_out). */
-  char lpath[4200];
-  snprintf(lpath, sizeof lpath, "%s/dyn_%016llx.lock", o->cache_dir, (unsigned long long)hash);
   HB_TRY(hb_lock_wait(&lock, lpath, err));
-  int present;
-  if (access(path, F_OK) == 0) HB_TRY(hb_check_regular_file(path, err)); /* no FIFO, no dir */
-  if (cache_read(path, k, hash, out, &present)) {
-    HB_TRY(check_entry(path, p, o, out, err));
+  int hit, present;
+  HB_TRY(cache_lookup(path, k, hash, p, o, out, &hit, &present, err));
+  if (hit) {
     if (o->status) *o->status = DYN_CACHE_HIT;
     goto done;
   }
-  memset(out, 0, sizeof *out);
   HB_TRY(dyn_run_model(p, o, out, err));
   HB_TRY(cache_write(path, k, hash, out, err));
   if (o->status) *o->status = present ? DYN_CACHE_REPLACED : DYN_CACHE_MISS;

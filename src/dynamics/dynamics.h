@@ -687,6 +687,11 @@ typedef struct dyn_run_opts {
  * cached then). */
 int dyn_run(const dyn_model_params *p, const dyn_run_opts *o, dyn_load_summary *out,
             hb_error *err);
+/* The cache entry of (p, o) without a run: *hit = 1 and *out filled when cache_dir holds a
+ * valid entry; *hit = 0 (and *out zeroed) on a miss, never a run. The errors of dyn_run's
+ * look-up (an entry out of bounds, a path that is not a regular file). No lock is taken. */
+int dyn_run_cache_load(const dyn_model_params *p, const dyn_run_opts *o, dyn_load_summary *out,
+                       int *hit, hb_error *err);
 /* The cache key's hash of (p, o) (what names the file). */
 uint64_t dyn_run_hash(const dyn_model_params *p, const dyn_run_opts *o);
 
