@@ -6,7 +6,7 @@
  * diagonal: for a cube of side h that is a scaled Jacobian of about 4e-11, so only cells that
  * are flat up to rounding are called degenerate. Duplicate cells (same 8 node ids in any
  * order) are found with an open-addressing hash of the sorted node ids, O(cells) expected. */
-#include "mesh/mesh.h"
+#include "mesh/mesh_impl.h"
 
 #include <math.h>
 #include <stdlib.h>
@@ -88,24 +88,6 @@ static int check_indices(const mesh *m, hb_error *err) {
   return HB_OK;
 }
 
-static void sorted_nodes(const hb_int *cn, hb_int k[8]) {
-  memcpy(k, cn, 8 * sizeof *k);
-  for (int i = 1; i < 8; i++)
-    for (int j = i; j > 0 && k[j - 1] > k[j]; j--) {
-      hb_int t = k[j];
-      k[j] = k[j - 1];
-      k[j - 1] = t;
-    }
-}
-
-static uint64_t hash_nodes(const hb_int k[8]) {
-  uint64_t h = 0x9e3779b97f4a7c15ULL;
-  for (int i = 0; i < 8; i++) {
-    h ^= (uint64_t)k[i] + 0x9e3779b97f4a7c15ULL + (h << 6) + (h >> 2);
-    h *= 0xbf58476d1ce4e5b9ULL;
-  }
-  return h ^ (h >> 31);
-}
 
 /* Two cells with the same node set; slot[] holds cell+1, 0 = empty. */
 static int check_duplicates(const mesh *m, const hb_int *local, hb_error *err) {
@@ -118,10 +100,10 @@ static int check_duplicates(const mesh *m, const hb_int *local, hb_error *err) {
   int rc = HB_OK;
   for (hb_int c = 0; c < nc && rc == HB_OK; c++) {
     hb_int k[8], o[8];
-    sorted_nodes(cells + 8 * c, k);
-    size_t s = hash_nodes(k) & (nslot - 1);
+    mesh_ids_sorted(cells + 8 * c, 8, k);
+    size_t s = (size_t)mesh_ids_hash(k, 8) & (nslot - 1);
     for (; slot[s]; s = (s + 1) & (nslot - 1)) {
-      sorted_nodes(cells + 8 * (slot[s] - 1), o);
+      mesh_ids_sorted(cells + 8 * (slot[s] - 1), 8, o);
       if (memcmp(k, o, sizeof k) != 0) continue;
       hb_int d = slot[s] - 1;
       rc = hb_fail(err, HB_ERR_MESH, "duplicate cell: same 8 nodes as part '%s', cell %lld",

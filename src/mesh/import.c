@@ -235,8 +235,7 @@ typedef struct importer {
   double *vx;              /* the `v` lines' coordinates read by check_obj_indices */
   long long nvx;           /* their number (vx_read: all of the file's) */
   int vx_read;
-  hb_int *face_slot;       /* hash of cell faces: 6*cell+face+1, 0 = free */
-  size_t face_nslot;
+  mesh_face_table faces;   /* the cells' faces by node set (faces.c) */
   int *face_taken;         /* per cell face: 1 + surface that has it (current surface) */
   struct memo_slot *memo;  /* recent corners (merge_corner; set before the cells are read) */
 } importer;
@@ -677,59 +676,23 @@ static int read_cells(importer *im, const group *g) {
 
 /* ---- surfaces ------------------------------------------------------------------------- */
 
-static void sort4(hb_int k[4]) {
-  for (int i = 1; i < 4; i++)
-    for (int j = i; j > 0 && k[j - 1] > k[j]; j--) {
-      hb_int t = k[j];
-      k[j] = k[j - 1];
-      k[j - 1] = t;
-    }
-}
-
-static void cell_face_nodes(const mesh *m, hb_int cf, hb_int q[4]) {
-  const hb_int *cn = mesh_cells(m) + 8 * (cf / 6);
-  for (int i = 0; i < 4; i++) q[i] = cn[MESH_HEX_FACE[cf % 6][i]];
-}
-
-static size_t hash4(const hb_int k[4]) {
-  uint64_t h = 0x9e3779b97f4a7c15ULL;
-  for (int i = 0; i < 4; i++) {
-    h ^= (uint64_t)k[i] + 0x9e3779b97f4a7c15ULL + (h << 6) + (h >> 2);
-    h *= 0xbf58476d1ce4e5b9ULL;
-  }
-  return (size_t)(h ^ (h >> 31));
-}
-
 static int build_face_hash(importer *im) {
   hb_int nf = 6 * mesh_num_cells(im->m);
-  im->face_nslot = 16;
-  while (im->face_nslot < 2 * (size_t)nf) im->face_nslot *= 2;
-  im->face_slot = hb_calloc(im->face_nslot, sizeof *im->face_slot, im->err);
   im->face_taken = hb_calloc((size_t)nf, sizeof *im->face_taken, im->err);
-  if (!im->face_slot || !im->face_taken) return HB_ERR_MEM;
-  for (hb_int cf = 0; cf < nf; cf++) {
-    hb_int k[4];
-    cell_face_nodes(im->m, cf, k);
-    sort4(k);
-    size_t s = hash4(k) & (im->face_nslot - 1);
-    while (im->face_slot[s]) s = (s + 1) & (im->face_nslot - 1);
-    im->face_slot[s] = cf + 1;
-  }
-  return HB_OK;
+  if (!im->face_taken) return HB_ERR_MEM;
+  return mesh_faces_build(im->m, &im->faces, im->err);
 }
 
 /* Cell faces (6*cell+face) with node set p; orient[] is quad_orient of p against each. */
 static int find_faces(const importer *im, const hb_int p[4], hb_int out[], int orient[], int n,
                       int max) {
-  hb_int k[4] = {p[0], p[1], p[2], p[3]}, q[4];
-  sort4(k);
-  for (size_t s = hash4(k) & (im->face_nslot - 1); im->face_slot[s];
-       s = (s + 1) & (im->face_nslot - 1)) {
-    hb_int cf = im->face_slot[s] - 1;
-    cell_face_nodes(im->m, cf, q);
+  hb_int cand[MAX_MATCH + 8], q[4];
+  int nc = mesh_faces_find(&im->faces, p, cand, MAX_MATCH + 8);
+  for (int i = 0; i < nc && i < MAX_MATCH + 8; i++) {
+    mesh_cell_face_nodes(im->m, cand[i], q);
     int o = quad_orient(p, q);
     if (o == 0 || n >= max) continue;
-    out[n] = cf;
+    out[n] = cand[i];
     orient[n++] = o;
   }
   return n;
@@ -1199,7 +1162,7 @@ static int import_assimp(const char *path, const mesh_import_opts *opts, mesh **
   free(im.g);
   free(im.surf_names);
   free(im.bond);
-  free(im.face_slot);
+  mesh_faces_free(&im.faces);
   free(im.face_taken);
   free(im.memo);
   if (rc < 0) {

@@ -23,6 +23,11 @@ struct mesh {
 };
 
 /* ---- cell faces by node set (faces.c), for the node-based readers ---------------------- */
+/* n ids sorted ascending into out; their hash (a set's, given sorted ids). */
+void mesh_ids_sorted(const hb_int *in, int n, hb_int *out);
+uint64_t mesh_ids_hash(const hb_int *k, int n);
+/* The 4 nodes of cell face cf = 6 * cell + local face, in the face's outward order. */
+void mesh_cell_face_nodes(const mesh *m, hb_int cf, hb_int q[4]);
 /* Hash of every cell face (6 * cell + local face) keyed by its 4 node ids in any order. */
 typedef struct mesh_face_table {
   const mesh *m;
