@@ -108,20 +108,31 @@ fi
 l=$(leftovers "$T/kill")
 [ -z "$l" ] && ok "no .part or temporary file left" || bad "left: $l"
 
-# 2. SIGTERM at a random point; meanwhile a second process on the same directory
-transient_bg --out "$T/term"
-pid=$!
-t1=$(date +%s.%N)
-for i in $(seq 100); do [ -e "$T/term/history.csv.part" ] && break; sleep 0.1; done
-msg=$(transient --out "$T/term" 2>&1)
-rc=$?
-[ $rc -eq 1 ] && grep -qF "$T/term: another hotbox is writing this output directory" <<<"$msg" &&
-  ok "second transient on one directory refused (exit $rc): $msg" || bad "second process: rc $rc: $msg"
-w=$(rnd 0 "$(awk -v d="$DUR" -v a="$t1" -v b="$(date +%s.%N)" 'BEGIN{x = 0.8 * d - (b - a); print (x > 0 ? x : 0)}')")
-sleep "$w"
-kill -TERM $pid
-wait $pid
-rc=$?
+# 2. SIGTERM at a random point; meanwhile a second process on the same directory. The window
+# is a fraction of the uninterrupted run's time; a run that ends before the signal (the machine
+# got faster) is not a finding: it is repeated with a window a quarter as long (3 attempts).
+frac=0.8
+for attempt in 1 2 3; do
+  rm -rf "$T/term"
+  transient_bg --out "$T/term"
+  pid=$!
+  t1=$(date +%s.%N)
+  for i in $(seq 100); do [ -e "$T/term/history.csv.part" ] && break; sleep 0.1; done
+  if [ $attempt -eq 1 ]; then
+    msg=$(transient --out "$T/term" 2>&1)
+    rc=$?
+    [ $rc -eq 1 ] && grep -qF "$T/term: another hotbox is writing this output directory" <<<"$msg" &&
+      ok "second transient on one directory refused (exit $rc): $msg" || bad "second process: rc $rc: $msg"
+  fi
+  w=$(rnd 0 "$(awk -v d="$DUR" -v f="$frac" -v a="$t1" -v b="$(date +%s.%N)" 'BEGIN{x = f * d - (b - a); print (x > 0 ? x : 0)}')")
+  sleep "$w"
+  kill -TERM $pid 2>/dev/null
+  wait $pid
+  rc=$?
+  [ $rc -ne 0 ] && break
+  echo "     the run ended before SIGTERM at $w s (attempt $attempt): again with a shorter window"
+  frac=$(awk -v f="$frac" 'BEGIN{print f / 4}')
+done
 [ $rc -eq 130 ] && [ -s "$T/term/history.csv" ] && [ -s "$T/term/checkpoint.bin" ] &&
   [ "$(jq -r .interrupted "$T/term/summary.json")" = true ] &&
   ok "SIGTERM: exit 130 at t = $(jq .t_end_s "$T/term/summary.json") s, history.csv and checkpoint kept" ||

@@ -331,4 +331,24 @@ typedef struct run_dyn_opts {
 int run_dynamics(const case_dyn *cd, dyn_model *m, const char *dir, const run_dyn_opts *o,
                  double *t_last_s, hb_error *err);
 
+
+/* ---- a transient's checkpoint (run_transient.c) --------------------------------------
+ * Reads DIR/checkpoint.bin as --resume does, checked against what this run expects: its
+ * size (a truncated file says so), magic, the number of unknowns, the three input hashes
+ * (a mismatch names the case configuration, the profile or the mesh), t_s within
+ * 0 .. duration_s, the row count, finite energies, temperatures in 0 .. 5000 K, finite
+ * rates and the checksum. temp_k and rate_k_s get `unknowns` values each. */
+typedef struct run_checkpoint_expect {
+  hb_int unknowns;
+  uint64_t hash_config, hash_profile, hash_mesh;
+  double duration_s, history_every_s;
+  int profile_points;
+} run_checkpoint_expect;
+typedef struct run_checkpoint {
+  double t_s, energy_in_j, energy_out_j, stored_ref_j;
+  long rows; /* history rows written up to it */
+} run_checkpoint;
+int run_checkpoint_read(const char *path, const run_checkpoint_expect *e, run_checkpoint *ck,
+                        double *temp_k, double *rate_k_s, hb_error *err);
+
 #endif

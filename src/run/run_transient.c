@@ -273,14 +273,14 @@ static int ck_check_hashes(const char *path, const ck_hashes *f, const ck_hashes
 }
 
 /* Time, rows, energies and temperatures within what this case and profile can give. */
-static int ck_check_ranges(const char *path, const ck_data *d, const out_ctx *x, hb_int n,
-                           const double *t, const double *dt, hb_error *err) {
-  double dur = x->duration_s, every = x->c->rc->tr.history_every_s;
+static int ck_check_ranges(const char *path, const ck_data *d, const run_checkpoint_expect *e,
+                           hb_int n, const double *t, const double *dt, hb_error *err) {
+  double dur = e->duration_s, every = e->history_every_s;
   if (!(d->s.t_s >= 0 && d->s.t_s <= dur * (1 + 1e-12) + 1e-6))
     return hb_fail(err, HB_ERR_VALUE,
                    "%s: checkpoint time t_s = %g s is outside the profile's 0 .. %g s", path,
                    d->s.t_s, dur);
-  long max_rows = (long)(dur / every) + case_profile_num_points(x->c->prof) + 2;
+  long max_rows = (long)(dur / every) + e->profile_points + 2;
   if (d->rows < 0 || d->rows > max_rows)
     return hb_fail(err, HB_ERR_VALUE, "%s: checkpoint counts %lld history rows, expected 0 .. %ld",
                    path, (long long)d->rows, max_rows);
@@ -347,28 +347,46 @@ static int ck_parse_head(const char *path, const unsigned char *b, long m, hb_in
   return HB_OK;
 }
 
-static int read_checkpoint(const out_ctx *x, hb_int n, ck_data *d, double *t, double *dt,
-                           hb_error *err) {
-  char path[4200];
-  snprintf(path, sizeof path, "%s/checkpoint.bin", x->dir);
+int run_checkpoint_read(const char *path, const run_checkpoint_expect *e, run_checkpoint *ck,
+                        double *temp_k, double *rate_k_s, hb_error *err) {
   unsigned char *b = NULL;
   long m = 0;
+  hb_int n = e->unknowns;
+  ck_data d;
+  memset(&d, 0, sizeof d);
   int rc = slurp(path, &b, &m, err);
-  if (rc == HB_OK) rc = ck_parse_head(path, b, m, n, d, err);
+  if (rc == HB_OK) rc = ck_parse_head(path, b, m, n, &d, err);
   if (rc == HB_OK) {
     const unsigned char *p = b + CK_FIXED_BYTES - 8;
-    p = ck_get(p, t, (size_t)n * sizeof *t);
-    p = ck_get(p, dt, (size_t)n * sizeof *dt);
+    p = ck_get(p, temp_k, (size_t)n * sizeof *temp_k);
+    p = ck_get(p, rate_k_s, (size_t)n * sizeof *rate_k_s);
     uint64_t sum;
     ck_get(p, &sum, sizeof sum);
-    ck_hashes now = input_hashes(x->c);
-    rc = ck_check_hashes(path, &d->h, &now, err);
-    if (rc == HB_OK) rc = ck_check_ranges(path, d, x, n, t, dt, err);
+    ck_hashes now = {e->hash_config, e->hash_profile, e->hash_mesh};
+    rc = ck_check_hashes(path, &d.h, &now, err);
+    if (rc == HB_OK) rc = ck_check_ranges(path, &d, e, n, temp_k, rate_k_s, err);
     if (rc == HB_OK && sum != hb_fnv1a(HB_FNV_OFFSET, b, (size_t)m - 8))
       rc = hb_fail(err, HB_ERR_PARSE, "%s: checkpoint is corrupt (checksum mismatch)", path);
   }
   free(b);
+  if (rc == HB_OK) *ck = (run_checkpoint){d.s.t_s, d.s.energy_in_j, d.s.energy_out_j,
+                                          d.s.stored_ref_j, (long)d.rows};
   return rc;
+}
+
+static int read_checkpoint(const out_ctx *x, hb_int n, ck_data *d, double *t, double *dt,
+                           hb_error *err) {
+  char path[4200];
+  snprintf(path, sizeof path, "%s/checkpoint.bin", x->dir);
+  ck_hashes h = input_hashes(x->c);
+  run_checkpoint_expect e = {n, h.config, h.profile, h.mesh, x->duration_s,
+                             x->c->rc->tr.history_every_s, case_profile_num_points(x->c->prof)};
+  run_checkpoint ck;
+  HB_CALL(run_checkpoint_read(path, &e, &ck, t, dt, err));
+  d->h = h;
+  d->s = (fem_transient_state){ck.t_s, ck.energy_in_j, ck.energy_out_j, ck.stored_ref_j};
+  d->rows = ck.rows;
+  return HB_OK;
 }
 
 typedef struct hist_reader {
