@@ -505,26 +505,18 @@ static int cmp_elem(const void *a, const void *b) {
   return (x > y) - (x < y);
 }
 
+/* Index of id in the nodes (elements) sorted by id, by the sorts' own comparison; -1 if
+ * absent. */
 static hb_int find_node(const reader *rd, long long id) {
-  hb_int lo = 0, hi = rd->nn - 1;
-  while (lo <= hi) {
-    hb_int mid = lo + (hi - lo) / 2;
-    if (rd->node[mid].id == id) return mid;
-    if (rd->node[mid].id < id) lo = mid + 1;
-    else hi = mid - 1;
-  }
-  return -1;
+  inp_node key = {.id = id};
+  const inp_node *f = rd->nn > 0 ? bsearch(&key, rd->node, (size_t)rd->nn, sizeof key, cmp_node) : NULL;
+  return f ? (hb_int)(f - rd->node) : -1;
 }
 
 static hb_int find_elem(const reader *rd, long long id) {
-  hb_int lo = 0, hi = rd->ne - 1;
-  while (lo <= hi) {
-    hb_int mid = lo + (hi - lo) / 2;
-    if (rd->elem[mid].id == id) return mid;
-    if (rd->elem[mid].id < id) lo = mid + 1;
-    else hi = mid - 1;
-  }
-  return -1;
+  inp_elem key = {.id = id};
+  const inp_elem *f = rd->ne > 0 ? bsearch(&key, rd->elem, (size_t)rd->ne, sizeof key, cmp_elem) : NULL;
+  return f ? (hb_int)(f - rd->elem) : -1;
 }
 
 /* Sorts nodes and elements by id; a repeated id fails naming both lines. */
