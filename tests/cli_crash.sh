@@ -83,6 +83,24 @@ DUR=$(awk -v a="$t0" -v b="$(date +%s.%N)" 'BEGIN{print b - a}')
 rows=$(($(wc -l < "$T/full/history.csv") - 1))
 ok "uninterrupted transient: $rows rows in $DUR s"
 
+# finish NAME TOL WHAT: resume $T/NAME until it finishes (3 tries), then its history must have
+# the uninterrupted run's rows within TOL K and no .part or temporary file may be left.
+finish() {
+  local dir="$T/$1" tol=$2 what=$3 d l
+  for i in 1 2 3; do
+    transient --out "$dir" $(cont "$dir") 2>>"$dir.log" && break
+  done
+  if [ -s "$dir/history.csv" ] && same_rows "$T/full/history.csv" "$dir/history.csv"; then
+    d=$(maxdiff "$T/full/history.csv" "$dir/history.csv")
+    le "$d" "$tol" && ok "$what: the same $rows rows, max |dT| $d K <= $tol" ||
+      bad "$what: resume differs by $d K"
+  else
+    bad "$what: rows lost or doubled: $(cat "$dir.log")"
+  fi
+  l=$(leftovers "$dir")
+  [ -z "$l" ] && ok "no .part or temporary file left" || bad "left: $l"
+}
+
 # 1. two SIGKILLs at random points, then resume until finished
 for k in 1 2; do # the second, a resume, has less to do
   w=$(rnd "$(awk -v d="$DUR" -v k=$k 'BEGIN{print 0.15 * d}')" "$(awk -v d="$DUR" -v k=$k 'BEGIN{print (k == 1 ? 0.85 : 0.4) * d}')")
@@ -95,18 +113,7 @@ for k in 1 2; do # the second, a resume, has less to do
   n=$(($(cat "$T/kill/history.csv.part" "$T/kill/history.csv" 2>/dev/null | grep -vc '^time_s' || true)))
   ok "SIGKILL $k after $w s: exit $rc, history up to $n rows on disk"
 done
-for i in 1 2 3; do
-  transient --out "$T/kill" $(cont "$T/kill") 2>>"$T/kill.log" && break
-done
-if [ -s "$T/kill/history.csv" ] && same_rows "$T/full/history.csv" "$T/kill/history.csv"; then
-  d=$(maxdiff "$T/full/history.csv" "$T/kill/history.csv")
-  le "$d" 0.002 && ok "after 2 SIGKILLs + resume: the same $rows rows, max |dT| $d K <= 0.002" ||
-    bad "SIGKILL resume differs by $d K"
-else
-  bad "SIGKILL resume: rows lost or doubled: $(cat "$T/kill.log")"
-fi
-l=$(leftovers "$T/kill")
-[ -z "$l" ] && ok "no .part or temporary file left" || bad "left: $l"
+finish kill 0.002 "after 2 SIGKILLs + resume"
 
 # 2. SIGTERM at a random point; meanwhile a second process on the same directory. The window
 # is a fraction of the uninterrupted run's time; a run that ends before the signal (the machine
@@ -145,18 +152,7 @@ sleep "$w"
 kill -KILL $pid 2>/dev/null
 wait $pid
 ok "resume SIGKILLed after $w s (exit $?)"
-for i in 1 2 3; do
-  transient --out "$T/term" $(cont "$T/term") 2>>"$T/term.log" && break
-done
-if same_rows "$T/full/history.csv" "$T/term/history.csv"; then
-  d=$(maxdiff "$T/full/history.csv" "$T/term/history.csv")
-  le "$d" 0.05 && ok "SIGTERM + resume + SIGKILL + resume: the same $rows rows, max |dT| $d K <= 0.05 (rtol 1e-4)" ||
-    bad "SIGTERM resume differs by $d K"
-else
-  bad "resume after SIGTERM and SIGKILL: rows lost or doubled: $(cat "$T/term.log")"
-fi
-l=$(leftovers "$T/term")
-[ -z "$l" ] && ok "no .part or temporary file left" || bad "left: $l"
+finish term 0.05 "SIGTERM + resume + SIGKILL + resume (rtol 1e-4)"
 
 # 3. resumes refused; the history is left as it was
 refuse() { # name, fragment, directory, extra arguments

@@ -94,9 +94,9 @@ static fem_problem *block_problem(const mesh *m, const char *const sname[], hb_e
   return p;
 }
 
-static double *solve(const mesh *m, const char *const sname[]) {
+/* The steady field of p from 293.15 K everywhere (checked to converge); p is destroyed. */
+static double *steady_field(fem_problem *p, const mesh *m) {
   hb_error err;
-  fem_problem *p = block_problem(m, sname, &err);
   double *T = calloc((size_t)mesh_num_nodes(m), sizeof *T);
   for (hb_int i = 0; i < mesh_num_nodes(m); i++) T[i] = 293.15;
   fem_stats st;
@@ -104,6 +104,12 @@ static double *solve(const mesh *m, const char *const sname[]) {
   CHECK(st.converged, "steady solve converged");
   fem_problem_destroy(&p);
   return T;
+}
+
+static double *solve(const mesh *m, const char *const sname[]) {
+  hb_error err;
+  fem_problem *p = block_problem(m, sname, &err);
+  return steady_field(p, m);
 }
 
 /* On the ABB (parts with their own nodes): a film on every surface (h 5..11 W/m2K, sink
@@ -121,13 +127,7 @@ static double *solve_all_films(const mesh *m, char (*sname)[160]) {
     CHECK_OK(fem_add_film(p, t, 5.0 + s % 7, 290.0 + s, NULL, NULL, &err), &err);
   }
   CHECK_OK(fem_add_flux(p, mesh_find_surface(m, sname[0]), 2e4, NULL, NULL, &err), &err);
-  double *T = calloc((size_t)mesh_num_nodes(m), sizeof *T);
-  for (hb_int i = 0; i < mesh_num_nodes(m); i++) T[i] = 293.15;
-  fem_stats st;
-  CHECK_OK(fem_solve_steady(p, NULL, T, &st, &err), &err);
-  CHECK(st.converged, "steady solve converged");
-  fem_problem_destroy(&p);
-  return T;
+  return steady_field(p, m);
 }
 
 /* ---- writers ------------------------------------------------------------------------- */
