@@ -31,28 +31,11 @@ static void build_image(void) {
   put(p, &sum, 8);
 }
 
-static uint32_t u32(const uint8_t *p) {
-  return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
-}
-
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   static int ready;
   if (!ready) build_image(), ready = 1;
-  const long full = (long)sizeof image;
-  unsigned char buf[sizeof image + 64] = {0};
-  memcpy(buf, image, sizeof image);
-  uint32_t L = size >= 4 ? u32(data) : 0xffffffffu;
-  long len = L == 0xffffffffu ? full : (long)(L % (uint32_t)(full + 64));
-  for (size_t i = 5; i + 5 <= size;) {
-    uint32_t off = u32(data + i) % (uint32_t)(full + 64);
-    size_t cnt = data[i + 4];
-    i += 5;
-    for (size_t k = 0; k < cnt && i < size && off + k < sizeof buf; k++, i++) buf[off + k] = data[i];
-  }
-  if (size > 4 && (data[4] & 1) && len >= 8) {
-    uint64_t sum = hb_fnv1a(HB_FNV_OFFSET, buf, (size_t)len - 8);
-    memcpy(buf + len - 8, &sum, 8);
-  }
+  unsigned char buf[sizeof image + FUZZ_SLACK];
+  long len = fuzz_edit_image(image, (long)sizeof image, -1, data, size, buf);
   char path[128];
   if (!fuzz_write("checkpoint.bin", buf, (size_t)len, path, sizeof path)) abort();
   hb_error err = {0};

@@ -35,38 +35,12 @@ static void setup(void) {
   fclose(f);
 }
 
-static uint32_t u32(const uint8_t *p) {
-  return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
-}
-
-/* The edited entry into buf; returns its length. */
-static long edit(const uint8_t *data, size_t size, unsigned char *buf) {
-  uint32_t L = size >= 4 ? u32(data) : 0xffffffffu; /* all ones: the entry's own length */
-  long len = L == 0xffffffffu ? entry_len : (long)(L % (uint32_t)(entry_len + 64));
-  memset(buf, 0, (size_t)entry_len + 64);
-  memcpy(buf, entry, (size_t)entry_len);
-  size_t i = 5;
-  while (i + 5 <= size) {
-    uint32_t off = u32(data + i) % (uint32_t)(entry_len + 64);
-    size_t cnt = data[i + 4];
-    i += 5;
-    for (size_t k = 0; k < cnt && i < size && off + k < (size_t)entry_len + 64; k++, i++)
-      buf[off + k] = data[i];
-  }
-  long sum_at = len - 8, sum_from = sum_at - (long)sizeof(dyn_load_summary);
-  if (size > 4 && (data[4] & 1) && sum_from >= 0) {
-    uint64_t h = hb_fnv1a(HB_FNV_OFFSET, buf + sum_from, sizeof(dyn_load_summary));
-    memcpy(buf + sum_at, &h, sizeof h);
-  }
-  return len;
-}
-
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   if (!entry) setup();
-  unsigned char *buf = malloc((size_t)entry_len + 64);
+  unsigned char *buf = malloc((size_t)entry_len + FUZZ_SLACK);
   dyn_load_summary *s = malloc(sizeof *s);
   if (!buf || !s) abort();
-  long len = edit(data, size, buf);
+  long len = fuzz_edit_image(entry, entry_len, (long)sizeof(dyn_load_summary), data, size, buf);
   FILE *f = fopen(path, "wb");
   if (!f) abort();
   fwrite(buf, 1, (size_t)len, f);
