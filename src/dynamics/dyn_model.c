@@ -846,6 +846,7 @@ static void fill_sample(const dyn_ws *w, const dyn_model_params *p, const dyn_mo
     s->wheel_rail_n[k] = w->p_wr[k];
     s->wheel_rail_lateral_n[k] = w->f_lat[k];
     s->box_accel_m_s2[k] = w->a[I_BOX + 3 * k + 2];
+    for (int d = 0; d < 3; d++) s->box_accel_xyz_m_s2[k][d] = w->a[I_BOX + 3 * k + d];
   }
   for (int j = 0; j < NWS; j++) {
     s->wheelset_y_m[j] = w->x[I_WS + 4 * j];

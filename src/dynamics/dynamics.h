@@ -513,6 +513,9 @@ typedef struct dyn_model_sample {
   double wheel_rail_lateral_n[DYN_MODEL_NWHEEL]; /* lateral force of the rail on the wheel,
                                                     +y (normal-force component, creep, flange) */
   double box_accel_m_s2[DYN_MODEL_NBOX];   /* axle-box vertical acceleration, down + */
+  double box_accel_xyz_m_s2[DYN_MODEL_NBOX][3]; /* axle-box acceleration: longitudinal (+ as
+                                                 the car's position x_m), lateral (+y), vertical
+                                                 (down +, = box_accel_m_s2) */
   double wheelset_y_m[DYN_MODEL_NWHEELSET], wheelset_yaw_rad[DYN_MODEL_NWHEELSET];
   double car_accel_m_s2[2];                /* car-body centre: lateral (+y), vertical (down +) */
   /* use_drive only (else 0), per wheelset: */
