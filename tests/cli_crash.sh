@@ -3,17 +3,19 @@
 # coarser cells than [coarse] (29k nodes: see below) and a 720 s ramp, rows every 120 s, a
 # snapshot and checkpoint every 240 s:
 # 0. run SIGKILLed at a random point, run again: nodes.csv identical to an uninterrupted run,
-#    no temporary file; solve, run, study and dynamics refuse a directory another process
+#    no temporary file; two runs at once on one empty dynamics cache (one computes the
+#    entry, the other waits and reads it); solve, run, study and dynamics refuse a directory another process
 #    holds locked; run refuses an unusable --out before solving.
 # 1. transient SIGKILLed twice at random points (a random fraction of the uninterrupted run's
 #    wall time), then --resume (or a fresh start when no checkpoint was written yet) until
 #    finished: the history has the uninterrupted run's rows (same times, none lost or
 #    doubled) and temperatures within 0.002 K (a resume from a snapshot's checkpoint repeats
 #    the same steps); no history.csv.part or temporary file is left.
-# 2. SIGTERM as Ctrl-C: exit 130, history.csv and the checkpoint kept; --resume, SIGKILLed
-#    at a random point, and --resume again finish it within the integration tolerance of the
-#    uninterrupted run (IDA restarts at the interrupt's time: 0.05 K at rtol 1e-4); a second
-#    transient into the same directory meanwhile refuses, naming the directory, exit 1.
+# 2. SIGTERM as Ctrl-C: exit 130, history.csv and the checkpoint (the start's or the last
+#    snapshot's, not after the stop) kept; --resume, SIGKILLed at a random point, and --resume
+#    again finish it within 0.002 K of the uninterrupted run (every resume starts from a
+#    checkpoint at which the uninterrupted run restarted IDA too); a second transient into
+#    the same directory meanwhile refuses, naming the directory, exit 1.
 # 3. --resume refused with another --set or another profile (naming which), with an edited
 #    checkpoint (t_s = 1e12, -100, NaN; a temperature of 1e4 K), a truncated checkpoint
 #    (expected / got bytes) and a history shorter than the checkpoint; history untouched.
@@ -62,6 +64,22 @@ else
 fi
 l=$(leftovers "$T/runk")
 [ -z "$l" ] && ok "run: no temporary file left" || bad "run left: $l"
+# two runs on one empty dynamics cache at once: one computes the entry under its lock, the
+# other waits and reads it (a hit); the same field, one entry, no temporary file
+S2=("${S[@]}" --set "heat.cache_dir=$T/cache2")
+"$HOTBOX" run "$CASE" "${S2[@]}" --out "$T/c1" & p1=$!
+"$HOTBOX" run "$CASE" "${S2[@]}" --out "$T/c2" & p2=$!
+wait $p1; r1=$?
+wait $p2; r2=$?
+st=$(jq -r .dynamics_cache "$T/c1/summary.json" "$T/c2/summary.json" 2>/dev/null | sort | tr '\n' ' ')
+ne=$(ls "$T/cache2"/dyn_*.bin 2>/dev/null | wc -l)
+if [ $r1 -eq 0 ] && [ $r2 -eq 0 ] && [ "$st" = "hit miss " ] && [ "$ne" -eq 1 ] &&
+  cmp -s "$T/c1/nodes.csv" "$T/c2/nodes.csv" && cmp -s "$T/run/nodes.csv" "$T/c1/nodes.csv" &&
+  [ -z "$(leftovers "$T/cache2")" ]; then
+  ok "two runs on one empty cache: one miss, one hit, $ne entry, the same nodes.csv"
+else
+  bad "two runs on one cache: exits $r1 $r2, cache status '$st', $ne entries, left: $(leftovers "$T/cache2")"
+fi
 expect_fail "run --out \"\"" "option --out needs a value (got '')" "" "$HOTBOX" run "$CASE" "${S[@]}" --out ""
 expect_fail "run --out unwritable" "/dev/null/x: cannot create directory" "" "$HOTBOX" run "$CASE" "${S[@]}" --out /dev/null/x
 if command -v flock >/dev/null; then
@@ -152,7 +170,7 @@ sleep "$w"
 kill -KILL $pid 2>/dev/null
 wait $pid
 ok "resume SIGKILLed after $w s (exit $?)"
-finish term 0.05 "SIGTERM + resume + SIGKILL + resume (rtol 1e-4)"
+finish term 0.002 "SIGTERM + resume + SIGKILL + resume"
 
 # 3. resumes refused; the history is left as it was
 refuse() { # name, fragment, directory, extra arguments

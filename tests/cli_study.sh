@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # hotbox study on the coarse ABB mesh of cases/default.ini with a short dynamics window: a
 # 3-case speed study equals three separate `hotbox run`s to the coupling tolerance (0.01 K);
-# a 5-case ambient study run serially, with --jobs 2, interrupted by SIGINT and by SIGKILL
+# a 5-case ambient study run serially, with --jobs 2, interrupted by SIGINT, by SIGTERM
+# (--jobs 2) and by SIGKILL
 # and rerun, and (when MPI is built in) under mpirun -np 2 gives the same study.csv (every
 # temperature printed to 1e-9 K) and never recomputes a finished case; bad --vary specs
 # fail before any case runs, naming the problem.
@@ -61,6 +62,15 @@ before=$(mtimes "$T/int")
 "$HOTBOX" study "${A[@]}" --out "$T/int" && ok "rerun after SIGINT" || bad "rerun after SIGINT"
 [ "$(mtimes "$T/int" | grep -F -f <(echo "$before"))" = "$before" ] && ok "finished cases not recomputed" || bad "finished cases rewritten"
 cmp -s "$T/serial/study.csv" "$T/int/study.csv" && ok "after SIGINT + rerun: study.csv identical" || bad "SIGINT rerun differs"
+
+# SIGTERM (what a batch system sends) on a parallel study: the workers stop as on Ctrl-C
+signal_after_first TERM "$T/term" "${A[@]}" --jobs 2
+rc=$?
+n=$(ls -d "$T/term/cases/"c*[0-9] 2>/dev/null | wc -l)
+[ $rc -eq 130 ] && [ "$n" -ge 1 ] && [ "$n" -lt 5 ] && ok "SIGTERM (--jobs 2): exit 130 with $n of 5 cases kept" || bad "SIGTERM: rc $rc, $n cases"
+"$HOTBOX" study "${A[@]}" --jobs 2 --out "$T/term" && cmp -s "$T/serial/study.csv" "$T/term/study.csv" &&
+  ok "after SIGTERM + rerun: study.csv identical" || bad "SIGTERM rerun differs"
+[ -z "$(ls -d "$T/term/cases/"*.part 2>/dev/null)" ] && [ ! -e "$T/term/.lock" ] && ok "SIGTERM: no partial case, no lock left" || bad "SIGTERM left a partial case or the lock"
 
 signal_after_first KILL "$T/kill" "${A[@]}" --jobs 2 2>/dev/null
 n=$(ls -d "$T/kill/cases/"c*[0-9] 2>/dev/null | wc -l)

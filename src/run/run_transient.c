@@ -4,7 +4,7 @@
  * profile at t and the field T set every load (friction at the viscosity of the current
  * contact temperature, films, radiation): fem_transient's tdep callback. Outputs: history
  * rows (appended to history.csv.part, renamed to history.csv at the end or on interrupt),
- * VTU snapshots, a checkpoint at each snapshot (and on interrupt) for --resume, plots.
+ * VTU snapshots, a checkpoint at the start and at each snapshot for --resume, plots.
  * Sources: docs/references.md. */
 #include <errno.h>
 #include <fcntl.h>
@@ -99,6 +99,7 @@ typedef struct out_ctx {
   history h;
   double *probe_k;
   double snapshot_every_s, duration_s, next_snapshot_s;
+  double ck_t_s; /* time of the checkpoint on disk (written or resumed from), -1: none */
   int snapshots;
   fem_transient *tr;
   const unsigned char *is_row; /* per output time: a history row (else a profile kink) */
@@ -200,6 +201,7 @@ static int write_checkpoint(out_ctx *x, int restart, hb_error *err) {
       if (rc == HB_OK) sync_dir(x->dir);
     }
   }
+  if (rc == HB_OK) x->ck_t_s = d.s.t_s;
   if (rc == HB_OK && restart) rc = fem_transient_set_state(x->tr, &d.s, t, dt, err);
   free(t), free(dt);
   return rc;
@@ -484,6 +486,7 @@ static int resume(out_ctx *x, fem_transient *tr, hb_error *err) {
   if (rc == HB_OK) rc = read_checkpoint(x, n, &d, t, dt, err);
   if (rc == HB_OK) rc = resume_history(x, &d, err);
   if (rc == HB_OK) rc = fem_transient_set_state(tr, &d.s, t, dt, err);
+  if (rc == HB_OK) x->ck_t_s = d.s.t_s;
   while (x->snapshot_every_s > 0 && x->next_snapshot_s <= d.s.t_s + 1e-6)
     x->next_snapshot_s += x->snapshot_every_s;
   free(t), free(dt);
@@ -514,7 +517,9 @@ static int open_history(out_ctx *x, int resuming, hb_error *err) {
   char path[4200];
   snprintf(path, sizeof path, "%s/history.csv.part", x->dir);
   if (!(x->f = fopen(path, "a"))) return hb_fail(err, HB_ERR_IO, "%s: cannot write", path);
-  return HB_OK;
+  /* the initial state (no row yet), unchanged: a run stopped before its first snapshot
+   * resumes from t = 0 and repeats the uninterrupted run */
+  return resuming ? HB_OK : write_checkpoint(x, 0, err);
 }
 
 /* ---- the run ------------------------------------------------------------------------------ */
@@ -675,6 +680,7 @@ int run_transient(run_case *rc, const case_profile *prof, const run_transient_op
   out_ctx x = {.c = &c, .o = o, .dir = to->dir, .duration_s = case_profile_duration_s(prof),
                .snapshot_every_s = rc->tr.snapshot_every_s};
   x.next_snapshot_s = x.snapshot_every_s;
+  x.ck_t_s = -1;
   x.h.nprobe = case_num_probes(rc->thermal);
   double *probe = hb_calloc((size_t)x.h.nprobe + 1, sizeof *probe, err), *tout = NULL;
   fem_transient *tr = NULL;
@@ -698,10 +704,16 @@ int run_transient(run_case *rc, const case_profile *prof, const run_transient_op
   if (r == HB_OK && n_out > 0)
     r = fem_transient_run_dense(tr, tout, stop, (int)n_out, on_output, &x, err);
   free(stop);
+  /* An interrupt writes no checkpoint of its own: one at an arbitrary time would restart IDA
+   * where the uninterrupted run did not (0.01 K off at rtol 1e-4); the last snapshot's (or the
+   * start's) is the integrator's state, and a resume from it repeats the same steps. */
   if (r == HB_ERR_INTERRUPT) {
     interrupted = 1;
-    hb_error e2 = {0};
-    write_checkpoint(&x, 0, &e2);
+    if (o && o->log && x.ck_t_s >= 0)
+      fprintf(o->log,
+              "  interrupted at t = %.0f s: --resume continues from the checkpoint at t = %.0f s "
+              "(the last snapshot; snapshot_every_s sets how much a stop can cost)\n",
+              fem_transient_time(tr), x.ck_t_s);
   }
   if (tr) fem_transient_get_stats(tr, st);
   if ((r == HB_OK || interrupted) && x.f) {
