@@ -576,11 +576,13 @@ static int cmd_export_ccx(const cli *a) {
   case_def *cd = NULL;
   if (case_load(a->positional, a->nset, a->sets, &cd, &err) < 0) return fail(&err);
   char path[4200];
-  int rc = hb_mkdir_p(a->out, &err);
+  hb_lock lock = HB_LOCK_NONE;
+  int rc = hb_lock_dir(&lock, a->out, &err);
   snprintf(path, sizeof path, "%s/%s.inp", a->out, case_name(cd));
   fem_ccx_opts co = {.solver = solver, .t_init_k = case_initial_temp_k(cd)};
   if (rc == HB_OK) rc = fem_write_ccx_opts(case_problem(cd), path, &co, &err);
   if (rc == HB_OK && !a->quiet) printf("wrote %s\n", path);
+  hb_lock_release(&lock);
   case_destroy(&cd);
   return rc < 0 ? fail(&err) : 0;
 }
@@ -934,16 +936,18 @@ static int cmd_rom(const cli *a) {
   run_case *rc = NULL;
   case_profile *prof = NULL;
   run_rom *rom = NULL;
+  hb_lock lock = HB_LOCK_NONE;
   int status = 1;
   if (case_profile_read(a->profile, &prof, &err) < 0) goto done;
   if (run_case_load(a->positional, a->nset, a->sets, &rc, &err) < 0) goto done;
   if (run_profile_check_speeds(rc, prof, a->profile, &err) < 0) goto done;
-  run_opts o = {.log = a->quiet ? NULL : stderr};
-  run_rom_opts ro = {.rebuild = a->rebuild};
-  if (run_rom_get(rc, &o, &ro, &rom, &err) < 0) goto done;
   char dir[4200];
   snprintf(dir, sizeof dir, "%s/rom", run_case_output_dir(rc));
   const char *out = a->out ? a->out : dir;
+  if (hb_lock_dir(&lock, out, &err) < 0) goto done; /* before the ROM is built */
+  run_opts o = {.log = a->quiet ? NULL : stderr};
+  run_rom_opts ro = {.rebuild = a->rebuild};
+  if (run_rom_get(rc, &o, &ro, &rom, &err) < 0) goto done;
   double worst = 0;
   double t0 = hb_time_s();
     if (run_rom_profile(rc, rom, prof, 60, out, a->compare, &worst, NULL, &err) < 0) goto done;
@@ -961,6 +965,7 @@ static int cmd_rom(const cli *a) {
   status = 0;
 done:
   if (status == 1) fail(&err);
+  hb_lock_release(&lock);
   run_rom_destroy(&rom);
   run_case_destroy(&rc);
   case_profile_destroy(&prof);
@@ -1168,9 +1173,13 @@ static int cmd_compare(const cli *a) {
   double **sim = NULL;
   diag_compare_opts dopt;
   diag_compare_opts_default(&dopt);
+  hb_lock lock = HB_LOCK_NONE;
+  char dir[4200];
   int status = fit_session_open(a, USAGE_COMPARE, 2 * dopt.min_post_samples, NULL, &f, &err);
   if (status) goto done;
   status = 1;
+  session_dir(a, &f, "compare", dir, sizeof dir);
+  if (hb_lock_dir(&lock, dir, &err) < 0) goto done;
   double tc = hb_time_s(), ta;
   int ns = fleet_rec_num_sensors(f.rec);
   if (!(sim = hb_calloc((size_t)ns, sizeof *sim, &err))) goto done;
@@ -1182,8 +1191,6 @@ static int cmd_compare(const cli *a) {
                            .n_train = fleet_calib_num_train_samples(f.cal)};
   if (diag_compare_run(&in, &dopt, &cmp, &err) < 0) goto done;
   ta = hb_time_s();
-  char dir[4200];
-  session_dir(a, &f, "compare", dir, sizeof dir);
   const run_rom *rom = fleet_train_rom(f.t);
   diag_compare_result res = {.case_path = a->positional,
                              .rec_path = a->recordings,
@@ -1213,6 +1220,7 @@ static int cmd_compare(const cli *a) {
   status = diag_compare_num_mismatches(cmp) ? 4 : 0;
 done:
   if (status == 1) fail(&err);
+  hb_lock_release(&lock);
   free(sim);
   diag_compare_destroy(&cmp);
   fit_session_close(&f);
@@ -1265,15 +1273,17 @@ static int cmd_diagnose(const cli *a) {
   diag_fit_opts_default(&o);
   if (a->max_fits) o.max_fits = a->max_fits;
   double t0 = hb_time_s();
+  hb_lock lock = HB_LOCK_NONE;
+  char dir[4200];
   int status = fit_session_open(a, USAGE_DIAGNOSE, 2 * o.compare.min_post_samples, diagnose_check,
                                 &f, &err);
   if (status) goto done;
   status = 1;
+  session_dir(a, &f, "diagnose", dir, sizeof dir);
+  if (hb_lock_dir(&lock, dir, &err) < 0) goto done; /* before the diagnosis' refits */
   o.log = a->quiet ? NULL : stderr;
   double td = hb_time_s();
   if (diag_diagnose(f.t, f.cal, &o, &d, &err) < 0) goto done;
-  char dir[4200];
-  session_dir(a, &f, "diagnose", dir, sizeof dir);
   diag_diagnosis_result res = {.case_path = a->positional,
                                .rec_path = a->recordings,
                                .rec = f.rec,
@@ -1293,6 +1303,7 @@ static int cmd_diagnose(const cli *a) {
   status = diag_diagnosis_num_effects(d) ? 4 : 0;
 done:
   if (status == 1) fail(&err);
+  hb_lock_release(&lock);
   diag_diagnosis_destroy(&d);
   fit_session_close(&f);
   return status;

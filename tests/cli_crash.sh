@@ -4,7 +4,8 @@
 # snapshot and checkpoint every 240 s:
 # 0. run SIGKILLed at a random point, run again: nodes.csv identical to an uninterrupted run,
 #    no temporary file; two runs at once on one empty dynamics cache (one computes the
-#    entry, the other waits and reads it); solve, run, study and dynamics refuse a directory another process
+#    entry, the other waits and reads it); solve, run, study, dynamics, export-ccx and rom
+#    refuse a directory another process
 #    holds locked; run refuses an unusable --out before solving.
 # 1. transient SIGKILLed twice at random points (a random fraction of the uninterrupted run's
 #    wall time), then --resume (or a fresh start when no checkpoint was written yet) until
@@ -86,7 +87,8 @@ if command -v flock >/dev/null; then
   mkdir -p "$T/held"
   exec 9>"$T/held/.lock"
   flock 9
-  for cmd in "solve $CASE" "run $CASE" "dynamics $CASE" "study $CASE --vary ambient_c=10,20"; do
+  for cmd in "solve $CASE" "run $CASE" "dynamics $CASE" "study $CASE --vary ambient_c=10,20" \
+             "export-ccx $CASE" "rom $CASE --profile $T/ramp.csv"; do
     msg=$("$HOTBOX" $cmd "${S[@]}" --out "$T/held" 2>&1)
     rc=$?
     [ $rc -eq 1 ] && grep -qF "another hotbox is writing this output directory" <<<"$msg" &&
