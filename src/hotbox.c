@@ -47,6 +47,7 @@ typedef struct cli {
   const char *profile;
   int resume;
   int band;
+  int vibration; /* dynamics --vibration */
   const char *vary[STUDY_MAX_KEYS + 1];
   int nvary;
   int force;
@@ -252,7 +253,8 @@ static const char USAGE_MESH[] =
     "  --force        a --block of more than 20 million cells\n";
 
 static const char USAGE_DYNAMICS[] =
-    "usage: hotbox dynamics CASE [--set section.key=value ...] [--out DIR] [--rollers BOX] [--quiet]\n"
+    "usage: hotbox dynamics CASE [--set section.key=value ...] [--out DIR] [--rollers BOX]\n"
+    "                            [--vibration] [--quiet]\n"
     "\n"
     "Simulates the 3-D vehicle-track-bearing model (a trailer car: car body, 2 bogies, 4\n"
     "wheelsets, 8 axle boxes with double-row TRBs roller by roller; two rails on fasteners and\n"
@@ -272,6 +274,12 @@ static const char USAGE_DYNAMICS[] =
     "  --out DIR     output directory (default: [case] output, else results/<name>)\n"
     "  --rollers BOX write DIR/rollers_BOX.csv, every roller's load at every time step\n"
     "                (BOX = 2 wheelset + side, 0..7; same as --set run.rollers_box=BOX)\n"
+    "  --vibration   the axle-box acceleration of [run] vibration_box (default: [bearing]\n"
+    "                fault_box) at every time step, its spectrum and its envelope spectrum\n"
+    "                (band [run] vibration_band_lo_hz .. _hi_hz, Hilbert envelope):\n"
+    "                DIR/vibration.csv, vibration_spectrum.csv, envelope_spectrum.csv,\n"
+    "                vibration.json (fault-frequency peaks), vibration_accel.png,\n"
+    "                vibration_spectrum.png, envelope_spectrum.png (README.md, ### Dynamics)\n"
     "  --quiet       no progress, no summary on stdout\n"
     "Ctrl-C stops the run and still writes both files up to that time (summary.json\n"
     "\"interrupted\": true).\n"
@@ -386,6 +394,7 @@ static const opt_def OPTIONS[] = {
     {"--level", " mesh ", OPT_STRING, F(level), 0, 0},
     {"--force", " mesh transient study ", OPT_FLAG, F(force), 0, 0},
     {"--rollers", " dynamics ", OPT_ROLLERS, 0, 0, 0},
+    {"--vibration", " dynamics ", OPT_FLAG, F(vibration), 0, 0},
     {"--band", " run study ", OPT_FLAG, F(band), 0, 0},
     {"--profile", " transient rom study synth ", OPT_STRING, F(profile), 0, 0},
     {"--resume", " transient ", OPT_FLAG, F(resume), 0, 0},
@@ -769,7 +778,8 @@ static int cmd_dynamics(const cli *a) {
   run_dyn_opts o = {.stop = &dyn_interrupted,
                     .progress = !a->quiet && isatty(STDERR_FILENO),
                     .log = a->quiet ? NULL : stderr,
-                    .print = !a->quiet};
+                    .print = !a->quiet,
+                    .vibration = a->vibration};
   double t_last_s = 0;
   int rc = run_dynamics(cd, m, dir, &o, &t_last_s, &err);
   restore_sigint(old);

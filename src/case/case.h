@@ -79,6 +79,8 @@ typedef struct case_dyn {
   dyn_model_params model;
   double speed_m_s, distance_m, run_in_m, output_hz; /* output_hz 0: every time step */
   int rollers_box; /* [run] rollers_box: box whose every roller load is written, -1 none */
+  int vibration_box; /* [run] vibration_box: the sensor's box of --vibration, -1: fault_box */
+  double band_lo_hz, band_hi_hz; /* [run] vibration_band_lo_hz, _hi_hz: the envelope's band */
 } case_dyn;
 
 /* Loads path with nset "section.key=value" overrides into cd (checked by dyn_model_create's

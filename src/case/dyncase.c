@@ -104,6 +104,19 @@ static int read_run(hb_cfg *c, case_dyn *cd, hb_error *err) {
   long rb = -1;
   HB_CALL(hb_cfg_int(c, s, "rollers_box", 0, -1, -1, DYN_MODEL_NBOX - 1, &rb, err));
   cd->rollers_box = (int)rb;
+  long vb = -1; /* -1: the fault's box ([bearing] fault_box) */
+  HB_CALL(hb_cfg_int(c, s, "vibration_box", 0, -1, -1, DYN_MODEL_NBOX - 1, &vb, err));
+  cd->vibration_box = (int)vb;
+  HB_CALL(hb_cfg_double(c, s, "vibration_band_lo_hz", 0, DYN_VIB_BAND_LO_HZ, 1, 1e6,
+                        &cd->band_lo_hz, err));
+  HB_CALL(hb_cfg_double(c, s, "vibration_band_hi_hz", 0, DYN_VIB_BAND_HI_HZ, 1, 1e6,
+                        &cd->band_hi_hz, err));
+  if (!(cd->band_lo_hz < cd->band_hi_hz)) {
+    char where[1200];
+    hb_cfg_origin(c, s, "vibration_band_lo_hz", where, sizeof where);
+    return hb_fail(err, HB_ERR_VALUE, "%s: vibration_band_lo_hz = %g must be below "
+                   "vibration_band_hi_hz = %g", where, cd->band_lo_hz, cd->band_hi_hz);
+  }
   HB_CALL(hb_cfg_double(c, s, "dt_safety", 0, cd->model.dt_safety, 0.01, 0.99, &cd->model.dt_safety,
                         err));
   return HB_OK;
@@ -137,6 +150,44 @@ static int read_bearing(hb_cfg *c, dyn_bearing_params *b, hb_error *err) {
   b->stiffness =
       dyn_bearing_palmgren_stiffness(b->roller_length_m, b->alpha_inner_rad, b->alpha_outer_rad);
   HB_CALL(get_scaled(c, s, "stiffness_n_m109", 1e6, 1e13, 1, &b->stiffness, err));
+  return HB_OK;
+}
+
+/* [bearing] fault = none | outer | inner | roller with fault_length_mm, fault_depth_mm
+ * (both > 0), fault_angle_deg, fault_row and fault_box (dynamics.h, dyn_bearing_fault);
+ * sizes without a fault, or a fault without both sizes, are errors. */
+static int read_fault(hb_cfg *c, dyn_model_params *p, hb_error *err) {
+  const char *s = "bearing";
+  static const char *const types[] = {"none", "outer", "inner", "roller"};
+  dyn_bearing_fault *f = &p->fault;
+  int t = (int)f->type;
+  HB_CALL(get_choice(c, s, "fault", types[t], types, 4, &t, err));
+  f->type = (dyn_fault_type)t;
+  HB_CALL(get_scaled(c, s, "fault_length_mm", 0, 100, 1e-3, &f->length_m, err));
+  HB_CALL(get_scaled(c, s, "fault_depth_mm", 0, 10, 1e-3, &f->depth_m, err));
+  HB_CALL(get_scaled(c, s, "fault_angle_deg", -360, 360, DEG, &f->angle_rad, err));
+  long row = f->row, box = p->fault_box;
+  HB_CALL(hb_cfg_int(c, s, "fault_row", 0, row, 0, 1, &row, err));
+  HB_CALL(hb_cfg_int(c, s, "fault_box", 0, box, 0, DYN_MODEL_NBOX - 1, &box, err));
+  f->row = (int)row, p->fault_box = (int)box;
+  char where[1200];
+  int sized = f->length_m > 0 || f->depth_m > 0;
+  if (f->type == DYN_FAULT_NONE && sized) {
+    hb_cfg_origin(c, s, f->length_m > 0 ? "fault_length_mm" : "fault_depth_mm", where,
+                  sizeof where);
+    return hb_fail(err, HB_ERR_VALUE, "%s: a fault size is given but [bearing] fault = none",
+                   where);
+  }
+  if (f->type != DYN_FAULT_NONE && !(f->length_m > 0 && f->depth_m > 0)) {
+    hb_cfg_origin(c, s, "fault", where, sizeof where);
+    return hb_fail(err, HB_ERR_VALUE, "%s: fault = %s needs [bearing] fault_length_mm and "
+                   "fault_depth_mm (> 0)", where, types[t]);
+  }
+  if (dyn_bearing_fault_check(&p->bearing, f, err) < 0) {
+    hb_cfg_origin(c, s, hb_cfg_get(c, s, "fault_length_mm") ? "fault_length_mm" : "fault",
+                  where, sizeof where);
+    return hb_error_prefix(err, "%s", where);
+  }
   return HB_OK;
 }
 
@@ -283,6 +334,7 @@ static int load_all(hb_cfg *c, case_dyn *cd, hb_error *err) {
   HB_CALL(read_vehicle(c, cd, err));
   HB_CALL(read_track(c, &p->track, err));
   HB_CALL(read_bearing(c, &p->bearing, err));
+  HB_CALL(read_fault(c, p, err));
   HB_CALL(read_irregularity(c, p, err));
   p->use_defects = 0;
   for (int k = 0; k < DYN_MODEL_NWHEEL; k++) {

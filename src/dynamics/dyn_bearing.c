@@ -231,9 +231,11 @@ void dyn_bearing_contact(const dyn_bearing_params *p, const double *psi, const d
 
 /* Fast path: roller j's (sin, cos) psi_j by rotating (sin, cos) psi_0 through 2 pi / Z, one
  * sincos per call, so rounding does not accumulate over time steps. Per roller both rows:
- * delta_rj = u_j + s_r sin(a0) dx - gap with u_j = cos(a0) (dy sin psi_j + dz cos psi_j). */
-void dyn_bearing_contact_cage(const dyn_bearing_params *p, double shift_rad, const double disp[3],
-                              double *q, double *psi, dyn_bearing_load *out) {
+ * delta_rj = u_j + s_r sin(a0) dx - gap with u_j = cos(a0) (dy sin psi_j + dz cos psi_j),
+ * less h of roller (hit_row, hit_j) (seed 004 eq. (7); hit_j = -1: none). */
+static void cage_contact(const dyn_bearing_params *p, double shift_rad, const double disp[3],
+                         int hit_row, int hit_j, double h, double *q, double *psi,
+                         dyn_bearing_load *out) {
   memset(out, 0, sizeof *out);
   int z = p->rollers_per_row;
   double two_pi = 2.0 * HB_PI, step = two_pi / z;
@@ -250,6 +252,7 @@ void dyn_bearing_contact_cage(const dyn_bearing_params *p, double shift_rad, con
     double u = ca * (disp[1] * sj + disp[2] * cj) - gap;
     for (int r = 0; r < p->rows; r++) {
       double s = r == 0 ? 1.0 : -1.0, delta = u + s * ax, qj = 0.0;
+      if (j == hit_j && r == hit_row) delta -= h;
       if (delta > 0) {
         qj = roller_load(p->stiffness, delta);
         out->row_force[r][0] -= qj * s * sa; /* F = -sum Q n_rj, seed 002 eq. (5) */
@@ -265,6 +268,106 @@ void dyn_bearing_contact_cage(const dyn_bearing_params *p, double shift_rad, con
     cj = cj * cd - sj * sd, sj = t;
   }
   for (int a = 0; a < 3; a++) out->force[a] = out->row_force[0][a] + out->row_force[1][a];
+}
+
+void dyn_bearing_contact_cage(const dyn_bearing_params *p, double shift_rad, const double disp[3],
+                              double *q, double *psi, dyn_bearing_load *out) {
+  cage_contact(p, shift_rad, disp, -1, -1, 0.0, q, psi, out);
+}
+
+/* ---- local faults (seed 004 eq. (7)) ---------------------------------------------------- */
+
+static double cos_am(const dyn_bearing_params *p) {
+  return cos(0.5 * (p->alpha_inner_rad + p->alpha_outer_rad));
+}
+
+/* Contact radius of the outer (race 0) or inner (race 1) raceway, as the cage speed's. */
+static double race_radius(const dyn_bearing_params *p, int race) {
+  double dc = p->roller_diameter_m * cos_am(p);
+  return 0.5 * (race ? p->pitch_diameter_m - dc : p->pitch_diameter_m + dc);
+}
+
+/* a - b wrapped to [-pi, pi) */
+static double wrap_pi(double a) {
+  a = fmod(a + HB_PI, 2.0 * HB_PI);
+  return (a < 0 ? a + 2.0 * HB_PI : a) - HB_PI;
+}
+
+int dyn_bearing_fault_check(const dyn_bearing_params *p, const dyn_bearing_fault *f,
+                            hb_error *err) {
+  if (f->type == DYN_FAULT_NONE) return HB_OK;
+  if (f->type != DYN_FAULT_OUTER && f->type != DYN_FAULT_INNER && f->type != DYN_FAULT_ROLLER)
+    return hb_fail(err, HB_ERR_VALUE, "bearing: fault.type = %d is not a fault", (int)f->type);
+  if (f->row < 0 || f->row >= p->rows)
+    return hb_fail(err, HB_ERR_VALUE, "bearing: fault.row = %d must be in 0..%d", f->row,
+                   p->rows - 1);
+  if (!(isfinite(f->depth_m) && f->depth_m > 0))
+    return hb_fail(err, HB_ERR_VALUE, "bearing: fault.depth_m = %g must be finite and > 0",
+                   f->depth_m);
+  if (!isfinite(f->angle_rad))
+    return hb_fail(err, HB_ERR_VALUE, "bearing: fault.angle_rad = %g must be finite",
+                   f->angle_rad);
+  double lmax = p->roller_diameter_m; /* a longer gap swallows the roller */
+  const char *why = "the roller diameter";
+  if (f->type != DYN_FAULT_ROLLER) {
+    double spacing = 2.0 * HB_PI * race_radius(p, f->type == DYN_FAULT_INNER) / p->rollers_per_row;
+    if (spacing < lmax) lmax = spacing, why = "the roller spacing on the race";
+  }
+  if (!(isfinite(f->length_m) && f->length_m > 0 && f->length_m < lmax))
+    return hb_fail(err, HB_ERR_VALUE, "bearing: fault.length_m = %g must be in (0, %g) (%s)",
+                   f->length_m, lmax, why);
+  return HB_OK;
+}
+
+double dyn_bearing_fault_release(const dyn_bearing_params *p, const dyn_bearing_fault *f,
+                                 int race) {
+  double rho = 0.5 * p->roller_diameter_m, r = race_radius(p, race), L = f->length_m, pen;
+  double sg = race ? 1.0 : -1.0; /* inner race convex, outer race concave */
+  if (f->type == DYN_FAULT_ROLLER) { /* race edge points at +-gamma on the roller */
+    double g = 0.5 * L / rho, c = rho * sin(g);
+    pen = rho * (1.0 - cos(g)) - sg * (sqrt(r * r - c * c) - r);
+  } else { /* roller resting on the gap's edges at +-beta on the race */
+    double b = 0.5 * L / r, c = r * sin(b);
+    pen = rho - sqrt(rho * rho - c * c) + sg * r * (1.0 - cos(b));
+  }
+  return pen < f->depth_m ? pen : f->depth_m;
+}
+
+double dyn_bearing_fault_passage_s(const dyn_bearing_params *p, const dyn_bearing_fault *f,
+                                   double omega_inner_rad_s) {
+  double v = fabs(dyn_bearing_cage_speed(p, omega_inner_rad_s)) * race_radius(p, 0);
+  return v > 0 ? f->length_m / v : INFINITY;
+}
+
+/* The roller of the cage (psi_j = base + 2 pi j / Z) whose azimuth is within half_rad of
+ * a; -1 when none. */
+static int roller_at(int z, double base, double a, double half_rad) {
+  double step = 2.0 * HB_PI / z, d = wrap_pi(a - base);
+  long j = lround(d / step);
+  if (fabs(d - j * step) >= half_rad) return -1;
+  return (int)((j % z + z) % z);
+}
+
+void dyn_bearing_contact_fault(const dyn_bearing_params *p, const dyn_bearing_fault *f,
+                               double shift_rad, double shaft_rad, const double disp[3],
+                               double *q, double *psi, dyn_bearing_load *out) {
+  int hit = -1, z = p->rollers_per_row;
+  double h = 0.0;
+  if (f && f->type == DYN_FAULT_OUTER) {
+    hit = roller_at(z, shift_rad, f->angle_rad, 0.5 * f->length_m / race_radius(p, 0));
+    h = dyn_bearing_fault_release(p, f, 0);
+  } else if (f && f->type == DYN_FAULT_INNER) {
+    hit = roller_at(z, shift_rad, f->angle_rad + shaft_rad, 0.5 * f->length_m / race_radius(p, 1));
+    h = dyn_bearing_fault_release(p, f, 1);
+  } else if (f && f->type == DYN_FAULT_ROLLER) {
+    /* pure rolling on the inner race: spin relative to the cage (shaft - cage) r_i / rho */
+    double rho = 0.5 * p->roller_diameter_m, half = 0.5 * f->length_m / rho;
+    double spin = (shaft_rad - shift_rad) * race_radius(p, 1) / rho;
+    double phi = wrap_pi(f->angle_rad + spin);
+    if (fabs(phi) < half) hit = 0, h = dyn_bearing_fault_release(p, f, 0);
+    else if (fabs(wrap_pi(phi - HB_PI)) < half) hit = 0, h = dyn_bearing_fault_release(p, f, 1);
+  }
+  cage_contact(p, shift_rad, disp, hit >= 0 ? f->row : -1, hit, h, q, psi, out);
 }
 
 /* ---- static equilibrium ----------------------------------------------------------------
@@ -408,4 +511,16 @@ int dyn_bearing_solve_static(const dyn_bearing_params *p, const double *psi, con
   res->converged = res->residual <= TOL_CONVERGED;
   dyn_bearing_contact(p, psi, res->disp, q, &res->load);
   return HB_OK;
+}
+
+void dyn_bearing_fault_frequencies(const dyn_bearing_params *p, double omega_inner_rad_s,
+                                   dyn_bearing_freqs *f) {
+  double fs = omega_inner_rad_s / (2.0 * HB_PI);
+  double fc = dyn_bearing_cage_speed(p, omega_inner_rad_s) / (2.0 * HB_PI); /* seed 002 (6) */
+  int z = p->rollers_per_row;
+  f->shaft_hz = fs;
+  f->ftf_hz = fc;
+  f->bpfo_hz = z * fc;
+  f->bpfi_hz = z * (fs - fc);
+  f->bsf_hz = 2.0 * (fs - fc) * race_radius(p, 1) / p->roller_diameter_m; /* spin, rel. cage */
 }

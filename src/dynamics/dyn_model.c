@@ -17,7 +17,7 @@
  * Bearing (seed 002 eqs. (7)-(9)): journal point (0, sg d_w, 0) of wheelset j minus box k,
  *   d = u_w - u_b, mapped to the bearing frame: right (d_y, d_x, -d_z), left (-d_y, -d_x, -d_z)
  *   (an orthogonal map, its own inverse), dyn_bearing_contact_cage with the cage shift
- *   sg omega_cage t; the force on the journal maps back the same way, the box gets -F.
+ *   sg omega_cage t (dyn_bearing_contact_fault, shaft angle sg V t / r0, in the fault's box); the force on the journal maps back the same way, the box gets -F.
  * Wheel–rail at contact k (point (0, sg b0, r0) of the wheelset, rail k at the wheel's x):
  *   y_rel = d_y - (y_r + H phi_r) - (al + sg ga/2)   (H: contact above the rail shear centre)
  *   dZ = d_z - z_r - (zv + sg cl/2) + sg lambda y_rel + eps y_rel^2/(2 b0) + dr(theta)
@@ -46,6 +46,8 @@
 #include <string.h>
 
 #include "dynamics/dyn_model_impl.h"
+
+#define FAULT_STEPS 10 /* time steps per passage of a roller over a bearing fault, at least */
 
 struct dyn_model {
   dyn_model_params p;
@@ -127,6 +129,9 @@ static int check_params(const dyn_model_params *p, hb_error *err) {
   HB_CALL(dyn_vehicle_params_check(&p->vehicle, err));
   if (dyn_track_params_check(&p->track, err) < 0) return hb_error_prefix(err, "model");
   if (dyn_bearing_params_check(&p->bearing, err) < 0) return hb_error_prefix(err, "model");
+  if (dyn_bearing_fault_check(&p->bearing, &p->fault, err) < 0) return hb_error_prefix(err, "model");
+  if (p->fault_box < 0 || p->fault_box >= NW)
+    return hb_fail(err, HB_ERR_VALUE, "model: fault_box = %d must be in 0..%d", p->fault_box, NW - 1);
   HB_CALL(check_wheels(p, err));
   if (p->use_drive) HB_CALL(dyn_drive_params_check(&p->drive, err));
   HB_CALL(check_nonneg(p->dt_s, "dt_s", err));
@@ -386,8 +391,9 @@ static void bearing_forces(dyn_ws *w, const dyn_model_params *p, double t, const
     to_bearing(k, d, vel);
     dyn_bearing_load ld;
     double shift = side_sign(k % 2) * w->omega_cage * t; /* seed 002 eq. (6) */
-    dyn_bearing_contact_cage(b, shift, disp, w->q + (size_t)k * w->z * b->rows,
-                             w->psi + (size_t)k * w->z, &ld);
+    double shaft = side_sign(k % 2) * w->speed / p->vehicle.wheel_radius_m * t;
+    dyn_bearing_contact_fault(b, k == p->fault_box ? &p->fault : NULL, shift, shaft, disp,
+                              w->q + (size_t)k * w->z * b->rows, w->psi + (size_t)k * w->z, &ld);
     bearing_damping(b, &ld, vel, ld.force, w->p_damp[k]);
     to_bearing(k, ld.force, F);
     pt_force(&jp, F, f);
@@ -787,6 +793,10 @@ static void time_step(const dyn_ws *w, const dyn_model_params *p, dyn_model_info
   info->omega_max_rad_s = sqrt(w2[imax]);
   info->dt_s = p->dt_safety * 2 / info->omega_max_rad_s;
   info->dt_limit = names[imax];
+  /* a roller crossing a bearing fault: at least FAULT_STEPS steps in the defect */
+  double t_fault = p->fault.type ? dyn_bearing_fault_passage_s(&p->bearing, &p->fault,
+                                                               w->speed / r0) : INFINITY;
+  if (t_fault / FAULT_STEPS < info->dt_s) info->dt_s = t_fault / FAULT_STEPS, info->dt_limit = "bearing fault";
   if (p->dt_s > 0 && p->dt_s < info->dt_s) info->dt_s = p->dt_s, info->dt_limit = "given";
 }
 

@@ -94,6 +94,12 @@ static void key_build(key_buf *k, const dyn_model_params *p, const dyn_run_opts 
   key_vehicle(k, &p->vehicle);
   key_track(k, &p->track);
   key_bearing(k, &p->bearing);
+  if (p->fault.type != DYN_FAULT_NONE) { /* a healthy bearing's key is what it was before */
+    const dyn_bearing_fault *f = &p->fault;
+    key_str(k, "fault");
+    key_int(k, (long long)f->type), key_int(k, f->row), key_int(k, p->fault_box);
+    key_dbl(k, f->length_m), key_dbl(k, f->depth_m), key_dbl(k, f->angle_rad);
+  }
   key_int(k, p->use_defects != 0);
   for (int j = 0; p->use_defects && j < DYN_MODEL_NWHEEL; j++) key_wheel(k, &p->wheel[j]);
   key_int(k, p->use_irregularity != 0);

@@ -108,6 +108,65 @@ typedef struct dyn_bearing_freqs {
 void dyn_bearing_frequencies(const dyn_bearing_params *p, double speed_m_s, double radius_m,
                              dyn_bearing_freqs *f);
 
+/* Local fault of one raceway or roller (seed 004 eq. (7)): a defect of circumferential
+ * length L and depth H; the roller whose contact line lies within it loses lambda H_0 of
+ * its compression, delta = n . disp - cos(a0) g_h/2 - lambda H_0, lambda = 1 inside, 0
+ * outside (a step, as the seed's lambda). H_0 = min(H, the geometric penetration of the two
+ * surfaces into a gap of length L, dyn_bearing_fault_release): seed 004 gives no formula
+ * for H_0; the roller cannot sink deeper than its curvature against the ring's lets it.
+ * The defect moves with its part: an outer-race defect stays at azimuth theta (psi, 0 on
+ * top, the load zone's centre in every box); an inner-race defect turns with the shaft,
+ * at theta + shaft angle; a roller defect sits on roller 0 of the row at angle theta from
+ * its outward normal (t = 0) and turns with the roller's spin relative to the cage,
+ * touching the outer race when outward, the inner race when inward. Pitch radii of the
+ * contacts r_i, r_o = (d_m -+ D_b cos a_m)/2, a_m = (alpha_i + alpha_e)/2, the same
+ * kinematics as dyn_bearing_cage_speed (pure rolling). */
+typedef enum dyn_fault_type {
+  DYN_FAULT_NONE = 0,
+  DYN_FAULT_OUTER = 1,
+  DYN_FAULT_INNER = 2,
+  DYN_FAULT_ROLLER = 3
+} dyn_fault_type;
+
+typedef struct dyn_bearing_fault {
+  dyn_fault_type type;
+  int row;          /* 0 (inside) or 1 (outside, two rows only) */
+  double length_m;  /* L, circumferential, 0 < L < D_b and below the roller spacing */
+  double depth_m;   /* H > 0 */
+  double angle_rad; /* theta (above) */
+} dyn_bearing_fault;
+
+/* The fault's sizes against the bearing: L in (0, D_b) and shorter than the roller
+ * spacing on its race (so at most one roller is in the defect at a time), H > 0, row
+ * within rows, theta finite; the message names the field ("fault.length_m"). NONE: OK. */
+int dyn_bearing_fault_check(const dyn_bearing_params *p, const dyn_bearing_fault *f,
+                            hb_error *err);
+/* H_0 (m) of the defect against the race it touches (race 0: outer, 1: inner; a race
+ * defect touches its own race): min(H, geometric penetration). Geometric penetration of a
+ * roller of radius rho into a gap of arc length L on a race of radius r, and of a race
+ * into a gap of length L on the roller, exact for circles (second order: L^2/8 (1/rho -+
+ * 1/r), - for the concave outer race). */
+double dyn_bearing_fault_release(const dyn_bearing_params *p, const dyn_bearing_fault *f,
+                                 int race);
+/* Time a roller's contact line takes to cross the defect at inner-ring speed omega:
+ * L / (omega_cage r_o), the rolling speed of the contact (the same on both races). */
+double dyn_bearing_fault_passage_s(const dyn_bearing_params *p, const dyn_bearing_fault *f,
+                                   double omega_inner_rad_s);
+/* dyn_bearing_contact_cage with the fault: the roller in the defect at cage angle
+ * shift_rad and shaft angle shaft_rad (the same sign convention: both turn towards +psi
+ * for a positive angle) loses H_0. f NULL or NONE: dyn_bearing_contact_cage. */
+void dyn_bearing_contact_fault(const dyn_bearing_params *p, const dyn_bearing_fault *f,
+                               double shift_rad, double shaft_rad, const double disp[3],
+                               double *q, double *psi, dyn_bearing_load *out);
+
+/* The fault frequencies the model's kinematics produces at inner-ring speed omega (rad/s):
+ * cage f_c = dyn_bearing_cage_speed / 2 pi (a_m, not alpha0), shaft f_s = omega / 2 pi,
+ * FTF = f_c, BPFO = Z f_c, BPFI = Z (f_s - f_c), BSF (the roller's
+ * spin relative to the cage, 2 (f_s - f_c) r_i / D_b: a roller defect strikes at 2 BSF). They differ from
+ * dyn_bearing_frequencies (REFERENCE §1, cos alpha0) by the angle in g: cos a_m vs cos a0. */
+void dyn_bearing_fault_frequencies(const dyn_bearing_params *p, double omega_inner_rad_s,
+                                   dyn_bearing_freqs *f);
+
 /* ---- wheel–rail contact and wheel defects (dyn_wheel.c) ----------------------------- */
 /* Sign conventions. Radius deviation dr(theta) of a wheel at rolling angle theta (rad; the
  * point of the tread at the contact is at arc x = R theta): dr < 0 where material is missing
@@ -487,6 +546,8 @@ typedef struct dyn_model_params {
   int use_traction;   /* with use_drive: 1 (default) the traction torque, 0 none */
   int use_mesh_ripple; /* with use_drive: 1 (default) k(t) varies at f_m, 0 constant k_m */
   dyn_drive_params drive;
+  dyn_bearing_fault fault; /* a local bearing fault (type NONE: healthy) ... */
+  int fault_box;           /* ... in axle box fault_box (0..7); every other box healthy */
 } dyn_model_params;
 /* Set A vehicle, default track and bearing, no defects, no irregularity (China spectrum,
  * 2-200 m, 2000 lines, seed 1 when switched on), creep on, dt automatic. */
@@ -607,6 +668,36 @@ typedef struct dyn_peak {
 } dyn_peak;
 int dyn_spectrum_peaks(const double *x, long n, double fs_hz, int max_peaks, dyn_peak *pk,
                        int *npk, double *df_hz, hb_error *err);
+
+/* ---- vibration: spectra and envelope (dyn_envelope.c) -------------------------------
+ * Resonance demodulation (seed 004 §3.1): the axle-box acceleration band-passed around a
+ * resonance the bearing's impacts excite, its Hilbert envelope, the envelope's spectrum.
+ * Default band (README, results/validation/vibration.md): the vertical axle-box-on-bearing
+ * resonance of this model, the box (66.5 kg) on the bearing's contact stiffness, found in
+ * the healthy spectrum. */
+#define DYN_VIB_BAND_LO_HZ 1000.0
+#define DYN_VIB_BAND_HI_HZ 2500.0
+
+/* One-sided amplitude spectrum of x (n >= 8): amp[k], k = 0 .. n/2, at f_k = k fs / n; mean
+ * removed, Hann window, amp = 2 |X_k| / sum w (a sine of amplitude A on a line reads A; the
+ * same scaling as dyn_spectrum_peaks). amp: caller array of n/2 + 1. */
+int dyn_amplitude_spectrum(const double *x, long n, double *amp, hb_error *err);
+/* Envelope |a(t)| of the analytic signal a = x_b + i H[x_b] of x band-passed to
+ * [lo_hz, hi_hz] (FFTW: the lines outside the band zeroed, the positive ones inside
+ * doubled, the negative ones zeroed, inverse transform; lo_hz <= 0 keeps the mean, hi_hz
+ * >= fs/2 keeps the Nyquist line). The record is taken as periodic: cos(2 pi f t) over whole
+ * periods has envelope 1, its Hilbert transform is sin. env: caller array of n. */
+int dyn_envelope(const double *x, long n, double fs_hz, double lo_hz, double hi_hz, double *env,
+                 hb_error *err);
+/* The largest local maximum of amp (nlines lines spaced df_hz) in [f (1 - tol), f (1 +
+ * tol)], its frequency and amplitude refined by a parabola through the log amplitudes of
+ * it and its neighbours (Gaussian interpolation, exact for a Gaussian peak); *pk, and 1 when
+ * found, else 0 (pk zeroed). */
+int dyn_spectrum_peak_near(const double *amp, long nlines, double df_hz, double f_hz,
+                           double tol_rel, dyn_peak *pk);
+/* The median of amp over [f_lo, f_hi] (the envelope spectrum's background), NaN if empty. */
+double dyn_spectrum_median(const double *amp, long nlines, double df_hz, double f_lo_hz,
+                           double f_hi_hz);
 
 /* ---- load summaries with a disk cache (dyn_run.c) ---------------------------------- */
 /* dyn_run: one dyn_model run reduced to per-box, per-row load statistics (what the heat

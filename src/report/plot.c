@@ -1144,6 +1144,122 @@ done:
   return rc;
 }
 
+/* ---- xy: lines with labelled vertical marks --------------------------------------------- */
+
+static int check_xy(int n, const double *x, int nseries, const char *const *names,
+                    const double *const *y, const rep_xy_plot *xy, hb_error *err) {
+  if (n < 2) return hb_fail(err, HB_ERR_VALUE, "plot xy: n = %d must be >= 2", n);
+  if (nseries < 1 || nseries > NUM_SERIES_COLOURS)
+    return hb_fail(err, HB_ERR_VALUE, "plot xy: nseries = %d must be 1..%d", nseries,
+                   NUM_SERIES_COLOURS);
+  if (!x || !y || !xy) return hb_fail(err, HB_ERR_VALUE, "plot xy: x, y or xy is NULL");
+  HB_CALL(check_finite(x, n, "plot xy: x", err));
+  for (int i = 1; i < n; i++)
+    if (!(x[i] > x[i - 1])) return hb_fail(err, HB_ERR_VALUE, "plot xy: x must increase");
+  HB_CALL(check_strings(names, nseries, "plot xy: names", err));
+  for (int k = 0; k < nseries; k++) {
+    if (!y[k]) return hb_fail(err, HB_ERR_VALUE, "plot xy: y[%d] is NULL", k);
+    HB_CALL(check_finite(y[k], n, "plot xy: y", err));
+  }
+  if (xy->nmarks < 0 || (xy->nmarks > 0 && (!xy->mark_x || !xy->mark_labels)))
+    return hb_fail(err, HB_ERR_VALUE, "plot xy: %d marks without positions or labels",
+                   xy->nmarks);
+  if (xy->nmarks > 0) HB_CALL(check_strings(xy->mark_labels, xy->nmarks, "plot xy: labels", err));
+  return HB_OK;
+}
+
+/* y range over the samples with x in [x0, x1] (log10 values for a log axis). */
+static void xy_range(int n, const double *x, int nseries, const double *const *y, int log_y,
+                     double x0, double x1, double *lo, double *hi) {
+  double a = INFINITY, b = -INFINITY;
+  for (int k = 0; k < nseries; k++)
+    for (int i = 0; i < n; i++) {
+      if (x[i] < x0 || x[i] > x1 || (log_y && !(y[k][i] > 0))) continue;
+      double v = log_y ? log10(y[k][i]) : y[k][i];
+      a = fmin(a, v), b = fmax(b, v);
+    }
+  if (!(a <= b)) a = 0, b = 1;
+  if (log_y) {
+    *lo = floor(fmax(a, b - 6)), *hi = ceil(b + 0.05); /* six decades at most */
+    if (*hi <= *lo) *hi = *lo + 1;
+  } else {
+    nice_range(a, b + 0.05 * (b - a), lo, hi);
+  }
+}
+
+static void xy_marks(const rep_xy_plot *xy, double x0, double x1, double ylo, double yhi) {
+  plcol0(COL_FG);
+  plschr(0, 0.7);
+  for (int m = 0; m < xy->nmarks; m++) {
+    double xm = xy->mark_x[m];
+    if (!(xm >= x0 && xm <= x1)) continue;
+    PLFLT lx[2] = {xm, xm}, ly[2] = {ylo, yhi};
+    pllsty(3);
+    plline(2, lx, ly);
+    pllsty(1);
+    /* label along the line, at its top, inside the box */
+    plptex(xm, yhi - 0.02 * (yhi - ylo), 0, -1, 0.0, xy->mark_labels[m]);
+  }
+  plschr(0, 1.0);
+}
+
+static void xy_legend(int nseries, const char *const *names) {
+  PLINT opt[NUM_SERIES_COLOURS], tcol[NUM_SERIES_COLOURS], lcol[NUM_SERIES_COLOURS],
+      lsty[NUM_SERIES_COLOURS];
+  PLFLT lwid[NUM_SERIES_COLOURS], lw, lh;
+  for (int k = 0; k < nseries; k++)
+    opt[k] = PL_LEGEND_LINE, tcol[k] = COL_FG, lcol[k] = COL_SERIES + k, lsty[k] = 1,
+    lwid[k] = 2.0;
+  pllegend(&lw, &lh, PL_LEGEND_ROW_MAJOR, PL_POSITION_TOP | PL_POSITION_OUTSIDE, 0, 0.02, 0.06,
+           COL_BG, COL_FG, 1, 1, nseries, nseries, opt, 0.8, 0.9, 1.8, 0, tcol,
+           (const char **)names, NULL, NULL, NULL, NULL, lcol, lsty, lwid, NULL, NULL, NULL,
+           NULL);
+}
+
+int rep_plot_xy(const char *path, int n, const double *x, int nseries, const char *const *names,
+                const double *const *y, const rep_xy_plot *xy, const rep_plot_opts *opts,
+                hb_error *err) {
+  int w, h, rc;
+  HB_CALL(check_xy(n, x, nseries, names, y, xy, err));
+  HB_CALL(page_size(opts, 1000, 625, &w, &h, err));
+  double x0 = x[0], x1 = x[n - 1], ylo, yhi;
+  if (xy->x_lo < xy->x_hi) x0 = xy->x_lo, x1 = xy->x_hi;
+  xy_range(n, x, nseries, y, xy->log_y, x0, x1, &ylo, &yhi);
+  double *yy = hb_calloc((size_t)n, sizeof *yy, err);
+  if (!yy) return HB_ERR_MEM;
+  plot_page pg;
+  HB_TRY(page_open(&pg, path, w, h, err));
+  viewport_chars(7, 2, 4.5, 5.7, 0);
+  plwind(x0, x1, ylo, yhi);
+  plcol0(COL_GRID);
+  plbox("g", 0, 0, "g", 0, 0);
+  for (int k = 0; k < nseries; k++) {
+    plcol0(COL_SERIES + k);
+    plwidth(1.2);
+    int start = 0; /* a log axis breaks the line at values <= 0 */
+    for (int i = 0; i <= n; i++) {
+      int ok = i < n && (!xy->log_y || y[k][i] > 0);
+      if (ok) yy[i] = xy->log_y ? log10(y[k][i]) : y[k][i];
+      if (!ok) {
+        if (i - start > 1) plline(i - start, (PLFLT *)x + start, yy + start);
+        start = i + 1;
+      }
+    }
+  }
+  plwidth(1.0);
+  xy_marks(xy, x0, x1, ylo, yhi);
+  plcol0(COL_FG);
+  plbox("bcnst", 0, 0, xy->log_y ? "bcnstvl" : "bcnstv", 0, 0);
+  plmtex("l", 4.8, 0.5, 0.5, xy->ylabel ? xy->ylabel : "");
+  plmtex("b", 3.0, 0.5, 0.5, xy->xlabel ? xy->xlabel : "");
+  xy_legend(nseries, names);
+  title_text(opts && opts->title ? opts->title : "", 4.1);
+  rc = page_commit(&pg, err);
+done:
+  free(yy);
+  return rc;
+}
+
 /* ---- grid: a coloured table ------------------------------------------------------------- */
 
 #define GRID_MAX_ROWS 64

@@ -154,6 +154,24 @@ int rep_plot_lines(const char *path, int n, const double *x, const char *xlabel,
                    const char *const *names, const double *const *temp_k, const int *dashed,
                    const rep_plot_opts *opts, hb_error *err);
 
+/* Lines y[k][0..n-1] against x (increasing; e.g. a spectrum or a signal), as given in
+ * the units xlabel and ylabel name (no conversion), without point markers, the legend
+ * above; log_y: logarithmic y axis (values <= 0 left out). With nmarks > 0, a dashed
+ * vertical line at each mark_x[m] inside the x range, labelled mark_labels[m] at its top
+ * (e.g. a bearing's fault frequencies on an envelope spectrum). x range [x_lo, x_hi] when
+ * x_lo < x_hi, else the data's. nseries 1..10, n >= 2. */
+typedef struct rep_xy_plot {
+  const char *xlabel, *ylabel;
+  int log_y;
+  double x_lo, x_hi;
+  int nmarks;
+  const double *mark_x;
+  const char *const *mark_labels;
+} rep_xy_plot;
+int rep_plot_xy(const char *path, int n, const double *x, int nseries, const char *const *names,
+                const double *const *y, const rep_xy_plot *xy, const rep_plot_opts *opts,
+                hb_error *err);
+
 /* A coloured table of nrows x ncols cells (e.g. a train's peer contrast: rows the cars,
  * columns the bearing positions): value[r * ncols + c] (row-major; NaN: no cell, grey with
  * a dash) under col_labels[c] (along the top) and right of row_labels[r] (row 0 at the

@@ -327,9 +327,23 @@ typedef struct run_dyn_opts {
   int progress;                      /* percent done on stderr */
   FILE *log;                         /* the model's set-up lines; NULL: silent */
   int print;                         /* the terminal summary on stdout */
+  int vibration;                     /* --vibration: run_vibration_write's outputs too */
 } run_dyn_opts;
 int run_dynamics(const case_dyn *cd, dyn_model *m, const char *dir, const run_dyn_opts *o,
                  double *t_last_s, hb_error *err);
+
+/* `hotbox dynamics --vibration` (run_vibration.c): from the acceleration of axle box `box`
+ * (acc[0..2][0..n-1]: longitudinal, lateral, vertical, sampled every time step at fs_hz),
+ * each atomically: DIR/vibration.csv (the signal), DIR/vibration_spectrum.csv (its
+ * amplitude spectrum), DIR/envelope_spectrum.csv (the spectrum of the Hilbert envelope of
+ * the signal band-passed to [run] vibration_band_lo_hz .. _hi_hz), DIR/vibration.json
+ * (band, resolution, the bearing's fault frequencies of REFERENCE §1 and of the model's
+ * kinematics, the envelope peaks found within 1 % of each with their amplitudes and the
+ * spectrum's median background), and the PNG plots vibration_accel.png,
+ * vibration_spectrum.png, envelope_spectrum.png (fault frequencies marked). print: a
+ * summary line on stdout. */
+int run_vibration_write(const char *dir, const case_dyn *cd, int box, const double *const acc[3],
+                        long n, double fs_hz, int print, hb_error *err);
 
 
 /* ---- a transient's checkpoint (run_transient.c) --------------------------------------

@@ -22,8 +22,12 @@ typedef struct dyn_acc {
   dyn_sample_stats st;    /* the run's statistics (dyn_summary.c) */
   FILE *rollers;   /* DIR/rollers_<box>.csv at full rate, or NULL */
   int rollers_box; /* -1: none */
-  double out_every, next_out; /* with rollers: loads.csv decimation (0: every step) */
+  int full_rate;   /* the model outputs every step (rollers, vibration) */
+  double out_every, next_out; /* at full rate: loads.csv decimation (0: every step) */
   double *acc0, *wr0; /* box 0 series for the spectra */
+  int vib_box;        /* --vibration: the sensor's box, else -1 */
+  double *vib[3];     /* its acceleration, every step (longitudinal, lateral, vertical) */
+  long vib_n;
   const volatile sig_atomic_t *stop;
 } dyn_acc;
 
@@ -35,6 +39,11 @@ static int dyn_grow(dyn_acc *r) {
   double *w = realloc(r->wr0, (size_t)cap * sizeof *w);
   if (!w) return HB_ERR_MEM;
   r->wr0 = w;
+  for (int d = 0; r->vib_box >= 0 && d < 3; d++) {
+    double *v = realloc(r->vib[d], (size_t)cap * sizeof *v);
+    if (!v) return HB_ERR_MEM;
+    r->vib[d] = v;
+  }
   r->cap = cap;
   return HB_OK;
 }
@@ -47,11 +56,21 @@ static int dyn_on_sample(const dyn_model_sample *s, void *user) {
     r->failed = HB_ERR_MEM;
     return 1;
   }
+  if (r->vib_box >= 0) {
+    if (r->vib_n == r->cap && dyn_grow(r) < 0) {
+      r->failed = HB_ERR_MEM;
+      return 1;
+    }
+    for (int d = 0; d < 3; d++) r->vib[d][r->vib_n] = s->box_accel_xyz_m_s2[r->vib_box][d];
+    r->vib_n++;
+  }
   if (r->rollers) {
     int b = r->rollers_box;
     fprintf(r->rollers, "%.9g,%.9g", s->t_s, s->psi_rad[b][0]);
     for (int i = 0; i < r->rows * r->z; i++) fprintf(r->rollers, ",%.6g", s->roller_n[b][i]);
     fputc('\n', r->rollers);
+  }
+  if (r->full_rate) {
     if (s->t_s + 1e-12 < r->next_out) return stopped(r);
     r->next_out += r->out_every;
   }
@@ -267,12 +286,13 @@ static int run_and_write(const case_dyn *cd, dyn_model *m, const char *dir, cons
       for (int j = 0; j < r->z; j++) fprintf(rol.f, ",r%d_q%d_n", row, j);
     fputc('\n', rol.f);
     r->rollers = rol.f;
-    r->out_every = cd->output_hz > 0 ? 1 / cd->output_hz : 0;
   }
+  r->full_rate = cd->rollers_box >= 0 || r->vib_box >= 0;
+  r->out_every = r->full_rate && cd->output_hz > 0 ? 1 / cd->output_hz : 0;
   dyn_model_opts o = {.speed_m_s = cd->speed_m_s,
                       .distance_m = cd->distance_m,
                       .run_in_m = cd->run_in_m,
-                      .output_hz = cd->rollers_box >= 0 ? 0 : cd->output_hz,
+                      .output_hz = r->full_rate ? 0 : cd->output_hz,
                       .output = dyn_on_sample,
                       .user = r,
                       .log = ro->log};
@@ -292,7 +312,11 @@ static int run_and_write(const case_dyn *cd, dyn_model *m, const char *dir, cons
   HB_CALL(hb_out_commit(&csv, err));
   dyn_model_get_info(m, info);
   snprintf(path, sizeof path, "%s/summary.json", dir);
-  return dyn_write_summary(path, cd, r, info, err);
+  HB_CALL(dyn_write_summary(path, cd, r, info, err));
+  if (r->vib_box < 0) return HB_OK;
+  const double *acc[3] = {r->vib[0], r->vib[1], r->vib[2]};
+  return run_vibration_write(dir, cd, r->vib_box, acc, r->vib_n, 1.0 / info->dt_s, ro->print,
+                             err);
 }
 
 int run_dynamics(const case_dyn *cd, dyn_model *m, const char *dir, const run_dyn_opts *o,
@@ -307,14 +331,19 @@ int run_dynamics(const case_dyn *cd, dyn_model *m, const char *dir, const run_dy
   r->progress = o->progress;
   r->last_pct = -1;
   r->stop = o->stop;
+  r->vib_box = !o->vibration ? -1 : cd->vibration_box >= 0 ? cd->vibration_box : cd->model.fault_box;
   if (cd->output_hz > 0) r->cap = (long)(cd->distance_m / cd->speed_m_s * cd->output_hz) + 16;
   r->acc0 = hb_calloc((size_t)r->cap + 1, sizeof(double), err);
   r->wr0 = hb_calloc((size_t)r->cap + 1, sizeof(double), err);
   dyn_model_info info;
-  int rc = r->acc0 && r->wr0 ? run_and_write(cd, m, dir, o, r, &info, err) : HB_ERR_MEM;
+  int rc = HB_ERR_MEM;
+  if (r->acc0 && r->wr0) rc = r->vib_box < 0 || dyn_grow(r) == HB_OK ? HB_OK : HB_ERR_MEM;
+  if (rc == HB_OK) rc = run_and_write(cd, m, dir, o, r, &info, err);
+  else hb_fail(err, HB_ERR_MEM, "out of memory for the series");
   if (rc == HB_OK && o->print) dyn_print(cd, r, &info, dir);
   if (t_last_s) *t_last_s = r->st.t_last_s;
   free(r->acc0), free(r->wr0);
+  for (int d = 0; d < 3; d++) free(r->vib[d]);
   free(r);
   return rc;
 }
