@@ -47,7 +47,7 @@ int dyn_amplitude_spectrum(const double *x, long n, double *amp, hb_error *err) 
 }
 
 int dyn_envelope(const double *x, long n, double fs_hz, double lo_hz, double hi_hz, double *env,
-                 hb_error *err) {
+                 double *hilbert, hb_error *err) {
   HB_CALL(check_n(n, "envelope", err));
   if (!(fs_hz > 0 && lo_hz < hi_hz))
     return hb_fail(err, HB_ERR_VALUE, "envelope: fs = %g Hz, band [%g, %g] Hz (need fs > 0, "
@@ -76,6 +76,7 @@ int dyn_envelope(const double *x, long n, double fs_hz, double lo_hz, double hi_
   }
   fftw_execute(inv);
   for (long i = 0; i < n; i++) env[i] = hypot(a[i][0], a[i][1]);
+  for (long i = 0; hilbert && i < n; i++) hilbert[i] = a[i][1];
 done:
   if (fwd) fftw_destroy_plan(fwd);
   if (inv) fftw_destroy_plan(inv);
@@ -94,12 +95,16 @@ int dyn_spectrum_peak_near(const double *amp, long nlines, double df_hz, double 
   for (long k = k0; k <= k1; k++)
     if (amp[k] > amp[k - 1] && amp[k] >= amp[k + 1] && (best < 0 || amp[k] > amp[best])) best = k;
   if (best < 0) return 0;
-  double ym = log(amp[best - 1]), y0 = log(amp[best]), yp = log(amp[best + 1]);
-  double den = ym - 2 * y0 + yp, dk = 0;
-  if (isfinite(den) && den < 0) dk = 0.5 * (ym - yp) / den; /* vertex, |dk| <= 1/2 */
-  pk->f_hz = (best + dk) * df_hz;
-  pk->amp = exp(y0 - 0.25 * (ym - yp) * dk);
-  if (!isfinite(pk->amp)) pk->amp = amp[best], pk->f_hz = best * df_hz;
+  /* Hann window, one tone at k + d: |X_{k+1}| / |X_k| = (1 + d) / (2 - d) (d >= 0, towards
+   * the larger neighbour), and the line reads A W(d), W(d) = sinc(d) / (1 - d^2) */
+  int right = amp[best + 1] >= amp[best - 1];
+  double r = (right ? amp[best + 1] : amp[best - 1]) / amp[best];
+  double d = (2 * r - 1) / (1 + r), w = 1;
+  if (d < 0) d = 0;
+  if (d > 0.5) d = 0.5;
+  if (d > 0) w = sin(HB_PI * d) / (HB_PI * d) / (1 - d * d);
+  pk->f_hz = (best + (right ? d : -d)) * df_hz;
+  pk->amp = amp[best] / w;
   return 1;
 }
 

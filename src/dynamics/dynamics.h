@@ -686,13 +686,14 @@ int dyn_amplitude_spectrum(const double *x, long n, double *amp, hb_error *err);
  * [lo_hz, hi_hz] (FFTW: the lines outside the band zeroed, the positive ones inside
  * doubled, the negative ones zeroed, inverse transform; lo_hz <= 0 keeps the mean, hi_hz
  * >= fs/2 keeps the Nyquist line). The record is taken as periodic: cos(2 pi f t) over whole
- * periods has envelope 1, its Hilbert transform is sin. env: caller array of n. */
+ * periods has envelope 1, its Hilbert transform is sin. env: caller array of n; hilbert
+ * (n values, or NULL) receives Im a = H[x_b]. */
 int dyn_envelope(const double *x, long n, double fs_hz, double lo_hz, double hi_hz, double *env,
-                 hb_error *err);
-/* The largest local maximum of amp (nlines lines spaced df_hz) in [f (1 - tol), f (1 +
- * tol)], its frequency and amplitude refined by a parabola through the log amplitudes of
- * it and its neighbours (Gaussian interpolation, exact for a Gaussian peak); *pk, and 1 when
- * found, else 0 (pk zeroed). */
+                 double *hilbert, hb_error *err);
+/* The largest local maximum of amp (nlines lines spaced df_hz, a Hann-window spectrum) in
+ * [f (1 - tol), f (1 + tol)], its frequency and amplitude refined from the ratio to its
+ * larger neighbour (exact for one tone with the Hann window, leakage of other lines
+ * aside); *pk, and 1 when found, else 0 (pk zeroed). */
 int dyn_spectrum_peak_near(const double *amp, long nlines, double df_hz, double f_hz,
                            double tol_rel, dyn_peak *pk);
 /* The median of amp over [f_lo, f_hi] (the envelope spectrum's background), NaN if empty. */

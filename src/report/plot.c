@@ -1190,15 +1190,19 @@ static void xy_range(int n, const double *x, int nseries, const double *const *y
 static void xy_marks(const rep_xy_plot *xy, double x0, double x1, double ylo, double yhi) {
   plcol0(COL_FG);
   plschr(0, 0.7);
+  double prev = -INFINITY;
+  int low = 0;
   for (int m = 0; m < xy->nmarks; m++) {
     double xm = xy->mark_x[m];
     if (!(xm >= x0 && xm <= x1)) continue;
+    low = fabs(xm - prev) < 0.03 * (x1 - x0) ? !low : 0; /* close neighbours: staggered */
+    prev = xm;
     PLFLT lx[2] = {xm, xm}, ly[2] = {ylo, yhi};
     pllsty(3);
     plline(2, lx, ly);
     pllsty(1);
     /* label along the line, at its top, inside the box */
-    plptex(xm, yhi - 0.02 * (yhi - ylo), 0, -1, 0.0, xy->mark_labels[m]);
+    plptex(xm, yhi - (low ? 0.2 : 0.02) * (yhi - ylo), 0, -1, 0.0, xy->mark_labels[m]);
   }
   plschr(0, 1.0);
 }

@@ -300,6 +300,13 @@ static int run_and_write(const case_dyn *cd, dyn_model *m, const char *dir, cons
   if (r->progress) fputc('\n', stderr);
   if (rc == HB_OK && r->failed) rc = hb_fail(err, r->failed, "out of memory for the series");
   if (rc == HB_OK && ferror(csv.f)) rc = hb_fail(err, HB_ERR_IO, "%s: write failed", path);
+  dyn_model_get_info(m, info);
+  if (rc == HB_OK && r->vib_box >= 0 && !stopped(r)) { /* before the commits: a bad band
+                                                          leaves no file */
+    const double *acc[3] = {r->vib[0], r->vib[1], r->vib[2]};
+    rc = run_vibration_write(dir, cd, r->vib_box, acc, r->vib_n, 1.0 / info->dt_s, ro->print,
+                             err);
+  }
   if (rc < 0) {
     hb_out_abort(&csv);
     if (r->rollers) hb_out_abort(&rol);
@@ -310,13 +317,8 @@ static int run_and_write(const case_dyn *cd, dyn_model *m, const char *dir, cons
     return err->code;
   }
   HB_CALL(hb_out_commit(&csv, err));
-  dyn_model_get_info(m, info);
   snprintf(path, sizeof path, "%s/summary.json", dir);
-  HB_CALL(dyn_write_summary(path, cd, r, info, err));
-  if (r->vib_box < 0) return HB_OK;
-  const double *acc[3] = {r->vib[0], r->vib[1], r->vib[2]};
-  return run_vibration_write(dir, cd, r->vib_box, acc, r->vib_n, 1.0 / info->dt_s, ro->print,
-                             err);
+  return dyn_write_summary(path, cd, r, info, err);
 }
 
 int run_dynamics(const case_dyn *cd, dyn_model *m, const char *dir, const run_dyn_opts *o,

@@ -82,7 +82,7 @@ static int vib_analyse(vib_data *v, const case_dyn *cd, hb_error *err) {
     for (long i = 0; i < n; i++) s2 += (v->acc[d][i] - mean) * (v->acc[d][i] - mean);
     v->rms[d] = sqrt(s2 / n);
     HB_TRY(dyn_amplitude_spectrum(v->acc[d], n, v->spec[d], err));
-    HB_TRY(dyn_envelope(v->acc[d], n, v->fs_hz, cd->band_lo_hz, cd->band_hi_hz, env, err));
+    HB_TRY(dyn_envelope(v->acc[d], n, v->fs_hz, cd->band_lo_hz, cd->band_hi_hz, env, NULL, err));
     HB_TRY(dyn_amplitude_spectrum(env, n, v->env_spec[d], err));
     v->background[d] = dyn_spectrum_median(v->env_spec[d], nl, v->df_hz, 5.0, 1.2 * top);
     for (int i = 0; i < VIB_NLINES; i++)
@@ -226,9 +226,11 @@ static int write_plots(const char *dir, const case_dyn *cd, int box, const vib_d
   /* envelope spectrum with the fault lines */
   double mx[VIB_NLINES], top = 0;
   const char *ml[VIB_NLINES];
-  for (int i = 0; i < VIB_NLINES; i++) {
-    mx[i] = v->lines[i].f_hz, ml[i] = v->lines[i].name;
-    top = fmax(top, mx[i]);
+  for (int i = 0; i < VIB_NLINES; i++) { /* by frequency (insertion), for the staggering */
+    int k = i;
+    for (; k > 0 && mx[k - 1] > v->lines[i].f_hz; k--) mx[k] = mx[k - 1], ml[k] = ml[k - 1];
+    mx[k] = v->lines[i].f_hz, ml[k] = v->lines[i].name;
+    top = fmax(top, v->lines[i].f_hz);
   }
   const double *ye[2] = {v->env_spec[1] + 1, v->env_spec[2] + 1};
   rep_xy_plot xe = {"Frequency [Hz]", "Envelope amplitude [m/s^2]", 0, 0,
