@@ -183,9 +183,15 @@ static int read_fault(hb_cfg *c, dyn_model_params *p, hb_error *err) {
     return hb_fail(err, HB_ERR_VALUE, "%s: fault = %s needs [bearing] fault_length_mm and "
                    "fault_depth_mm (> 0)", where, types[t]);
   }
-  if (dyn_bearing_fault_check(&p->bearing, f, err) < 0) {
-    hb_cfg_origin(c, s, hb_cfg_get(c, s, "fault_length_mm") ? "fault_length_mm" : "fault",
-                  where, sizeof where);
+  if (dyn_bearing_fault_check(&p->bearing, f, err) < 0) { /* name the key of the field */
+    static const char *const keys[][2] = {{"fault.row", "fault_row"},
+                                          {"fault.length_m", "fault_length_mm"},
+                                          {"fault.depth_m", "fault_depth_mm"},
+                                          {"fault.angle_rad", "fault_angle_deg"}};
+    const char *key = "fault";
+    for (int i = 0; i < 4; i++)
+      if (strstr(err->msg, keys[i][0]) && hb_cfg_get(c, s, keys[i][1])) key = keys[i][1];
+    hb_cfg_origin(c, s, key, where, sizeof where);
     return hb_error_prefix(err, "%s", where);
   }
   return HB_OK;
