@@ -39,6 +39,26 @@ for f in outer inner; do
     --set bearing.fault=$f "${FAULT[@]}" --out "$OUT/seed004_${f}_none"
 done
 
+# the resonance: the healthy vertical (and lateral) power spectrum with irregularity,
+# smoothed over +-50 lines, its maximum in 0.5-5 kHz and half-power range
+python3 - "$OUT/healthy_german_high/vibration_spectrum.csv" <<'PY'
+import csv, sys
+rows = list(csv.reader(open(sys.argv[1])))[1:]
+f = [float(r[0]) for r in rows]
+for name, col in (("vertical", 3), ("lateral", 2)):
+    p = [float(r[col]) ** 2 for r in rows]
+    c = [0.0]
+    for v in p: c.append(c[-1] + v)
+    sm = [(c[min(len(p), i + 51)] - c[max(0, i - 50)]) / (min(len(p), i + 51) - max(0, i - 50)) for i in range(len(p))]
+    idx = [i for i in range(len(f)) if 500 <= f[i] <= 5000]
+    im = max(idx, key=lambda i: sm[i])
+    half = [f[i] for i in idx if sm[i] >= sm[im] / 2]
+    frac = sum(p[i] for i in idx if 1000 <= f[i] <= 2500) / sum(p[i] for i in idx)
+    print("%s resonance: smoothed power maximum at %.0f Hz, half power %.0f-%.0f Hz; %.0f %% of the 0.5-5 kHz power in 1-2.5 kHz"
+          % (name, f[im], min(half), max(half), 100 * frac))
+PY
+echo
+
 # table RUN...: per run and line, vertical and lateral: expected, found, error, amplitude, ratio
 table() {
   echo "| run | line | model f Hz | REFERENCE §1 f Hz | vertical peak Hz (error %) | vertical amplitude m/s^2 (x background) | lateral amplitude m/s^2 (x background) |"
