@@ -13,7 +13,8 @@
  *      (outer) / BPFI and f_i +- f_s (inner) within 1 % of the model's kinematic frequency
  *      and of REFERENCE §1's, above THRESHOLD; the healthy bearing shows no line of either
  *      family above THRESHOLD (its BPFO line, the varying compliance of the rollers passing
- *      the load zone, is there but small: results/validation/vibration.md). */
+ *      the load zone, is there but small: results/validation/vibration.md);
+ *   4. the cache key (dyn_run_hash) holds every fault field, a healthy key none. */
 #include <string.h>
 
 #include "dynamics/dynamics.h"
@@ -203,7 +204,32 @@ static void test_model(void) {
   free(r.amp);
 }
 
+/* 4. the dynamics cache key: each fault field changes it; a healthy bearing's key ignores
+ * the fault's fields (it is what it was before faults existed). */
+static void test_hash(void) {
+  dyn_model_params p;
+  dyn_model_params_default(&p);
+  dyn_run_opts o = {.speed_m_s = 300 / 3.6, .distance_m = 10, .run_in_m = 20, .output_hz = 5000};
+  uint64_t h0 = dyn_run_hash(&p, &o);
+  dyn_model_params q = p;
+  q.fault.length_m = 2e-3, q.fault_box = 3;
+  CHECK(dyn_run_hash(&q, &o) == h0, "4. healthy: the fault's fields are not in the key");
+  p.fault = (dyn_bearing_fault){DYN_FAULT_OUTER, 0, 2e-3, 0.1e-3, 0};
+  uint64_t hf = dyn_run_hash(&p, &o);
+  CHECK(hf != h0, "4. a fault changes the key");
+  int n = 0, changed = 0;
+  q = p, q.fault.type = DYN_FAULT_INNER, n++, changed += dyn_run_hash(&q, &o) != hf;
+  q = p, q.fault.row = 1, n++, changed += dyn_run_hash(&q, &o) != hf;
+  q = p, q.fault_box = 2, n++, changed += dyn_run_hash(&q, &o) != hf;
+  q = p, q.fault.length_m = 3e-3, n++, changed += dyn_run_hash(&q, &o) != hf;
+  q = p, q.fault.depth_m = 0.2e-3, n++, changed += dyn_run_hash(&q, &o) != hf;
+  q = p, q.fault.angle_rad = 0.1, n++, changed += dyn_run_hash(&q, &o) != hf;
+  printf("  %d of %d fault perturbations change the key\n", changed, n);
+  CHECK(changed == n, "4. every fault field changes the key (%d of %d)", changed, n);
+}
+
 int main(void) {
+  test_hash();
   test_geometry();
   test_contact();
   test_model();

@@ -796,7 +796,8 @@ static void time_step(const dyn_ws *w, const dyn_model_params *p, dyn_model_info
   /* a roller crossing a bearing fault: at least FAULT_STEPS steps in the defect */
   double t_fault = p->fault.type ? dyn_bearing_fault_passage_s(&p->bearing, &p->fault,
                                                                w->speed / r0) : INFINITY;
-  if (t_fault / FAULT_STEPS < info->dt_s) info->dt_s = t_fault / FAULT_STEPS, info->dt_limit = "bearing fault";
+  if (t_fault / FAULT_STEPS < info->dt_s)
+    info->dt_s = t_fault / FAULT_STEPS, info->dt_limit = "bearing fault";
   if (p->dt_s > 0 && p->dt_s < info->dt_s) info->dt_s = p->dt_s, info->dt_limit = "given";
 }
 
