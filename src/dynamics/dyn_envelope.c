@@ -88,7 +88,8 @@ int dyn_spectrum_peak_near(const double *amp, long nlines, double df_hz, double 
                            double tol_rel, dyn_peak *pk) {
   memset(pk, 0, sizeof *pk);
   if (!(df_hz > 0 && f_hz > 0)) return 0;
-  long k0 = (long)ceil(f_hz * (1 - tol_rel) / df_hz), k1 = (long)floor(f_hz * (1 + tol_rel) / df_hz);
+  double half = fmax(tol_rel * f_hz, df_hz); /* at least one line each side */
+  long k0 = (long)ceil((f_hz - half) / df_hz), k1 = (long)floor((f_hz + half) / df_hz);
   if (k0 < 1) k0 = 1;
   if (k1 > nlines - 2) k1 = nlines - 2;
   long best = -1;

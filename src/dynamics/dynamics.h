@@ -691,7 +691,7 @@ int dyn_amplitude_spectrum(const double *x, long n, double *amp, hb_error *err);
 int dyn_envelope(const double *x, long n, double fs_hz, double lo_hz, double hi_hz, double *env,
                  double *hilbert, hb_error *err);
 /* The largest local maximum of amp (nlines lines spaced df_hz, a Hann-window spectrum) in
- * [f (1 - tol), f (1 + tol)], its frequency and amplitude refined from the ratio to its
+ * [f - h, f + h], h = max(tol f, df_hz) (a low line gets one line each side), its frequency and amplitude refined from the ratio to its
  * larger neighbour (exact for one tone with the Hann window, leakage of other lines
  * aside); *pk, and 1 when found, else 0 (pk zeroed). */
 int dyn_spectrum_peak_near(const double *amp, long nlines, double df_hz, double f_hz,

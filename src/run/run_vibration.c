@@ -7,7 +7,8 @@
  * the vehicle's directions (longitudinal + forward, lateral +y, vertical down +). The
  * fault lines are those of the model's kinematics (dyn_bearing_fault_frequencies); the
  * REFERENCE §1 values (dyn_bearing_frequencies) are listed beside them. A line is found
- * when the envelope spectrum has a local maximum within 1 % of it (dyn_spectrum_peak_near);
+ * when the envelope spectrum has a local maximum within 1 % of it, at least one spectral
+ * line each side (dyn_spectrum_peak_near);
  * its ratio to the median of the envelope spectrum (the background) says how clear it is.
  * Sources: docs/references.md. */
 #include <math.h>

@@ -27,6 +27,9 @@ for irr in none german_high; do
     cp "$OUT/${f}_$irr/envelope_spectrum.png" "$FIG/envelope_${f}_$irr.png"
   done
 done
+"$H" dynamics cases/dynamics.ini "${COMMON[@]}" --set irregularity.spectrum=none \
+  --set bearing.fault=roller "${FAULT[@]}" --out "$OUT/roller_none"
+cp "$OUT/roller_none/envelope_spectrum.png" "$FIG/envelope_roller_none.png"
 for seed in 2 3; do # the irregularity's effect over three of its seeds (1 above)
   for f in outer inner; do
     "$H" dynamics cases/dynamics.ini "${COMMON[@]}" --set irregularity.spectrum=german_high \
@@ -74,7 +77,7 @@ table() {
       (.directions[] | select(.direction == "lateral")) as $lat |
       (.directions[] | select(.direction == "vertical")) as $v |
       $v.lines[] | . as $l |
-      select(.line | test("^(f_s|f_o|2f_o|3f_o|f_i|2f_i|f_i-f_s|f_i\\+f_s)$")) |
+      select(.line | test(if $run | test("roller") then "^(f_s|FTF|f_o|f_i|2f_i|2BSF)$" else "^(f_s|f_o|2f_o|3f_o|f_i|2f_i|f_i-f_s|f_i\\+f_s)$" end)) |
       ($lat.lines[] | select(.line == $l.line)) as $ll |
       "| \($run) | \(.line) | \(r(.f_hz; 2)) | \(r($rf[.line]; 2)) | " +
       (if .found then "\(r(.f_peak_hz; 2)) (\(r(100 * .rel_error; 3)))" else "-" end) + " | " +
@@ -86,6 +89,12 @@ table() {
 echo "### Our bearing (seed 000 Tab. 2), 300 km/h"
 echo
 table healthy_none healthy_german_high outer_none outer_german_high inner_none inner_german_high
+echo
+echo "#### Roller defect (smooth track): 2 BSF and the cage's FTF"
+echo
+echo "| run | line | model f Hz | REFERENCE §1 f Hz | vertical peak Hz (error %) | vertical amplitude m/s^2 (x background) | lateral amplitude m/s^2 (x background) |"
+echo "|---|---|---|---|---|---|---|"
+table roller_none | tail -n +3
 echo
 echo "### Seed 004's bearing (Table 1) on a 0.46 m wheel, smooth track"
 echo
