@@ -4,9 +4,10 @@
  *      shallow defect releases its depth; the checks name the field (a length above the
  *      roller diameter, a row the bearing lacks);
  *   2. contact: an outer-race defect (5 um deep) at the top under roller 0 (cage shift 0)
- *      takes H_0 off that roller's compression only: its load K (delta - H_0)^(10/9) (1e-9 relative), the
- *      other rollers as the healthy bearing's; half a roller spacing on, nothing changes;
- *      an inner-race defect found by the shaft angle, a roller defect by its spin;
+ *      takes H_0 off that roller's compression only: its load K (delta - H_0)^(10/9) (1e-9
+ *      relative), the other rollers as the healthy bearing's; half a roller spacing on,
+ *      nothing changes; an inner-race defect found by the shaft angle, a roller defect by
+ *      its spin;
  *   3. model, 300 km/h, smooth track, L = 2 mm, H = 0.1 mm in box 0, row 0, 0.48 s output
  *      every step (the step refined to 10 per defect passage, dt_limit "bearing fault"):
  *      the vertical envelope spectrum (band DYN_VIB_BAND_LO_HZ..HI_HZ) has its peak at BPFO

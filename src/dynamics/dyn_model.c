@@ -17,7 +17,8 @@
  * Bearing (seed 002 eqs. (7)-(9)): journal point (0, sg d_w, 0) of wheelset j minus box k,
  *   d = u_w - u_b, mapped to the bearing frame: right (d_y, d_x, -d_z), left (-d_y, -d_x, -d_z)
  *   (an orthogonal map, its own inverse), dyn_bearing_contact_cage with the cage shift
- *   sg omega_cage t (dyn_bearing_contact_fault, shaft angle sg V t / r0, in the fault's box); the force on the journal maps back the same way, the box gets -F.
+ *   sg omega_cage t (dyn_bearing_contact_fault with the shaft angle sg V t / r0 in the
+ *   fault's box); the force on the journal maps back the same way, the box gets -F.
  * Wheel–rail at contact k (point (0, sg b0, r0) of the wheelset, rail k at the wheel's x):
  *   y_rel = d_y - (y_r + H phi_r) - (al + sg ga/2)   (H: contact above the rail shear centre)
  *   dZ = d_z - z_r - (zv + sg cl/2) + sg lambda y_rel + eps y_rel^2/(2 b0) + dr(theta)
@@ -129,9 +130,11 @@ static int check_params(const dyn_model_params *p, hb_error *err) {
   HB_CALL(dyn_vehicle_params_check(&p->vehicle, err));
   if (dyn_track_params_check(&p->track, err) < 0) return hb_error_prefix(err, "model");
   if (dyn_bearing_params_check(&p->bearing, err) < 0) return hb_error_prefix(err, "model");
-  if (dyn_bearing_fault_check(&p->bearing, &p->fault, err) < 0) return hb_error_prefix(err, "model");
+  if (dyn_bearing_fault_check(&p->bearing, &p->fault, err) < 0)
+    return hb_error_prefix(err, "model");
   if (p->fault_box < 0 || p->fault_box >= NW)
-    return hb_fail(err, HB_ERR_VALUE, "model: fault_box = %d must be in 0..%d", p->fault_box, NW - 1);
+    return hb_fail(err, HB_ERR_VALUE, "model: fault_box = %d must be in 0..%d", p->fault_box,
+                   NW - 1);
   HB_CALL(check_wheels(p, err));
   if (p->use_drive) HB_CALL(dyn_drive_params_check(&p->drive, err));
   HB_CALL(check_nonneg(p->dt_s, "dt_s", err));

@@ -161,8 +161,8 @@ void dyn_bearing_contact_fault(const dyn_bearing_params *p, const dyn_bearing_fa
 
 /* The fault frequencies the model's kinematics produces at inner-ring speed omega (rad/s):
  * cage f_c = dyn_bearing_cage_speed / 2 pi (a_m, not alpha0), shaft f_s = omega / 2 pi,
- * FTF = f_c, BPFO = Z f_c, BPFI = Z (f_s - f_c), BSF (the roller's
- * spin relative to the cage, 2 (f_s - f_c) r_i / D_b: a roller defect strikes at 2 BSF). They differ from
+ * FTF = f_c, BPFO = Z f_c, BPFI = Z (f_s - f_c), BSF (the roller's spin relative to the
+ * cage, 2 (f_s - f_c) r_i / D_b: a roller defect strikes at 2 BSF). They differ from
  * dyn_bearing_frequencies (REFERENCE §1, cos alpha0) by the angle in g: cos a_m vs cos a0. */
 void dyn_bearing_fault_frequencies(const dyn_bearing_params *p, double omega_inner_rad_s,
                                    dyn_bearing_freqs *f);

@@ -333,7 +333,9 @@ int run_dynamics(const case_dyn *cd, dyn_model *m, const char *dir, const run_dy
   r->progress = o->progress;
   r->last_pct = -1;
   r->stop = o->stop;
-  r->vib_box = !o->vibration ? -1 : cd->vibration_box >= 0 ? cd->vibration_box : cd->model.fault_box;
+  r->vib_box = !o->vibration          ? -1
+               : cd->vibration_box >= 0 ? cd->vibration_box
+                                        : cd->model.fault_box;
   if (cd->output_hz > 0) r->cap = (long)(cd->distance_m / cd->speed_m_s * cd->output_hz) + 16;
   r->acc0 = hb_calloc((size_t)r->cap + 1, sizeof(double), err);
   r->wr0 = hb_calloc((size_t)r->cap + 1, sizeof(double), err);

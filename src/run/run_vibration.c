@@ -137,10 +137,11 @@ static void json_fault(rep_json *j, const case_dyn *cd) {
     rep_json_number(j, "depth_mm", f->depth_m * 1e3);
     rep_json_number(j, "angle_deg", f->angle_rad / DEG);
     /* H_0 against each race it touches (a roller defect: both) */
+    const dyn_bearing_params *b = &cd->model.bearing;
     if (f->type != DYN_FAULT_INNER)
-      rep_json_number(j, "release_outer_um", 1e6 * dyn_bearing_fault_release(&cd->model.bearing, f, 0));
+      rep_json_number(j, "release_outer_um", 1e6 * dyn_bearing_fault_release(b, f, 0));
     if (f->type != DYN_FAULT_OUTER)
-      rep_json_number(j, "release_inner_um", 1e6 * dyn_bearing_fault_release(&cd->model.bearing, f, 1));
+      rep_json_number(j, "release_inner_um", 1e6 * dyn_bearing_fault_release(b, f, 1));
   }
   rep_json_end(j);
 }
@@ -216,7 +217,8 @@ static int write_plots(const char *dir, const case_dyn *cd, int box, const vib_d
   snprintf(path, sizeof path, "%s/vibration_accel.png", dir);
   HB_TRY(rep_plot_xy(path, n, t, 2, names, ya, &xy, &po, err));
   /* spectrum, the envelope's band marked */
-  const double *ys[2] = {v->spec[1] + 1, v->spec[2] + 1}, band[2] = {cd->band_lo_hz, cd->band_hi_hz};
+  const double *ys[2] = {v->spec[1] + 1, v->spec[2] + 1};
+  double band[2] = {cd->band_lo_hz, cd->band_hi_hz};
   const char *band_names[2] = {"band", "band"};
   rep_xy_plot xs = {"Frequency [Hz]", "Amplitude [m/s^2]", 1, 0,
                     fmin(VIB_SPECTRUM_HZ, 0.5 * v->fs_hz), 2, band, band_names};
