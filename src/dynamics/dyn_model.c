@@ -75,6 +75,7 @@ void dyn_model_params_default(dyn_model_params *p) {
   p->dt_safety = 0.5;
   p->use_traction = p->use_mesh_ripple = 1;
   dyn_drive_params_default(&p->drive);
+  dyn_flexws_params_default(&p->flexws);
 }
 
 static int check_range(double v, double lo, double hi, const char *name, hb_error *err) {
@@ -135,6 +136,10 @@ static int check_params(const dyn_model_params *p, hb_error *err) {
     if (!(isfinite(p->wheelset_y0_m[j]) && fabs(p->wheelset_y0_m[j]) <= 0.05))
       return hb_fail(err, HB_ERR_VALUE, "model: wheelset_y0_m[%d] = %g must be in [-0.05, 0.05]",
                      j, p->wheelset_y0_m[j]);
+  if (p->wheelset_modes < 0 || p->wheelset_modes > DYN_FLEXWS_MAX_MODES)
+    return hb_fail(err, HB_ERR_VALUE, "model: wheelset_modes = %d must be in [0, %d]",
+                   p->wheelset_modes, DYN_FLEXWS_MAX_MODES);
+  if (p->wheelset_modes > 0) HB_CALL(dyn_flexws_params_check(&p->flexws, err));
   if (!(p->dt_safety > 0 && p->dt_safety <= 1))
     return hb_fail(err, HB_ERR_VALUE, "model: dt_safety = %g must be in (0, 1]", p->dt_safety);
   return HB_OK;
@@ -161,11 +166,15 @@ void dyn_model_get_info(const dyn_model *model, dyn_model_info *info) { *info = 
 /* ---- geometry and body points ------------------------------------------------------ */
 
 static body_pt journal_pt(const dyn_ws *w, const dyn_vehicle_params *v, int k) {
-  return ws_point(w, k / 2, side_sign(k % 2) * v->half_primary_span_m, 0);
+  body_pt p = ws_point(w, k / 2, side_sign(k % 2) * v->half_primary_span_m, 0);
+  if (w->nflex) p.fx = &w->fj[k];
+  return p;
 }
 
 static body_pt contact_pt(const dyn_ws *w, const dyn_vehicle_params *v, int k) {
-  return ws_point(w, k / 2, side_sign(k % 2) * w->b0, v->wheel_radius_m);
+  body_pt p = ws_point(w, k / 2, side_sign(k % 2) * w->b0, v->wheel_radius_m);
+  if (w->nflex) p.fx = &w->fc[k];
+  return p;
 }
 
 static body_pt box_pt(int k) { return point(I_BOX + 3 * k, K_BOX, 0, 0, 0); }
@@ -215,6 +224,56 @@ static void car_loads(const dyn_vehicle_params *v, static_loads *s) {
   s->wheel = s->bearing + 0.5 * v->wheelset_mass_kg * g;
 }
 
+/* ---- flexible wheelset (dyn_flexws.c) ---------------------------------------------- */
+
+/* One point's modal table from the beam's mode values at point ip, height h below the axis. */
+static void flex_point(const dyn_beam_modes *m, int ip, double h, int q0, int n, flex_pt *f) {
+  memset(f, 0, sizeof *f);
+  f->q0 = q0, f->n = n;
+  for (int i = 0; i < n; i++) {
+    f->z[i] = f->x[i] = m->w[ip][i];
+    f->y[i] = -h * m->slope[ip][i];
+    f->mz[i] = -m->slope[ip][i];
+  }
+}
+
+/* The modes of dyn_flexws_beam and the modal DOFs appended to the state (unit modal mass). */
+static int flex_build(dyn_ws *w, const dyn_model_params *p, hb_error *err) {
+  int n = p->wheelset_modes;
+  w->i_flex = -1, w->nflex = 0;
+  if (n == 0) return HB_OK;
+  dyn_beam b;
+  dyn_beam_modes m;
+  HB_CALL(dyn_flexws_beam(&p->flexws, w->b0, p->vehicle.half_primary_span_m, 1, &b, err));
+  HB_CALL(dyn_beam_modes_solve(&b, n, &m, err));
+  w->i_flex = w->ndof, w->nflex = n;
+  w->ndof += 2 * n * NWS;
+  for (int i = 0; i < n; i++) {
+    double om = 2 * HB_PI * m.freq_hz[i];
+    w->flex_hz[i] = m.freq_hz[i];
+    w->flex_w2[i] = om * om;
+    w->flex_c[i] = 2 * p->flexws.damping_ratio * om;
+  }
+  for (int k = 0; k < NW; k++) {
+    int q0 = w->i_flex + 2 * n * (k / 2), sd = k % 2; /* points 0, 1: contacts; 2, 3: journals */
+    flex_point(&m, sd, p->vehicle.wheel_radius_m, q0, n, &w->fc[k]);
+    flex_point(&m, 2 + sd, 0, q0, n, &w->fj[k]);
+  }
+  return HB_OK;
+}
+
+/* Modal stiffness and damping into f; the strain energy into w->e_flex. */
+static void flex_forces(dyn_ws *w, const double *x, const double *xd, double *f) {
+  double e = 0;
+  for (int j = 0; j < NWS; j++)
+    for (int i = 0; i < 2 * w->nflex; i++) {
+      int d = w->i_flex + 2 * w->nflex * j + i, m = i % w->nflex;
+      f[d] -= w->flex_w2[m] * x[d] + w->flex_c[m] * xd[d];
+      e += 0.5 * w->flex_w2[m] * x[d] * x[d];
+    }
+  w->e_flex = e;
+}
+
 /* ---- workspace --------------------------------------------------------------------- */
 
 static void ws_free(dyn_ws *w) {
@@ -253,6 +312,7 @@ static void ws_masses(dyn_ws *w, const dyn_vehicle_params *v) {
     for (int d = 0; d < 4; d++) w->minv[I_WS + 4 * j + d] = 1 / ws[d];
   for (int k = 0; k < 3 * NW; k++) w->minv[I_BOX + k] = 1 / v->axle_box_mass_kg;
   dyn_track_inverse_mass(w->track, w->minv + NV);
+  for (int i = 0; i < 2 * w->nflex * NWS; i++) w->minv[w->i_flex + i] = 1; /* unit modal mass */
   w->unit_lo = w->unit_hi = NV; /* the modal coordinates' unit masses need no scaling */
   while (w->unit_hi < w->ndof && w->minv[w->unit_hi] == 1) w->unit_hi++;
 }
@@ -266,6 +326,8 @@ static int ws_build(dyn_ws *w, const dyn_model_params *p, const dyn_model_opts *
   w->ndof = NV + w->ts.ndof;
   w->i_drv = -1;
   if (p->use_drive) w->i_drv = w->ndof, w->ndof += ND * NWS;
+  w->b0 = p->track.contact_half_distance_m;
+  HB_CALL(flex_build(w, p, err));
   w->z = p->bearing.rollers_per_row;
   w->speed = o->speed_m_s;
   w->omega_cage = dyn_bearing_cage_speed(&p->bearing, o->speed_m_s / v->wheel_radius_m);
@@ -476,6 +538,7 @@ static void wheel_rail_forces(dyn_ws *w, const dyn_model_params *p, double t, co
     body_pt cp = contact_pt(w, v, k);
     pt_force(&cp, F, f);
     f[I_WS + 4 * (k / 2) + 3] += mz;
+    for (int i = 0; cp.fx && i < cp.fx->n; i++) f[cp.fx->q0 + cp.fx->n + i] += cp.fx->mz[i] * mz;
     w->p_wr[k] = P;
     w->f_lat[k] = F[1];
     w->fz[k] = P;
@@ -509,6 +572,7 @@ static void accelerations(dyn_ws *w, const dyn_model_params *p, double t) {
     drive_gravity(w, p, f);
     drive_forces(w, p, t, w->x, w->v, f);
   }
+  if (w->nflex) flex_forces(w, w->x, w->v, f);
   dyn_track_forces(w->track, w->x + NV, w->v + NV, w->fz, w->fy, w->mx, f + NV);
   for (int i = 0; i < w->unit_lo; i++) f[i] *= w->minv[i];
   for (int i = w->unit_hi; i < w->ndof; i++) f[i] *= w->minv[i];
@@ -687,11 +751,34 @@ static void static_spin(dyn_ws *w, const dyn_model_params *p, const box_static *
   v[D_PINION] = v[D_ROTOR] = -w->dg.r_g / w->dg.r_p * v[D_SPIN];
 }
 
+/* The modal coordinates at rest under the static loads, q = Q / omega^2: at contact k the
+ * rail's force on the wheel (longitudinal creep carrying the traction, the lateral component
+ * -P g of the normal force at y_rel = 0, -P vertical), at journal k the box's (holding the
+ * traction back, pressing down). Gravity does no work on a flexible mode: 1^T M phi = 0,
+ * the modes being mass-orthogonal to the rigid translation. */
+static void flex_static(dyn_ws *w, const dyn_model_params *p, const box_static *b) {
+  const dyn_vehicle_params *v = &p->vehicle;
+  for (int k = 0; w->nflex && k < NW; k++) {
+    double sg = side_sign(k % 2), P = b->wheel[k], drive = p->use_drive ? b->traction[k] : 0;
+    double Fc[3] = {drive, -P * sg * v->conicity, -P}, Fj[3] = {-drive, 0, b->bearing[k]};
+    body_pt cp = contact_pt(w, v, k), jp = journal_pt(w, v, k);
+    double *f = w->a; /* scratch: the accelerations are computed after the static state */
+    memset(f, 0, (size_t)w->ndof * sizeof *f);
+    pt_force(&cp, Fc, f), pt_force(&jp, Fj, f);
+    for (int i = 0; i < 2 * w->nflex; i++) {
+      int d = cp.fx->q0 + i;
+      w->x[d] += f[d] / w->flex_w2[i % w->nflex];
+    }
+  }
+  memset(w->a, 0, (size_t)w->ndof * sizeof *w->a);
+}
+
 /* Boxes from the journals and the static bearing solutions; bogies and car from the
  * compressed primary and secondary springs (bottom-up); the drive train last. */
 static int static_vehicle(dyn_ws *w, const dyn_model_params *p, const static_loads *s,
                           const box_static *b, hb_error *err) {
   const dyn_vehicle_params *v = &p->vehicle;
+  flex_static(w, p, b);
   for (int j = 0; j < NWS; j++) {
     w->x[I_WS + 4 * j] = p->wheelset_y0_m[j];
     static_wheelset(w, p, j, b->wheel + 2 * j);
@@ -767,7 +854,20 @@ static void time_step(const dyn_ws *w, const dyn_model_params *p, dyn_model_info
   double r0 = v->wheel_radius_m, c_spin = 0; /* creep on a driven wheelset's spin */
   if (p->use_drive)
     c_spin = 2 * c * r0 * r0 / (p->drive.wheelset_spin_inertia_kg_m2 + p->drive.gear_inertia_kg_m2);
-  double w2[7] = {
+  double c_flex = 0, w2_flex = 0; /* modal coordinates: unit mass, the points' stiffnesses */
+  for (int i = 0; i < w->nflex; i++) {
+    double kv = w->flex_w2[i], kh_ = w->flex_w2[i], cm = 0;
+    for (int k = 0; k < 2; k++) {
+      const flex_pt *fc = &w->fc[k], *fj = &w->fj[k];
+      kv += kh * fc->z[i] * fc->z[i] + v->flange_k_n_m * fc->y[i] * fc->y[i] +
+            kbv * fj->z[i] * fj->z[i];
+      kh_ += fmax(kbv, kbl) * fj->x[i] * fj->x[i];
+      cm += c * (fc->x[i] * fc->x[i] + fc->y[i] * fc->y[i]);
+    }
+    w2_flex = fmax(w2_flex, fmax(kv, kh_));
+    c_flex = fmax(c_flex, cm + w->flex_c[i]);
+  }
+  double w2[8] = {
       dyn_track_omega2_max(w->track, kh, v->flange_k_n_m),
       2 * (kh + kbv) / v->wheelset_mass_kg,
       2 * (kh * b0 * b0 + kbv * dw * dw) / v->wheelset_roll_inertia_kg_m2,
@@ -776,13 +876,15 @@ static void time_step(const dyn_ws *w, const dyn_model_params *p, dyn_model_info
       pow(2 * fmax(fmax(fmax(2 * c / v->wheelset_mass_kg,
                              2 * c * b0 * b0 / v->wheelset_yaw_inertia_kg_m2),
                         2 * c * r0 * r0 / v->wheelset_roll_inertia_kg_m2),
-                   c_spin),
+                   fmax(c_spin, c_flex)),
           2),
-      p->use_drive ? drive_omega2_max(w, p) : 0};
-  static const char *names[7] = {"rail modes",   "wheel contact", "wheelset roll", "wheelset yaw",
-                                 "axle box",     "creep",         "drive train"};
+      p->use_drive ? drive_omega2_max(w, p) : 0,
+      w2_flex};
+  static const char *names[8] = {"rail modes", "wheel contact", "wheelset roll",
+                                 "wheelset yaw", "axle box", "creep", "drive train",
+                                 "wheelset bending"};
   int imax = 0;
-  for (int i = 1; i < 7; i++)
+  for (int i = 1; i < 8; i++)
     if (w2[i] > w2[imax]) imax = i;
   info->omega_max_rad_s = sqrt(w2[imax]);
   info->dt_s = p->dt_safety * 2 / info->omega_max_rad_s;
@@ -804,7 +906,7 @@ static double total_energy(const dyn_ws *w, const dyn_model_params *p) {
   for (int j = 0; j < NWS; j++) e -= v->wheelset_mass_kg * g * w->x[I_WS + 4 * j + 1];
   for (int k = 0; k < NW; k++) e -= v->axle_box_mass_kg * g * w->x[I_BOX + 3 * k + 2];
   if (p->use_drive) e += w->e_drive + drive_gravity_energy(w, p);
-  return e;
+  return e + w->e_flex;
 }
 
 /* ---- integration ------------------------------------------------------------------- */
@@ -920,12 +1022,17 @@ int dyn_model_run(dyn_model *m, const dyn_model_opts *o, hb_error *err) {
   m->info.beam_length_m = w.ts.length_m;
   m->info.n_modes = w.ts.n_modes_v + w.ts.n_modes_l + w.ts.n_modes_t;
   m->info.n_fasteners = w.ts.n_fast;
+  m->info.wheelset_modes = w.nflex;
+  for (int i = 0; i < w.nflex; i++) m->info.wheelset_mode_hz[i] = w.flex_hz[i];
   if (o->log)
     fprintf(o->log,
             "dynamics: dt = %.4g s (omega_max = %.4g rad/s, limited by %s), beam %.2f m, "
             "%d + %d + %d modes per rail, %d fasteners per rail, %d DOFs\n",
             m->info.dt_s, m->info.omega_max_rad_s, m->info.dt_limit, w.ts.length_m,
             w.ts.n_modes_v, w.ts.n_modes_l, w.ts.n_modes_t, w.ts.n_fast, w.ndof);
+  if (o->log && w.nflex)
+    fprintf(o->log, "dynamics: flexible wheelsets, %d bending modes per plane, %.1f .. %.1f Hz\n",
+            w.nflex, w.flex_hz[0], w.flex_hz[w.nflex - 1]);
   HB_TRY(integrate(m, &w, o, err));
 done:
   m->info.wall_s = hb_time_s() - t0;

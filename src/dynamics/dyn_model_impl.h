@@ -28,10 +28,23 @@ enum { D_X, D_SPIN, D_MY, D_MZ, D_ROTOR, D_PINION, D_GZ, D_GB };
  * K_BOX: x, y, z; K_YZ (motor): y, z; K_ZB (gearbox housing): z, beta. */
 enum { K_BODY, K_WS, K_BOX, K_YZ, K_ZB };
 
+/* The bending modes of a flexible wheelset at one of its points (dyn_flexws.c): vertical
+ * modes at q0 .. q0 + n - 1, horizontal ones at q0 + n .. q0 + 2n - 1. Per mode the point's
+ * displacement per unit modal coordinate: z = phi(s) (vertical plane), y = -h phi'(s) (the
+ * section's roll about x carries a point h below the axis sideways, as the rigid roll does),
+ * x = phi(s) (horizontal plane); mz = -phi'(s), the work of a yaw moment on the section's
+ * rotation about z (dx = -s psi for the rigid yaw). */
+typedef struct flex_pt {
+  int q0, n;
+  double z[DYN_FLEXWS_MAX_MODES], y[DYN_FLEXWS_MAX_MODES], x[DYN_FLEXWS_MAX_MODES],
+      mz[DYN_FLEXWS_MAX_MODES];
+} flex_pt;
+
 typedef struct body_pt {
   int base, kind;
   int xb; /* K_WS of a driven wheelset: index of its x (spin at xb + 1); else -1 */
   double a, s, h;
+  const flex_pt *fx; /* K_WS of a flexible wheelset: its modes at this point; else NULL */
 } body_pt;
 
 typedef struct conn {
@@ -72,6 +85,13 @@ typedef struct dyn_ws {
   double e_spring, e_contact, e_bearing, e_drive;
   drive_geo dg;
   double mesh_f[NWS], motor_t[NWS]; /* at the last force pass */
+  /* flexible wheelset (dynamics.h §flexible wheelset): nflex modes per plane, wheelset j's
+   * at i_flex + 2 nflex j (vertical, then horizontal); none: nflex = 0, i_flex = -1 */
+  int i_flex, nflex;
+  double flex_w2[DYN_FLEXWS_MAX_MODES], flex_c[DYN_FLEXWS_MAX_MODES]; /* omega^2, 2 zeta omega */
+  double flex_hz[DYN_FLEXWS_MAX_MODES];
+  flex_pt fj[NW], fc[NW]; /* at journal k and contact k */
+  double e_flex;          /* modal strain energy at the last force pass */
 } dyn_ws;
 
 static inline double side_sign(int side) { return side ? 1.0 : -1.0; }
@@ -89,7 +109,7 @@ static inline double wheelset_offset(const dyn_vehicle_params *v, int j) {
 }
 
 static inline body_pt point(int base, int kind, double a, double s, double h) {
-  body_pt p = {base, kind, -1, a, s, h};
+  body_pt p = {base, kind, -1, a, s, h, NULL};
   return p;
 }
 
@@ -114,6 +134,14 @@ static inline void pt_disp(const body_pt *p, const double *x, double d[3]) {
   d[1] = q[0] + p->a * q[3] - p->h * q[2];
   d[2] = q[1] + p->s * q[2] + p->a * beta;
   if (p->xb >= 0) d[0] += x[p->xb] - p->h * x[p->xb + 1]; /* spin: beta_w in the pitch sense */
+  if (p->fx) {
+    const flex_pt *m = p->fx;
+    const double *qv = x + m->q0, *qh = qv + m->n;
+    for (int i = 0; i < m->n; i++) {
+      d[2] += m->z[i] * qv[i], d[1] += m->y[i] * qv[i];
+      d[0] += m->x[i] * qh[i];
+    }
+  }
 }
 
 /* f += J^T F for a force F at the point. */
@@ -131,6 +159,11 @@ static inline void pt_force(const body_pt *p, const double F[3], double *f) {
   g[3] += -p->s * F[0] + p->a * F[1];
   if (p->kind == K_BODY) g[4] += -p->h * F[0] + p->a * F[2];
   if (p->xb >= 0) f[p->xb] += F[0], f[p->xb + 1] += -p->h * F[0];
+  if (p->fx) {
+    const flex_pt *m = p->fx;
+    double *qv = f + m->q0, *qh = qv + m->n;
+    for (int i = 0; i < m->n; i++) qv[i] += m->z[i] * F[2] + m->y[i] * F[1], qh[i] += m->x[i] * F[0];
+  }
 }
 
 /* ---- dyn_drive.c: the traction transmission (dynamics.h, DYN_DRIVE_PARAMS) ----------- */

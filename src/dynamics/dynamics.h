@@ -469,6 +469,99 @@ double dyn_drive_wheelset_power_w(const dyn_drive_params *d, double speed_m_s,
 /* Gear mesh frequency z_g V / (2 pi r0), Hz. */
 double dyn_drive_mesh_hz(const dyn_drive_params *d, double speed_m_s, double radius_m);
 
+/* ---- flexible wheelset: free–free beam modes (dyn_flexws.c) ------------------------- */
+/* Bending modes of a free–free wheelset for modal superposition in dyn_model (issue 16), as
+ * multibody tools couple flexible bodies. The axle is a beam along its axis s (the vehicle's
+ * y, m; s = 0 at the centre) of stepped hollow circular sections, two-node Timoshenko
+ * elements (Przemieniecki's stiffness with Phi = 12 EI / (kappa G A L^2), Cowper's shear
+ * factor for a hollow circle, consistent translational mass, lumped section rotary inertia;
+ * with shear and rotary inertia off the element is Euler–Bernoulli, exact for the static
+ * deflection). Wheels (and any other disc) are rigid discs, a mass and a diametral inertia
+ * at one node: the wheel web is stiff against the bending of the axle in the modes kept
+ * (dyn_flexws.c says why and what is lost). The axle is axisymmetric and gyroscopic terms
+ * are left out, so the vertical and the horizontal bending planes have the same modes: one
+ * eigenproblem K phi = omega^2 M phi (dense, GSL's gsl_eigen_gensymmv), its two rigid-body
+ * modes (translation, rotation) dropped, the others mass-normalised (phi^T M phi = 1, phi in
+ * 1/sqrt(kg)). */
+#define DYN_BEAM_MAX_SECTIONS 16
+#define DYN_BEAM_MAX_DISCS 8
+#define DYN_BEAM_MAX_POINTS 8
+#define DYN_BEAM_MAX_MODES 24
+#define DYN_FLEXWS_MAX_MODES 12 /* per bending plane, in dyn_model */
+
+typedef struct dyn_beam_section {
+  double s0_m, s1_m;          /* s0 < s1 */
+  double outer_d_m, inner_d_m; /* inner 0: solid */
+} dyn_beam_section;
+
+typedef struct dyn_beam_disc {
+  double s_m, mass_kg, inertia_kg_m2; /* diametral inertia about its own centre */
+} dyn_beam_disc;
+
+typedef struct dyn_beam {
+  int n_sections; /* contiguous, sorted: the beam is [sec[0].s0, sec[n-1].s1] */
+  dyn_beam_section sec[DYN_BEAM_MAX_SECTIONS];
+  int n_discs;
+  dyn_beam_disc disc[DYN_BEAM_MAX_DISCS];
+  int n_points; /* where the mode values are wanted (each becomes a node) */
+  double point_s_m[DYN_BEAM_MAX_POINTS];
+  double young_pa, poisson, density_kg_m3;
+  int shear, rotary;      /* 1: Timoshenko shear, section rotary inertia; 0: off */
+  double max_element_m;   /* elements no longer than this */
+} dyn_beam;
+
+typedef struct dyn_beam_modes {
+  int n_modes;                            /* flexible modes kept, ascending frequency */
+  int n_nodes;
+  double freq_hz[DYN_BEAM_MAX_MODES];
+  double rigid_hz[2];                     /* the two dropped (~0: a check) */
+  double w[DYN_BEAM_MAX_POINTS][DYN_BEAM_MAX_MODES];     /* deflection at point p, 1/sqrt(kg) */
+  double slope[DYN_BEAM_MAX_POINTS][DYN_BEAM_MAX_MODES]; /* rotation there, 1/(m sqrt(kg)) */
+  double mass_kg;                         /* 1^T M 1: beam + discs */
+  double inertia_kg_m2;                   /* diametral, about s = 0 */
+} dyn_beam_modes;
+
+/* The first n_modes (<= DYN_BEAM_MAX_MODES, and < the FE DOFs - 2) flexible modes of b. */
+int dyn_beam_modes_solve(const dyn_beam *b, int n_modes, dyn_beam_modes *m, hb_error *err);
+/* Static deflection w (m, n_points values) under point forces f (N, n_points values,
+ * self-equilibrated or not): the FE solution with the beam pinned at points 0 and 1 (w = 0
+ * there), i.e. the deflection relative to the line through those two points. */
+int dyn_beam_static(const dyn_beam *b, const double *f_n, double *w_m, hb_error *err);
+
+/* The wheelset's FE model (defaults: a hollow high-speed trailer axle with 130 mm journals,
+ * REFERENCE §1, the rest ours and typical, dyn_flexws.c). Journals are centred on the axle
+ * boxes (vehicle.half_primary_span_m), wheel seats on the contacts (track
+ * contact_half_distance_m). One table as DYN_VEHICLE_PARAMS: fields, defaults, check,
+ * [wheelset] keys, cache key. */
+#define DYN_FLEXWS_PARAMS(X)                                                                    \
+  X(young_pa, 210e9, 1e10, 1e12, "Young's modulus (seed 002's wheelset FE model)")            \
+  X(poisson, 0.3, 0, 0.49, "Poisson's ratio (seed 002)")                                        \
+  X(density_kg_m3, 7800, 1000, 20000, "density (seed 002)")                                     \
+  X(damping_ratio, 0.01, 0, 0.5, "modal damping ratio of every bending mode (ours)")            \
+  X(journal_diameter_m, 0.130, 0.05, 0.4, "journal, the 130 mm bearing bore (REFERENCE §1)")    \
+  X(journal_length_m, 0.18, 0.05, 0.5, "journal length, centred on the box (ours: 160 mm TRB)") \
+  X(collar_diameter_m, 0.165, 0.05, 0.4, "dust-guard seat, journal to wheel seat (ours)")       \
+  X(wheel_seat_diameter_m, 0.200, 0.05, 0.4, "wheel seat (ours)")                               \
+  X(wheel_seat_length_m, 0.19, 0.05, 0.5, "wheel seat length, centred on the contact (ours)")   \
+  X(body_diameter_m, 0.180, 0.05, 0.4, "axle body between the wheel seats (ours)")             \
+  X(bore_diameter_m, 0.030, 0, 0.2, "bore of the hollow axle, all along (ours)")                \
+  X(wheel_mass_kg, 350, 10, 3000, "one wheel, a rigid disc at its seat (ours: 920 mm wheel)")   \
+  X(wheel_inertia_kg_m2, 20, 0, 500, "its diametral inertia (ours: ~ m r_g^2 / 2)")             \
+  X(max_element_m, 0.02, 1e-3, 0.2, "FE element length bound")
+
+typedef struct dyn_flexws_params {
+  DYN_FLEXWS_PARAMS(DYN_PARAM_FIELD)
+} dyn_flexws_params;
+void dyn_flexws_params_default(dyn_flexws_params *f);
+/* Every field in its table range, the bore below every diameter; the message names the
+ * field ("wheelset.journal_diameter_m"). */
+int dyn_flexws_params_check(const dyn_flexws_params *f, hb_error *err);
+/* The beam of f: sections journal | collar | wheel seat | body | ... symmetric, the wheels at
+ * +-contact_half_m, points 0, 1 = left, right contact (s = -+contact_half_m), 2, 3 = left,
+ * right journal (s = -+journal_half_m). An error if the seats and journals overlap. */
+int dyn_flexws_beam(const dyn_flexws_params *f, double contact_half_m, double journal_half_m,
+                    int shear_and_rotary, dyn_beam *b, hb_error *err);
+
 typedef struct dyn_model_params {
   dyn_vehicle_params vehicle;
   dyn_track_params track;
@@ -487,6 +580,11 @@ typedef struct dyn_model_params {
   int use_traction;   /* with use_drive: 1 (default) the traction torque, 0 none */
   int use_mesh_ripple; /* with use_drive: 1 (default) k(t) varies at f_m, 0 constant k_m */
   dyn_drive_params drive;
+  /* [vehicle] wheelset = flexible: wheelset_modes > 0 bending modes per plane (vertical and
+   * horizontal) of dyn_flexws_beam per wheelset, coupled at the contacts and journals; 0
+   * (or rigid) is the rigid wheelset, bit for bit. */
+  int wheelset_modes;          /* 0..DYN_FLEXWS_MAX_MODES; default 0 */
+  dyn_flexws_params flexws;
 } dyn_model_params;
 /* Set A vehicle, default track and bearing, no defects, no irregularity (China spectrum,
  * 2-200 m, 2000 lines, seed 1 when switched on), creep on, dt automatic. */
@@ -549,6 +647,8 @@ typedef struct dyn_model_info {
   int n_modes, n_fasteners; /* modes of all families and both rails; fasteners per rail */
   long steps;
   double wall_s;
+  int wheelset_modes; /* flexible modes per plane used (0: rigid) */
+  double wheelset_mode_hz[DYN_FLEXWS_MAX_MODES];
 } dyn_model_info;
 
 /* Checks and copies p (the model does not keep the pointer). */
