@@ -222,7 +222,7 @@ static int has_prefix(const char *s, const char *prefix) {
 int case_section_kind(const char *s) {
   static const char *const thermal[] = {"solver"}, *const dyn[] = {"run", "vehicle", "track",
                                                                     "bearing", "irregularity",
-                                                                    "drive"};
+                                                                    "drive", "flexible_wheelset"};
   static const char *const thermal_pre[] = {"part:", "patch:", "pair:", "material:", "probe:"};
   static const char *const heat[] = {"heat",  "transient", "friction", "bearing_row", "films",
                                      "contact", "wheelset", "air",     "lubricant",

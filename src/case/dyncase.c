@@ -73,6 +73,30 @@ static int read_drive_keys(hb_cfg *c, dyn_model_params *p, hb_error *err) {
   return HB_OK;
 }
 
+/* [vehicle] wheelset = rigid | flexible, wheelset_modes = N (bending modes per plane, 1 ..
+ * DYN_FLEXWS_MAX_MODES, default 6 when flexible); [flexible_wheelset]: the fields of
+ * DYN_FLEXWS_PARAMS (the beam model and the modal damping ratio, dynamics.h). */
+static int read_flexws_keys(hb_cfg *c, dyn_model_params *p, hb_error *err) {
+  static const char *const kinds[] = {"rigid", "flexible"};
+  int flex = p->wheelset_modes > 0;
+  HB_CALL(get_choice(c, "vehicle", "wheelset", kinds[flex], kinds, 2, &flex, err));
+  long n = p->wheelset_modes > 0 ? p->wheelset_modes : 6;
+  HB_CALL(hb_cfg_int(c, "vehicle", "wheelset_modes", 0, n, 1, DYN_FLEXWS_MAX_MODES, &n, err));
+  if (!flex && hb_cfg_get(c, "vehicle", "wheelset_modes")) {
+    char where[1200];
+    hb_cfg_origin(c, "vehicle", "wheelset_modes", where, sizeof where);
+    return hb_fail(err, HB_ERR_VALUE, "%s: wheelset_modes needs [vehicle] wheelset = flexible",
+                   where);
+  }
+  p->wheelset_modes = flex ? (int)n : 0;
+  dyn_flexws_params *f = &p->flexws;
+#define READ_KEY(name, def, lo, hi, doc) \
+  HB_CALL(get_scaled(c, "flexible_wheelset", #name, lo, hi, 1, &f->name, err));
+  DYN_FLEXWS_PARAMS(READ_KEY)
+#undef READ_KEY
+  return HB_OK;
+}
+
 static int read_vehicle(hb_cfg *c, case_dyn *cd, hb_error *err) {
   const char *rel;
   HB_CALL(hb_cfg_string(c, "vehicle", "file", 0, "../loads/vehicles/trailer.ini", &rel, err));
@@ -86,10 +110,12 @@ static int read_vehicle(hb_cfg *c, case_dyn *cd, hb_error *err) {
   }
   rc = read_vehicle_keys(vc, &cd->model.vehicle, err);
   if (rc == HB_OK) rc = read_drive_keys(vc, &cd->model, err);
+  if (rc == HB_OK) rc = read_flexws_keys(vc, &cd->model, err);
   if (rc == HB_OK) rc = hb_cfg_check_unused(vc, err);
   hb_cfg_destroy(&vc);
   HB_CALL(rc);
   HB_CALL(read_vehicle_keys(c, &cd->model.vehicle, err));
+  HB_CALL(read_flexws_keys(c, &cd->model, err));
   return read_drive_keys(c, &cd->model, err);
 }
 
@@ -246,7 +272,7 @@ static int check_dyn_sections(hb_cfg *c, int *has_thermal, hb_error *err) {
     if (kind == CASE_SEC_UNKNOWN)
       return hb_fail(err, HB_ERR_VALUE,
                      "%s: unknown section [%s] (dynamics: case, run, vehicle, track, bearing, "
-                     "irregularity, drive, flat, wheel:0 .. wheel:7, wheel k = 2 j + side)",
+                     "irregularity, drive, flexible_wheelset, flat, wheel:0 .. wheel:7, wheel k = 2 j + side)",
                      hb_cfg_name(c), s);
     *has_thermal |= kind == CASE_SEC_THERMAL;
     if (!strncmp(s, "wheel:", 6)) {

@@ -57,6 +57,7 @@ static void key_vehicle(key_buf *k, const dyn_vehicle_params *p) {
 }
 
 static void key_track(key_buf *k, const dyn_track_params *p) { DYN_TRACK_PARAMS(KEY_FIELD) }
+static void key_flexws(key_buf *k, const dyn_flexws_params *p) { DYN_FLEXWS_PARAMS(KEY_FIELD) }
 static void key_drive(key_buf *k, const dyn_drive_params *p) {
   DYN_DRIVE_PARAMS(KEY_FIELD)
   key_int(k, p->gear_side);
@@ -109,6 +110,11 @@ static void key_build(key_buf *k, const dyn_model_params *p, const dyn_run_opts 
     key_str(k, "drive");
     key_int(k, p->use_traction != 0), key_int(k, p->use_mesh_ripple != 0);
     key_drive(k, &p->drive);
+  }
+  if (p->wheelset_modes > 0) { /* a rigid wheelset's key is what it was before */
+    key_str(k, "flexws");
+    key_int(k, p->wheelset_modes);
+    key_flexws(k, &p->flexws);
   }
   key_dbl(k, o->speed_m_s), key_dbl(k, o->distance_m), key_dbl(k, o->run_in_m);
   key_dbl(k, o->output_hz);

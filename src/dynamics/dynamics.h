@@ -532,7 +532,7 @@ int dyn_beam_static(const dyn_beam *b, const double *f_n, double *w_m, hb_error 
  * REFERENCE §1, the rest ours and typical, dyn_flexws.c). Journals are centred on the axle
  * boxes (vehicle.half_primary_span_m), wheel seats on the contacts (track
  * contact_half_distance_m). One table as DYN_VEHICLE_PARAMS: fields, defaults, check,
- * [wheelset] keys, cache key. */
+ * [flexible_wheelset] keys, cache key. */
 #define DYN_FLEXWS_PARAMS(X)                                                                    \
   X(young_pa, 210e9, 1e10, 1e12, "Young's modulus (seed 002's wheelset FE model)")            \
   X(poisson, 0.3, 0, 0.49, "Poisson's ratio (seed 002)")                                        \
@@ -554,7 +554,7 @@ typedef struct dyn_flexws_params {
 } dyn_flexws_params;
 void dyn_flexws_params_default(dyn_flexws_params *f);
 /* Every field in its table range, the bore below every diameter; the message names the
- * field ("wheelset.journal_diameter_m"). */
+ * field ("wheelset.journal_diameter_m", keys of [flexible_wheelset]). */
 int dyn_flexws_params_check(const dyn_flexws_params *f, hb_error *err);
 /* The beam of f: sections journal | collar | wheel seat | body | ... symmetric, the wheels at
  * +-contact_half_m, points 0, 1 = left, right contact (s = -+contact_half_m), 2, 3 = left,

@@ -10,7 +10,9 @@
  *             3 x 508 modes per rail): the cost per step grows with the beam;
  *   "motor car"  the same on the motor car (issue 13: 8 more DOFs per wheelset, the gear
  *             mesh; its own stability limit, 8e-5 s with motor.ini, is above the rail
- *             modes' 2.78e-5 s, which still set dt).
+ *             modes' 2.78e-5 s, which still set dt);
+ *   "flexible wheelsets"  the trailer's case-length run with 6 or 12 bending modes per plane
+ *             per wheelset (issue 16, dyn_flexws.c).
  * --dump FILE writes every step's wheel–rail and bearing forces of every case (binary);
  * --ref FILE compares this build's forces with such a dump (max |difference| relative to
  * max |force|), which is how a change to the integrator's arithmetic is shown harmless.
@@ -18,7 +20,7 @@
  * force of wheel 0 with a wheel polygon, see convergence()). The load average of the machine
  * (other processes share its 2 cores) is printed before and after.
  *
- * --only CASE runs only case CASE (0 .. 3: the order above), e.g. under perf.
+ * --only CASE runs only case CASE (0 .. 5: the order above), e.g. under perf.
  *
  * usage: bench_dyn [--runs N] [--only CASE] [--dump FILE] [--ref FILE] [--convergence]
  *                  [--out FILE.md] */
@@ -59,6 +61,10 @@ static void case_params(int full, dyn_model_params *p) {
   p->wheel[0].flat = DYN_FLAT_NEW;
   p->wheel[0].flat_length_m = 0.030;
   if (full < 2) return;
+  if (full >= 3) { /* 3, 4: the trailer with flexible wheelsets, 6 or 12 modes per plane */
+    p->wheelset_modes = full == 3 ? 6 : DYN_FLEXWS_MAX_MODES;
+    return;
+  }
   p->use_drive = 1;
   p->vehicle.wheelset_mass_kg += 95;
 }
@@ -195,7 +201,9 @@ typedef struct bench_case {
 static const bench_case CASES[] = {{"smooth", 0, 10, 40},
                                    {"irregularity + 30 mm flat", 1, 10, 40},
                                    {"irregularity + 30 mm flat, case length", 1, 20, 100},
-                                   {"motor car (traction, mesh), irregularity + 30 mm flat, case length", 2, 20, 100}};
+                                   {"motor car (traction, mesh), irregularity + 30 mm flat, case length", 2, 20, 100},
+                                   {"flexible wheelsets, 6 modes per plane, irregularity + 30 mm flat, case length", 3, 20, 100},
+                                   {"flexible wheelsets, 12 modes per plane, irregularity + 30 mm flat, case length", 4, 20, 100}};
 #define NCASE ((int)(sizeof CASES / sizeof CASES[0]))
 
 /* One table row: median of runs; the first run's trace dumped / compared. Returns dt. */
