@@ -77,6 +77,13 @@ else
   bad "Ctrl-C (rc $rc)"
 fi
 
+# Flexible wheelsets (issue 16): the run says so and its mean wheel load is still the static
+# one (within 1 %, as the rigid run above).
+"$HOTBOX" dynamics "$CASE" --set run.distance_m=20 --set run.run_in_m=5 --set vehicle.wheelset=flexible --out "$T/fx" > "$T/fx.log" 2>&1 || bad "flexible run"
+grep -q "flexible wheelsets, 6 bending modes per plane" "$T/fx.log" && ok "flexible run: 6 modes per plane" || bad "flexible log: $(cat "$T/fx.log")"
+mfx=$(num '.boxes[0].wheel_rail_n.mean' "$T/fx/summary.json")
+within "$mfx" "${P0:-1}" 0.01 && ok "flexible: mean wheel load $mfx N within 1 % of $P0 N" || bad "flexible mean $mfx"
+
 # Bad input: each must fail (non-zero), name the place and the key, and write nothing.
 mk() { sed "$1" "$CASE" > "$T/$2"; sed -i "s|^file = .*|file = $VEH|" "$T/$2"; }
 mk 's/^speed_kmh = 300/speed_kmh = -300/' neg.ini
@@ -102,6 +109,11 @@ line=$(grep -n '^car_mas_kg' "$T/veh.ini" | cut -d: -f1)
 expect_fail "unknown vehicle key" "veh.ini:$line: [vehicle] car_mas_kg: unknown key" "loads.csv summary.json" "$HOTBOX" dynamics "$T/vbad.ini" --out "$T/o"
 expect_fail "missing vehicle file" "nothere.ini" "loads.csv summary.json" "$HOTBOX" dynamics "$CASE" --set vehicle.file=nothere.ini --out "$T/o"
 expect_fail "no case" "dynamics needs a CASE" "loads.csv summary.json" "$HOTBOX" dynamics
+expect_fail "unknown wheelset kind" "--set vehicle.wheelset: expected rigid or flexible, got 'elastic'" "loads.csv summary.json" "$HOTBOX" dynamics "$CASE" --set vehicle.wheelset=elastic --out "$T/o"
+expect_fail "modes of a rigid wheelset" "--set vehicle.wheelset_modes: wheelset_modes needs [vehicle] wheelset = flexible" "loads.csv summary.json" "$HOTBOX" dynamics "$CASE" --set vehicle.wheelset_modes=4 --out "$T/o"
+expect_fail "too many wheelset modes" "--set vehicle.wheelset_modes = 13 is out of range" "loads.csv summary.json" "$HOTBOX" dynamics "$CASE" --set vehicle.wheelset=flexible --set vehicle.wheelset_modes=13 --out "$T/o"
+expect_fail "bad modal damping" "--set flexible_wheelset.damping_ratio = 2 is out of range" "loads.csv summary.json" "$HOTBOX" dynamics "$CASE" --set vehicle.wheelset=flexible --set flexible_wheelset.damping_ratio=2 --out "$T/o"
+expect_fail "wheel seat over the journal" "overlap (wheel_seat_length_m, journal_length_m)" "loads.csv summary.json" "$HOTBOX" dynamics "$CASE" --set vehicle.wheelset=flexible --set flexible_wheelset.wheel_seat_length_m=0.5 --out "$T/o"
 
 echo "$fails failed"
 [ $fails -eq 0 ]

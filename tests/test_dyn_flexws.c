@@ -188,10 +188,13 @@ static void test_mass(void) {
     wheelset_beam(sh, &bb, &f);
     dyn_beam_modes mm;
     CHECK_OK(dyn_beam_modes_solve(&bb, DYN_FLEXWS_MAX_MODES, &mm, &err), &err);
-    printf("  %s modes (Hz), w at left contact / left journal (1/sqrt(kg)):\n",
+    printf("  %s modes (Hz); w at the left / right contact, left / right journal "
+           "(1/sqrt(kg)); slope at the left contact (1/(m sqrt(kg))):\n",
            sh ? "Timoshenko" : "Euler-Bernoulli");
     for (int i = 0; i < mm.n_modes; i++)
-      printf("   %2d %9.2f   %+.4f %+.4f\n", i + 1, mm.freq_hz[i], mm.w[0][i], mm.w[2][i]);
+      printf("   %2d %9.2f  %+.4f %+.4f  %+.4f %+.4f  %+.4f  %s\n", i + 1, mm.freq_hz[i],
+             mm.w[0][i], mm.w[1][i], mm.w[2][i], mm.w[3][i], mm.slope[0][i],
+             mm.w[0][i] * mm.w[1][i] > 0 ? "symmetric" : "antisymmetric");
   }
   CHECK_NEAR(md.mass_kg / m - 1, 0, 1e-12, "(3) FE mass / sections + discs - 1, tol 1e-12");
   CHECK_NEAR(md.inertia_kg_m2 / J - 1, 0, 1e-12, "(3) FE inertia / sum - 1, tol 1e-12");
