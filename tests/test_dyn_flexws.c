@@ -8,7 +8,8 @@
  * (5) 0 modes is the rigid model bit for bit;
  * (6) static equilibrium with the flexible wheelset (creeping speed: wheel and bearing
  *     loads, modal coordinates at rest);
- * (7) energy conserved with the flexible wheelset, nothing dissipating.
+ * (7) energy conserved with the flexible wheelset, nothing dissipating;
+ * (8) the dynamics cache key.
  * Each check states its tolerance. */
 #include <gsl/gsl_errno.h>
 #include <gsl/gsl_roots.h>
@@ -392,7 +393,30 @@ static void test_energy_flex(void) {
   CHECK_NEAR(dmax / (e0 - e_static), 0, 1e-4, "(7) max |E - E(0)| / perturbation, tol 1e-4");
 }
 
+/* 8. The dynamics cache key: a rigid wheelset's is what it was (the flexible-wheelset
+ * parameters do not enter), a flexible one's changes with the mode count and every parameter. */
+static void test_cache_key(void) {
+  printf("-- 8. cache key\n");
+  dyn_model_params p;
+  dyn_model_params_default(&p);
+  dyn_run_opts o = {.speed_m_s = 300 / 3.6, .distance_m = 10, .run_in_m = 1, .output_hz = 1000};
+  uint64_t rigid = dyn_run_hash(&p, &o);
+  p.flexws.damping_ratio = 0.3;
+  CHECK(dyn_run_hash(&p, &o) == rigid, "(8) rigid: the flexible parameters do not enter the key");
+  p.wheelset_modes = 6;
+  uint64_t f6 = dyn_run_hash(&p, &o);
+  p.wheelset_modes = 7;
+  uint64_t f7 = dyn_run_hash(&p, &o);
+  p.flexws.damping_ratio = 0.02;
+  uint64_t fz = dyn_run_hash(&p, &o);
+  p.flexws.journal_length_m += 1e-3;
+  uint64_t fj = dyn_run_hash(&p, &o);
+  CHECK(f6 != rigid && f7 != f6 && fz != f7 && fj != fz,
+        "(8) flexible: the key changes with the modes, the damping ratio and the geometry");
+}
+
 int main(void) {
+  test_cache_key();
   test_uniform();
   test_tip_masses();
   test_mass();

@@ -44,7 +44,7 @@ void dyn_flexws_params_default(dyn_flexws_params *f) {
 int dyn_flexws_params_check(const dyn_flexws_params *f, hb_error *err) {
 #define CHECK_RANGE(name, def, lo, hi, doc)                                                   \
   if (!(isfinite(f->name) && f->name >= (lo) && f->name <= (hi)))                             \
-    return hb_fail(err, HB_ERR_VALUE, "model: wheelset.%s = %g must be in [%g, %g]", #name,   \
+    return hb_fail(err, HB_ERR_VALUE, "model: flexible_wheelset.%s = %g must be in [%g, %g]", #name,   \
                    f->name, (double)(lo), (double)(hi));
   DYN_FLEXWS_PARAMS(CHECK_RANGE)
 #undef CHECK_RANGE
@@ -52,7 +52,7 @@ int dyn_flexws_params_check(const dyn_flexws_params *f, hb_error *err) {
                      fmin(f->wheel_seat_diameter_m, f->body_diameter_m));
   if (!(f->bore_diameter_m < dmin))
     return hb_fail(err, HB_ERR_VALUE,
-                   "model: wheelset.bore_diameter_m = %g must be below every diameter (%g)",
+                   "model: flexible_wheelset.bore_diameter_m = %g must be below every diameter (%g)",
                    f->bore_diameter_m, dmin);
   return HB_OK;
 }
@@ -65,7 +65,7 @@ int dyn_flexws_beam(const dyn_flexws_params *f, double contact_half_m, double jo
   double jr_in = j - 0.5 * f->journal_length_m, end = j + 0.5 * f->journal_length_m;
   if (!(seat_in > 0 && seat_out < jr_in))
     return hb_fail(err, HB_ERR_VALUE,
-                   "model: wheelset: wheel seats [%g, %g] m and journals [%g, %g] m from the "
+                   "model: [flexible_wheelset] wheel seats [%g, %g] m and journals [%g, %g] m from the "
                    "centre overlap (wheel_seat_length_m, journal_length_m)",
                    seat_in, seat_out, jr_in, end);
   /* right half outboard to the centre, mirrored: the sections left to right */
@@ -296,8 +296,10 @@ int dyn_beam_modes_solve(const dyn_beam *b, int n_modes, dyn_beam_modes *m, hb_e
   if (!Msave || !evec || !eval || !ws) rc = hb_fail(err, HB_ERR_MEM, "beam: out of memory");
   if (rc == HB_OK) {
     gsl_matrix_memcpy(Msave, f.M);
+    gsl_error_handler_t *old = gsl_set_error_handler_off(); /* a status, not an abort */
     if (gsl_eigen_gensymmv(f.K, f.M, eval, evec, ws))
-      rc = hb_fail(err, HB_ERR_NUMERIC, "beam: gsl_eigen_gensymmv failed");
+      rc = hb_fail(err, HB_ERR_NUMERIC, "beam: gsl_eigen_gensymmv failed (M not positive definite?)");
+    gsl_set_error_handler(old);
   }
   if (rc == HB_OK) {
     gsl_eigen_gensymmv_sort(eval, evec, GSL_EIGEN_SORT_VAL_ASC);

@@ -8,6 +8,8 @@
  *   31 + 3 k      axle box k = 2 j + side: x, y, z
  *   55 ...        the track's slice (dyn_track_impl.h)
  *   then, on a motor car, 8 per wheelset: the traction transmission (dyn_drive.c)
+ *   then, with flexible wheelsets, 2 N per wheelset: N vertical, N horizontal bending modes
+ *   (unit modal mass; dyn_flexws.c, flex_pt in dyn_model_impl.h)
  * Body points (pt_disp): offset (a, s, h) moves by dx = -s psi - h beta, dy = y + a psi - h phi,
  * dz = z + s phi + a beta; a force F at the point adds J^T F to the generalised forces
  * (pt_force). Heights h are down + from the centre of mass.
@@ -332,7 +334,6 @@ static int ws_build(dyn_ws *w, const dyn_model_params *p, const dyn_model_opts *
   w->speed = o->speed_m_s;
   w->omega_cage = dyn_bearing_cage_speed(&p->bearing, o->speed_m_s / v->wheel_radius_m);
   w->x0_car = p->track.margin_m + 0.5 * vehicle_len;
-  w->b0 = p->track.contact_half_distance_m;
   w->re_m = sqrt(v->wheel_radius_m * v->rail_head_radius_m);
   HB_CALL(ws_alloc(w, &p->bearing, err));
   for (int k = 0; k < NW; k++) w->side[k] = k % 2;
@@ -856,15 +857,15 @@ static void time_step(const dyn_ws *w, const dyn_model_params *p, dyn_model_info
     c_spin = 2 * c * r0 * r0 / (p->drive.wheelset_spin_inertia_kg_m2 + p->drive.gear_inertia_kg_m2);
   double c_flex = 0, w2_flex = 0; /* modal coordinates: unit mass, the points' stiffnesses */
   for (int i = 0; i < w->nflex; i++) {
-    double kv = w->flex_w2[i], kh_ = w->flex_w2[i], cm = 0;
+    double kv = w->flex_w2[i], kx = w->flex_w2[i], cm = 0; /* vertical, horizontal plane */
     for (int k = 0; k < 2; k++) {
       const flex_pt *fc = &w->fc[k], *fj = &w->fj[k];
       kv += kh * fc->z[i] * fc->z[i] + v->flange_k_n_m * fc->y[i] * fc->y[i] +
             kbv * fj->z[i] * fj->z[i];
-      kh_ += fmax(kbv, kbl) * fj->x[i] * fj->x[i];
+      kx += fmax(kbv, kbl) * fj->x[i] * fj->x[i];
       cm += c * (fc->x[i] * fc->x[i] + fc->y[i] * fc->y[i]);
     }
-    w2_flex = fmax(w2_flex, fmax(kv, kh_));
+    w2_flex = fmax(w2_flex, fmax(kv, kx));
     c_flex = fmax(c_flex, cm + w->flex_c[i]);
   }
   double w2[8] = {

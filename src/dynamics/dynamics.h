@@ -257,7 +257,8 @@ int dyn_irr_synthesize(const dyn_irr_opts *o, double ds_m, hb_int n_points,
 /* ---- 3-D vehicle–track–bearing model (dyn_model.c) --------------------------------- */
 /* One trailer car on straight slab track at constant speed V (issue 4). Rigid bodies: car
  * body and two bogie frames (lateral y, vertical z, roll phi, yaw psi, pitch beta each),
- * four wheelsets (y, z, phi, psi; spin fixed at V/R0, no gyroscopic terms), eight axle boxes
+ * four wheelsets (y, z, phi, psi; spin fixed at V/R0, no gyroscopic terms; rigid, or with
+ * wheelset_modes bending modes per plane added, dyn_flexws.c), eight axle boxes
  * (longitudinal x, y, z; no rotation). Primary suspension box–bogie and secondary bogie–car
  * body as parallel spring–dampers in x, y, z. Each box rides on its journal through the
  * double-row TRB, roller by roller (dyn_bearing_contact_cage on the 3-D ring displacement).
@@ -554,7 +555,7 @@ typedef struct dyn_flexws_params {
 } dyn_flexws_params;
 void dyn_flexws_params_default(dyn_flexws_params *f);
 /* Every field in its table range, the bore below every diameter; the message names the
- * field ("wheelset.journal_diameter_m", keys of [flexible_wheelset]). */
+ * field ("flexible_wheelset.journal_diameter_m"). */
 int dyn_flexws_params_check(const dyn_flexws_params *f, hb_error *err);
 /* The beam of f: sections journal | collar | wheel seat | body | ... symmetric, the wheels at
  * +-contact_half_m, points 0, 1 = left, right contact (s = -+contact_half_m), 2, 3 = left,
