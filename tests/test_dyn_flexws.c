@@ -3,8 +3,10 @@
  * (2) free–free beam with end masses and rotary inertia: the analytic frequency equation
  *     (root finding, GSL Brent) vs the FE, first two bending modes to 1 %;
  * (3) mass: the FE's rigid-body mass and inertia equal the sections' and discs' sums;
- * (4) static deflection: FE vs the analytic overhung beam (exact for cubic elements), and
- *     the modal superposition of the wheelset's modes vs its direct static FE solution;
+ * (4) static deflection: FE vs the analytic overhung beam (exact for cubic elements) and the
+ *     Timoshenko simply supported beam (bending + shear), the Timoshenko modes' mesh
+ *     convergence, and the modal superposition of the wheelset's modes vs its direct static
+ *     FE solution;
  * (5) 0 modes is the rigid model bit for bit;
  * (6) static equilibrium with the flexible wheelset (creeping speed: wheel and bearing
  *     loads, modal coordinates at rest);
@@ -219,6 +221,41 @@ static void test_static(void) {
   printf("  tip %.6e m (analytic %.6e), centre %.6e m (analytic %.6e)\n", w[3], tip, w[4], mid);
   CHECK_NEAR(w[3] / tip - 1, 0, 1e-9, "(4) FE tip deflection / analytic - 1, tol 1e-9");
   CHECK_NEAR(w[4] / mid - 1, 0, 1e-9, "(4) FE centre deflection / analytic - 1, tol 1e-9");
+
+  /* Timoshenko: simply supported hollow beam, central load: w = F L^3/(48 EI) + F L/(4 kappa G A)
+   * (the element is exact for nodal loads), Cowper's kappa for m = d_i/d_o */
+  double Ls = 1.5, dov = 0.18, di = 0.06, mm = di / dov;
+  double As = HB_PI / 4 * (dov * dov - di * di), Is = HB_PI / 64 * (pow(dov, 4) - pow(di, 4));
+  double kap = 6 * (1 + NU) * pow(1 + mm * mm, 2) /
+               ((7 + 6 * NU) * pow(1 + mm * mm, 2) + (20 + 12 * NU) * mm * mm);
+  double Gs = E / (2 * (1 + NU));
+  uniform_beam(Ls, dov, 0, 0, &b);
+  b.sec[0].inner_d_m = di;
+  b.shear = b.rotary = 1;
+  b.n_points = 3;
+  b.point_s_m[0] = -Ls / 2, b.point_s_m[1] = Ls / 2, b.point_s_m[2] = 0;
+  double f3[3] = {0, 0, F}, w3[3];
+  CHECK_OK(dyn_beam_static(&b, f3, w3, &err), &err);
+  double wb = F * pow(Ls, 3) / (48 * E * Is), ws = F * Ls / (4 * kap * Gs * As);
+  printf("  Timoshenko, simply supported, central load: %.6e m (bending %.6e + shear %.6e)\n",
+         w3[2], wb, ws);
+  CHECK_NEAR(w3[2] / (wb + ws) - 1, 0, 1e-9, "(4) Timoshenko static deflection / analytic - 1, tol 1e-9");
+  /* the mass matrix paired with the shear stiffness converges: halving the elements moves
+   * the wheelset's first six frequencies by < 0.1 % */
+  {
+    dyn_flexws_params fq;
+    dyn_beam bq;
+    dyn_beam_modes m1, m2;
+    wheelset_beam(1, &bq, &fq);
+    CHECK_OK(dyn_beam_modes_solve(&bq, 6, &m1, &err), &err);
+    bq.max_element_m /= 2;
+    CHECK_OK(dyn_beam_modes_solve(&bq, 6, &m2, &err), &err);
+    double dmax = 0;
+    for (int i = 0; i < 6; i++) dmax = fmax(dmax, fabs(m1.freq_hz[i] / m2.freq_hz[i] - 1));
+    printf("  wheelset, elements 20 -> 10 mm: largest change of modes 1-6 %.2e (mode 6 %.3f -> %.3f Hz)\n",
+           dmax, m1.freq_hz[5], m2.freq_hz[5]);
+    CHECK_NEAR(dmax, 0, 1e-3, "(4) Timoshenko mesh convergence, modes 1-6, tol 0.1 %");
+  }
 
   /* the wheelset (Timoshenko) under its static loads, 4-point: journals down F, contacts
    * up F (self-equilibrated), from its modes vs directly */
