@@ -160,8 +160,8 @@ static void wheelset_beam(int shear, dyn_beam *b, dyn_flexws_params *f) {
   dyn_model_params_default(&p);
   *f = p.flexws;
   hb_error err;
-  CHECK_OK(dyn_flexws_beam(f, p.track.contact_half_distance_m, p.vehicle.half_primary_span_m,
-                           shear, b, &err),
+  CHECK_OK(dyn_flexws_beam(f, p.track.contact_half_distance_m, p.vehicle.half_primary_span_m, shear,
+                           b, &err),
            &err);
 }
 
@@ -179,8 +179,8 @@ static void test_mass(void) {
     J += RHO * A * (pow(c->s1_m, 3) - pow(c->s0_m, 3)) / 3 + RHO * I * l;
   }
   for (int i = 0; i < b.n_discs; i++)
-    m += b.disc[i].mass_kg, J += b.disc[i].mass_kg * b.disc[i].s_m * b.disc[i].s_m +
-                                  b.disc[i].inertia_kg_m2;
+    m += b.disc[i].mass_kg,
+        J += b.disc[i].mass_kg * b.disc[i].s_m * b.disc[i].s_m + b.disc[i].inertia_kg_m2;
   dyn_beam_modes md;
   hb_error err;
   CHECK_OK(dyn_beam_modes_solve(&b, 4, &md, &err), &err);
@@ -191,9 +191,10 @@ static void test_mass(void) {
     wheelset_beam(sh, &bb, &f);
     dyn_beam_modes mm;
     CHECK_OK(dyn_beam_modes_solve(&bb, DYN_FLEXWS_MAX_MODES, &mm, &err), &err);
-    printf("  %s modes (Hz); w at the left / right contact, left / right journal "
-           "(1/sqrt(kg)); slope at the left contact (1/(m sqrt(kg))):\n",
-           sh ? "Timoshenko" : "Euler-Bernoulli");
+    printf(
+        "  %s modes (Hz); w at the left / right contact, left / right journal "
+        "(1/sqrt(kg)); slope at the left contact (1/(m sqrt(kg))):\n",
+        sh ? "Timoshenko" : "Euler-Bernoulli");
     for (int i = 0; i < mm.n_modes; i++)
       printf("   %2d %9.2f  %+.4f %+.4f  %+.4f %+.4f  %+.4f  %s\n", i + 1, mm.freq_hz[i],
              mm.w[0][i], mm.w[1][i], mm.w[2][i], mm.w[3][i], mm.slope[0][i],
@@ -239,7 +240,8 @@ static void test_static(void) {
   double wb = F * pow(Ls, 3) / (48 * E * Is), ws = F * Ls / (4 * kap * Gs * As);
   printf("  Timoshenko, simply supported, central load: %.6e m (bending %.6e + shear %.6e)\n",
          w3[2], wb, ws);
-  CHECK_NEAR(w3[2] / (wb + ws) - 1, 0, 1e-9, "(4) Timoshenko static deflection / analytic - 1, tol 1e-9");
+  CHECK_NEAR(w3[2] / (wb + ws) - 1, 0, 1e-9,
+             "(4) Timoshenko static deflection / analytic - 1, tol 1e-9");
   /* the mass matrix paired with the shear stiffness converges: halving the elements moves
    * the wheelset's first six frequencies by < 0.1 % */
   {
@@ -252,8 +254,10 @@ static void test_static(void) {
     CHECK_OK(dyn_beam_modes_solve(&bq, 6, &m2, &err), &err);
     double dmax = 0;
     for (int i = 0; i < 6; i++) dmax = fmax(dmax, fabs(m1.freq_hz[i] / m2.freq_hz[i] - 1));
-    printf("  wheelset, elements 20 -> 10 mm: largest change of modes 1-6 %.2e (mode 6 %.3f -> %.3f Hz)\n",
-           dmax, m1.freq_hz[5], m2.freq_hz[5]);
+    printf(
+        "  wheelset, elements 20 -> 10 mm: largest change of modes 1-6 %.2e (mode 6 %.3f -> %.3f "
+        "Hz)\n",
+        dmax, m1.freq_hz[5], m2.freq_hz[5]);
     CHECK_NEAR(dmax, 0, 1e-3, "(4) Timoshenko mesh convergence, modes 1-6, tol 0.1 %");
   }
 
@@ -275,8 +279,8 @@ static void test_static(void) {
     }
     /* relative to the line through the contacts (points 0, 1; symmetric load) */
     double rel = u[3] - 0.5 * (u[0] + u[1]);
-    printf("  %2d modes: journal deflection %.6e m, direct FE %.6e m (%.3f %%)\n", m.n_modes,
-           rel, wd[3], 100 * (rel / wd[3] - 1));
+    printf("  %2d modes: journal deflection %.6e m, direct FE %.6e m (%.3f %%)\n", m.n_modes, rel,
+           wd[3], 100 * (rel / wd[3] - 1));
     if (nm[r] == DYN_FLEXWS_MAX_MODES)
       CHECK_NEAR(rel / wd[3] - 1, 0, 0.01,
                  "(4) journal deflection, modal (12 modes) / direct - 1, tol 1 %");
@@ -305,8 +309,8 @@ static int on_sample(const dyn_model_sample *s, void *user) {
     r->e[r->n] = s->energy_j, r->p0[r->n] = s->wheel_rail_n[0], r->a0[r->n] = s->box_accel_m_s2[0];
   }
   r->n++;
-  r->finite &= isfinite(s->wheel_rail_n[0]) && isfinite(s->energy_j) &&
-               isfinite(s->box_accel_m_s2[0]);
+  r->finite &=
+      isfinite(s->wheel_rail_n[0]) && isfinite(s->energy_j) && isfinite(s->box_accel_m_s2[0]);
   r->last = *s;
   if (seq && seq_n < seq_cap) {
     seq[seq_n] = *s;
@@ -324,8 +328,13 @@ static void run(const dyn_model_params *p, double v, double dist, double hz, int
   memset(&rec, 0, sizeof rec);
   rec.finite = 1;
   seq_n = 0;
-  dyn_model_opts o = {.speed_m_s = v, .distance_m = dist, .output_hz = hz, .output = on_sample,
-                      .user = &rec, .log = stdout, .want_energy = energy};
+  dyn_model_opts o = {.speed_m_s = v,
+                      .distance_m = dist,
+                      .output_hz = hz,
+                      .output = on_sample,
+                      .user = &rec,
+                      .log = stdout,
+                      .want_energy = energy};
   CHECK_OK(dyn_model_run(m, &o, &err), &err);
   dyn_model_get_info(m, info);
   printf("  %ld steps of %.3g s (%s), wall %.2f s\n", info->steps, info->dt_s, info->dt_limit,
@@ -335,8 +344,9 @@ static void run(const dyn_model_params *p, double v, double dist, double hz, int
 
 /* 5. Modes off: the flexible wheelset's parameters do not reach the model (bit for bit). */
 static void test_modes_off(void) {
-  printf("-- 5. 0 modes: identical to the rigid model, bit for bit (300 km/h, polygon, "
-         "irregularity)\n");
+  printf(
+      "-- 5. 0 modes: identical to the rigid model, bit for bit (300 km/h, polygon, "
+      "irregularity)\n");
   dyn_model_params p;
   dyn_model_params_default(&p);
   p.use_irregularity = 1;
@@ -385,10 +395,13 @@ static void test_static_flex(void) {
   const dyn_vehicle_params *v = &p.vehicle;
   double fr = (0.25 * v->car_mass_kg + 0.5 * v->bogie_mass_kg) * v->gravity_m_s2 / 2 +
               v->axle_box_mass_kg * v->gravity_m_s2;
-  for (int k = 0; k < DYN_MODEL_NBOX; k++) fb = fmax(fb, fabs(rec.last.bearing_force_n[k] / fr - 1));
-  printf("  sum P %.3f N, weight %.3f N; wheel 0 P drift %.3e N (rigid %.3e N); max |a_box| "
-         "%.3e m/s^2; modes %.1f .. %.1f Hz\n", sum, w, dp, dp_rigid, da, info.wheelset_mode_hz[0],
-         info.wheelset_mode_hz[info.wheelset_modes - 1]);
+  for (int k = 0; k < DYN_MODEL_NBOX; k++)
+    fb = fmax(fb, fabs(rec.last.bearing_force_n[k] / fr - 1));
+  printf(
+      "  sum P %.3f N, weight %.3f N; wheel 0 P drift %.3e N (rigid %.3e N); max |a_box| "
+      "%.3e m/s^2; modes %.1f .. %.1f Hz\n",
+      sum, w, dp, dp_rigid, da, info.wheelset_mode_hz[0],
+      info.wheelset_mode_hz[info.wheelset_modes - 1]);
   CHECK(info.wheelset_modes == DYN_FLEXWS_MAX_MODES, "(6) the model used the modes");
   CHECK_NEAR(sum / w, 1.0, 1e-3, "(6) sum P / car weight, tol 0.1 %");
   CHECK_NEAR(fb, 0, 1e-3, "(6) max |bearing force / static - 1| over the boxes, tol 0.1 %");

@@ -44,16 +44,17 @@ void dyn_flexws_params_default(dyn_flexws_params *f) {
 int dyn_flexws_params_check(const dyn_flexws_params *f, hb_error *err) {
 #define CHECK_RANGE(name, def, lo, hi, doc)                                                   \
   if (!(isfinite(f->name) && f->name >= (lo) && f->name <= (hi)))                             \
-    return hb_fail(err, HB_ERR_VALUE, "model: flexible_wheelset.%s = %g must be in [%g, %g]", #name,   \
-                   f->name, (double)(lo), (double)(hi));
+    return hb_fail(err, HB_ERR_VALUE, "model: flexible_wheelset.%s = %g must be in [%g, %g]", \
+                   #name, f->name, (double)(lo), (double)(hi));
   DYN_FLEXWS_PARAMS(CHECK_RANGE)
 #undef CHECK_RANGE
   double dmin = fmin(fmin(f->journal_diameter_m, f->collar_diameter_m),
                      fmin(f->wheel_seat_diameter_m, f->body_diameter_m));
   if (!(f->bore_diameter_m < dmin))
-    return hb_fail(err, HB_ERR_VALUE,
-                   "model: flexible_wheelset.bore_diameter_m = %g must be below every diameter (%g)",
-                   f->bore_diameter_m, dmin);
+    return hb_fail(
+        err, HB_ERR_VALUE,
+        "model: flexible_wheelset.bore_diameter_m = %g must be below every diameter (%g)",
+        f->bore_diameter_m, dmin);
   return HB_OK;
 }
 
@@ -64,10 +65,11 @@ int dyn_flexws_beam(const dyn_flexws_params *f, double contact_half_m, double jo
   double seat_in = c - 0.5 * f->wheel_seat_length_m, seat_out = c + 0.5 * f->wheel_seat_length_m;
   double jr_in = j - 0.5 * f->journal_length_m, end = j + 0.5 * f->journal_length_m;
   if (!(seat_in > 0 && seat_out < jr_in))
-    return hb_fail(err, HB_ERR_VALUE,
-                   "model: [flexible_wheelset] wheel seats [%g, %g] m and journals [%g, %g] m from the "
-                   "centre overlap (wheel_seat_length_m, journal_length_m)",
-                   seat_in, seat_out, jr_in, end);
+    return hb_fail(
+        err, HB_ERR_VALUE,
+        "model: [flexible_wheelset] wheel seats [%g, %g] m and journals [%g, %g] m from the "
+        "centre overlap (wheel_seat_length_m, journal_length_m)",
+        seat_in, seat_out, jr_in, end);
   /* right half outboard to the centre, mirrored: the sections left to right */
   double edge[5] = {end, jr_in, seat_out, seat_in, 0};
   double dia[4] = {f->journal_diameter_m, f->collar_diameter_m, f->wheel_seat_diameter_m,
@@ -108,7 +110,8 @@ static int beam_nodes(const dyn_beam *b, double *s, hb_error *err) {
   int n = 0;
   for (int i = 0; i < nk; i++) {
     if (key[i] < lo - tol || key[i] > hi + tol)
-      return hb_fail(err, HB_ERR_VALUE, "beam: a point or disc at s = %g m is off the beam", key[i]);
+      return hb_fail(err, HB_ERR_VALUE, "beam: a point or disc at s = %g m is off the beam",
+                     key[i]);
     if (n > 0 && key[i] - key[n - 1] <= tol) continue;
     key[n++] = key[i];
   }
@@ -256,11 +259,11 @@ static int fe_build(const dyn_beam *b, beam_fe *f, hb_error *err) {
 /* ---- eigenproblem ------------------------------------------------------------------ */
 
 static void store_modes(const dyn_beam *b, const beam_fe *f, const gsl_matrix *Msave,
-                        const gsl_vector *eval, gsl_matrix *evec, int n_modes,
-                        dyn_beam_modes *m) {
+                        const gsl_vector *eval, gsl_matrix *evec, int n_modes, dyn_beam_modes *m) {
   size_t nd = eval->size;
   gsl_vector *v = gsl_vector_alloc(nd);
-  for (int r = 0; r < 2; r++) m->rigid_hz[r] = sqrt(fabs(gsl_vector_get(eval, (size_t)r))) / (2 * HB_PI);
+  for (int r = 0; r < 2; r++)
+    m->rigid_hz[r] = sqrt(fabs(gsl_vector_get(eval, (size_t)r))) / (2 * HB_PI);
   for (int i = 0; i < n_modes; i++) {
     gsl_matrix_get_col(v, evec, (size_t)(i + 2));
     double nrm = 1 / sqrt(m_product(Msave, v, v)), sgn = 1;
@@ -298,16 +301,18 @@ int dyn_beam_modes_solve(const dyn_beam *b, int n_modes, dyn_beam_modes *m, hb_e
     gsl_matrix_memcpy(Msave, f.M);
     gsl_error_handler_t *old = gsl_set_error_handler_off(); /* a status, not an abort */
     if (gsl_eigen_gensymmv(f.K, f.M, eval, evec, ws))
-      rc = hb_fail(err, HB_ERR_NUMERIC, "beam: gsl_eigen_gensymmv failed (M not positive definite?)");
+      rc = hb_fail(err, HB_ERR_NUMERIC,
+                   "beam: gsl_eigen_gensymmv failed (M not positive definite?)");
     gsl_set_error_handler(old);
   }
   if (rc == HB_OK) {
     gsl_eigen_gensymmv_sort(eval, evec, GSL_EIGEN_SORT_VAL_ASC);
     /* the two rigid-body modes must be clearly apart from the first flexible one */
     if (!(fabs(gsl_vector_get(eval, 1)) < 1e-6 * gsl_vector_get(eval, 2)))
-      rc = hb_fail(err, HB_ERR_NUMERIC, "beam: the rigid-body modes did not separate "
-                   "(omega^2 = %g, %g; first flexible %g)", gsl_vector_get(eval, 0),
-                   gsl_vector_get(eval, 1), gsl_vector_get(eval, 2));
+      rc = hb_fail(err, HB_ERR_NUMERIC,
+                   "beam: the rigid-body modes did not separate "
+                   "(omega^2 = %g, %g; first flexible %g)",
+                   gsl_vector_get(eval, 0), gsl_vector_get(eval, 1), gsl_vector_get(eval, 2));
   }
   if (rc == HB_OK) store_modes(b, &f, Msave, eval, evec, n_modes, m);
   if (ws) gsl_eigen_gensymmv_free(ws);
