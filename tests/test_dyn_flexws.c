@@ -186,7 +186,7 @@ static void test_mass(void) {
   CHECK_OK(dyn_beam_modes_solve(&b, 4, &md, &err), &err);
   printf("  mass %.3f kg (sum %.3f), inertia about the centre %.3f kg m^2 (sum %.3f), %d nodes\n",
          md.mass_kg, m, md.inertia_kg_m2, J, md.n_nodes);
-  for (int sh = 1; sh >= 0; sh--) { /* the mode table (results/validation/flexible_wheelset.md) */
+  for (int sh = 1; sh >= 0; sh--) { /* the mode table (results/validation/vibration.md §2) */
     dyn_beam bb;
     wheelset_beam(sh, &bb, &f);
     dyn_beam_modes mm;

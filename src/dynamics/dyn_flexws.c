@@ -18,7 +18,7 @@
  * the bearings) are what a beam resolves; a 3-D solid model adds the wheel-web modes
  * (umbrella, nodal-diameter modes of the wheel, which seed 002's ANSYS model has, its 20th
  * mode at 577 Hz among them) that a rigid disc cannot have. Which of our modes is nearest
- * 576.5 Hz and how far: results/validation/flexible_wheelset.md.
+ * 576.5 Hz and how far: results/validation/vibration.md §2.
  * Why dense GSL (gsl_eigen_gensymmv) and not ARPACK: about 230 DOFs, all eigenpairs in a
  * few ms with a library already in deps.txt; a Lanczos shift-invert solver pays off at 1e4+
  * DOFs (a 3-D solid model), not here.

@@ -4,7 +4,7 @@
 # wheel and with a 20th-order polygon of 0.03 mm on every wheel (seed 002 Fig. 6: its mean
 # measured amplitude), rigid and flexible (6 modes per plane), three irregularity seeds; then
 # a speed sweep of the polygon case and the modal damping and mode count. Prints markdown
-# tables (results/validation/flexible_wheelset.md quotes them). Not a test: ~3 min.
+# tables (results/validation/vibration.md §2 quotes them). Not a test: ~3 min.
 # usage: tests/bench/flexible_wheelset.sh [BUILD_DIR]   (default: build)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
