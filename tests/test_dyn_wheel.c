@@ -130,6 +130,14 @@ static void test_flats(void) {
          depth, df / depth);
   CHECK_NEAR(df / depth, 2 * HB_PI * HB_PI / 16, 1e-3,
              "seed003 / rounded depth at equal length ~ 2 pi^2/16, abs 1e-3");
+
+  /* worn rounded flat (seed 004 §4.4): depth 0.1 mm kept, length 60 mm > L1 = 29.1 mm */
+  w = flat_wheel(DYN_FLAT_ROUNDED, 0.060, 0.1e-3);
+  dyn_flat_size(&w, &depth, &span);
+  CHECK_NEAR(depth + span, 0.1e-3 + 0.060, 0, "worn rounded: given depth and length, exact");
+  check_flat_shape("worn rounded 60 mm x 0.1 mm", &w, 0.1e-3, 0.060);
+  CHECK_NEAR(dev_at(&w, w.flat_angle_rad + 0.015 / R_TEST, NULL), -0.05e-3, 1e-18,
+             "worn rounded: Z(L/4) = d/2 (seed 004 eq 10's cosine), abs 1e-18 m");
 }
 
 static void test_polygons(void) {
@@ -201,8 +209,10 @@ static void test_creep(void) {
 
 static void test_errors(void) {
   hb_error err;
-  dyn_wheel_defects w = flat_wheel(DYN_FLAT_ROUNDED, 0.03, 1e-4);
+  dyn_wheel_defects w = flat_wheel(DYN_FLAT_NEW, 0.03, 1e-4);
   expect_error(dyn_wheel_defects_check(&w, &err), &err, "exactly one of flat_length_m");
+  w = flat_wheel(DYN_FLAT_ROUNDED, 0.02, 1e-4); /* L1(0.1 mm) = 29.1 mm */
+  expect_error(dyn_wheel_defects_check(&w, &err), &err, "at least L1 = 0.0291");
   w = flat_wheel(DYN_FLAT_ROUNDED, 2.0, 0);
   expect_error(dyn_wheel_defects_check(&w, &err), &err, "flat_length_m = 2 must be < 2 R");
   w = flat_wheel(DYN_FLAT_SEED003, 0, 0.7 * R_TEST); /* 4 sqrt(R d) = 3.3 R > pi R */

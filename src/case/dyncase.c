@@ -197,10 +197,12 @@ static int read_flat_keys(hb_cfg *c, const char *s, const char *type_key, const 
     return hb_fail(err, HB_ERR_VALUE, "%s: a flat size is given but [%s] %s = none", where, s,
                    type_key);
   }
-  if (w->flat != DYN_FLAT_NONE && (w->flat_length_m > 0) == (w->flat_depth_m > 0)) {
+  int both = w->flat_length_m > 0 && w->flat_depth_m > 0; /* a worn rounded flat */
+  if (w->flat != DYN_FLAT_NONE && (!sized || (both && w->flat != DYN_FLAT_ROUNDED))) {
     hb_cfg_origin(c, s, type_key, where, sizeof where);
-    return hb_fail(err, HB_ERR_VALUE, "%s: give exactly one of [%s] %s and %s (> 0)", where, s,
-                   k_len, k_dep);
+    return hb_fail(err, HB_ERR_VALUE,
+                   "%s: give exactly one of [%s] %s and %s (> 0; both only for %s = rounded)",
+                   where, s, k_len, k_dep, type_key);
   }
   return HB_OK;
 }

@@ -54,6 +54,11 @@ void dyn_sample_stats_add(dyn_sample_stats *s, const dyn_model_sample *m) {
     stat_add(&s->acc[k], m->box_accel_m_s2[k], n);
     if (fabs(m->box_accel_m_s2[k]) > s->acc_abs_peak_m_s2[k])
       s->acc_abs_peak_m_s2[k] = fabs(m->box_accel_m_s2[k]);
+    for (int d = 0; d < 3; d++) {
+      double a = m->box_accel_xyz_m_s2[k][d];
+      stat_add(&s->acc_xyz[k][d], a, n);
+      s->acc_xyz_abs_peak_m_s2[k][d] = fmax(s->acc_xyz_abs_peak_m_s2[k][d], fabs(a));
+    }
     bin_rollers(s, m, k);
   }
   for (int k = 0; k < DYN_MODEL_NWHEEL; k++) {

@@ -16,6 +16,9 @@
  *             C1 at the ends (Z' = 0). With L0^2 ~ 8Rd, d = L1^2/(2 pi^2 R): the centre
  *             curvature of Z, 2 pi^2 d/L1^2, equals 1/R, i.e. the tread there is just flat,
  *             the "minimum length that ensures the wheel's convex shape" of seed 004.
+ *             Given both a depth d and a length L >= L1(d), the same cosine of depth d over
+ *             L: the worn flat of seed 004 §4.4, whose depth "remains constant" while its
+ *             length grows (convex: the centre curvature 2 pi^2 d/L^2 <= 1/R).
  *   TRANS.    (1 - w) Z_new + w Z_rounded at the same depth d. Seed 004 §4.1/4.4 describe the
  *             transitional flat only in words: the chord's margins smooth off while the
  *             depth stays and the length grows from L0 to L1. The blend keeps the depth d at
@@ -100,6 +103,11 @@ static double span_from_depth(dyn_flat_type t, double r, double d) {
   return rounded_length(r, d);
 }
 
+/* A rounded flat given both its depth and its (longer than L1) length: seed 004 §4.4. */
+static int worn_rounded(const dyn_wheel_defects *w) {
+  return w->flat == DYN_FLAT_ROUNDED && w->flat_length_m > 0 && w->flat_depth_m > 0;
+}
+
 void dyn_flat_size(const dyn_wheel_defects *w, double *depth_m, double *span_m) {
   double r = w->radius_m, d = w->flat_depth_m;
   if (w->flat == DYN_FLAT_NONE) {
@@ -108,18 +116,26 @@ void dyn_flat_size(const dyn_wheel_defects *w, double *depth_m, double *span_m) 
   }
   if (!(d > 0)) d = depth_from_length(w->flat, r, w->flat_length_m);
   *depth_m = d;
-  *span_m = span_from_depth(w->flat, r, d);
+  *span_m = worn_rounded(w) ? w->flat_length_m : span_from_depth(w->flat, r, d);
 }
 
 /* ---- validation ---------------------------------------------------------------------- */
 
 static int check_flat_given(const dyn_wheel_defects *w, hb_error *err) {
   double l = w->flat_length_m, d = w->flat_depth_m;
-  if (!(l >= 0 && d >= 0 && isfinite(l) && isfinite(d)) || (l > 0) == (d > 0))
-    return hb_fail(err, HB_ERR_VALUE,
-                   "dyn wheel: give exactly one of flat_length_m = %g and flat_depth_m = %g "
-                   "(> 0, the other 0)",
-                   l, d);
+  if (!(l >= 0 && d >= 0 && isfinite(l) && isfinite(d)) || (l > 0) == (d > 0)) {
+    if (!(worn_rounded(w) && isfinite(l) && isfinite(d)))
+      return hb_fail(err, HB_ERR_VALUE,
+                     "dyn wheel: give exactly one of flat_length_m = %g and flat_depth_m = %g "
+                     "(> 0, the other 0; both only for a rounded flat)",
+                     l, d);
+    /* relative 1e-9: L1 itself, computed by the caller, passes */
+    if (d < w->radius_m && l < rounded_length(w->radius_m, d) * (1 - 1e-9))
+      return hb_fail(err, HB_ERR_VALUE,
+                     "dyn wheel: a rounded flat of depth %g m is at least L1 = %g m long (seed "
+                     "004 eq. (10): a convex tread), not flat_length_m = %g",
+                     d, rounded_length(w->radius_m, d), l);
+  }
   if (l >= 2 * w->radius_m) /* no flat is longer than the wheel's diameter */
     return hb_fail(err, HB_ERR_VALUE, "dyn wheel: flat_length_m = %g must be < 2 R = %g", l,
                    2 * w->radius_m);

@@ -154,8 +154,8 @@ typedef struct dyn_polygon {
 typedef struct dyn_wheel_defects {
   double radius_m;        /* nominal rolling radius R > 0 */
   dyn_flat_type flat;     /* DYN_FLAT_NONE: no flat */
-  double flat_length_m;   /* give exactly one of length and depth (> 0), the other 0 */
-  double flat_depth_m;
+  double flat_length_m;   /* give exactly one of length and depth (> 0), the other 0; */
+  double flat_depth_m;    /* ROUNDED may take both: its cosine over a length >= L1(depth) */
   double flat_angle_rad;  /* rolling angle of the flat's centre */
   double flat_wear;       /* TRANSITIONAL only: 0 = newly formed ... 1 = rounded */
   int num_polygons;       /* 0..DYN_MAX_POLYGONS, orders summed */
@@ -165,7 +165,8 @@ typedef struct dyn_wheel_defects {
 /* Validate w (ranges; a flat whose profile spans more than half the circumference is an
  * error). dyn_wheel_radius_dev assumes a checked w. */
 int dyn_wheel_defects_check(const dyn_wheel_defects *w, hb_error *err);
-/* Flat depth and the arc its profile spans (m), from whichever of length/depth w gives. */
+/* Flat depth and the arc its profile spans (m), from whichever of length/depth w gives (a
+ * ROUNDED flat given both: that depth over that length). */
 void dyn_flat_size(const dyn_wheel_defects *w, double *depth_m, double *span_m);
 /* Radius deviation dr (m, sign above) and d(dr)/dtheta (m/rad, may be NULL) at rolling angle
  * theta (any real: periodic in 2 pi). d/dt = d/dtheta * V/R. */
@@ -581,6 +582,8 @@ typedef struct dyn_sample_stats {
   dyn_stat bearing[DYN_MODEL_NBOX], wheel_rail[DYN_MODEL_NWHEEL], lateral[DYN_MODEL_NWHEEL],
       roller[DYN_MODEL_NBOX], acc[DYN_MODEL_NBOX];
   double acc_abs_peak_m_s2[DYN_MODEL_NBOX];
+  dyn_stat acc_xyz[DYN_MODEL_NBOX][3];          /* box_accel_xyz_m_s2 (longitudinal, lateral, */
+  double acc_xyz_abs_peak_m_s2[DYN_MODEL_NBOX][3]; /* vertical) and its largest |value| */
   dyn_stat radial[DYN_MODEL_NBOX][2], axial[DYN_MODEL_NBOX][2];
   double damping_j[DYN_MODEL_NBOX][2], damping_w[DYN_MODEL_NBOX][2]; /* last sample's */
   double bin_sum_n[DYN_MODEL_NBOX][2][HB_AZIMUTH_BINS];

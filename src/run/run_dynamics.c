@@ -95,6 +95,23 @@ static void dyn_json_peaks(rep_json *j, const char *key, const dyn_peak *pk, int
   rep_json_end(j);
 }
 
+/* The axle-box acceleration in the sample's three directions (dynamics.h): the statistics
+ * and the largest |value| of each. */
+static void dyn_json_acc_xyz(rep_json *j, const dyn_acc *r, int k) {
+  static const char *const dir[3] = {"longitudinal", "lateral", "vertical"};
+  rep_json_object(j, "box_acc_xyz_m_s2");
+  for (int d = 0; d < 3; d++) {
+    const dyn_stat *a = &r->st.acc_xyz[k][d];
+    rep_json_object(j, dir[d]);
+    rep_json_number(j, "mean", dyn_stat_mean(a, r->st.n));
+    rep_json_number(j, "rms", dyn_stat_rms(a, r->st.n));
+    rep_json_number(j, "std", dyn_stat_std(a, r->st.n));
+    rep_json_number(j, "abs_peak", r->st.n ? r->st.acc_xyz_abs_peak_m_s2[k][d] : NAN);
+    rep_json_end(j);
+  }
+  rep_json_end(j);
+}
+
 static void dyn_json_box(rep_json *j, const dyn_acc *r, int k) {
   rep_json_object(j, NULL);
   rep_json_int(j, "box", k);
@@ -115,6 +132,7 @@ static void dyn_json_box(rep_json *j, const dyn_acc *r, int k) {
   dyn_json_stat(j, "max_roller_n", &r->st.roller[k], r->st.n);
   dyn_json_stat(j, "box_acc_m_s2", &r->st.acc[k], r->st.n);
   rep_json_number(j, "box_acc_abs_peak_m_s2", r->st.acc_abs_peak_m_s2[k]);
+  dyn_json_acc_xyz(j, r, k);
   rep_json_object(j, "roller_load_by_azimuth_n");
   rep_json_number(j, "bin_width_deg", 360.0 / HB_AZIMUTH_BINS);
   rep_json_string(j, "azimuth", "bin b covers [10 b, 10 b + 10) deg from the top (psi = 0)");
