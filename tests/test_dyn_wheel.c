@@ -131,6 +131,22 @@ static void test_flats(void) {
   CHECK_NEAR(df / depth, 2 * HB_PI * HB_PI / 16, 1e-3,
              "seed003 / rounded depth at equal length ~ 2 pi^2/16, abs 1e-3");
 
+  /* the chord pivoting about its edges: R - R cos(alpha - |phi|), below the chord's Z */
+  w = flat_wheel(DYN_FLAT_NEW_PIVOT, 0, d);
+  dyn_wheel_defects wc = flat_wheel(DYN_FLAT_NEW, 0, d);
+  dyn_flat_size(&w, &depth, &span);
+  check_flat_shape("new_pivot", &w, d, span);
+  double al = acos(1 - d / R_TEST), ph = 0.4 * al, dl, dh;
+  CHECK_NEAR(dev_at(&w, w.flat_angle_rad + ph, NULL), -(R_TEST - R_TEST * cos(al - ph)), 1e-18,
+             "new_pivot: Z = R - R cos(alpha - phi), abs 1e-18 m");
+  CHECK(dev_at(&w, w.flat_angle_rad + ph, NULL) > dev_at(&wc, wc.flat_angle_rad + ph, NULL),
+        "new_pivot: the wheel stands higher than on the chord's contact point");
+  dev_at(&w, w.flat_angle_rad - 1e-12, &dl), dev_at(&w, w.flat_angle_rad + 1e-12, &dh);
+  CHECK_NEAR((dh - dl) / R_TEST, 2 * sin(al), 1e-9,
+             "new_pivot: one kink of 2 sin(alpha) ~ 2 alpha at the middle, abs 1e-9");
+  dev_at(&w, w.flat_angle_rad + al - 1e-12, &dl);
+  CHECK_NEAR(dl, 0, 1e-12, "new_pivot: smooth at the edges, abs 1e-12 m/rad");
+
   /* worn rounded flat (seed 004 §4.4): depth 0.1 mm kept, length 60 mm > L1 = 29.1 mm */
   w = flat_wheel(DYN_FLAT_ROUNDED, 0.060, 0.1e-3);
   dyn_flat_size(&w, &depth, &span);

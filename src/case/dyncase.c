@@ -171,7 +171,8 @@ static int read_irregularity(hb_cfg *c, dyn_model_params *p, hb_error *err) {
  * angle_deg, wear. A size without a type means seed003 when def_type_by_size. */
 static int read_flat_keys(hb_cfg *c, const char *s, const char *type_key, const char *prefix,
                           int def_type_by_size, dyn_wheel_defects *w, hb_error *err) {
-  static const char *const flats[] = {"none", "new", "transitional", "rounded", "seed003"};
+  static const char *const flats[] = {"none",    "new",      "transitional", "rounded",
+                                       "seed003", "new_pivot"};
   char k_len[64], k_dep[64], k_ang[64], k_wear[64];
   snprintf(k_len, sizeof k_len, "%slength_mm", prefix);
   snprintf(k_dep, sizeof k_dep, "%sdepth_mm", prefix);
@@ -190,7 +191,7 @@ static int read_flat_keys(hb_cfg *c, const char *s, const char *type_key, const 
   }
   int sized = w->flat_length_m > 0 || w->flat_depth_m > 0, flat = 0;
   const char *def = def_type_by_size && sized && !hb_cfg_get(c, s, type_key) ? "seed003" : "none";
-  HB_CALL(get_choice(c, s, type_key, def, flats, 5, &flat, err));
+  HB_CALL(get_choice(c, s, type_key, def, flats, 6, &flat, err));
   w->flat = (dyn_flat_type)flat;
   if (w->flat == DYN_FLAT_NONE && sized) {
     hb_cfg_origin(c, s, hb_cfg_get(c, s, k_len) ? k_len : k_dep, where, sizeof where);

@@ -24,6 +24,13 @@
  *             depth stays and the length grows from L0 to L1. The blend keeps the depth d at
  *             the centre, spans L1, is continuous, has edge kinks of (1 - w) times the new
  *             flat's and reproduces both end types exactly at w = 0 and w = 1.
+ *   NEW_PIVOT the same chord, but as a rigid wheel stands on a flat rail: its lowest point,
+ *             R cos(alpha - |phi|) below the centre (alpha the chord's half-angle), i.e. the
+ *             wheel pivots about the chord's edges and drops onto the far edge at phi = 0.
+ *             NEW (Z at the contact point below the centre) instead splits the dip angle
+ *             2 alpha into two kinks of alpha at the edges, L0/V apart, with the chord's
+ *             parabola between; NEW_PIVOT puts it in one kink at the middle (Jenkins'
+ *             velocity change 2 alpha V). Z_pivot <= Z_new, equal at the centre and edges.
  *   SEED003   r = D_f/2 [1 - cos(2 pi x'/L_f)], x' in [0, L_f] (seed 003 eq. (2)) is the
  *             ROUNDED shape with x = x' - L_f/2; it differs in the depth tied to a length:
  *             D_f = L_f^2/(16R), 2 pi^2/16 = 1.23 times the rounded flat's (centre slightly
@@ -92,14 +99,14 @@ static double rounded_length(double r, double d) { return 0.5 * HB_PI * dyn_flat
 /* Depth from the given length for each flat type (the length is the type's own L). */
 static double depth_from_length(dyn_flat_type t, double r, double l) {
   if (t == DYN_FLAT_SEED003) return dyn_flat_seed003_depth(r, l);
-  if (t == DYN_FLAT_NEW) return new_depth_from_length(r, l);
+  if (t == DYN_FLAT_NEW || t == DYN_FLAT_NEW_PIVOT) return new_depth_from_length(r, l);
   return new_depth_from_length(r, 2 * l / HB_PI); /* rounded, transitional: l = L1 */
 }
 
 /* Arc spanned by the profile of depth d. */
 static double span_from_depth(dyn_flat_type t, double r, double d) {
   if (t == DYN_FLAT_SEED003) return 4 * sqrt(r * d); /* D_f = L_f^2/(16R) */
-  if (t == DYN_FLAT_NEW) return 2 * r * chord_half_angle(r, d);
+  if (t == DYN_FLAT_NEW || t == DYN_FLAT_NEW_PIVOT) return 2 * r * chord_half_angle(r, d);
   return rounded_length(r, d);
 }
 
@@ -149,7 +156,7 @@ static int check_flat_given(const dyn_wheel_defects *w, hb_error *err) {
 
 static int check_flat(const dyn_wheel_defects *w, hb_error *err) {
   if (w->flat == DYN_FLAT_NONE) return HB_OK;
-  if (w->flat < DYN_FLAT_NONE || w->flat > DYN_FLAT_SEED003)
+  if (w->flat < DYN_FLAT_NONE || w->flat > DYN_FLAT_NEW_PIVOT)
     return hb_fail(err, HB_ERR_VALUE, "dyn wheel: unknown flat type %d", (int)w->flat);
   if (!isfinite(w->flat_angle_rad))
     return hb_fail(err, HB_ERR_VALUE, "dyn wheel: flat_angle_rad = %g", w->flat_angle_rad);
@@ -198,6 +205,16 @@ static double chord_dip(double r, double d, double phi, double *dz) {
   return r - (r - d) / c;
 }
 
+/* The chord's lowest point pivoting about its edges: Z = R - R cos(alpha - |phi|) and
+ * dZ/dphi (one-sided at phi = 0: the kink). */
+static double pivot_dip(double r, double d, double phi, double *dz) {
+  double a = chord_half_angle(r, d), p = fabs(phi);
+  *dz = 0;
+  if (p > a) return 0;
+  *dz = -r * sin(a - p) * (phi < 0 ? -1 : 1);
+  return r - r * cos(a - p);
+}
+
 /* Cosine dip of depth d over arc l at arc x (seed 004 eq. (10) / seed 003 eq. (2)):
  * Z and dZ/dx. */
 static double cosine_dip(double d, double l, double x, double *dz) {
@@ -213,6 +230,7 @@ static double flat_dip(const dyn_wheel_defects *w, double phi, double *dz_dphi) 
   double r = w->radius_m, d, span, dzn, dzr;
   dyn_flat_size(w, &d, &span);
   if (w->flat == DYN_FLAT_NEW) return chord_dip(r, d, phi, dz_dphi);
+  if (w->flat == DYN_FLAT_NEW_PIVOT) return pivot_dip(r, d, phi, dz_dphi);
   double zr = cosine_dip(d, span, r * phi, &dzr);
   dzr *= r; /* dZ/dx -> dZ/dphi */
   if (w->flat != DYN_FLAT_TRANSITIONAL) {

@@ -134,13 +134,16 @@ double dyn_hertz_compression(double p_n, double g);
  * (1 - w) NEW + w ROUNDED at equal depth, w = flat_wear in [0, 1] (dyn_wheel.c explains);
  * SEED003: r = D_f/2 (1 - cos(2 pi x/L_f)), D_f = L_f^2/(16 R) (seed 003 eq. (2)): the
  * ROUNDED shape with a deeper depth for a given length (L^2/(16R) instead of
- * L^2/(2 pi^2 R)). */
+ * L^2/(2 pi^2 R)); NEW_PIVOT: the NEW chord as the rigid wheel meets a flat rail, its lowest
+ * point (the support function): pivoting about the chord's edges, Z = R - R cos(alpha - |phi|)
+ * with cos alpha = 1 - d/R, the whole dip angle 2 alpha in one kink at the flat's middle. */
 typedef enum {
   DYN_FLAT_NONE = 0,
   DYN_FLAT_NEW,
   DYN_FLAT_TRANSITIONAL,
   DYN_FLAT_ROUNDED,
-  DYN_FLAT_SEED003
+  DYN_FLAT_SEED003,
+  DYN_FLAT_NEW_PIVOT
 } dyn_flat_type;
 
 typedef struct dyn_polygon {
