@@ -205,6 +205,14 @@ static int read_flat_keys(hb_cfg *c, const char *s, const char *type_key, const 
                    "%s: give exactly one of [%s] %s and %s (> 0; both only for %s = rounded)",
                    where, s, k_len, k_dep, type_key);
   }
+  double l1 = 0.5 * HB_PI * dyn_flat_new_length(w->radius_m, w->flat_depth_m); /* eq. (10) */
+  if (both && w->flat_depth_m < w->radius_m && w->flat_length_m < l1 * (1 - 1e-9)) {
+    hb_cfg_origin(c, s, k_len, where, sizeof where);
+    return hb_fail(err, HB_ERR_VALUE,
+                   "%s = %g mm is shorter than L1 = %.2f mm, the least length of a rounded flat "
+                   "%g mm deep ([%s] %s; seed 004 eq. (10))",
+                   where, w->flat_length_m * 1e3, l1 * 1e3, w->flat_depth_m * 1e3, s, k_dep);
+  }
   return HB_OK;
 }
 

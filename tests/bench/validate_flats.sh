@@ -11,7 +11,8 @@
 # flat on wheel 0 (box 0) centred half a turn from the start, output every time step (~36 kHz),
 # PASSES whole flat periods 2 pi R after a RUN_IN_M run-in; the statistics are summary.json's
 # boxes[0].box_acc_xyz_m_s2 (run_dynamics.c). Writes results/validation/flats.md. Not a test:
-# about 4 min on one core. Usage: tests/bench/validate_flats.sh [BUILD]
+# about 7 min on one core. Usage: tests/bench/validate_flats.sh [BUILD]
+# (REUSE=results/validation/flats.tsv: rewrite the tables from the runs' data without running)
 set -euo pipefail
 SRC=$(cd "$(dirname "$0")/../.." && pwd)
 BUILD=${1:-$SRC/build}
@@ -48,28 +49,33 @@ run() {
       $b.wheel_rail_n.min, $b.wheel_rail_n.peak, .samples, .sample_rate_hz] | @tsv' \
     "$W/run/summary.json" >> "$DATA"
 }
+SPEEDS="10 20 $(seq 30 10 300 | tr '\n' ' ')"
+LSPEEDS="30 60 100 150 200 250 300"
+LENGTHS=$(seq 40 10 100)
+if [ -n "${REUSE:-}" ]; then # REUSE=FILE.tsv: the tables again from a former run's data
+  cp "$REUSE" "$DATA"
+else
 : > "$DATA"
 # 1. the shape at 100 km/h, 0.1 mm
 run shape none 100 0 0
 for t in new new_pivot transitional rounded; do run shape $t 100 0 0.1; done
 for w in 0 0.25 0.75 1; do run "wear$w" transitional 100 0 0.1 $w; done
 # 2. speed
-SPEEDS="10 20 $(seq 30 10 300 | tr '\n' ' ')"
 for v in $SPEEDS; do
   run speed none "$v" 0 0
   for t in new new_pivot transitional rounded; do run speed $t "$v" 0 0.1; done
 done
 # 3. rounded flat length: eq. (10) (depth follows) and 0.1 mm kept
-LSPEEDS="30 60 100 150 200 250 300"
-LENGTHS=$(seq 40 10 100)
 for v in $LSPEEDS; do
   for L in $LENGTHS; do
     run len_eq10 rounded "$v" "$L" 0
     run len_d01 rounded "$v" "$L" 0.1
   done
 done
-WALL=$(($(date +%s) - T0))
+fi
 NRUN=$(wc -l < "$DATA")
+RUNS="$NRUN runs in $(($(date +%s) - T0)) s"
+[ -n "${REUSE:-}" ] && RUNS="$NRUN runs, the tables rewritten from $(basename "$REUSE")"
 
 # ---- helpers over DATA -------------------------------------------------------------------
 # col: the value of column c (6 rmsL 7 rmsT 8 rmsV 9 pkL 10 pkT 11 pkV 12 Pmin 13 Ppeak) of
@@ -93,7 +99,7 @@ FS=$(awk -F'\t' 'NR == 1 { printf "%.0f", $15 }' "$DATA")
 {
 echo "# Wheel flats at the axle box: seed 004 §4 against hotbox"
 echo
-echo "- machine: $(nproc) cores, $(uname -m); $(date -u +%Y-%m-%d); $NRUN runs in $WALL s"
+echo "- machine: $(nproc) cores, $(uname -m); $(date -u +%Y-%m-%d); $RUNS"
 echo "- command: \`tests/bench/validate_flats.sh [BUILD]\` (each case one \`hotbox dynamics cases/dynamics.ini\` run)"
 echo "- set-up: the case's trailer car at the given speed on CRTS II slab track, **smooth rail**"
 echo "  (\`irregularity.spectrum = none\`: the flat alone), one flat on wheel 0 (\`[flat] wheel = 0\`,"
@@ -157,19 +163,19 @@ echo
 cat <<EOT
 **Order agrees, size differs.** hotbox orders the shapes as seed 004 does (new > transitional >
 rounded in X and Z at 100 km/h) but by factors of $(div "$(col shape new 100 0 0.1 8)" "$(col shape rounded 100 0 0.1 8)") and $(div "$(col shape transitional 100 0 0.1 8)" "$(col shape rounded 100 0 0.1 8)") (Z) and $(div "$(col shape new 100 0 0.1 6)" "$(col shape rounded 100 0 0.1 6)") and $(div "$(col shape transitional 100 0 0.1 6)" "$(col shape rounded 100 0 0.1 6)") (X) instead of 5.47 and 2.53 and
-2.04 and 1.58. The edge kinematics do not close the gap: the pivoting chord gives *less* at
-100 km/h (Z $(div "$(col shape new_pivot 100 0 0.1 8)" "$(col shape rounded 100 0 0.1 8)") of the rounded flat's RMS), because a dip that passes in L0/V = $(awk -v l="$L0" 'BEGIN{printf "%.2f", l/1e3/(100/3.6)*1e3}') ms, shorter
-than the period of the rail on the Hertz contact (about 1.4 ms, tests/test_dyn_flat.c), acts by its area,
-and the pivoting dip has half the chord's; the single kink wins only at low speed, where the
-wheel follows the dip (20–80 km/h, table 2: up to $(div "$(col speed new_pivot 30 0 0.1 8)" "$(col speed rounded 30 0 0.1 8)") times the rounded flat's Z RMS at 30 km/h,
-against $(div "$(col speed new 30 0 0.1 8)" "$(col speed rounded 30 0 0.1 8)") for \`new\`). And at equal depth the rounded flat of eq. (10) is not a mild defect: the same
+2.04 and 1.58. The edge kinematics do not close the gap: at 100 km/h the pivoting chord gives
+*less* than \`new\` ($(div "$(col shape new_pivot 100 0 0.1 8)" "$(col shape rounded 100 0 0.1 8)") of the rounded flat's Z RMS against $(div "$(col shape new 100 0 0.1 8)" "$(col shape rounded 100 0 0.1 8)"); its wheel already leaves the rail
+there). Its single kink gives more only at low speed (20–80 km/h, table 2: $(div "$(col speed new_pivot 30 0 0.1 8)" "$(col speed rounded 30 0 0.1 8)") times the
+rounded flat's Z RMS at 30 km/h against $(div "$(col speed new 30 0 0.1 8)" "$(col speed rounded 30 0 0.1 8)") for \`new\`); at 100 km/h the dip passes in L0/V =
+$(awk -v l="$L0" 'BEGIN{printf "%.2f", l/1e3/(100/3.6)*1e3}') ms, less than the period of the rail on the Hertz contact (about 1.4 ms,
+tests/test_dyn_flat.c), where the dip's area (the pivoting one's is half the chord's) counts
+more than its kinks. And at equal depth the rounded flat of eq. (10) is not a mild defect: the same
 0.1 mm over 1.57 times the length, centre curvature 1/R, so its Z RMS is $(div "$(col shape rounded 100 0 0.1 8)" "$(col shape new 100 0 0.1 8)") of the new flat's.
 A factor 5.47 needs a rounded flat's response far weaker than any of these contact descriptions
 give; seed 004 §4.1 gives no detail of how its flat enters the wheel–rail contact, nor its track
 and axle-box stiffness, so we cannot tell where its factor comes from. **Not reproduced; we keep
 our numbers.** In the lateral direction (Y, which seed 004 ranks second after Z) our box hardly
-moves: on smooth rail a flat on one wheel moves the box sideways only through the wheelset's
-roll, two orders below Z, and X ranks second. The transitional flat interpolates between new
+moves, two orders below Z, and X ranks second (§2 gives the reason). The transitional flat interpolates between new
 and rounded by construction (the w table); seed 004 gives no definition to check w against.
 EOT
 echo
@@ -209,7 +215,7 @@ cat <<EOT
   $(peakspeed transitional 8) and $(peakspeed rounded 8) km/h for new, transitional and rounded) where seed 004's keeps rising. The turn
   comes with the loss of contact (the * marks): once the wheel leaves the rail over the flat,
   the impact is that of its landing, which grows far more slowly with speed than the forced
-  dip, while each RMS is taken over one flat period 2 pi R/V that shortens as 1/V. Seed 004's
+  dip. Seed 004's
   crossing — the transitional flat above the new one from about 240 km/h — exists here too, at
   $(cross transitional new 8) km/h (the rounded flat above the new one from $(cross rounded new 8) km/h): a longer flat at equal depth lets
   the wheel fall farther before it lands. \`new_pivot\` loses contact already at 100 km/h and levels
@@ -263,7 +269,8 @@ rises() { awk -F'\t' -v t="$1" -v c="$2" -v d="$3" '$1 == t && $5 == d { a[$4, $
 echo "| seed 004 Fig. 15 | (a) eq. (10) | (b) 0.1 mm | agrees? |"
 echo "|---|---|---|---|"
 for c in 9 10 11; do
-  echo "| $(dirname_of $c): longer flat, smaller peak at the same speed | falls in $(falls len_eq10 $c 0) length steps | falls in $(falls len_d01 $c 0.1) | $([ $c = 10 ] && echo "differs" || echo "(b) agrees, (a) opposite") |"
+  case $c in 9) vd="(b) agrees, (a) mixed" ;; 10) vd="differs" ;; *) vd="(b) agrees, (a) opposite" ;; esac
+  echo "| $(dirname_of $c): longer flat, smaller peak at the same speed | falls in $(falls len_eq10 $c 0) length steps | falls in $(falls len_d01 $c 0.1) | $vd |"
 done
 echo "| X, Z: the peak rises with speed at a fixed length | X rises in $(rises len_eq10 9 0), Z in $(rises len_eq10 11 0) speed steps | X $(rises len_d01 9 0.1), Z $(rises len_d01 11 0.1) | (b) agrees; (a) mostly |"
 ymax() { awk -F'\t' -v t="$1" -v d="$2" '$1 == t && $5 == d && $10 > m[$4] { m[$4] = $10; v[$4] = $3 } END { for (l = 40; l <= 100; l += 10) printf "%s%s", (l > 40 ? ", " : ""), v[l] }' "$DATA"; }
@@ -278,8 +285,8 @@ cat <<EOT
   the rail on the contact, ~1.4 ms), and at 300 km/h the 40 and 50 mm flats lose contact, which
   caps their peaks at about the 60 mm one's.
 - **(a) eq. (10), depth following the length: the opposite.** The depth grows as L² ($(d_eq10 40)–$(d_eq10 100) mm),
-  the dip's centre curvature stays 1/R, and the peaks grow with the length at every speed (Z
-  falls in $(falls len_eq10 11 0) steps). So seed 004's Fig. 15 trend belongs to its words in §4.4 (depth kept,
+  the dip's centre curvature stays 1/R, and the vertical and lateral peaks grow with the length
+  at every speed (Z falls in $(falls len_eq10 11 0), Y in $(falls len_eq10 10 0) length steps; X is mixed, $(falls len_eq10 9 0)). So seed 004's Fig. 15 trend belongs to its words in §4.4 (depth kept,
   length grown), which makes L1 of eq. (10) the *minimum* length of a rounded flat, not its
   length; read that way the seed is consistent, and that is reading (b).
 - **Y (differs).** The lateral peak depends little on the length in (b) and falls with speed from
@@ -288,5 +295,5 @@ EOT
 } > "$W/flats.md"
 mkdir -p "$(dirname "$OUT")"
 cp "$W/flats.md" "$OUT"
-cp "$DATA" "${OUT%.md}.tsv"
-echo "wrote $OUT (${OUT%.md}.tsv: the runs), $NRUN runs in $WALL s"
+[ -z "${REUSE:-}" ] && cp "$DATA" "${OUT%.md}.tsv"
+echo "wrote $OUT (${OUT%.md}.tsv: the runs), $RUNS"
