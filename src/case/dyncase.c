@@ -254,7 +254,8 @@ static int read_irregularity(hb_cfg *c, dyn_model_params *p, hb_error *err) {
  * angle_deg, wear. A size without a type means seed003 when def_type_by_size. */
 static int read_flat_keys(hb_cfg *c, const char *s, const char *type_key, const char *prefix,
                           int def_type_by_size, dyn_wheel_defects *w, hb_error *err) {
-  static const char *const flats[] = {"none", "new", "transitional", "rounded", "seed003"};
+  static const char *const flats[] = {"none",    "new",      "transitional", "rounded",
+                                       "seed003", "new_pivot"};
   char k_len[64], k_dep[64], k_ang[64], k_wear[64];
   snprintf(k_len, sizeof k_len, "%slength_mm", prefix);
   snprintf(k_dep, sizeof k_dep, "%sdepth_mm", prefix);
@@ -273,17 +274,27 @@ static int read_flat_keys(hb_cfg *c, const char *s, const char *type_key, const 
   }
   int sized = w->flat_length_m > 0 || w->flat_depth_m > 0, flat = 0;
   const char *def = def_type_by_size && sized && !hb_cfg_get(c, s, type_key) ? "seed003" : "none";
-  HB_CALL(get_choice(c, s, type_key, def, flats, 5, &flat, err));
+  HB_CALL(get_choice(c, s, type_key, def, flats, 6, &flat, err));
   w->flat = (dyn_flat_type)flat;
   if (w->flat == DYN_FLAT_NONE && sized) {
     hb_cfg_origin(c, s, hb_cfg_get(c, s, k_len) ? k_len : k_dep, where, sizeof where);
     return hb_fail(err, HB_ERR_VALUE, "%s: a flat size is given but [%s] %s = none", where, s,
                    type_key);
   }
-  if (w->flat != DYN_FLAT_NONE && (w->flat_length_m > 0) == (w->flat_depth_m > 0)) {
+  int both = w->flat_length_m > 0 && w->flat_depth_m > 0; /* a worn rounded flat */
+  if (w->flat != DYN_FLAT_NONE && (!sized || (both && w->flat != DYN_FLAT_ROUNDED))) {
     hb_cfg_origin(c, s, type_key, where, sizeof where);
-    return hb_fail(err, HB_ERR_VALUE, "%s: give exactly one of [%s] %s and %s (> 0)", where, s,
-                   k_len, k_dep);
+    return hb_fail(err, HB_ERR_VALUE,
+                   "%s: give exactly one of [%s] %s and %s (> 0; both only for %s = rounded)",
+                   where, s, k_len, k_dep, type_key);
+  }
+  double l1 = 0.5 * HB_PI * dyn_flat_new_length(w->radius_m, w->flat_depth_m); /* eq. (10) */
+  if (both && w->flat_depth_m < w->radius_m && w->flat_length_m < l1 * (1 - 1e-9)) {
+    hb_cfg_origin(c, s, k_len, where, sizeof where);
+    return hb_fail(err, HB_ERR_VALUE,
+                   "%s = %g mm is shorter than L1 = %.2f mm, the least length of a rounded flat "
+                   "%g mm deep ([%s] %s; seed 004 eq. (10))",
+                   where, w->flat_length_m * 1e3, l1 * 1e3, w->flat_depth_m * 1e3, s, k_dep);
   }
   return HB_OK;
 }

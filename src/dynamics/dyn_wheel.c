@@ -16,11 +16,21 @@
  *             C1 at the ends (Z' = 0). With L0^2 ~ 8Rd, d = L1^2/(2 pi^2 R): the centre
  *             curvature of Z, 2 pi^2 d/L1^2, equals 1/R, i.e. the tread there is just flat,
  *             the "minimum length that ensures the wheel's convex shape" of seed 004.
+ *             Given both a depth d and a length L >= L1(d), the same cosine of depth d over
+ *             L: the worn flat of seed 004 §4.4, whose depth "remains constant" while its
+ *             length grows (convex: the centre curvature 2 pi^2 d/L^2 <= 1/R).
  *   TRANS.    (1 - w) Z_new + w Z_rounded at the same depth d. Seed 004 §4.1/4.4 describe the
  *             transitional flat only in words: the chord's margins smooth off while the
  *             depth stays and the length grows from L0 to L1. The blend keeps the depth d at
  *             the centre, spans L1, is continuous, has edge kinks of (1 - w) times the new
  *             flat's and reproduces both end types exactly at w = 0 and w = 1.
+ *   NEW_PIVOT the same chord, but as a rigid wheel stands on a flat rail: its lowest point,
+ *             R cos(alpha - |phi|) below the centre (alpha the chord's half-angle), i.e. the
+ *             wheel pivots about the chord's edges and drops onto the far edge at phi = 0.
+ *             NEW (Z at the contact point below the centre) instead splits the dip angle
+ *             2 alpha into two kinks of alpha at the edges, L0/V apart, with the chord's
+ *             parabola between; NEW_PIVOT puts it in one kink at the middle (Jenkins'
+ *             velocity change 2 alpha V). Z_pivot <= Z_new, equal at the centre and edges.
  *   SEED003   r = D_f/2 [1 - cos(2 pi x'/L_f)], x' in [0, L_f] (seed 003 eq. (2)) is the
  *             ROUNDED shape with x = x' - L_f/2; it differs in the depth tied to a length:
  *             D_f = L_f^2/(16R), 2 pi^2/16 = 1.23 times the rounded flat's (centre slightly
@@ -89,15 +99,20 @@ static double rounded_length(double r, double d) { return 0.5 * HB_PI * dyn_flat
 /* Depth from the given length for each flat type (the length is the type's own L). */
 static double depth_from_length(dyn_flat_type t, double r, double l) {
   if (t == DYN_FLAT_SEED003) return dyn_flat_seed003_depth(r, l);
-  if (t == DYN_FLAT_NEW) return new_depth_from_length(r, l);
+  if (t == DYN_FLAT_NEW || t == DYN_FLAT_NEW_PIVOT) return new_depth_from_length(r, l);
   return new_depth_from_length(r, 2 * l / HB_PI); /* rounded, transitional: l = L1 */
 }
 
 /* Arc spanned by the profile of depth d. */
 static double span_from_depth(dyn_flat_type t, double r, double d) {
   if (t == DYN_FLAT_SEED003) return 4 * sqrt(r * d); /* D_f = L_f^2/(16R) */
-  if (t == DYN_FLAT_NEW) return 2 * r * chord_half_angle(r, d);
+  if (t == DYN_FLAT_NEW || t == DYN_FLAT_NEW_PIVOT) return 2 * r * chord_half_angle(r, d);
   return rounded_length(r, d);
+}
+
+/* A rounded flat given both its depth and its (longer than L1) length: seed 004 §4.4. */
+static int worn_rounded(const dyn_wheel_defects *w) {
+  return w->flat == DYN_FLAT_ROUNDED && w->flat_length_m > 0 && w->flat_depth_m > 0;
 }
 
 void dyn_flat_size(const dyn_wheel_defects *w, double *depth_m, double *span_m) {
@@ -108,18 +123,26 @@ void dyn_flat_size(const dyn_wheel_defects *w, double *depth_m, double *span_m) 
   }
   if (!(d > 0)) d = depth_from_length(w->flat, r, w->flat_length_m);
   *depth_m = d;
-  *span_m = span_from_depth(w->flat, r, d);
+  *span_m = worn_rounded(w) ? w->flat_length_m : span_from_depth(w->flat, r, d);
 }
 
 /* ---- validation ---------------------------------------------------------------------- */
 
 static int check_flat_given(const dyn_wheel_defects *w, hb_error *err) {
   double l = w->flat_length_m, d = w->flat_depth_m;
-  if (!(l >= 0 && d >= 0 && isfinite(l) && isfinite(d)) || (l > 0) == (d > 0))
-    return hb_fail(err, HB_ERR_VALUE,
-                   "dyn wheel: give exactly one of flat_length_m = %g and flat_depth_m = %g "
-                   "(> 0, the other 0)",
-                   l, d);
+  if (!(l >= 0 && d >= 0 && isfinite(l) && isfinite(d)) || (l > 0) == (d > 0)) {
+    if (!(worn_rounded(w) && isfinite(l) && isfinite(d)))
+      return hb_fail(err, HB_ERR_VALUE,
+                     "dyn wheel: give exactly one of flat_length_m = %g and flat_depth_m = %g "
+                     "(> 0, the other 0; both only for a rounded flat)",
+                     l, d);
+    /* relative 1e-9: L1 itself, computed by the caller, passes */
+    if (d < w->radius_m && l < rounded_length(w->radius_m, d) * (1 - 1e-9))
+      return hb_fail(err, HB_ERR_VALUE,
+                     "dyn wheel: a rounded flat of depth %g m is at least L1 = %g m long (seed "
+                     "004 eq. (10): a convex tread), not flat_length_m = %g",
+                     d, rounded_length(w->radius_m, d), l);
+  }
   if (l >= 2 * w->radius_m) /* no flat is longer than the wheel's diameter */
     return hb_fail(err, HB_ERR_VALUE, "dyn wheel: flat_length_m = %g must be < 2 R = %g", l,
                    2 * w->radius_m);
@@ -133,7 +156,7 @@ static int check_flat_given(const dyn_wheel_defects *w, hb_error *err) {
 
 static int check_flat(const dyn_wheel_defects *w, hb_error *err) {
   if (w->flat == DYN_FLAT_NONE) return HB_OK;
-  if (w->flat < DYN_FLAT_NONE || w->flat > DYN_FLAT_SEED003)
+  if (w->flat < DYN_FLAT_NONE || w->flat > DYN_FLAT_NEW_PIVOT)
     return hb_fail(err, HB_ERR_VALUE, "dyn wheel: unknown flat type %d", (int)w->flat);
   if (!isfinite(w->flat_angle_rad))
     return hb_fail(err, HB_ERR_VALUE, "dyn wheel: flat_angle_rad = %g", w->flat_angle_rad);
@@ -182,6 +205,16 @@ static double chord_dip(double r, double d, double phi, double *dz) {
   return r - (r - d) / c;
 }
 
+/* The chord's lowest point pivoting about its edges: Z = R - R cos(alpha - |phi|) and
+ * dZ/dphi (one-sided at phi = 0: the kink). */
+static double pivot_dip(double r, double d, double phi, double *dz) {
+  double a = chord_half_angle(r, d), p = fabs(phi);
+  *dz = 0;
+  if (p > a) return 0;
+  *dz = -r * sin(a - p) * (phi < 0 ? -1 : 1);
+  return r - r * cos(a - p);
+}
+
 /* Cosine dip of depth d over arc l at arc x (seed 004 eq. (10) / seed 003 eq. (2)):
  * Z and dZ/dx. */
 static double cosine_dip(double d, double l, double x, double *dz) {
@@ -197,6 +230,7 @@ static double flat_dip(const dyn_wheel_defects *w, double phi, double *dz_dphi) 
   double r = w->radius_m, d, span, dzn, dzr;
   dyn_flat_size(w, &d, &span);
   if (w->flat == DYN_FLAT_NEW) return chord_dip(r, d, phi, dz_dphi);
+  if (w->flat == DYN_FLAT_NEW_PIVOT) return pivot_dip(r, d, phi, dz_dphi);
   double zr = cosine_dip(d, span, r * phi, &dzr);
   dzr *= r; /* dZ/dx -> dZ/dphi */
   if (w->flat != DYN_FLAT_TRANSITIONAL) {

@@ -193,13 +193,16 @@ double dyn_hertz_compression(double p_n, double g);
  * (1 - w) NEW + w ROUNDED at equal depth, w = flat_wear in [0, 1] (dyn_wheel.c explains);
  * SEED003: r = D_f/2 (1 - cos(2 pi x/L_f)), D_f = L_f^2/(16 R) (seed 003 eq. (2)): the
  * ROUNDED shape with a deeper depth for a given length (L^2/(16R) instead of
- * L^2/(2 pi^2 R)). */
+ * L^2/(2 pi^2 R)); NEW_PIVOT: the NEW chord as the rigid wheel meets a flat rail, its lowest
+ * point (the support function): pivoting about the chord's edges, Z = R - R cos(alpha - |phi|)
+ * with cos alpha = 1 - d/R, the whole dip angle 2 alpha in one kink at the flat's middle. */
 typedef enum {
   DYN_FLAT_NONE = 0,
   DYN_FLAT_NEW,
   DYN_FLAT_TRANSITIONAL,
   DYN_FLAT_ROUNDED,
-  DYN_FLAT_SEED003
+  DYN_FLAT_SEED003,
+  DYN_FLAT_NEW_PIVOT
 } dyn_flat_type;
 
 typedef struct dyn_polygon {
@@ -213,8 +216,8 @@ typedef struct dyn_polygon {
 typedef struct dyn_wheel_defects {
   double radius_m;        /* nominal rolling radius R > 0 */
   dyn_flat_type flat;     /* DYN_FLAT_NONE: no flat */
-  double flat_length_m;   /* give exactly one of length and depth (> 0), the other 0 */
-  double flat_depth_m;
+  double flat_length_m;   /* give exactly one of length and depth (> 0), the other 0; */
+  double flat_depth_m;    /* ROUNDED may take both: its cosine over a length >= L1(depth) */
   double flat_angle_rad;  /* rolling angle of the flat's centre */
   double flat_wear;       /* TRANSITIONAL only: 0 = newly formed ... 1 = rounded */
   int num_polygons;       /* 0..DYN_MAX_POLYGONS, orders summed */
@@ -224,7 +227,8 @@ typedef struct dyn_wheel_defects {
 /* Validate w (ranges; a flat whose profile spans more than half the circumference is an
  * error). dyn_wheel_radius_dev assumes a checked w. */
 int dyn_wheel_defects_check(const dyn_wheel_defects *w, hb_error *err);
-/* Flat depth and the arc its profile spans (m), from whichever of length/depth w gives. */
+/* Flat depth and the arc its profile spans (m), from whichever of length/depth w gives (a
+ * ROUNDED flat given both: that depth over that length). */
 void dyn_flat_size(const dyn_wheel_defects *w, double *depth_m, double *span_m);
 /* Radius deviation dr (m, sign above) and d(dr)/dtheta (m/rad, may be NULL) at rolling angle
  * theta (any real: periodic in 2 pi). d/dt = d/dtheta * V/R. */
@@ -743,6 +747,8 @@ typedef struct dyn_sample_stats {
   dyn_stat bearing[DYN_MODEL_NBOX], wheel_rail[DYN_MODEL_NWHEEL], lateral[DYN_MODEL_NWHEEL],
       roller[DYN_MODEL_NBOX], acc[DYN_MODEL_NBOX];
   double acc_abs_peak_m_s2[DYN_MODEL_NBOX];
+  dyn_stat acc_xyz[DYN_MODEL_NBOX][3];          /* box_accel_xyz_m_s2 (longitudinal, lateral, */
+  double acc_xyz_abs_peak_m_s2[DYN_MODEL_NBOX][3]; /* vertical) and its largest |value| */
   dyn_stat radial[DYN_MODEL_NBOX][2], axial[DYN_MODEL_NBOX][2];
   double damping_j[DYN_MODEL_NBOX][2], damping_w[DYN_MODEL_NBOX][2]; /* last sample's */
   double bin_sum_n[DYN_MODEL_NBOX][2][HB_AZIMUTH_BINS];
