@@ -1,6 +1,5 @@
 /* dyn_summary — the statistics of a run's samples (dynamics.h): running sums, azimuth bins,
  * damping power, the static wheel load and the amplitude spectrum's peaks. */
-#include <fftw3.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -102,30 +101,13 @@ int dyn_spectrum_peaks(const double *x, long n, double fs_hz, int max_peaks, dyn
   *npk = 0;
   *df_hz = n > 0 ? fs_hz / n : 0;
   if (n < 8) return HB_OK;
-  if (n > 2147483647L) return hb_fail(err, HB_ERR_VALUE, "spectrum: %ld samples (FFTW's int)", n);
-  double *d = fftw_alloc_real((size_t)n);
-  fftw_complex *X = fftw_alloc_complex((size_t)n / 2 + 1);
-  fftw_plan plan = d && X ? fftw_plan_dft_r2c_1d((int)n, d, X, FFTW_ESTIMATE) : NULL;
-  if (!plan) {
-    fftw_free(d), fftw_free(X);
-    return hb_fail(err, HB_ERR_MEM, "spectrum: no FFTW plan for %ld samples", n);
-  }
-  double mean = 0, wsum = 0;
-  for (long i = 0; i < n; i++) mean += x[i] / n;
-  for (long i = 0; i < n; i++) {
-    double w = 0.5 * (1 - cos(2 * HB_PI * i / n));
-    d[i] = w * (x[i] - mean);
-    wsum += w;
-  }
-  fftw_execute(plan);
+  double *amp = hb_calloc((size_t)n / 2 + 1, sizeof *amp, err);
+  if (!amp) return HB_ERR_MEM;
+  int rc = dyn_amplitude_spectrum(x, n, amp, err); /* Hann-windowed, mean removed */
   long kmax = (n - 1) / 2; /* lines 0 < k < n/2, below Nyquist */
-  for (long k = 2; k < kmax; k++) {
-    double m = hypot(X[k][0], X[k][1]);
-    if (!(m > hypot(X[k - 1][0], X[k - 1][1]) && m >= hypot(X[k + 1][0], X[k + 1][1]))) continue;
-    insert_peak(pk, npk, max_peaks, (dyn_peak){k * fs_hz / n, 2 * m / wsum});
-  }
-  fftw_destroy_plan(plan);
-  fftw_free(d);
-  fftw_free(X);
-  return HB_OK;
+  for (long k = 2; rc == HB_OK && k < kmax; k++)
+    if (amp[k] > amp[k - 1] && amp[k] >= amp[k + 1])
+      insert_peak(pk, npk, max_peaks, (dyn_peak){k * fs_hz / n, amp[k]});
+  free(amp);
+  return rc;
 }
