@@ -21,6 +21,21 @@
 /* wheels (and axle boxes) per wheelset in the model: 1 one side, 2 full */
 #define DYN_AXLE_WHEELS (DYN_MODEL_NWHEEL / 4)
 
+/* The free-decay model of test_dyn_lateral's tests 3 and 3b and test_dyn_flexws' test 7: creep and every damper but the bearing's off, no
+ * irregularity or defect, a short track, dt 1e-5 s. */
+static inline void dyn_test_free_decay_params(dyn_model_params *p) {
+  dyn_model_params_default(p);
+  dyn_vehicle_params *v = &p->vehicle;
+  p->use_creep = 0;
+  v->primary_cx_n_s_m = v->primary_cy_n_s_m = v->primary_cz_n_s_m = 0;
+  v->secondary_cx_n_s_m = v->secondary_cy_n_s_m = v->secondary_cz_n_s_m = 0;
+  v->yaw_damper_c_n_s_m = 0;
+  p->track.fastener_c_n_s_m = p->track.fastener_lateral_c_n_s_m = 0;
+  p->track.fastener_torsion_c_n_m_s_rad = p->track.ca_c_n_s_m = 0;
+  p->track.margin_m = 2;
+  p->dt_s = 1e-5;
+}
+
 /* Statistics of one run over its output samples. P = wheel–rail force, F = bearing force,
  * Q = largest roller load, a = axle-box vertical acceleration. */
 typedef struct dyn_stats {

@@ -18,6 +18,7 @@
 #include <string.h>
 
 #include "dynamics/dynamics.h"
+#include "dyn_testutil.h"
 #include "testutil.h"
 
 #define NWS DYN_MODEL_NWHEELSET
@@ -415,16 +416,7 @@ static void test_static_flex(void) {
 static void test_energy_flex(void) {
   printf("-- 7. energy conserved with flexible wheelsets, nothing dissipating, 1 s\n");
   dyn_model_params p;
-  dyn_model_params_default(&p);
-  dyn_vehicle_params *v = &p.vehicle;
-  p.use_creep = 0;
-  v->primary_cx_n_s_m = v->primary_cy_n_s_m = v->primary_cz_n_s_m = 0;
-  v->secondary_cx_n_s_m = v->secondary_cy_n_s_m = v->secondary_cz_n_s_m = 0;
-  v->yaw_damper_c_n_s_m = 0;
-  p.track.fastener_c_n_s_m = p.track.fastener_lateral_c_n_s_m = 0;
-  p.track.fastener_torsion_c_n_m_s_rad = p.track.ca_c_n_s_m = 0;
-  p.track.margin_m = 2;
-  p.dt_s = 1e-5;
+  dyn_test_free_decay_params(&p);
   p.bearing.damping_n_s_m = 0;
   p.bearing.clearance_m = 0;
   p.wheelset_modes = 6;

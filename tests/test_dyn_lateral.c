@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "dynamics/dynamics.h"
+#include "dyn_testutil.h"
 #include "testutil.h"
 
 #define NWS DYN_MODEL_NWHEELSET
@@ -67,25 +68,11 @@ static void short_track(dyn_model_params *p) {
  * E_static the energy of the same run without the offset (the total E is dominated by an
  * arbitrary gravity datum and means nothing). dt = 1e-5 s: at the automatic 2.8e-5 s
  * Zhai's scheme itself drifts by 1.6e-4 of the perturbation over 1 s. */
-/* The free-decay model of tests 3 and 3b: creep and every damper but the bearing's off, no
- * irregularity or defect, a short track, dt 1e-5 s. */
-static void free_decay_params(dyn_model_params *p) {
-  dyn_model_params_default(p);
-  dyn_vehicle_params *v = &p->vehicle;
-  p->use_creep = 0;
-  v->primary_cx_n_s_m = v->primary_cy_n_s_m = v->primary_cz_n_s_m = 0;
-  v->secondary_cx_n_s_m = v->secondary_cy_n_s_m = v->secondary_cz_n_s_m = 0;
-  v->yaw_damper_c_n_s_m = 0;
-  p->track.fastener_c_n_s_m = p->track.fastener_lateral_c_n_s_m = 0;
-  p->track.fastener_torsion_c_n_m_s_rad = p->track.ca_c_n_s_m = 0;
-  p->track.margin_m = 2;
-  p->dt_s = 1e-5;
-}
 
 static void test_energy(void) {
   printf("-- 3. energy conserved without damping, creep and excitation, 1 s\n");
   dyn_model_params p;
-  free_decay_params(&p);
+  dyn_test_free_decay_params(&p);
   p.bearing.damping_n_s_m = 0;
   p.bearing.clearance_m = 0; /* with the mounted clearance (62 um) rollers enter and leave
                               * the load zone every step of the bounce, and the explicit
@@ -112,7 +99,7 @@ static void test_energy(void) {
 static void test_damping_energy(void) {
   printf("-- 3b. free decay: energy lost = work of the bearing damping, 1 s\n");
   dyn_model_params p;
-  free_decay_params(&p);
+  dyn_test_free_decay_params(&p);
   double V = 1e-4;
   run(&p, V, V * 1.0, 2000, 1);
   double e_static = rec.e[0];
