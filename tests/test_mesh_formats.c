@@ -660,6 +660,8 @@ static void bad_files(void) {
   expect_error("bad_node.unv", "Gmsh cannot read it", "node index 99");
   expect_error("bad_type.bdf", "Gmsh type 4", "8-node hexahedra only");
   expect_error("bad_quad.msh", "quadrangle 3", "no face of a hexahedron");
+  /* a physical group of dimension 4: Gmsh 4.8 crashes (SEGV), the forked probe refuses it */
+  expect_error("bad_dim4.msh", "its reader crashed (signal", "malformed");
 #else
   expect_error("bad_truncated.msh", "built without", "Gmsh");
 #endif

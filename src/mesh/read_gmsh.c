@@ -20,7 +20,9 @@
  *    (an interface inside the mesh) the one the quadrangle is wound outward from
  *    (MESH_HEX_FACE order) is taken. 1D and 0D elements are ignored.
  * Gmsh is one process-wide state and not thread-safe: a mutex keeps one reader in it at a
- * time, and the signal handlers Gmsh may install are put back afterwards. */
+ * time, and the signal handlers Gmsh may install are put back afterwards. Gmsh crashes on some
+ * malformed files: each file is read first in a forked child (probe_in_child), and a file
+ * that crashes it is refused. */
 #include "mesh/mesh_impl.h"
 
 #include <errno.h>
@@ -31,6 +33,8 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #define GMSH_HEX8 5
 #define GMSH_QUAD4 3
@@ -455,12 +459,10 @@ static int check_file(const char *path, hb_error *err) {
 static const int SAVED_SIGNALS[] = {SIGINT, SIGTERM, SIGSEGV, SIGFPE, SIGABRT, SIGBUS, SIGILL};
 #define NSIG_SAVED (sizeof SAVED_SIGNALS / sizeof *SAVED_SIGNALS)
 
-int mesh_read_gmsh(const char *path, mesh **m, hb_error *err) {
-  *m = NULL;
-  HB_CALL(check_file(path, err));
+/* The read itself, under gmsh_lock. */
+static int read_locked(const char *path, mesh **m, hb_error *err) {
   greader rd = {.path = path, .err = err};
   struct sigaction saved[NSIG_SAVED];
-  pthread_mutex_lock(&gmsh_lock);
   for (size_t i = 0; i < NSIG_SAVED; i++) sigaction(SAVED_SIGNALS[i], NULL, &saved[i]);
   int ierr = 0, rc;
   gmshInitialize(0, NULL, 0, &ierr);
@@ -476,7 +478,6 @@ int mesh_read_gmsh(const char *path, mesh **m, hb_error *err) {
     gmshFinalize(&ierr);
   }
   for (size_t i = 0; i < NSIG_SAVED; i++) sigaction(SAVED_SIGNALS[i], &saved[i], NULL);
-  pthread_mutex_unlock(&gmsh_lock);
   free(rd.sorted);
   free(rd.hb_id);
   free(rd.part);
@@ -490,4 +491,46 @@ int mesh_read_gmsh(const char *path, mesh **m, hb_error *err) {
   }
   *m = rd.m;
   return HB_OK;
+}
+
+/* Gmsh 4.8 crashes on some malformed files (tests/fuzz/fuzz_mesh_gmsh found a SEGV in
+ * GModel::setPhysicalName for a physical group of dimension 4 in a .msh 4.1 file), and a crash
+ * in a library cannot be caught in-process. So the file is read first in a forked child: a
+ * child that does not end by exiting with status 0 (read) or PROBE_REFUSED (a reported error)
+ * — killed by a signal, or ended by a sanitizer's report — means Gmsh cannot read this file
+ * safely, and it is refused before this process reads it. Costs one extra read of the file. */
+#define PROBE_REFUSED 3
+static int probe_in_child(const char *path, hb_error *err) {
+  fflush(NULL);
+  pid_t pid = fork();
+  if (pid < 0) return hb_fail(err, HB_ERR_IO, "%s: cannot fork to read it: %s", path, strerror(errno));
+  if (pid == 0) {
+    hb_error e = {0};
+    mesh *m = NULL;
+    int rc = read_locked(path, &m, &e);
+    _exit(rc == HB_OK ? 0 : PROBE_REFUSED); /* no atexit handlers, no flush of the parent's buffers */
+  }
+  int st;
+  while (waitpid(pid, &st, 0) < 0)
+    if (errno != EINTR) return hb_fail(err, HB_ERR_IO, "%s: waiting for the reader: %s", path, strerror(errno));
+  if (WIFEXITED(st) && (WEXITSTATUS(st) == 0 || WEXITSTATUS(st) == PROBE_REFUSED)) return HB_OK;
+  if (WIFSIGNALED(st))
+    return hb_fail(err, HB_ERR_PARSE,
+                   "%s: Gmsh cannot read it: its reader crashed (signal %d) on this file; the "
+                   "file is malformed (check it with the gmsh program)",
+                   path, WTERMSIG(st));
+  return hb_fail(err, HB_ERR_PARSE,
+                 "%s: Gmsh cannot read it: its reader failed (exit status %d) on this file; the "
+                 "file is malformed (check it with the gmsh program)",
+                 path, WIFEXITED(st) ? WEXITSTATUS(st) : -1);
+}
+
+int mesh_read_gmsh(const char *path, mesh **m, hb_error *err) {
+  *m = NULL;
+  HB_CALL(check_file(path, err));
+  pthread_mutex_lock(&gmsh_lock); /* held over the fork: the child cannot inherit it locked by another thread */
+  int rc = probe_in_child(path, err);
+  if (rc == HB_OK) rc = read_locked(path, m, err);
+  pthread_mutex_unlock(&gmsh_lock);
+  return rc;
 }
