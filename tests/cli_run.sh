@@ -6,7 +6,7 @@
 # outer ring > axle box; the loaded zone (top) of the outer raceway hotter than the bottom;
 # hotter at 300 than at 200 km/h; a cache hit on the second run; a long transient at
 # constant conditions ends at the steady solution (0.01 K); the transient's energy balance
-# (1e-4); Ctrl-C then --resume reproduces the uninterrupted history (0.01 K); bad input
+# (1e-4); Ctrl-C then --resume reproduces the uninterrupted history (0.002 K); bad input
 # fails naming the problem.
 set -u
 . "$(dirname "$0")/testlib.sh"
@@ -76,8 +76,9 @@ else
   bad "transient failed"
 fi
 
-# Ctrl-C, then --resume: the same history as one uninterrupted run (IDA restarts at order 1
-# from the checkpoint: the two agree to the integration tolerance, rtol 1e-6 here)
+# Ctrl-C, then --resume: the same history as one uninterrupted run (the resume starts from the
+# start's or the last snapshot's checkpoint, where the uninterrupted run restarted IDA too:
+# 0.002 K, as tests/cli_crash.sh)
 printf 'time_s,speed_kmh,ambient_c\n0,0,20\n600,300,20\n2400,300,22\n' > "$T/ramp.csv"
 TR=(--profile "$T/ramp.csv" "${S[@]}" --set transient.history_every_s=300
     --set transient.rtol=1e-6 --set transient.atol_k=1e-5
@@ -91,7 +92,7 @@ if "$HOTBOX" transient "$CASE" "${TR[@]}" --out "$T/cut" --resume; then
   [ "$(wc -l < "$T/cut/history.csv")" -eq "$(wc -l < "$T/full/history.csv")" ] && ok "resumed history has every row" || bad "resumed rows"
   d=$(paste -d, <(tail -1 "$T/full/history.csv") <(tail -1 "$T/cut/history.csv") |
       awk -F, '{n = NF / 2; m = 0; for (i = 4; i <= n; i++) { d = $i - $(i + n); if (d < 0) d = -d; if (d > m) m = d }; print m}')
-  absle "$d" 0.01 && ok "resumed run ends within $d K of the uninterrupted one" || bad "resume differs by $d K"
+  absle "$d" 0.002 && ok "resumed run ends within $d K (<= 0.002) of the uninterrupted one" || bad "resume differs by $d K"
 else
   bad "resume failed"
 fi
