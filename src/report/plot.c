@@ -9,6 +9,7 @@
 #include "report/report.h"
 
 #include <errno.h>
+#include <ctype.h>
 #include <math.h>
 #include <plplot.h>
 #include <stdlib.h>
@@ -1187,6 +1188,23 @@ static void xy_range(int n, const double *x, int nseries, const double *const *y
   }
 }
 
+/* "f_i-f_s" -> "f#di#u-f#ds#u": an underscore subscripts the letters and digits after it, in
+ * PLplot's escapes (#d down, #u up), so marker labels read as the symbols they name. */
+static void subscripted(const char *in, char *out, size_t n) {
+  size_t k = 0;
+  for (const char *c = in; *c && k + 8 < n; c++) {
+    if (*c != '_' || !isalnum((unsigned char)c[1])) {
+      out[k++] = *c;
+      continue;
+    }
+    out[k++] = '#', out[k++] = 'd';
+    for (c++; isalnum((unsigned char)*c) && k + 4 < n; c++) out[k++] = *c;
+    out[k++] = '#', out[k++] = 'u';
+    c--;
+  }
+  out[k] = 0;
+}
+
 static void xy_marks(const rep_xy_plot *xy, double x0, double x1, double ylo, double yhi) {
   plcol0(COL_FG);
   plschr(0, 0.7);
@@ -1202,7 +1220,9 @@ static void xy_marks(const rep_xy_plot *xy, double x0, double x1, double ylo, do
     plline(2, lx, ly);
     pllsty(1);
     /* label along the line, at its top, inside the box */
-    plptex(xm, yhi - (low ? 0.2 : 0.02) * (yhi - ylo), 0, -1, 0.0, xy->mark_labels[m]);
+    char label[128];
+    subscripted(xy->mark_labels[m], label, sizeof label);
+    plptex(xm, yhi - (low ? 0.2 : 0.02) * (yhi - ylo), 0, -1, 0.0, label);
   }
   plschr(0, 1.0);
 }
