@@ -662,6 +662,9 @@ static void bad_files(void) {
   expect_error("bad_quad.msh", "quadrangle 3", "no face of a hexahedron");
   /* a physical group of dimension 4: Gmsh 4.8 crashes (SEGV), the forked probe refuses it */
   expect_error("bad_dim4.msh", "its reader crashed (signal", "malformed");
+  /* a node line cut short, a hexahedron line with 13 numbers: Gmsh 4.8 SEGV in
+   * _associateEntityWithMeshVertices under readUNV (fuzz_mesh_gmsh) */
+  expect_error("bad_crash.unv", "its reader crashed (signal", "malformed");
 #else
   expect_error("bad_truncated.msh", "built without", "Gmsh");
 #endif
