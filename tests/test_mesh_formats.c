@@ -660,11 +660,12 @@ static void bad_files(void) {
   expect_error("bad_node.unv", "Gmsh cannot read it", "node index 99");
   expect_error("bad_type.bdf", "Gmsh type 4", "8-node hexahedra only");
   expect_error("bad_quad.msh", "quadrangle 3", "no face of a hexahedron");
-  /* a physical group of dimension 4: Gmsh 4.8 crashes (SEGV), the forked probe refuses it */
-  expect_error("bad_dim4.msh", "its reader crashed (signal", "malformed");
+  /* a physical group of dimension 4: Gmsh 4.8 crashes (SEGV), the forked probe refuses it
+   * ("crashed (signal 11)"; under ASan the child ends by its report: "failed (exit status 1)") */
+  expect_error("bad_dim4.msh", "Gmsh cannot read it: its reader", "malformed");
   /* a node line cut short, a hexahedron line with 13 numbers: Gmsh 4.8 SEGV in
    * _associateEntityWithMeshVertices under readUNV (fuzz_mesh_gmsh) */
-  expect_error("bad_crash.unv", "its reader crashed (signal", "malformed");
+  expect_error("bad_crash.unv", "Gmsh cannot read it: its reader", "malformed");
 #else
   expect_error("bad_truncated.msh", "built without", "Gmsh");
 #endif

@@ -26,6 +26,7 @@
 #include "mesh/mesh_impl.h"
 
 #include <errno.h>
+#include <fcntl.h>
 #include <gmshc.h>
 #include <pthread.h>
 #include <signal.h>
@@ -505,6 +506,9 @@ static int probe_in_child(const char *path, hb_error *err) {
   pid_t pid = fork();
   if (pid < 0) return hb_fail(err, HB_ERR_IO, "%s: cannot fork to read it: %s", path, strerror(errno));
   if (pid == 0) {
+    int null_fd = open("/dev/null", O_WRONLY); /* the parent reports; a crash's report (a
+                                                  sanitizer's) would only be noise */
+    if (null_fd >= 0) dup2(null_fd, STDERR_FILENO), dup2(null_fd, STDOUT_FILENO);
     hb_error e = {0};
     mesh *m = NULL;
     int rc = read_locked(path, &m, &e);
