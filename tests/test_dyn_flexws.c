@@ -371,12 +371,6 @@ static void test_modes_off(void) {
   free(a), free(b);
 }
 
-static double car_weight(const dyn_vehicle_params *v) {
-  return (v->car_mass_kg + 2 * v->bogie_mass_kg + 4 * v->wheelset_mass_kg +
-          8 * v->axle_box_mass_kg) *
-         v->gravity_m_s2;
-}
-
 /* 6. Static equilibrium with the flexible wheelset, creeping speed, no excitation. */
 static void test_static_flex(void) {
   printf("-- 6. static equilibrium with flexible wheelsets (12 modes per plane), 1 m/s\n");
@@ -389,7 +383,7 @@ static void test_static_flex(void) {
     dp_rigid = fmax(dp_rigid, fabs(rec.p0[i] - rec.first.wheel_rail_n[0]));
   p.wheelset_modes = DYN_FLEXWS_MAX_MODES;
   run(&p, 1.0, 0.05, 2000, 0, &info);
-  double sum = 0, w = car_weight(&p.vehicle), dp = 0, da = 0, fb = 0;
+  double sum = 0, w = 8 * dyn_static_wheel_load_n(&p.vehicle) /* the car's weight */, dp = 0, da = 0, fb = 0;
   for (int k = 0; k < DYN_MODEL_NWHEEL; k++) sum += rec.last.wheel_rail_n[k];
   for (int i = 0; i < rec.n && i < MAX_SAMPLES; i++)
     dp = fmax(dp, fabs(rec.p0[i] - rec.first.wheel_rail_n[0])), da = fmax(da, fabs(rec.a0[i]));
