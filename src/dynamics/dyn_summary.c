@@ -50,9 +50,6 @@ void dyn_sample_stats_add(dyn_sample_stats *s, const dyn_model_sample *m) {
     }
     stat_add(&s->bearing[k], m->bearing_force_n[k], n);
     stat_add(&s->roller[k], m->roller_max_n[k], n);
-    stat_add(&s->acc[k], m->box_accel_m_s2[k], n);
-    if (fabs(m->box_accel_m_s2[k]) > s->acc_abs_peak_m_s2[k])
-      s->acc_abs_peak_m_s2[k] = fabs(m->box_accel_m_s2[k]);
     for (int d = 0; d < 3; d++) {
       double a = m->box_accel_xyz_m_s2[k][d];
       stat_add(&s->acc_xyz[k][d], a, n);

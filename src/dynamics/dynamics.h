@@ -745,10 +745,10 @@ typedef struct dyn_sample_stats {
   long n;       /* samples added */
   double t_last_s; /* time of the last sample */
   dyn_stat bearing[DYN_MODEL_NBOX], wheel_rail[DYN_MODEL_NWHEEL], lateral[DYN_MODEL_NWHEEL],
-      roller[DYN_MODEL_NBOX], acc[DYN_MODEL_NBOX];
-  double acc_abs_peak_m_s2[DYN_MODEL_NBOX];
+      roller[DYN_MODEL_NBOX];
   dyn_stat acc_xyz[DYN_MODEL_NBOX][3];          /* box_accel_xyz_m_s2 (longitudinal, lateral, */
-  double acc_xyz_abs_peak_m_s2[DYN_MODEL_NBOX][3]; /* vertical) and its largest |value| */
+  double acc_xyz_abs_peak_m_s2[DYN_MODEL_NBOX][3]; /* vertical: box_accel_m_s2) and its
+                                                      largest |value| */
   dyn_stat radial[DYN_MODEL_NBOX][2], axial[DYN_MODEL_NBOX][2];
   double damping_j[DYN_MODEL_NBOX][2], damping_w[DYN_MODEL_NBOX][2]; /* last sample's */
   double bin_sum_n[DYN_MODEL_NBOX][2][HB_AZIMUTH_BINS];

@@ -149,8 +149,8 @@ static void dyn_json_box(rep_json *j, const dyn_acc *r, int k) {
   dyn_json_stat(j, "wheel_rail_n", &r->st.wheel_rail[k], r->st.n);
   dyn_json_stat(j, "wheel_rail_lateral_n", &r->st.lateral[k], r->st.n);
   dyn_json_stat(j, "max_roller_n", &r->st.roller[k], r->st.n);
-  dyn_json_stat(j, "box_acc_m_s2", &r->st.acc[k], r->st.n);
-  rep_json_number(j, "box_acc_abs_peak_m_s2", r->st.acc_abs_peak_m_s2[k]);
+  dyn_json_stat(j, "box_acc_m_s2", &r->st.acc_xyz[k][2], r->st.n); /* vertical */
+  rep_json_number(j, "box_acc_abs_peak_m_s2", r->st.acc_xyz_abs_peak_m_s2[k][2]);
   dyn_json_acc_xyz(j, r, k);
   rep_json_object(j, "roller_load_by_azimuth_n");
   rep_json_number(j, "bin_width_deg", 360.0 / HB_AZIMUTH_BINS);
