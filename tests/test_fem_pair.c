@@ -11,6 +11,10 @@
  *   (c) the coupling operator R_pair(T) - R_nopair(T) is symmetric, zero for uniform T, and
  *       the tangent matches the residual
  *   (d) nothing couples beyond g_max; a bonded pair has the jump q / h_bond
+ *   (e) AMG's tie block (fem_tie.c) on a bonded non-matching interface: its nodes are the
+ *       two interface faces' nodes, the field is the direct solve's within 1e-6 K with the
+ *       block on, off and automatic, and the block at least halves PCG's iterations; a
+ *       contact pair at 5000 W/m2K gets none
  * plus option errors, the case file's [pair:NAME] and the CalculiX export (*TIE for bonded
  * pairs, checked against ccx when it is installed; gap pairs refused). */
 #include <math.h>
@@ -716,6 +720,68 @@ static void test_ccx(const char *dir) {
   mesh_destroy(&m);
 }
 
+/* One AMG solve of p with the tie block in `mode`, compared with the direct field Td. */
+static fem_stats amg_tie_solve(fem_problem *p, const mesh *m, int mode, const double *Td,
+                               const char *what) {
+  hb_error err;
+  fem_stats st;
+  hb_int n = mesh_num_nodes(m);
+  double *T = malloc((size_t)n * sizeof *T), dmax = 0;
+  for (hb_int i = 0; i < n; i++) T[i] = 293.15;
+  fem_steady_opts o = {.method = FEM_METHOD_AMG, .amg_tie_block = mode, .reuse_factor = 0};
+  CHECK_OK(fem_solve_steady(p, &o, T, &st, &err), &err);
+  CHECK(st.converged, "%s: converged", what);
+  for (hb_int i = 0; i < n; i++) dmax = fmax(dmax, fabs(T[i] - Td[i]));
+  char label[200];
+  snprintf(label, sizeof label, "(e) %s: AMG field - direct field (K)", what);
+  CHECK_NEAR(dmax, 0, 1e-6, label);
+  printf("     %s: %d Newton, %d pcg, tie block %ld nodes\n", what, st.iterations,
+         st.pcg_iterations, st.amg_tie_nodes);
+  free(T);
+  return st;
+}
+
+static void test_tie_block(void) {
+  if (!fem_amg_available()) {
+    printf("     (e) skipped: built without hypre\n");
+    return;
+  }
+  const blk a = {16, 12, 9, 0}, b = {12, 17, 13, 0.6};
+  mesh *m = two_blocks(&a, &b, 0);
+  fem_problem *p = make_problem(m, &(fem_pair_opts){.bonded = 1}, 0);
+  hb_error err;
+  hb_int n = mesh_num_nodes(m), na = nodes_of_a(&a);
+  double *Td = malloc((size_t)n * sizeof *Td);
+  for (hb_int i = 0; i < n; i++) Td[i] = 293.15;
+  fem_stats sd;
+  CHECK_OK(fem_solve_steady(p, &(fem_steady_opts){.method = FEM_METHOD_DIRECT}, Td, &sd, &err),
+           &err);
+  CHECK_NEAR(max_error(m, na, Td, 0, 1e-8), 0, 1e-6, "(e) direct: max nodal error vs 1-D (K)");
+  fem_stats off = amg_tie_solve(p, m, FEM_TIE_OFF, Td, "bonded, block off");
+  fem_stats on = amg_tie_solve(p, m, FEM_TIE_EXACT, Td, "bonded, block exact");
+  fem_stats au = amg_tie_solve(p, m, FEM_TIE_AUTO, Td, "bonded, block auto");
+  long faces = (long)(a.ny + 1) * (a.nz + 1) + (long)(b.ny + 1) * (b.nz + 1);
+  CHECK(off.amg_tie_nodes == 0 && on.amg_tie_nodes == faces,
+        "(e) the block is the two interface faces' %ld nodes (%ld; off %ld)", faces,
+        on.amg_tie_nodes, off.amg_tie_nodes);
+  CHECK(2 * on.pcg_iterations <= off.pcg_iterations,
+        "(e) the block at least halves PCG's iterations (%d against %d)", on.pcg_iterations,
+        off.pcg_iterations);
+  CHECK(au.amg_tie_nodes == faces && au.pcg_iterations < off.pcg_iterations,
+        "(e) auto adds the block (%ld nodes) and saves iterations (%d against %d)",
+        au.amg_tie_nodes, au.pcg_iterations, off.pcg_iterations);
+  fem_problem_destroy(&p);
+  p = make_problem(m, &(fem_pair_opts){.h_contact_w_m2k = 5000}, 0);
+  CHECK_OK(fem_solve_steady(p, &(fem_steady_opts){.method = FEM_METHOD_DIRECT}, Td, &sd, &err),
+           &err);
+  fem_stats soft = amg_tie_solve(p, m, FEM_TIE_EXACT, Td, "contact 5000 W/m2K, block exact");
+  CHECK(soft.amg_tie_nodes == 0, "(e) a contact pair at 5000 W/m2K has no tie block (%ld)",
+        soft.amg_tie_nodes);
+  free(Td);
+  fem_problem_destroy(&p);
+  mesh_destroy(&m);
+}
+
 int main(void) {
   char dir[] = "/tmp/hotbox_test_pair_XXXXXX";
   if (!mkdtemp(dir)) {
@@ -728,6 +794,7 @@ int main(void) {
   test_symmetry();
   test_beyond_gmax();
   test_cylinders();
+  test_tie_block();
   test_errors();
   test_case_file(dir);
   test_ccx(dir);

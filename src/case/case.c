@@ -115,6 +115,11 @@ static int read_solver_section(case_def *cd, hb_error *err) {
   HB_CALL(hb_cfg_string(c, "solver", "method", 0, "auto", &method, err));
   HB_CALL(hb_cfg_double(c, "solver", "amg_threshold", 0, 0.7, 0.01, 0.99,
                         &cd->opts.amg_threshold, err));
+  const char *tie;
+  static const char *const tie_modes[] = {"auto", "exact", "off", NULL};
+  HB_CALL(hb_cfg_string(c, "solver", "amg_tie_block", 0, "auto", &tie, err));
+  HB_CALL(cfg_choice(c, "solver", "amg_tie_block", tie, tie_modes, &cd->opts.amg_tie_block,
+                     err));
   return cfg_choice(c, "solver", "method", method, methods, &cd->opts.method, err);
 }
 

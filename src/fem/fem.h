@@ -198,6 +198,9 @@ enum { FEM_FACTOR_SUPERNODAL = 0, FEM_FACTOR_SIMPLICIAL };
  * steps), conjugate gradients preconditioned by hypre's BoomerAMG, or the cheaper of the
  * two by fem_method_cost's model. */
 enum { FEM_METHOD_DIRECT = 0, FEM_METHOD_AMG, FEM_METHOD_AUTO };
+/* fem_steady_opts.amg_tie_block: AMG's tie block (fem_tie.c) when PCG on a fresh hierarchy
+ * converges slowly (auto), always (exact) or never (off). */
+enum { FEM_TIE_AUTO = 0, FEM_TIE_EXACT, FEM_TIE_OFF };
 
 typedef struct fem_steady_opts {
   double rtol;       /* ||R||_2 <= rtol * (power scale); default 1e-10 */
@@ -213,6 +216,8 @@ typedef struct fem_steady_opts {
                       * when PCG is slow, as any later step does */
   int method;        /* FEM_METHOD_*; default direct */
   double amg_threshold; /* BoomerAMG's strength threshold in (0, 1); default 0.7 */
+  int amg_tie_block;  /* FEM_TIE_*: exact solves on the nodes stiff surface pairs dominate,
+                      * around AMG's V-cycle (fem_tie.c); default auto */
   int solves_expected; /* for auto: steady solves of this problem the caller expects (a
                         * coupled run's iterations); <= 0: 1 */
   int verbose;       /* print iterations to stderr */
@@ -228,6 +233,7 @@ typedef struct fem_stats {
   int method_used;     /* FEM_METHOD_DIRECT or FEM_METHOD_AMG */
   int amg_setups;      /* BoomerAMG hierarchies built */
   double t_amg_setup_s; /* their time (part of t_total_s) */
+  long amg_tie_nodes;  /* the last hierarchy's tie block (nodes solved exactly, fem_tie.c) */
   int line_search_cuts; /* step halvings */
   double residual_rel; /* final ||R||_2 / power scale */
   double update_k;     /* final max |dT| */

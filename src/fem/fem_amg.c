@@ -27,6 +27,8 @@ struct fem_amg {
   double *vals;
   double *work;        /* ndof: fem_amg_apply's lumped diagonal and mesh residual */
   double *diag0;       /* n: the matrix's diagonal when the hierarchy was built */
+  fem_tie *tie;        /* the tie block solved exactly around the V-cycle (NULL: none) */
+  double *tr, *tz;     /* n: with a tie block, the V-cycle's residual and correction */
   HYPRE_IJMatrix ij;
   HYPRE_IJVector bi, xi;
   HYPRE_Solver amg;
@@ -80,9 +82,16 @@ static void free_csr(fem_amg *a) {
   a->ncols = a->rows = a->cols = NULL, a->src = NULL, a->vals = a->work = a->diag0 = NULL;
 }
 
+static void free_tie(fem_amg *a) {
+  fem_tie_free(&a->tie);
+  free(a->tr), free(a->tz);
+  a->tr = a->tz = NULL;
+}
+
 void fem_amg_free(fem_amg **pa) {
   if (!pa || !*pa) return;
   free_csr(*pa);
+  free_tie(*pa);
   free(*pa);
   *pa = NULL;
 }
@@ -180,7 +189,20 @@ static void configure(HYPRE_Solver s, double threshold) {
   HYPRE_BoomerAMGSetNumSweeps(s, 1);
 }
 
-int fem_amg_setup(fem_problem *p, double threshold, fem_stats *st, hb_error *err) {
+/* The tie block (fem_tie.c) at the tangent of this setup: its nodes follow the values, so
+ * it is rebuilt with the hierarchy. */
+static int setup_tie(fem_amg *a, const fem_problem *p, hb_error *err) {
+  free_tie(a);
+  HB_CALL(fem_tie_build(p, &a->tie, err));
+  if (!a->tie) return HB_OK;
+  a->tr = malloc((size_t)a->n * sizeof *a->tr);
+  a->tz = malloc((size_t)a->n * sizeof *a->tz);
+  if (!a->tr || !a->tz) return hb_fail(err, HB_ERR_MEM, "amg: no memory for the tie block");
+  return fem_tie_factorize(a->tie, p, err);
+}
+
+int fem_amg_setup(fem_problem *p, double threshold, int tie_block, fem_stats *st,
+                  hb_error *err) {
   double t0 = hb_time_s();
   HB_CALL(runtime_init(err));
   if (!p->amg) {
@@ -202,10 +224,23 @@ int fem_amg_setup(fem_problem *p, double threshold, fem_stats *st, hb_error *err
     return hb_fail(err, HB_ERR_LIB, "amg: BoomerAMG setup failed");
   const double *Ax = p->A->x;
   for (hb_int j = 0; j < a->n; j++) a->diag0[j] = Ax[p->colptr[j]];
+  if (tie_block) HB_CALL(setup_tie(a, p, err));
+  else free_tie(a);
+  st->amg_tie_nodes = a->tie ? (long)fem_tie_nodes(a->tie) : 0;
   a->ready = 1;
   st->amg_setups++;
   st->t_amg_setup_s += hb_time_s() - t0;
   return HB_OK;
+}
+
+int fem_amg_add_tie(fem_problem *p, fem_stats *st, hb_error *err) {
+  fem_amg *a = p->amg;
+  if (!a || !a->ready) return hb_fail(err, HB_ERR_VALUE, "amg: no hierarchy set up");
+  double t0 = hb_time_s();
+  HB_CALL(setup_tie(a, p, err));
+  st->amg_tie_nodes = a->tie ? (long)fem_tie_nodes(a->tie) : 0;
+  st->t_amg_setup_s += hb_time_s() - t0;
+  return a->tie != NULL;
 }
 
 double fem_amg_drift(const fem_problem *p) {
@@ -235,6 +270,19 @@ static int vcycle(fem_amg *a, const double *r, double *z, hb_error *err) {
   return HB_OK;
 }
 
+/* z = M r over the mesh nodes: the V-cycle, or with a tie block the symmetric sweep of
+ * fem_tie.c: z = S r, z += V (r - K z), z += S (r - K z). */
+static int mesh_precond(fem_amg *a, const fem_problem *p, const double *r, double *z,
+                        hb_error *err) {
+  if (!a->tie) return vcycle(a, r, z, err);
+  memset(z, 0, (size_t)a->n * sizeof *z);
+  HB_CALL(fem_tie_solve_add(a->tie, p, r, z, 1, err));
+  fem_tie_residual(a->tie, p, r, z, a->tr);
+  HB_CALL(vcycle(a, a->tr, a->tz, err));
+  for (hb_int i = 0; i < a->n; i++) z[i] += a->tz[i];
+  return fem_tie_solve_add(a->tie, p, r, z, 0, err);
+}
+
 /* (r - K z) at the lumped nodes, into out (nl entries), with the current tangent. */
 static void lumped_residual(const fem_problem *p, const double *r, const double *z,
                             double *out) {
@@ -262,7 +310,7 @@ int fem_amg_apply(fem_problem *p, const double *r, double *z, hb_error *err) {
   fem_amg *a = p->amg;
   if (!a || !a->ready) return hb_fail(err, HB_ERR_VALUE, "amg: no hierarchy set up");
   hb_int nn = p->nn, nl = p->ndof - nn;
-  if (nl == 0) return vcycle(a, r, z, err);
+  if (nl == 0) return mesh_precond(a, p, r, z, err);
   const double *Ax = p->A->x;
   double *dl = a->work, *rm = a->work + nl;
   memset(z, 0, (size_t)p->ndof * sizeof *z);
@@ -274,7 +322,7 @@ int fem_amg_apply(fem_problem *p, const double *r, double *z, hb_error *err) {
   for (hb_int j = 0; j < nn; j++) /* r_m - K_ml z_l: the lumped rows (last) of mesh columns */
     for (hb_int k = p->colptr[j + 1] - 1; k >= p->colptr[j] && p->rowidx[k] >= nn; k--)
       rm[j] -= Ax[k] * z[p->rowidx[k]];
-  HB_CALL(vcycle(a, rm, z, err));
+  HB_CALL(mesh_precond(a, p, rm, z, err));
   double *res = rm; /* reused: nl entries */
   lumped_residual(p, r, z, res);
   for (hb_int l = 0; l < nl; l++) z[nn + l] += res[l] / dl[l];
@@ -294,12 +342,17 @@ static int unavailable(hb_error *err) {
                  "[solver] method = amg: this hotbox was built without hypre (cmake "
                  "-DHOTBOX_MPI=ON with libhypre-dev)");
 }
-int fem_amg_setup(fem_problem *p, double threshold, fem_stats *st, hb_error *err) {
-  (void)p, (void)threshold, (void)st;
+int fem_amg_setup(fem_problem *p, double threshold, int tie_block, fem_stats *st,
+                  hb_error *err) {
+  (void)p, (void)threshold, (void)tie_block, (void)st;
   return unavailable(err);
 }
 int fem_amg_apply(fem_problem *p, const double *r, double *z, hb_error *err) {
   (void)p, (void)r, (void)z;
+  return unavailable(err);
+}
+int fem_amg_add_tie(fem_problem *p, fem_stats *st, hb_error *err) {
+  (void)p, (void)st;
   return unavailable(err);
 }
 #endif

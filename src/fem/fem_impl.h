@@ -133,6 +133,8 @@ struct fem_problem {
   char order_dir[4096]; /* fem_set_ordering_cache ("" none) */
   fem_amg *amg;         /* BoomerAMG hierarchy of the last AMG setup (NULL: none) */
   int amg_fresh_its;    /* PCG iterations it took when fresh (0: no usable hierarchy) */
+  int amg_tie_on;       /* the hierarchy is set up with its tie block (fem_tie.c): with
+                         * FEM_TIE_AUTO, once a fresh hierarchy alone has been slow */
   double L_flops, L_lnz;
   /* the conduction matrix's values in the pattern when every material's k is constant,
    * and the sum over cells of their magnitudes (built at the first assembly that can use
@@ -238,15 +240,36 @@ int fem_chol_solve(fem_problem *p, cholmod_dense **X, cholmod_dense **Y, cholmod
                    const double *b, double *x, hb_error *err);
 
 /* ---- fem_amg.c: BoomerAMG (hypre) ----------------------------------------------------- */
-/* Hierarchy of p->A (values as assembled) at this strength threshold; counts into
- * st->amg_setups, t_amg_setup_s. */
-int fem_amg_setup(fem_problem *p, double threshold, fem_stats *st, hb_error *err);
-/* z = one V-cycle of the last hierarchy on r. */
+/* Hierarchy of p->A (values as assembled) at this strength threshold, with the tie block
+ * of fem_tie.c when tie_block; counts into st->amg_setups, t_amg_setup_s, amg_tie_nodes. */
+int fem_amg_setup(fem_problem *p, double threshold, int tie_block, fem_stats *st,
+                  hb_error *err);
+/* Adds the tie block to the last hierarchy: 1 when there is one, 0 when no node is
+ * tie-dominated (nothing changed), < 0 on error. */
+int fem_amg_add_tie(fem_problem *p, fem_stats *st, hb_error *err);
+/* z = the last hierarchy's preconditioner on r: a V-cycle (in the sweep of the tie block
+ * and of the lumped nodes when there are any). */
 int fem_amg_apply(fem_problem *p, const double *r, double *z, hb_error *err);
 /* max over the mesh nodes of |a_jj / a_jj(setup) - 1|: how far the matrix's diagonal moved
  * since the hierarchy was built (INFINITY: no hierarchy). */
 double fem_amg_drift(const fem_problem *p);
 void fem_amg_free(fem_amg **a);
+
+/* ---- fem_tie.c: the tie block of the AMG preconditioner ------------------------------ */
+typedef struct fem_tie fem_tie;
+/* The mesh nodes stiff surface pairs dominate at the assembled tangent, their rows and the
+ * symbolic analysis of K_II; *t is NULL when there are none. */
+int fem_tie_build(const fem_problem *p, fem_tie **t, hb_error *err);
+void fem_tie_free(fem_tie **t);
+hb_int fem_tie_nodes(const fem_tie *t);
+/* K_II's numeric factorisation at the current tangent values. */
+int fem_tie_factorize(fem_tie *t, const fem_problem *p, hb_error *err);
+/* z_I += K_II^-1 (r - K z)_I (zero: z is 0, the residual is r). */
+int fem_tie_solve_add(fem_tie *t, const fem_problem *p, const double *r, double *z, int zero,
+                      hb_error *err);
+/* rr = r - K z over the mesh nodes, for z nonzero on the block's nodes only. */
+void fem_tie_residual(const fem_tie *t, const fem_problem *p, const double *r, const double *z,
+                      double *rr);
 
 /* ---- fem_lumped.c: lumped nodes -------------------------------------------------------- */
 /* Film-to-node load ld: residual into R (faces and the node), |terms| into S (may be NULL),

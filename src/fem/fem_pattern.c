@@ -197,4 +197,5 @@ static void pattern_clear(fem_problem *p) {
   }
   p->L_ordering = p->L_factor = -1;
   p->amg_fresh_its = 0; /* the hierarchy is of the old pattern: rebuilt at the next setup */
+  p->amg_tie_on = 0;
 }

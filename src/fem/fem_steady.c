@@ -23,6 +23,9 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include <gsl/gsl_eigen.h>
+#include <gsl/gsl_matrix.h>
+
 #include "fem/fem_impl.h"
 
 #define ETA_INNER 1e-4
@@ -39,6 +42,17 @@
  * at 0.25, 306 at 0.5, 19 at 0.6, 17 at 0.7 and 19 at 0.8; the block's are the same at 0.5
  * and 0.7 (results/bench/fem-amg.md). */
 #define AMG_THRESHOLD 0.7
+/* [solver] amg_tie_block = auto: when PCG on a fresh hierarchy alone has not converged
+ * after AMG_TIE_PROBE iterations and the condition number its coefficients reveal (a lower
+ * bound: the Lanczos matrix's extreme eigenvalues) predicts more than AMG_TIE_SLOW
+ * iterations, the tie block (fem_tie.c) is added and PCG goes on from its iterate. The
+ * bonded medium ABB's first solve: kappa >= 49, 35 predicted, 68 taken alone, 9 with the
+ * block; a bonded non-matching pair of test_fem_pair: kappa >= 23, 24 predicted, 44 taken.
+ * The gap-pair cases' fresh solves converge within 10 (default run: 9 and 9; the block
+ * costs time there and saves no iteration: 8.0 s without it, 10.2 s with it). The residual's
+ * own reduction over 10 iterations is no guide: CG's rate falls later. */
+#define AMG_TIE_PROBE 10
+#define AMG_TIE_SLOW 20
 
 typedef struct steady_ws {
   double *R, *Rt, *S, *St, *dT, *Tt, *r, *z, *pv, *q;
@@ -101,26 +115,70 @@ static int precondition(fem_problem *p, steady_ws *w, const double *r, double *z
   return fem_chol_solve(p, &w->X, &w->Y, &w->E, r, z, err);
 }
 
-/* K x = b by conjugate gradients preconditioned with the factor or AMG; x = 0 initially, at least
- * one iteration. Returns 1 when ||b - K x|| <= tol, 0 when not within maxit (or on
- * breakdown), < 0 on error. */
-static int pcg(fem_problem *p, steady_ws *w, const double *b, double *x, double tol, int maxit,
+/* PCG's inputs: start from x (warm) or from 0; with slow > 0, give up after AMG_TIE_PROBE
+ * iterations when the residual's reduction so far predicts more than slow iterations. */
+typedef struct pcg_opts {
+  double tol;
+  int maxit, warm, slow;
+} pcg_opts;
+
+/* Condition number of the preconditioned matrix estimated from CG's first k coefficients
+ * (alpha_j, beta_j): the extreme eigenvalues of the Lanczos tridiagonal matrix. */
+static double lanczos_kappa(int k, const double *al, const double *be) {
+  gsl_matrix *T = gsl_matrix_calloc((size_t)k, (size_t)k);
+  gsl_vector *ev = gsl_vector_alloc((size_t)k);
+  gsl_eigen_symm_workspace *ws = gsl_eigen_symm_alloc((size_t)k);
+  double kappa = INFINITY;
+  if (T && ev && ws) {
+    for (int j = 0; j < k; j++) {
+      gsl_matrix_set(T, j, j, 1 / al[j] + (j ? be[j - 1] / al[j - 1] : 0));
+      if (j + 1 < k) {
+        double o = sqrt(be[j]) / al[j];
+        gsl_matrix_set(T, j, j + 1, o), gsl_matrix_set(T, j + 1, j, o);
+      }
+    }
+    if (!gsl_eigen_symm(T, ev, ws)) {
+      double lo = gsl_vector_min(ev), hi = gsl_vector_max(ev);
+      if (lo > 0) kappa = hi / lo;
+    }
+  }
+  gsl_eigen_symm_free(ws), gsl_vector_free(ev), gsl_matrix_free(T);
+  return kappa;
+}
+
+/* CG's iterations to reduce the error by eps at condition number kappa (the classical
+ * bound 2 ((sqrt(kappa) - 1) / (sqrt(kappa) + 1))^k <= eps, for large kappa). */
+static double predicted_its(double kappa, double eps) {
+  return 0.5 * sqrt(kappa) * log(2 / eps);
+}
+
+/* K x = b by conjugate gradients preconditioned with the factor or AMG; at least one
+ * iteration. Returns 1 when ||b - K x|| <= tol, 0 when not within maxit (or on breakdown),
+ * 2 when predicted slow (pcg_opts), < 0 on error. */
+static int pcg(fem_problem *p, steady_ws *w, const double *b, double *x, const pcg_opts *po,
                int *its, hb_error *err) {
   hb_int n = p->ndof;
   const double *Ax = p->A->x;
-  double *r = w->r, *z = w->z, *pv = w->pv, *q = w->q;
-  memset(x, 0, (size_t)n * sizeof *x);
+  double *r = w->r, *z = w->z, *pv = w->pv, *q = w->q, tol = po->tol;
   *its = 0;
-  if (norm2(n, b) == 0) return 1;
-  memcpy(r, b, (size_t)n * sizeof *r);
+  if (po->warm) {
+    fem_symv(n, p->colptr, p->rowidx, Ax, x, q);
+    for (hb_int i = 0; i < n; i++) r[i] = b[i] - q[i];
+  } else {
+    memset(x, 0, (size_t)n * sizeof *x);
+    memcpy(r, b, (size_t)n * sizeof *r);
+  }
+  double r0 = norm2(n, r);
+  if (r0 == 0 || (po->warm && r0 <= tol)) return 1;
   HB_CALL(precondition(p, w, r, z, err));
   memcpy(pv, z, (size_t)n * sizeof *pv);
-  double rz = dotv(n, r, z);
-  for (int k = 1; k <= maxit; k++) {
+  double rz = dotv(n, r, z), al[AMG_TIE_PROBE], be[AMG_TIE_PROBE];
+  for (int k = 1; k <= po->maxit; k++) {
     fem_symv(n, p->colptr, p->rowidx, Ax, pv, q);
     double pq = dotv(n, pv, q);
     if (!(pq > 0) || !(rz > 0)) return 0;
     double alpha = rz / pq;
+    if (k <= AMG_TIE_PROBE) al[k - 1] = alpha;
     for (hb_int i = 0; i < n; i++) {
       x[i] += alpha * pv[i];
       r[i] -= alpha * q[i];
@@ -130,6 +188,10 @@ static int pcg(fem_problem *p, steady_ws *w, const double *b, double *x, double 
     HB_CALL(precondition(p, w, r, z, err));
     double rz1 = dotv(n, r, z);
     double beta = rz1 / rz;
+    if (k <= AMG_TIE_PROBE) be[k - 1] = beta;
+    if (po->slow > 0 && k == AMG_TIE_PROBE &&
+        predicted_its(lanczos_kappa(k, al, be), tol / r0) > po->slow)
+      return 2;
     rz = rz1;
     for (hb_int i = 0; i < n; i++) pv[i] = z[i] + beta * pv[i];
   }
@@ -165,13 +227,38 @@ static double inner_tol(const fem_steady_opts *o, const newton_state *ns) {
 }
 
 static int timed_pcg(fem_problem *p, const fem_steady_opts *o, steady_ws *w, newton_state *ns,
-                     int maxit, int *its, fem_stats *st, hb_error *err) {
+                     pcg_opts po, int *its, fem_stats *st, hb_error *err) {
   double t0 = hb_time_s();
-  int ok = pcg(p, w, w->Rt, w->dT, inner_tol(o, ns), maxit, its, err);
+  po.tol = inner_tol(o, ns);
+  int ok = pcg(p, w, w->Rt, w->dT, &po, its, err);
   st->t_solve_s += hb_time_s() - t0;
   HB_CALL(ok);
   st->pcg_iterations += *its;
-  if (o->verbose) fprintf(stderr, "fem:   pcg %d iterations%s\n", *its, ok ? "" : " (slow)");
+  if (o->verbose)
+    fprintf(stderr, "fem:   pcg %d iterations%s\n", *its,
+            ok == 2 ? " (slow: the tie block is added)" : ok ? "" : " (slow)");
+  return ok;
+}
+
+/* PCG on a fresh hierarchy, with its tie block per o->amg_tie_block: added when auto finds
+ * the hierarchy alone slow, PCG going on from its iterate. */
+static int fresh_amg_pcg(fem_problem *p, const fem_steady_opts *o, steady_ws *w,
+                         newton_state *ns, int *its, fem_stats *st, hb_error *err) {
+  int mode = o->amg_tie_block;
+  int tie = mode == FEM_TIE_EXACT || (mode == FEM_TIE_AUTO && p->amg_tie_on);
+  HB_CALL(fem_amg_setup(p, o->amg_threshold, tie, st, err));
+  int probe = mode == FEM_TIE_AUTO && !tie && p->npairs > 0;
+  pcg_opts po = {.maxit = AMG_MAX_ITER, .slow = probe ? AMG_TIE_SLOW : 0};
+  int ok = timed_pcg(p, o, w, ns, po, its, st, err);
+  HB_CALL(ok);
+  if (ok != 2) return ok;
+  int added = fem_amg_add_tie(p, st, err);
+  HB_CALL(added);
+  p->amg_tie_on = added;
+  int more = 0;
+  po = (pcg_opts){.maxit = AMG_MAX_ITER - *its, .warm = 1};
+  ok = timed_pcg(p, o, w, ns, po, &more, st, err);
+  *its = more; /* the block's rate sets the reuse test */
   return ok;
 }
 
@@ -180,12 +267,12 @@ static int direction_amg(fem_problem *p, const fem_steady_opts *o, steady_ws *w,
                          newton_state *ns, fem_stats *st, hb_error *err) {
   int its = 0;
   if (ns->have_factor && !ns->refactor && fem_amg_drift(p) <= AMG_DRIFT_MAX) {
-    int ok = timed_pcg(p, o, w, ns, 2 * ns->fresh_its + AMG_SLACK, &its, st, err);
+    pcg_opts po = {.maxit = 2 * ns->fresh_its + AMG_SLACK};
+    int ok = timed_pcg(p, o, w, ns, po, &its, st, err);
     HB_CALL(ok);
     if (ok) return HB_OK;
   }
-  HB_CALL(fem_amg_setup(p, o->amg_threshold, st, err));
-  int ok = timed_pcg(p, o, w, ns, AMG_MAX_ITER, &its, st, err);
+  int ok = fresh_amg_pcg(p, o, w, ns, &its, st, err);
   HB_CALL(ok);
   w->amg_failed = !ok;
   if (!ok)
@@ -204,7 +291,8 @@ static int direction(fem_problem *p, const fem_steady_opts *o, steady_ws *w, new
   if (w->amg) return direction_amg(p, o, w, ns, st, err);
   if (ns->have_factor && !ns->refactor) {
     int its = 0;
-    int ok = timed_pcg(p, o, w, ns, o->pcg_max_iter, &its, st, err);
+    pcg_opts po = {.maxit = o->pcg_max_iter};
+    int ok = timed_pcg(p, o, w, ns, po, &its, st, err);
     HB_CALL(ok);
     if (ok) {
       ns->refactor = its > o->pcg_fast_iter;
@@ -430,12 +518,12 @@ int fem_solve_steady(fem_problem *p, const fem_steady_opts *opts, double *temp_k
             st->converged ? "" : " - not converged");
   if (o.verbose)
     fprintf(stderr,
-            "fem: %s (%s) after %d iterations, %d factorisations, %d amg setups, %d pcg "
-            "iterations; assembly %.3f s, analysis %.3f s, factor %.3f s, amg setup %.3f s, "
+            "fem: %s (%s) after %d iterations, %d factorisations, %d amg setups (tie block "
+            "%ld nodes), %d pcg iterations; assembly %.3f s, analysis %.3f s, factor %.3f s, amg setup %.3f s, "
             "solve %.3f s\n",
             st->converged ? "converged" : "NOT converged",
             method == FEM_METHOD_AMG ? "amg" : "direct", st->iterations, st->factorizations,
-            st->amg_setups, st->pcg_iterations, st->t_assembly_s, st->t_analysis_s,
+            st->amg_setups, st->amg_tie_nodes, st->pcg_iterations, st->t_assembly_s, st->t_analysis_s,
             st->t_factor_s, st->t_amg_setup_s, st->t_solve_s);
   return HB_OK;
 }

@@ -35,6 +35,7 @@ static void json_stats(rep_json *j, const fem_stats *st, double import_s, double
   rep_json_int(j, "factorizations", st->factorizations);
   rep_json_int(j, "pcg_iterations", st->pcg_iterations);
   rep_json_int(j, "amg_setups", st->amg_setups);
+  rep_json_int(j, "amg_tie_nodes", st->amg_tie_nodes);
   rep_json_number(j, "residual_rel", st->residual_rel);
   rep_json_number(j, "update_k", st->update_k);
   rep_json_string(j, "ordering", st->ordering_used ? st->ordering_used : "");
