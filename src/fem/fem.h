@@ -233,7 +233,8 @@ typedef struct fem_stats {
   int method_used;     /* FEM_METHOD_DIRECT or FEM_METHOD_AMG */
   int amg_setups;      /* BoomerAMG hierarchies built */
   double t_amg_setup_s; /* their time (part of t_total_s) */
-  long amg_tie_nodes;  /* the last hierarchy's tie block (nodes solved exactly, fem_tie.c) */
+  long amg_tie_nodes;  /* the tie block of the hierarchy the solve ended with (nodes solved
+                        * exactly, fem_tie.c; 0: none) */
   int line_search_cuts; /* step halvings */
   double residual_rel; /* final ||R||_2 / power scale */
   double update_k;     /* final max |dT| */

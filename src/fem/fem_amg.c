@@ -226,7 +226,6 @@ int fem_amg_setup(fem_problem *p, double threshold, int tie_block, fem_stats *st
   for (hb_int j = 0; j < a->n; j++) a->diag0[j] = Ax[p->colptr[j]];
   if (tie_block) HB_CALL(setup_tie(a, p, err));
   else free_tie(a);
-  st->amg_tie_nodes = a->tie ? (long)fem_tie_nodes(a->tie) : 0;
   a->ready = 1;
   st->amg_setups++;
   st->t_amg_setup_s += hb_time_s() - t0;
@@ -238,9 +237,12 @@ int fem_amg_add_tie(fem_problem *p, fem_stats *st, hb_error *err) {
   if (!a || !a->ready) return hb_fail(err, HB_ERR_VALUE, "amg: no hierarchy set up");
   double t0 = hb_time_s();
   HB_CALL(setup_tie(a, p, err));
-  st->amg_tie_nodes = a->tie ? (long)fem_tie_nodes(a->tie) : 0;
   st->t_amg_setup_s += hb_time_s() - t0;
   return a->tie != NULL;
+}
+
+long fem_amg_tie_nodes(const fem_problem *p) {
+  return p->amg && p->amg->tie ? (long)fem_tie_nodes(p->amg->tie) : 0;
 }
 
 double fem_amg_drift(const fem_problem *p) {
@@ -332,6 +334,10 @@ int fem_amg_apply(fem_problem *p, const double *r, double *z, hb_error *err) {
 #else /* built without hypre */
 
 int fem_amg_available(void) { return 0; }
+long fem_amg_tie_nodes(const fem_problem *p) {
+  (void)p;
+  return 0;
+}
 double fem_amg_drift(const fem_problem *p) {
   (void)p;
   return INFINITY;

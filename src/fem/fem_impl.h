@@ -241,9 +241,11 @@ int fem_chol_solve(fem_problem *p, cholmod_dense **X, cholmod_dense **Y, cholmod
 
 /* ---- fem_amg.c: BoomerAMG (hypre) ----------------------------------------------------- */
 /* Hierarchy of p->A (values as assembled) at this strength threshold, with the tie block
- * of fem_tie.c when tie_block; counts into st->amg_setups, t_amg_setup_s, amg_tie_nodes. */
+ * of fem_tie.c when tie_block; counts into st->amg_setups, t_amg_setup_s. */
 int fem_amg_setup(fem_problem *p, double threshold, int tie_block, fem_stats *st,
                   hb_error *err);
+/* Nodes of the last hierarchy's tie block (0: none). */
+long fem_amg_tie_nodes(const fem_problem *p);
 /* Adds the tie block to the last hierarchy: 1 when there is one, 0 when no node is
  * tie-dominated (nothing changed), < 0 on error. */
 int fem_amg_add_tie(fem_problem *p, fem_stats *st, hb_error *err);

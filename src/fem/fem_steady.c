@@ -508,6 +508,7 @@ int fem_solve_steady(fem_problem *p, const fem_steady_opts *opts, double *temp_k
   }
   ws_free(&w, &p->cc);
   HB_CALL(rc);
+  st->amg_tie_nodes = w.amg ? fem_amg_tie_nodes(p) : 0;
   stats_fill(p, st);
   fem_energy_balance(p, temp_k, st);
   st->t_total_s = hb_time_s() - t0;
