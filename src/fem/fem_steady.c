@@ -520,12 +520,12 @@ int fem_solve_steady(fem_problem *p, const fem_steady_opts *opts, double *temp_k
   if (o.verbose)
     fprintf(stderr,
             "fem: %s (%s) after %d iterations, %d factorisations, %d amg setups (tie block "
-            "%ld nodes), %d pcg iterations; assembly %.3f s, analysis %.3f s, factor %.3f s, amg setup %.3f s, "
-            "solve %.3f s\n",
+            "%ld nodes), %d pcg iterations; assembly %.3f s, analysis %.3f s, factor %.3f s, "
+            "amg setup %.3f s, solve %.3f s\n",
             st->converged ? "converged" : "NOT converged",
             method == FEM_METHOD_AMG ? "amg" : "direct", st->iterations, st->factorizations,
-            st->amg_setups, st->amg_tie_nodes, st->pcg_iterations, st->t_assembly_s, st->t_analysis_s,
-            st->t_factor_s, st->t_amg_setup_s, st->t_solve_s);
+            st->amg_setups, st->amg_tie_nodes, st->pcg_iterations, st->t_assembly_s,
+            st->t_analysis_s, st->t_factor_s, st->t_amg_setup_s, st->t_solve_s);
   return HB_OK;
 }
 

@@ -37,7 +37,7 @@ struct fem_tie {
   hb_int *bsrc;                 /* per entry of Kb its position in p->A->x */
   cholmod_common cc;            /* the block's own (the tangent's factor keeps its settings) */
   int cc_started;
-  cholmod_sparse *Kb;           /* K_II, lower */
+  cholmod_sparse *Kb; /* K_II, lower */
   cholmod_factor *F;
   cholmod_dense *B, *X, *Y, *E; /* solve right-hand side, solution and workspace */
 };
@@ -116,8 +116,8 @@ static int build_rows(fem_tie *t, const fem_problem *p, const hb_int *pos, hb_er
   t->rcol = malloc(((size_t)t->rstart[nb] + 1) * sizeof *t->rcol);
   t->rsrc = malloc(((size_t)t->rstart[nb] + 1) * sizeof *t->rsrc);
   t->bsrc = malloc(((size_t)nk + 1) * sizeof *t->bsrc);
-  t->Kb = cholmod_l_allocate_sparse((size_t)nb, (size_t)nb, (size_t)nk, 1, 1, -1, CHOLMOD_REAL,
-                                    &t->cc);
+  t->Kb =
+      cholmod_l_allocate_sparse((size_t)nb, (size_t)nb, (size_t)nk, 1, 1, -1, CHOLMOD_REAL, &t->cc);
   if (!t->rcol || !t->rsrc || !t->bsrc || !t->Kb) {
     free(fill);
     return hb_fail(err, HB_ERR_MEM, "amg: no memory for the tie block");
@@ -156,7 +156,8 @@ int fem_tie_build(const fem_problem *p, fem_tie **out, hb_error *err) {
     cholmod_l_start(&t->cc);
     t->cc_started = 1;
     t->cc.print = 0;
-    t->cc.supernodal = CHOLMOD_SIMPLICIAL; /* a surface's factor: no BLAS threads to wake per solve */
+    t->cc.supernodal =
+        CHOLMOD_SIMPLICIAL; /* a surface's factor: no BLAS threads to wake per solve */
     rc = select_nodes(t, p, pos, err);
   }
   if (rc == HB_OK && t->nb > 0) rc = build_rows(t, p, pos, err);
@@ -165,8 +166,10 @@ int fem_tie_build(const fem_problem *p, fem_tie **out, hb_error *err) {
     if (!t->F) rc = hb_fail(err, HB_ERR_LIB, "amg: CHOLMOD cannot analyse the tie block");
   }
   free(pos);
-  if (rc == HB_OK && t && t->nb > 0) *out = t;
-  else fem_tie_free(&t);
+  if (rc == HB_OK && t && t->nb > 0)
+    *out = t;
+  else
+    fem_tie_free(&t);
   return rc;
 }
 
