@@ -27,6 +27,8 @@ struct fem_amg {
   double *vals;
   double *work;        /* ndof: fem_amg_apply's lumped diagonal and mesh residual */
   double *diag0;       /* n: the matrix's diagonal when the hierarchy was built */
+  hb_int nlk;          /* entries of the lumped nodes' rows (i >= nn) in the pattern ... */
+  hb_int *lk_col, *lk_pos; /* ... their columns and positions in p->A->x, by column */
   fem_tie *tie;        /* the tie block solved exactly around the V-cycle (NULL: none) */
   double *tr, *tz;     /* n: with a tie block, the V-cycle's residual and correction */
   HYPRE_IJMatrix ij;
@@ -78,6 +80,8 @@ static void free_csr(fem_amg *a) {
   if (a->xi) HYPRE_IJVectorDestroy(a->xi);
   a->bi = a->xi = NULL;
   free(a->ncols), free(a->rows), free(a->cols), free(a->src), free(a->vals), free(a->work);
+  free(a->lk_col), free(a->lk_pos);
+  a->lk_col = a->lk_pos = NULL, a->nlk = 0;
   free(a->diag0);
   a->ncols = a->rows = a->cols = NULL, a->src = NULL, a->vals = a->work = a->diag0 = NULL;
 }
@@ -147,6 +151,17 @@ static int build_csr(fem_amg *a, const fem_problem *p, hb_error *err) {
       if (i != j) a->cols[start[j]] = (HYPRE_Int)i, a->src[start[j]++] = k;
     }
   free(start);
+  /* the lumped rows' entries: the sweep of fem_amg_apply visits these only */
+  hb_int nlk = 0;
+  for (hb_int j = 0; j < p->ndof; j++)
+    for (hb_int k = p->colptr[j + 1] - 1; k >= p->colptr[j] && p->rowidx[k] >= n; k--) nlk++;
+  a->lk_col = malloc(((size_t)nlk + 1) * sizeof *a->lk_col);
+  a->lk_pos = malloc(((size_t)nlk + 1) * sizeof *a->lk_pos);
+  if (!a->lk_col || !a->lk_pos)
+    return hb_fail(err, HB_ERR_MEM, "amg: no memory for the lumped rows");
+  for (hb_int j = 0; j < p->ndof; j++)
+    for (hb_int k = p->colptr[j + 1] - 1; k >= p->colptr[j] && p->rowidx[k] >= n; k--)
+      a->lk_col[a->nlk] = j, a->lk_pos[a->nlk++] = k;
   a->n = n, a->full = full;
   a->ndof = p->ndof, a->nnz = p->nnz, a->pattern_builds = p->pattern_builds;
   HB_CALL(make_vector(n, &a->bi, err));
@@ -286,19 +301,17 @@ static int mesh_precond(fem_amg *a, const fem_problem *p, const double *r, doubl
 }
 
 /* (r - K z) at the lumped nodes, into out (nl entries), with the current tangent. */
-static void lumped_residual(const fem_problem *p, const double *r, const double *z,
-                            double *out) {
+static void lumped_residual(const fem_amg *a, const fem_problem *p, const double *r,
+                            const double *z, double *out) {
   hb_int nn = p->nn, nl = p->ndof - nn;
   const double *Ax = p->A->x;
   for (hb_int l = 0; l < nl; l++) out[l] = r[nn + l];
-  /* entry (i, j), i >= j: K_ij z_j into row i, and K_ij z_i into row j off the diagonal;
-   * rows are sorted, so a column's lumped rows are its last entries */
-  for (hb_int j = 0; j < p->ndof; j++)
-    for (hb_int k = p->colptr[j + 1] - 1; k >= p->colptr[j] && p->rowidx[k] >= nn; k--) {
-      hb_int i = p->rowidx[k];
-      out[i - nn] -= Ax[k] * z[j];
-      if (i != j && j >= nn) out[j - nn] -= Ax[k] * z[i];
-    }
+  /* entry (i, j), i >= j: K_ij z_j into row i, and K_ij z_i into row j off the diagonal */
+  for (hb_int e = 0; e < a->nlk; e++) {
+    hb_int j = a->lk_col[e], k = a->lk_pos[e], i = p->rowidx[k];
+    out[i - nn] -= Ax[k] * z[j];
+    if (i != j && j >= nn) out[j - nn] -= Ax[k] * z[i];
+  }
 }
 
 /* z = M r. Without lumped nodes M is one V-cycle. With them (a few dense rows), M is the
@@ -321,12 +334,11 @@ int fem_amg_apply(fem_problem *p, const double *r, double *z, hb_error *err) {
     z[nn + l] = r[nn + l] / dl[l];
   }
   memcpy(rm, r, (size_t)nn * sizeof *rm);
-  for (hb_int j = 0; j < nn; j++) /* r_m - K_ml z_l: the lumped rows (last) of mesh columns */
-    for (hb_int k = p->colptr[j + 1] - 1; k >= p->colptr[j] && p->rowidx[k] >= nn; k--)
-      rm[j] -= Ax[k] * z[p->rowidx[k]];
+  for (hb_int e = 0; e < a->nlk && a->lk_col[e] < nn; e++) /* r_m - K_ml z_l */
+    rm[a->lk_col[e]] -= Ax[a->lk_pos[e]] * z[p->rowidx[a->lk_pos[e]]];
   HB_CALL(mesh_precond(a, p, rm, z, err));
   double *res = rm; /* reused: nl entries */
-  lumped_residual(p, r, z, res);
+  lumped_residual(a, p, r, z, res);
   for (hb_int l = 0; l < nl; l++) z[nn + l] += res[l] / dl[l];
   return HB_OK;
 }
