@@ -156,8 +156,9 @@ int fem_tie_build(const fem_problem *p, fem_tie **out, hb_error *err) {
     cholmod_l_start(&t->cc);
     t->cc_started = 1;
     t->cc.print = 0;
-    t->cc.supernodal =
-        CHOLMOD_SIMPLICIAL; /* a surface's factor: no BLAS threads to wake per solve */
+    /* a surface's small factor: simplicial, no BLAS calls per solve (as fast as supernodal
+     * on the bonded medium ABB) */
+    t->cc.supernodal = CHOLMOD_SIMPLICIAL;
     rc = select_nodes(t, p, pos, err);
   }
   if (rc == HB_OK && t->nb > 0) rc = build_rows(t, p, pos, err);
