@@ -36,6 +36,34 @@ static inline void dyn_test_free_decay_params(dyn_model_params *p) {
   p->dt_s = 1e-5;
 }
 
+/* Box 0's vertical acceleration at every output sample of a run, with its times:
+ * dyn_model_opts.output = dyn_series_add, .user = a zeroed dyn_series. */
+typedef struct dyn_series {
+  long n, cap;
+  double *t_s, *a_m_s2;
+} dyn_series;
+
+static inline int dyn_series_add(const dyn_model_sample *x, void *user) {
+  dyn_series *s = user;
+  if (s->n == s->cap) {
+    long cap = 2 * s->cap + 4096;
+    double *t = realloc(s->t_s, (size_t)cap * sizeof *t);
+    if (t) s->t_s = t;
+    double *a = realloc(s->a_m_s2, (size_t)cap * sizeof *a);
+    if (a) s->a_m_s2 = a;
+    if (!t || !a) return 1;
+    s->cap = cap;
+  }
+  s->t_s[s->n] = x->t_s;
+  s->a_m_s2[s->n++] = x->box_accel_xyz_m_s2[0][2];
+  return 0;
+}
+
+static inline void dyn_series_free(dyn_series *s) {
+  free(s->t_s), free(s->a_m_s2);
+  s->t_s = s->a_m_s2 = NULL, s->n = s->cap = 0;
+}
+
 /* Statistics of one run over its output samples. P = wheel–rail force, F = bearing force,
  * Q = largest roller load, a = axle-box vertical acceleration. */
 typedef struct dyn_stats {

@@ -19,6 +19,7 @@
 #include <string.h>
 
 #include "dynamics/dynamics.h"
+#include "dyn_testutil.h"
 #include "testutil.h"
 
 #define THRESHOLD 2.0 /* m/s^2, vertical envelope-spectrum line */
@@ -97,22 +98,6 @@ static void test_contact(void) {
 
 /* ---- model runs ----------------------------------------------------------------------- */
 
-typedef struct series {
-  long n, cap;
-  double *az;
-} series;
-
-static int collect(const dyn_model_sample *s, void *user) {
-  series *v = user;
-  if (v->n == v->cap) {
-    v->cap = 2 * v->cap + 4096;
-    v->az = realloc(v->az, (size_t)v->cap * sizeof *v->az);
-    if (!v->az) return 1;
-  }
-  v->az[v->n++] = s->box_accel_xyz_m_s2[0][2];
-  return 0;
-}
-
 typedef struct env_result {
   double df_hz, fs_hz;
   long nl;
@@ -127,10 +112,10 @@ static void run_envelope(dyn_fault_type type, env_result *r) {
   p.fault_box = 0;
   dyn_model *m = NULL;
   hb_error err;
-  series v = {0, 0, NULL};
+  dyn_series v = {0};
   CHECK_OK(dyn_model_create(&p, &m, &err), &err);
   dyn_model_opts o = {.speed_m_s = 300 / 3.6, .distance_m = 40, .run_in_m = 10,
-                      .output_hz = 0, .output = collect, .user = &v};
+                      .output_hz = 0, .output = dyn_series_add, .user = &v};
   CHECK_OK(dyn_model_run(m, &o, &err), &err);
   dyn_model_get_info(m, &r->info);
   dyn_model_destroy(&m);
@@ -139,13 +124,13 @@ static void run_envelope(dyn_fault_type type, env_result *r) {
   r->df_hz = r->fs_hz / v.n;
   double *env = malloc((size_t)v.n * sizeof *env);
   r->amp = malloc((size_t)r->nl * sizeof *r->amp);
-  CHECK_OK(dyn_envelope(v.az, v.n, r->fs_hz, DYN_VIB_BAND_LO_HZ, DYN_VIB_BAND_HI_HZ, env, NULL,
+  CHECK_OK(dyn_envelope(v.a_m_s2, v.n, r->fs_hz, DYN_VIB_BAND_LO_HZ, DYN_VIB_BAND_HI_HZ, env, NULL,
                         &err), &err);
   CHECK_OK(dyn_amplitude_spectrum(env, v.n, r->amp, &err), &err);
   printf("  fault %d: %ld samples, dt %.4g s (%s), %.3f Hz lines, wall %.1f s\n", (int)type, v.n,
          r->info.dt_s, r->info.dt_limit, r->df_hz, r->info.wall_s);
   free(env);
-  free(v.az);
+  dyn_series_free(&v);
 }
 
 /* The line near f: found within 1 % of both frequencies, above THRESHOLD. */

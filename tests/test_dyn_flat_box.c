@@ -24,27 +24,6 @@
 #define RUN_IN_M 5.0
 #define SPEED_M_S (100 / 3.6)
 
-/* The box 0 vertical acceleration series of one run. */
-typedef struct series {
-  long n, cap;
-  double *t_s, *a_m_s2;
-} series;
-
-static int series_add(const dyn_model_sample *x, void *user) {
-  series *s = user;
-  if (s->n == s->cap) {
-    s->cap = 2 * s->cap + 4096;
-    s->t_s = realloc(s->t_s, (size_t)s->cap * sizeof *s->t_s);
-    s->a_m_s2 = realloc(s->a_m_s2, (size_t)s->cap * sizeof *s->a_m_s2);
-    if (!s->t_s || !s->a_m_s2) return 1;
-  }
-  s->t_s[s->n] = x->t_s;
-  s->a_m_s2[s->n++] = x->box_accel_xyz_m_s2[0][2];
-  return 0;
-}
-
-static void series_free(series *s) { free(s->t_s), free(s->a_m_s2); }
-
 static double circumference_m(void) {
   dyn_vehicle_params v;
   dyn_vehicle_params_default(&v);
@@ -52,7 +31,7 @@ static double circumference_m(void) {
 }
 
 /* One run with flat `type` (DYN_FLAT_NONE: none; defects on unless use_defects = 0). */
-static series run_flat(dyn_flat_type type, double length_m, double depth_m, int use_defects) {
+static dyn_series run_flat(dyn_flat_type type, double length_m, double depth_m, int use_defects) {
   dyn_model_params p;
   dyn_model_params_default(&p);
   p.use_defects = use_defects;
@@ -60,14 +39,14 @@ static series run_flat(dyn_flat_type type, double length_m, double depth_m, int 
   w->flat = type;
   w->flat_length_m = length_m, w->flat_depth_m = depth_m;
   w->flat_angle_rad = HB_PI;
-  series s = {0};
+  dyn_series s = {0};
   hb_error err;
   dyn_model *m = NULL;
   CHECK_OK(dyn_model_create(&p, &m, &err), &err);
   dyn_model_opts o = {.speed_m_s = SPEED_M_S,
                       .distance_m = FLAT_PASSES * circumference_m(),
                       .run_in_m = RUN_IN_M,
-                      .output = series_add,
+                      .output = dyn_series_add,
                       .user = &s};
   CHECK_OK(dyn_model_run(m, &o, &err), &err);
   dyn_model_destroy(&m);
@@ -75,19 +54,19 @@ static series run_flat(dyn_flat_type type, double length_m, double depth_m, int 
   return s;
 }
 
-static double rms(const series *s) {
+static double rms(const dyn_series *s) {
   double q = 0;
   for (long i = 0; i < s->n; i++) q += s->a_m_s2[i] * s->a_m_s2[i];
   return sqrt(q / s->n);
 }
 
-static double abs_peak(const series *s) {
+static double abs_peak(const dyn_series *s) {
   double p = 0;
   for (long i = 0; i < s->n; i++) p = fmax(p, fabs(s->a_m_s2[i]));
   return p;
 }
 
-static double max_diff(const series *a, const series *b) {
+static double max_diff(const dyn_series *a, const dyn_series *b) {
   double d = 0;
   for (long i = 0; i < a->n && i < b->n; i++) d = fmax(d, fabs(a->a_m_s2[i] - b->a_m_s2[i]));
   return d;
@@ -95,7 +74,8 @@ static double max_diff(const series *a, const series *b) {
 
 static void test_shape_and_period(void) {
   printf("-- 1. new vs rounded flat at 0.1 mm depth, 100 km/h; 2. the flat period\n");
-  series nw = run_flat(DYN_FLAT_NEW, 0, 0.1e-3, 1), rd = run_flat(DYN_FLAT_ROUNDED, 0, 0.1e-3, 1);
+  dyn_series nw = run_flat(DYN_FLAT_NEW, 0, 0.1e-3, 1),
+             rd = run_flat(DYN_FLAT_ROUNDED, 0, 0.1e-3, 1);
   printf("  vertical RMS: new %.3f, rounded %.3f m/s^2\n", rms(&nw), rms(&rd));
   CHECK(rms(&nw) > 1.2 * rms(&rd), "new / rounded RMS %.3f > 1.2", rms(&nw) / rms(&rd));
   printf("%s new / rounded vertical RMS %.3f > 1.2\n", rms(&nw) > 1.2 * rms(&rd) ? "ok  " : "FAIL",
@@ -123,33 +103,33 @@ static void test_shape_and_period(void) {
              period * 1e3);
     CHECK_NEAR((t_ev[i] - t_ev[i - 1]) / period, 1, 0.01, label);
   }
-  series_free(&nw), series_free(&rd);
+  dyn_series_free(&nw), dyn_series_free(&rd);
 }
 
 static void test_length(void) {
   printf("-- 3. rounded flats of 0.1 mm depth, 40 and 80 mm long, 100 km/h\n");
-  series s40 = run_flat(DYN_FLAT_ROUNDED, 0.040, 0.1e-3, 1);
-  series s80 = run_flat(DYN_FLAT_ROUNDED, 0.080, 0.1e-3, 1);
+  dyn_series s40 = run_flat(DYN_FLAT_ROUNDED, 0.040, 0.1e-3, 1);
+  dyn_series s80 = run_flat(DYN_FLAT_ROUNDED, 0.080, 0.1e-3, 1);
   double r = abs_peak(&s80) / abs_peak(&s40);
   printf("%s vertical peak 80 mm %.2f / 40 mm %.2f m/s^2 = %.3f < 0.7\n", r < 0.7 ? "ok  " : "FAIL",
          abs_peak(&s80), abs_peak(&s40), r);
   CHECK(r < 0.7, "peak(80 mm) / peak(40 mm) = %.3f < 0.7", r);
-  series_free(&s40), series_free(&s80);
+  dyn_series_free(&s40), dyn_series_free(&s80);
 }
 
 static void test_zero_size(void) {
   printf("-- 4. a vanishing flat is the round wheel\n");
-  series off = run_flat(DYN_FLAT_NONE, 0, 0, 0), on = run_flat(DYN_FLAT_NONE, 0, 0, 1);
+  dyn_series off = run_flat(DYN_FLAT_NONE, 0, 0, 0), on = run_flat(DYN_FLAT_NONE, 0, 0, 1);
   CHECK(off.n == on.n, "same samples");
   CHECK_NEAR(max_diff(&on, &off), 0, 0, "defects on, no flat = defects off (exact)");
-  series d7 = run_flat(DYN_FLAT_ROUNDED, 0.060, 1e-7, 1);
-  series d8 = run_flat(DYN_FLAT_ROUNDED, 0.060, 1e-8, 1);
+  dyn_series d7 = run_flat(DYN_FLAT_ROUNDED, 0.060, 1e-7, 1);
+  dyn_series d8 = run_flat(DYN_FLAT_ROUNDED, 0.060, 1e-8, 1);
   double e7 = max_diff(&d7, &off), e8 = max_diff(&d8, &off);
   printf("  max |a_d - a_0|: d = 1e-7 m %.4g, 1e-8 m %.4g m/s^2 (round wheel peak %.4g)\n", e7, e8,
          abs_peak(&off));
   CHECK(e8 > 0, "a 1e-8 m flat changes the series");
   CHECK_NEAR(e7 / e8, 10, 0.1, "linear in depth: diff(1e-7) / diff(1e-8), tol 1 %");
-  series_free(&off), series_free(&on), series_free(&d7), series_free(&d8);
+  dyn_series_free(&off), dyn_series_free(&on), dyn_series_free(&d7), dyn_series_free(&d8);
 }
 
 int main(void) {
