@@ -108,6 +108,17 @@ static int make_vector(hb_int n, HYPRE_IJVector *v, hb_error *err) {
   return HB_OK;
 }
 
+/* The entries of the lumped nodes' rows (i >= nn), by column: their number, and when col is
+ * not NULL their columns and positions in the value array. Rows are sorted, so a column's
+ * lumped rows are its last entries. */
+static hb_int lumped_entries(const fem_problem *p, hb_int *col, hb_int *pos) {
+  hb_int e = 0;
+  for (hb_int j = 0; j < p->ndof; j++)
+    for (hb_int k = p->colptr[j + 1] - 1; k >= p->colptr[j] && p->rowidx[k] >= p->nn; k--, e++)
+      if (col) col[e] = j, pos[e] = k;
+  return e;
+}
+
 /* The full rows of the mesh nodes' block of the lower-triangle CSC pattern: row i holds
  * (i, j) of column j and, off the diagonal, the mirror (j, i). The lumped nodes stay out:
  * a cavity's node couples to every face of its films (a row of 43 000 entries on the
@@ -152,16 +163,12 @@ static int build_csr(fem_amg *a, const fem_problem *p, hb_error *err) {
     }
   free(start);
   /* the lumped rows' entries: the sweep of fem_amg_apply visits these only */
-  hb_int nlk = 0;
-  for (hb_int j = 0; j < p->ndof; j++)
-    for (hb_int k = p->colptr[j + 1] - 1; k >= p->colptr[j] && p->rowidx[k] >= n; k--) nlk++;
+  hb_int nlk = lumped_entries(p, NULL, NULL);
   a->lk_col = malloc(((size_t)nlk + 1) * sizeof *a->lk_col);
   a->lk_pos = malloc(((size_t)nlk + 1) * sizeof *a->lk_pos);
   if (!a->lk_col || !a->lk_pos)
     return hb_fail(err, HB_ERR_MEM, "amg: no memory for the lumped rows");
-  for (hb_int j = 0; j < p->ndof; j++)
-    for (hb_int k = p->colptr[j + 1] - 1; k >= p->colptr[j] && p->rowidx[k] >= n; k--)
-      a->lk_col[a->nlk] = j, a->lk_pos[a->nlk++] = k;
+  a->nlk = lumped_entries(p, a->lk_col, a->lk_pos);
   a->n = n, a->full = full;
   a->ndof = p->ndof, a->nnz = p->nnz, a->pattern_builds = p->pattern_builds;
   HB_CALL(make_vector(n, &a->bi, err));

@@ -116,7 +116,7 @@ static int precondition(fem_problem *p, steady_ws *w, const double *r, double *z
 }
 
 /* PCG's inputs: start from x (warm) or from 0; with slow > 0, give up after AMG_TIE_PROBE
- * iterations when the residual's reduction so far predicts more than slow iterations. */
+ * iterations when the condition number those iterations reveal predicts more than slow. */
 typedef struct pcg_opts {
   double tol;
   int maxit, warm, slow;
